@@ -1,0 +1,45 @@
+// Planar polygons in 3-D: normals, areas, planarity, face-local 2-D frames,
+// clipping against a plane.
+#pragma once
+
+#include <vector>
+
+#include "geometry/vec.h"
+
+namespace penumbra {
+
+// Newell's normal: robust for non-convex polygons; its length is twice the area.
+Vec3 newell_normal(const std::vector<Vec3>& poly);
+double polygon_area(const std::vector<Vec3>& poly);
+Vec3 polygon_centroid(const std::vector<Vec3>& poly);  // area centroid
+double polygon_diameter(const std::vector<Vec3>& poly);  // largest vertex distance
+// Largest distance of a vertex from the plane through the centroid with the
+// Newell normal.
+double planarity_deviation(const std::vector<Vec3>& poly);
+Bounds3 polygon_bounds(const std::vector<Vec3>& poly);
+
+// Face-local frame: origin at the face's first vertex, u along its first edge,
+// v = n x u, n the unit normal (DESIGN.md "Face-local 2-D coordinates").
+struct Frame {
+  Vec3 origin, u, v, n;
+  static Frame of_polygon(const std::vector<Vec3>& poly);
+  Vec2 to_local(const Vec3& p) const { return {dot(p - origin, u), dot(p - origin, v)}; }
+  Vec3 to_world(const Vec2& q) const { return origin + u * q.x + v * q.y; }
+  double height(const Vec3& p) const { return dot(p - origin, n); }
+};
+
+std::vector<Vec2> to_local(const Frame& f, const std::vector<Vec3>& poly);
+
+// Keeps the part of `poly` where dot(p - point, normal) >= 0 (Sutherland-Hodgman;
+// for a non-convex polygon the result may have degenerate bridge edges, which
+// contribute nothing to contour integrals such as Lambert's formula).
+std::vector<Vec3> clip_polygon(const std::vector<Vec3>& poly, const Vec3& point,
+                               const Vec3& normal);
+
+// 2-D helpers.
+double signed_area(const std::vector<Vec2>& poly);
+bool point_in_polygon(const std::vector<Vec2>& poly, const Vec2& p);  // even-odd
+double distance_to_segment(const Vec2& p, const Vec2& a, const Vec2& b);
+double distance_to_boundary(const std::vector<Vec2>& poly, const Vec2& p);
+
+}  // namespace penumbra
