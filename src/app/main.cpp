@@ -1,1 +1,215 @@
-int main() { return 0; }
+// The penumbra command line (DESIGN.md "Command line"): thin; parses, calls
+// the library, reports. Bad input exits 2 with the message; nothing is written.
+#include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include "output/image.h"
+#include "output/ply.h"
+#include "output/probe.h"
+#include "output/solution_io.h"
+#include "scene/scene.h"
+#include "solve/pipeline.h"
+#include "util/error.h"
+
+namespace fs = std::filesystem;
+using namespace penumbra;
+
+namespace {
+
+scene::Scene load(const std::string& path) {
+  scene::Scene s = scene::load_scene(path);
+  for (const auto& w : s.warnings) std::fprintf(stderr, "penumbra: warning: %s\n", w.c_str());
+  return s;
+}
+
+struct CameraArgs {
+  std::vector<double> eye, look_at, up;
+  double fov = 0;
+  void add(CLI::App* cmd) {
+    cmd->add_option("--eye", eye, "camera position x y z")->expected(3);
+    cmd->add_option("--look-at", look_at, "point the camera looks at")->expected(3);
+    cmd->add_option("--up", up, "camera up direction")->expected(3);
+    cmd->add_option("--fov", fov, "vertical field of view, degrees")->check(CLI::Range(1.0, 179.0));
+  }
+  std::optional<scene::Camera> camera(const scene::Scene& s) const {
+    if (eye.empty() && look_at.empty() && up.empty() && fov == 0) return std::nullopt;
+    scene::Camera c = output::default_camera(s);
+    if (!eye.empty()) c.eye = {eye[0], eye[1], eye[2]};
+    if (!look_at.empty()) c.look_at = {look_at[0], look_at[1], look_at[2]};
+    if (!up.empty()) c.up = {up[0], up[1], up[2]};
+    if (fov > 0) c.fov_degrees = fov;
+    if (length(c.look_at - c.eye) == 0) throw InputError("--eye/--look-at", "camera has no direction");
+    if (length(cross(c.look_at - c.eye, c.up)) == 0)
+      throw InputError("--up", "up direction is parallel to the view direction");
+    return c;
+  }
+};
+
+void write_render(const fs::path& path, const scene::Scene& scene, const solve::Solution& s,
+                  output::RenderOptions ro) {
+  raytrace::RayScene rays(scene);
+  output::RadiosityField field(scene, s);
+  output::write_png(path, output::render(scene, rays, field, ro));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Penumbra: radiosity with discontinuity meshing"};
+  app.require_subcommand(1);
+  int threads = 0;
+  app.add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+
+  // solve
+  auto* solve_cmd = app.add_subcommand("solve", "mesh, solve and write OUT/");
+  std::string scene_path, out_dir, mesh_kind = "uniform", basis_name = "constant",
+                                   direct_mode = "sampled", solver_name = "sor";
+  double max_edge = 0, relaxation = 1.0, tolerance = 1e-6;
+  int visibility_samples = 0, direct_samples = 1024;
+  bool direct_only = false, no_image = false;
+  std::uint64_t seed = 1;
+  solve_cmd->add_option("scene", scene_path, "scene file (.obj or .json)")->required();
+  solve_cmd->add_option("-o,--out", out_dir, "output folder")->required();
+  solve_cmd->add_option("--mesh", mesh_kind, "uniform")->check(CLI::IsMember({"uniform", "discontinuity"}));
+  solve_cmd->add_option("--basis", basis_name, "constant|gouraud")->check(CLI::IsMember({"constant", "gouraud", "linear"}));
+  solve_cmd->add_option("--max-edge", max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
+  solve_cmd->add_flag("--direct-only", direct_only, "first bounce only: B = E + rho H_direct");
+  solve_cmd->add_option("--direct", direct_mode, "direct light: sampled|exact")->check(CLI::IsMember({"sampled", "exact"}));
+  solve_cmd->add_option("--direct-samples", direct_samples, "shadow rays per emitter triangle (sampled direct)")->check(CLI::PositiveNumber);
+  solve_cmd->add_option("--visibility-samples", visibility_samples, "shadow rays per element pair (0: adaptive)")->check(CLI::NonNegativeNumber);
+  solve_cmd->add_option("--solver", solver_name, "sor|progressive")->check(CLI::IsMember({"sor", "progressive"}));
+  solve_cmd->add_option("--relaxation", relaxation, "SOR relaxation factor")->check(CLI::Range(0.01, 1.99));
+  solve_cmd->add_option("--tolerance", tolerance, "relative residual to stop at")->check(CLI::PositiveNumber);
+  solve_cmd->add_option("--seed", seed, "random seed for visibility sampling");
+  solve_cmd->add_flag("--no-image", no_image, "do not render OUT/image.png");
+  solve_cmd->add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+
+  // probe / reference
+  std::string points_path, csv_out;
+  auto* probe_cmd = app.add_subcommand("probe", "radiosity and irradiance of a solution at points");
+  probe_cmd->add_option("out", out_dir, "solved output folder")->required();
+  probe_cmd->add_option("points", points_path, "CSV with header x,y,z,nx,ny,nz")->required();
+  probe_cmd->add_option("-o,--output", csv_out, "write the CSV here (default: stdout)");
+  probe_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
+  auto* ref_cmd = app.add_subcommand("reference", "exact direct light at points (back-projection)");
+  ref_cmd->add_option("scene", scene_path, "scene file")->required();
+  ref_cmd->add_option("points", points_path, "CSV with header x,y,z,nx,ny,nz")->required();
+  ref_cmd->add_option("-o,--output", csv_out, "write the CSV here (default: stdout)");
+  ref_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
+
+  // render
+  std::string image_path, overlay;
+  output::RenderOptions ro;
+  CameraArgs cam;
+  auto* render_cmd = app.add_subcommand("render", "picture of a solution");
+  render_cmd->add_option("out", out_dir, "solved output folder")->required();
+  render_cmd->add_option("-o,--output", image_path, "PNG to write")->required();
+  render_cmd->add_option("--width", ro.width)->check(CLI::Range(1, 16384));
+  render_cmd->add_option("--height", ro.height)->check(CLI::Range(1, 16384));
+  render_cmd->add_option("--spp-side", ro.samples_per_side, "stratified samples per pixel side")->check(CLI::Range(1, 16));
+  render_cmd->add_option("--exposure", ro.exposure, "multiplier on W/m^2 (default: automatic)")->check(CLI::NonNegativeNumber);
+  render_cmd->add_option("--overlay", overlay, "comma list: mesh,critical");
+  render_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
+  cam.add(render_cmd);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  std::unique_ptr<tbb::global_control> limit;
+  if (threads > 0)
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                  std::size_t(threads));
+
+  try {
+    if (*solve_cmd) {
+      if (basis_name == "linear")
+        throw InputError("--basis", "linear elements are not available yet (use constant or gouraud)");
+      if (mesh_kind != "uniform")
+        throw InputError("--mesh", "discontinuity meshing is not available yet (use uniform)");
+      scene::Scene scene = load(scene_path);
+      solve::RunOptions o;
+      o.mesh = mesh_kind;
+      o.basis = basis::parse_kind(basis_name);
+      o.max_edge = max_edge;
+      o.threads = threads;
+      o.transport.direct = direct_mode == "exact" ? transport::DirectMode::kExact
+                                                  : transport::DirectMode::kSampled;
+      o.transport.direct_only = direct_only;
+      o.transport.direct_samples = direct_samples;
+      o.transport.visibility_samples = visibility_samples;
+      o.transport.seed = seed;
+      o.solver.method = solver_name == "sor" ? solve::Method::kSor : solve::Method::kProgressive;
+      o.solver.relaxation = relaxation;
+      o.solver.tolerance = tolerance;
+      solve::Solution s = solve::run(scene, o);
+      // Everything is computed before the first file is written.
+      fs::path out(out_dir);
+      fs::create_directories(out);
+      output::write_solution(out / "solution.json", s);
+      double exposure = output::auto_exposure(scene, s);
+      output::write_ply(out / "radiosity.ply", scene, s, exposure);
+      if (!no_image) write_render(out / "image.png", scene, s, output::RenderOptions{});
+      s.seconds.total += 0;  // output time is not part of the solve
+      output::write_stats(out / "stats.json", scene, s);
+      std::fprintf(stderr,
+                   "penumbra: %zu faces, %zu elements, %d %s iterations (residual %.2g), "
+                   "%.2f s; wrote %s\n",
+                   scene.faces.size(), s.mesh.elements.size(), s.iterations,
+                   solver_name.c_str(), s.residual, s.seconds.total, out.string().c_str());
+      if (!s.converged) {
+        std::fprintf(stderr, "penumbra: warning: the solver did not reach the tolerance\n");
+      }
+    } else if (*probe_cmd || *ref_cmd) {
+      std::vector<output::ProbeResult> rows;
+      if (*probe_cmd) {
+        solve::Solution s = output::read_solution(fs::path(out_dir) / "solution.json");
+        scene::Scene scene = load(s.scene_path);
+        if (scene.faces.size() != s.mesh.face_elements.size())
+          throw InputError(s.scene_path, "scene changed since it was solved (face count differs)");
+        auto points = output::read_probe_points(points_path);
+        rows = output::probe(scene, s, points);
+      } else {
+        scene::Scene scene = load(scene_path);
+        auto points = output::read_probe_points(points_path);
+        rows = output::reference(scene, points);
+      }
+      for (const auto& r : rows)
+        if (r.face < 0)
+          std::fprintf(stderr, "penumbra: warning: %s:%d: point is on no face\n",
+                       points_path.c_str(), r.point.line);
+      if (csv_out.empty())
+        std::cout << output::probe_csv(rows);
+      else
+        output::write_probe_csv(csv_out, rows);
+    } else if (*render_cmd) {
+      solve::Solution s = output::read_solution(fs::path(out_dir) / "solution.json");
+      scene::Scene scene = load(s.scene_path);
+      if (scene.faces.size() != s.mesh.face_elements.size())
+        throw InputError(s.scene_path, "scene changed since it was solved (face count differs)");
+      std::stringstream ss(overlay);
+      std::string item;
+      while (std::getline(ss, item, ',')) {
+        if (item == "mesh") ro.overlay_mesh = true;
+        else if (item == "critical") ro.overlay_critical = true;
+        else if (!item.empty()) throw InputError("--overlay", "unknown overlay '" + item + "' (mesh, critical)");
+      }
+      ro.camera = cam.camera(scene);
+      write_render(image_path, scene, s, ro);
+    }
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "penumbra: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "penumbra: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

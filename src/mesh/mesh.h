@@ -41,16 +41,29 @@ struct Mesh {
   double min_angle_degrees = 0;                 // smallest triangle angle in the mesh
 };
 
-// Fills area and centroid of every element and the per-face index lists from
-// vertices and elements; checks that every element has positive area.
+// Fills area and centroid of every element, the per-face index lists and the
+// minimum angle from vertices and elements; checks that every element has
+// positive area and is counter-clockwise in its face's frame.
 void finish_mesh(Mesh& mesh, std::size_t face_count);
 
 // The uniform baseline mesher: every face is triangulated so that no element
 // edge is longer than `max_edge` (metres), by constrained Delaunay refinement
-// with a 20-degree minimum angle where the polygon allows it. Faces of one
-// object conform along shared edges: the same points lie on a shared edge in
-// both faces' meshes.
+// with a 20-degree minimum angle where the polygon allows it (not near corners
+// sharper than that, nor on faces whose boundary splits did not settle with
+// their neighbours', uniform_mesher.cpp). Faces of one object (object >= 0)
+// conform along shared edges and T-junctions: the same points, equal to the
+// bit, lie on a shared part in both faces' meshes. Deterministic, whatever the
+// thread count. Throws InputError unless max_edge is positive and finite.
 Mesh uniform_mesh(const scene::Scene& scene, double max_edge);
+
+// What the uniform mesher did, for statistics and tests.
+struct UniformMeshStats {
+  int rounds = 0;                            // meshing passes until faces agreed
+  std::size_t shared_points = 0;             // boundary splits handed to neighbours
+  std::size_t faces_with_boundary_kept = 0;  // meshed at last without boundary splitting
+  std::size_t halved_faces = 0;              // boundary halvings to meet max_edge (none seen)
+};
+Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* stats);
 
 // Default element size for a scene: its diagonal / 16.
 double default_max_edge(const scene::Scene& scene);

@@ -1,0 +1,123 @@
+#include "output/image.h"
+
+#include <stb/stb_image.h>
+#include <stb/stb_image_write.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "util/atomic_file.h"
+#include "util/rng.h"
+
+namespace penumbra::output {
+
+scene::Camera default_camera(const scene::Scene& scene) {
+  if (scene.camera) return *scene.camera;
+  Bounds3 b = scene.bounds();
+  Vec3 c = (b.lo + b.hi) * 0.5;
+  double r = 0.5 * length(b.diagonal());
+  scene::Camera cam;
+  cam.look_at = c;
+  cam.up = {0, 1, 0};
+  cam.fov_degrees = 40;
+  cam.eye = c + normalize(Vec3{0.3, 0.4, 1.0}) * (r / std::tan(0.5 * 40 * kPi / 180) * 1.1);
+  return cam;
+}
+
+namespace {
+// Distance from p to the nearest edge of the element (in the face plane).
+double distance_to_element_edges(const mesh::Mesh& m, int e, const Vec3& p) {
+  const auto& el = m.elements[e];
+  double d = INFINITY;
+  for (int k = 0; k < 3; ++k) {
+    Vec3 a = m.vertices[el.v[k]].position, b = m.vertices[el.v[(k + 1) % 3]].position;
+    Vec3 ab = b - a;
+    double t = std::clamp(dot(p - a, ab) / std::max(length_squared(ab), 1e-300), 0.0, 1.0);
+    d = std::min(d, length(p - (a + ab * t)));
+  }
+  return d;
+}
+}  // namespace
+
+Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
+             const RadiosityField& field, const RenderOptions& o) {
+  scene::Camera cam = o.camera ? *o.camera : default_camera(scene);
+  Vec3 w = normalize(cam.look_at - cam.eye);
+  Vec3 u = normalize(cross(w, cam.up));
+  Vec3 v = cross(u, w);
+  double tan_half = std::tan(0.5 * cam.fov_degrees * kPi / 180);
+  double aspect = double(o.width) / o.height;
+  double exposure = o.exposure > 0 ? o.exposure : auto_exposure(scene, field.solution());
+  const mesh::Mesh& mesh = field.solution().mesh;
+  // World size of one pixel at unit distance, for overlay line widths.
+  double pixel_angle = 2 * tan_half / o.height;
+
+  Image img;
+  img.width = o.width;
+  img.height = o.height;
+  img.rgb.assign(std::size_t(o.width) * o.height * 3, 0);
+  const int k = std::max(1, o.samples_per_side);
+  tbb::parallel_for(0, o.height, [&](int y) {
+    raytrace::set_ray_thread_flags();
+    Rng rng(Rng::mix(0xC0FFEEULL + std::uint64_t(y)));
+    for (int x = 0; x < o.width; ++x) {
+      Rgb sum;
+      double overlay = 0;
+      for (int sy = 0; sy < k; ++sy)
+        for (int sx = 0; sx < k; ++sx) {
+          double px = (x + (sx + rng.uniform()) / k) / o.width;
+          double py = (y + (sy + rng.uniform()) / k) / o.height;
+          Vec3 dir = w + u * ((2 * px - 1) * tan_half * aspect) + v * ((1 - 2 * py) * tan_half);
+          raytrace::Hit hit = rays.intersect(cam.eye, dir);
+          if (!hit.found) continue;
+          const scene::Face& f = scene.faces[hit.face];
+          if (dot(f.normal, dir) >= 0) continue;  // back side: one-sided, shows black
+          // Snap the float hit point onto the face's plane.
+          Vec3 p = hit.point - f.normal * f.frame.height(hit.point);
+          basis::Location at = field.locate(hit.face, p);
+          sum += field.radiosity(at);
+          if (o.overlay_mesh && at.element >= 0) {
+            double width = 0.8 * pixel_angle * hit.t;
+            if (distance_to_element_edges(mesh, at.element, p) < width) overlay += 1;
+          }
+        }
+      Rgb c = sum * (exposure / (k * k));
+      double a = overlay / (k * k);
+      unsigned char* out = &img.rgb[(std::size_t(y) * o.width + x) * 3];
+      for (int ch = 0; ch < 3; ++ch) {
+        double lin = std::clamp(c[ch], 0.0, 1.0);
+        // Mesh lines in dark blue, blended by pixel coverage.
+        const double line[3] = {0.02, 0.05, 0.35};
+        lin = lin * (1 - a) + line[ch] * a;
+        out[ch] = to_srgb8(lin);
+      }
+    }
+  });
+  return img;
+}
+
+void write_png(const std::filesystem::path& path, const Image& img) {
+  std::string bytes;
+  auto append = [](void* context, void* data, int size) {
+    static_cast<std::string*>(context)->append(static_cast<const char*>(data), std::size_t(size));
+  };
+  if (!stbi_write_png_to_func(append, &bytes, img.width, img.height, 3, img.rgb.data(),
+                              img.width * 3))
+    throw std::runtime_error(path.string() + ": PNG encoding failed");
+  write_bytes_atomically(path, bytes);
+}
+
+Image read_png(const std::filesystem::path& path) {
+  int w = 0, h = 0, c = 0;
+  unsigned char* data = stbi_load(path.string().c_str(), &w, &h, &c, 3);
+  if (!data) throw std::runtime_error(path.string() + ": cannot read PNG");
+  Image img;
+  img.width = w;
+  img.height = h;
+  img.rgb.assign(data, data + std::size_t(w) * h * 3);
+  stbi_image_free(data);
+  return img;
+}
+
+}  // namespace penumbra::output

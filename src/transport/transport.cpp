@@ -1,0 +1,209 @@
+#include "transport/transport.h"
+
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+
+#include "geometry/lambert.h"
+#include "geometry/polygon.h"
+#include "geometry/sampling.h"
+#include "geometry/shaft.h"
+#include "transport/exact_direct.h"
+#include "util/progress.h"
+
+namespace penumbra::transport {
+
+int adaptive_strata(double f) {
+  // About 1024 rays per unit of form factor, so a pair's share of the row's
+  // visibility noise is proportional to its share of the light it carries;
+  // never fewer than 2 x 2 rays, never more than 16 x 16. (Measured on the
+  // furnace with a block inside: the worst element within 0.1% of the
+  // exact B = 2 at this rate; see tests/solve/furnace_test.cpp.)
+  constexpr double kRaysPerUnitFactor = 1024;
+  int k = int(std::ceil(std::sqrt(kRaysPerUnitFactor * f)));
+  return std::clamp(k, 2, 16);
+}
+
+double visible_fraction(const raytrace::RayScene& rays, const Vec3& x, const Vec3& n, int face_x,
+                        const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& tn, int face_t,
+                        int strata, Rng& rng) {
+  double weight_sum = 0, visible_sum = 0;
+  for (int i = 0; i < strata; ++i)
+    for (int j = 0; j < strata; ++j) {
+      double u = (i + rng.uniform()) / strata, v = (j + rng.uniform()) / strata;
+      Vec3 y = square_to_triangle(u, v, a, b, c);
+      Vec3 d = y - x;
+      double r2 = length_squared(d);
+      if (r2 == 0) continue;
+      double w = std::max(0.0, dot(n, d)) * std::max(0.0, -dot(tn, d)) / (r2 * r2);
+      if (w == 0) continue;
+      weight_sum += w;
+      if (!rays.occluded(x, y, face_x, face_t)) visible_sum += w;
+    }
+  return weight_sum > 0 ? visible_sum / weight_sum : 0.0;
+}
+
+std::vector<std::uint8_t> face_pairs_maybe_occluded(const scene::Scene& s) {
+  const std::size_t m = s.faces.size();
+  std::vector<std::uint8_t> out(m * m, 0);
+  double tol = 1e-9 * s.diameter();
+  std::vector<Bounds3> bounds(m);
+  for (std::size_t f = 0; f < m; ++f) bounds[f] = polygon_bounds(s.faces[f].vertices);
+  auto all_behind = [&](const std::vector<Vec3>& poly, const scene::Face& plane) {
+    for (const Vec3& p : poly)
+      if (dot(p - plane.vertices[0], plane.normal) > tol) return false;
+    return true;
+  };
+  tbb::parallel_for(std::size_t(0), m, [&](std::size_t i) {
+    for (std::size_t j = 0; j < m; ++j) {
+      if (i == j) continue;
+      Bounds3 pair = bounds[i];
+      pair.extend(bounds[j]);
+      bool maybe = false;
+      for (std::size_t k = 0; k < m && !maybe; ++k) {
+        if (k == i || k == j) continue;
+        if (!pair.overlaps(bounds[k])) continue;
+        // Segments between the front sides of i and j lie in front of both
+        // planes; a face entirely behind either plane cannot cut them.
+        if (all_behind(s.faces[k].vertices, s.faces[i]) ||
+            all_behind(s.faces[k].vertices, s.faces[j]))
+          continue;
+        maybe = true;
+      }
+      out[i * m + j] = maybe;
+    }
+  });
+  return out;
+}
+
+struct DirectLight::Impl {
+  const scene::Scene& scene;
+  const raytrace::RayScene& rays;
+  TransportOptions options;
+  std::vector<int> emitters;
+  std::unique_ptr<ExactDirect> exact;
+};
+
+DirectLight::DirectLight(const scene::Scene& s, const raytrace::RayScene& r,
+                         const TransportOptions& o)
+    : impl(new Impl{s, r, o, {}, nullptr}) {
+  for (std::size_t f = 0; f < s.faces.size(); ++f)
+    if (s.material_of(int(f)).emits()) impl->emitters.push_back(int(f));
+  if (o.direct == DirectMode::kExact) impl->exact = std::make_unique<ExactDirect>(s);
+}
+
+DirectLight::~DirectLight() { delete impl; }
+
+Rgb DirectLight::irradiance(const Vec3& x, const Vec3& n, int receiver, std::uint64_t seed,
+                            std::uint64_t* rays_used) const {
+  const scene::Scene& s = impl->scene;
+  if (impl->exact) return impl->exact->irradiance(x, n, receiver);
+  Rgb h;
+  Rng rng(seed);
+  std::uint64_t used = 0;
+  int strata = std::max(1, int(std::ceil(std::sqrt(double(impl->options.direct_samples)))));
+  double tol = 1e-9 * s.diameter();
+  for (int e : impl->emitters) {
+    if (e == receiver) continue;
+    const scene::Face& ef = s.faces[e];
+    double f_total = 0;
+    for (const auto& t : ef.triangles) {
+      std::vector<Vec3> tri{ef.vertices[t[0]], ef.vertices[t[1]], ef.vertices[t[2]]};
+      double f = point_polygon_form_factor(x, n, tri);
+      if (f <= 0) continue;
+      // Only shoot rays if some face can stand in the shaft to this triangle.
+      Shaft shaft = make_point_shaft(x, tri);
+      bool maybe = false;
+      for (std::size_t k = 0; k < s.faces.size() && !maybe; ++k) {
+        if (int(k) == e || int(k) == receiver) continue;
+        if (shaft.may_intersect(s.faces[k].vertices, tol)) maybe = true;
+      }
+      if (maybe) {
+        f *= visible_fraction(impl->rays, x, n, receiver, tri[0], tri[1], tri[2], ef.normal, e,
+                              strata, rng);
+        used += std::uint64_t(strata) * strata;
+      }
+      f_total += f;
+    }
+    h += s.materials[ef.material].exitance * f_total;
+  }
+  for (const auto& light : s.point_lights) {
+    Vec3 d = light.position - x;
+    double r2 = length_squared(d);
+    double c = dot(n, d);
+    if (c <= 0 || r2 == 0) continue;
+    ++used;
+    if (impl->rays.occluded(x, light.position, receiver)) continue;
+    h += light.intensity * (c / (r2 * std::sqrt(r2)));
+  }
+  if (rays_used) *rays_used += used;
+  return h;
+}
+
+Transport compute_transport(const scene::Scene& s, const mesh::Mesh& mesh,
+                            const raytrace::RayScene& rays, const TransportOptions& o) {
+  using clock = std::chrono::steady_clock;
+  Transport t;
+  t.n = int(mesh.elements.size());
+  const int n = t.n;
+  t.direct.assign(n, Rgb{});
+
+  // Direct term at every collocation point.
+  auto t0 = clock::now();
+  {
+    DirectLight direct(s, rays, o);
+    Progress progress("direct light", std::size_t(n));
+    std::vector<std::uint64_t> used(n, 0);
+    tbb::parallel_for(0, n, [&](int i) {
+      raytrace::set_ray_thread_flags();
+      const mesh::Element& el = mesh.elements[i];
+      const Vec3& normal = s.faces[el.face].normal;
+      t.direct[i] = direct.irradiance(el.centroid, normal, el.face,
+                                      Rng::mix(o.seed * 0x100000001b3ULL + std::uint64_t(i)),
+                                      &used[i]);
+      progress.advance();
+    });
+    for (auto u : used) t.direct_rays += u;
+  }
+  t.seconds_direct = std::chrono::duration<double>(clock::now() - t0).count();
+  if (o.direct_only) return t;
+
+  // Form factor matrix.
+  t0 = clock::now();
+  const std::size_t m = s.faces.size();
+  std::vector<std::uint8_t> maybe_occluded = face_pairs_maybe_occluded(s);
+  t.form_factors.assign(std::size_t(n) * n, 0.0f);
+  std::vector<std::uint64_t> used(n, 0);
+  Progress progress("form factors", std::size_t(n));
+  int fixed_strata =
+      o.visibility_samples > 0 ? int(std::ceil(std::sqrt(double(o.visibility_samples)))) : 0;
+  tbb::parallel_for(0, n, [&](int i) {
+    raytrace::set_ray_thread_flags();
+    const mesh::Element& ei = mesh.elements[i];
+    const Vec3& x = ei.centroid;
+    const Vec3& nx = s.faces[ei.face].normal;
+    Rng rng(Rng::mix(o.seed * 0x9E3779B97F4A7C15ULL + std::uint64_t(i)));
+    float* row = &t.form_factors[std::size_t(i) * n];
+    std::vector<Vec3> tri(3);
+    for (int j = 0; j < n; ++j) {
+      const mesh::Element& ej = mesh.elements[j];
+      if (ej.face == ei.face) continue;
+      for (int k = 0; k < 3; ++k) tri[k] = mesh.vertices[ej.v[k]].position;
+      double f = point_polygon_form_factor(x, nx, tri);
+      if (f <= 0) continue;
+      if (maybe_occluded[std::size_t(ei.face) * m + ej.face]) {
+        int k = fixed_strata ? fixed_strata : adaptive_strata(f);
+        f *= visible_fraction(rays, x, nx, ei.face, tri[0], tri[1], tri[2],
+                              s.faces[ej.face].normal, ej.face, k, rng);
+        used[i] += std::uint64_t(k) * k;
+      }
+      row[j] = float(f);
+    }
+    progress.advance();
+  });
+  for (auto u : used) t.matrix_rays += u;
+  t.seconds_matrix = std::chrono::duration<double>(clock::now() - t0).count();
+  return t;
+}
+
+}  // namespace penumbra::transport

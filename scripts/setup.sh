@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Installs Penumbra's build dependencies from Debian 12's packages (as root),
+# skipping the apt-get calls when everything is already there.
+set -euo pipefail
+packages=(cmake ninja-build g++ pkgconf ccache
+          libcgal-dev libembree-dev libtbb-dev libeigen3-dev nlohmann-json3-dev
+          libtinyobjloader-dev libstb-dev libcli11-dev libgtest-dev libbenchmark-dev)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}" >&2
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

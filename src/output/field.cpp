@@ -1,0 +1,42 @@
+#include "output/field.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace penumbra::output {
+
+RadiosityField::RadiosityField(const scene::Scene& sc, const solve::Solution& s)
+    : scene(sc), sol(s), locator(s.mesh, sc.faces.size()) {}
+
+basis::Location RadiosityField::locate(int face, const Vec3& point) const {
+  return locator.locate(face, scene.faces[face].frame.to_local(point));
+}
+
+Rgb RadiosityField::radiosity(const basis::Location& at) const {
+  return basis::evaluate(sol.options.basis, sol.mesh, sol.radiosity, sol.vertex_radiosity, at);
+}
+
+Rgb RadiosityField::radiosity(int face, const Vec3& point) const {
+  return radiosity(locate(face, point));
+}
+
+double auto_exposure(const scene::Scene& scene, const solve::Solution& s) {
+  std::vector<double> v;
+  for (std::size_t i = 0; i < s.mesh.elements.size(); ++i)
+    if (!scene.material_of(s.mesh.elements[i].face).emits())
+      v.push_back(s.radiosity[i].max_component());
+  if (v.empty())
+    for (const Rgb& b : s.radiosity) v.push_back(b.max_component());
+  if (v.empty()) return 1;
+  std::sort(v.begin(), v.end());
+  double p = v[std::min(v.size() - 1, std::size_t(0.99 * double(v.size())))];
+  return p > 0 ? 0.85 / p : 1.0;
+}
+
+unsigned char to_srgb8(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  double s = x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1 / 2.4) - 0.055;
+  return (unsigned char)std::lround(s * 255.0);
+}
+
+}  // namespace penumbra::output

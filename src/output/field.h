@@ -1,0 +1,30 @@
+// b(x) of a solved run at any point of any face, through the run's basis.
+#pragma once
+
+#include "basis/basis.h"
+#include "scene/scene.h"
+#include "solve/pipeline.h"
+
+namespace penumbra::output {
+
+class RadiosityField {
+ public:
+  RadiosityField(const scene::Scene& scene, const solve::Solution& solution);
+  basis::Location locate(int face, const Vec3& point) const;
+  Rgb radiosity(int face, const Vec3& point) const;
+  Rgb radiosity(const basis::Location& at) const;
+  const solve::Solution& solution() const { return sol; }
+
+ private:
+  const scene::Scene& scene;
+  const solve::Solution& sol;
+  basis::Locator locator;
+};
+
+// Exposure that maps the 99th percentile of the non-emitting elements'
+// radiosity (largest channel) to 0.85 of white.
+double auto_exposure(const scene::Scene& scene, const solve::Solution& s);
+// Linear value to an 8-bit sRGB code.
+unsigned char to_srgb8(double linear);
+
+}  // namespace penumbra::output

@@ -1,0 +1,34 @@
+// Pictures of a solution: a ray-cast pinhole camera over b(x), with exposure
+// and sRGB, and optional mesh overlay; written as PNG (stb_image_write).
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <vector>
+
+#include "output/field.h"
+#include "raytrace/ray_scene.h"
+
+namespace penumbra::output {
+
+struct RenderOptions {
+  int width = 512, height = 512;
+  int samples_per_side = 2;  // stratified samples per pixel: this squared
+  std::optional<scene::Camera> camera;  // default: the scene's, else a view of its bounds
+  double exposure = 0;                  // multiplier on W/m^2; 0 = automatic
+  bool overlay_mesh = false;
+  bool overlay_critical = false;
+};
+
+struct Image {
+  int width = 0, height = 0;
+  std::vector<unsigned char> rgb;  // 8-bit sRGB, row-major from the top
+};
+
+scene::Camera default_camera(const scene::Scene& scene);
+Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
+             const RadiosityField& field, const RenderOptions& options);
+void write_png(const std::filesystem::path& path, const Image& image);  // atomic
+Image read_png(const std::filesystem::path& path);                      // for tests
+
+}  // namespace penumbra::output

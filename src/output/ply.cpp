@@ -1,0 +1,51 @@
+#include "output/ply.h"
+
+#include <cstdio>
+#include <sstream>
+
+#include "output/field.h"
+#include "util/atomic_file.h"
+
+namespace penumbra::output {
+
+void write_ply(const std::filesystem::path& path, const scene::Scene& scene,
+               const solve::Solution& s, double exposure) {
+  const auto& m = s.mesh;
+  const bool flat = s.options.basis == basis::Kind::kConstant;
+  std::size_t nv = flat ? 3 * m.elements.size() : m.vertices.size();
+  std::ostringstream out;
+  out << "ply\nformat ascii 1.0\ncomment Penumbra radiosity solution, units W/m^2\n"
+      << "comment scene " << s.scene_path << "\n"
+      << "element vertex " << nv << "\n"
+      << "property float x\nproperty float y\nproperty float z\n"
+      << "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+      << "property float radiosity_r\nproperty float radiosity_g\nproperty float radiosity_b\n"
+      << "element face " << m.elements.size() << "\n"
+      << "property list uchar int vertex_indices\nproperty int source_face\nend_header\n";
+  char line[256];
+  auto vertex = [&](const Vec3& p, const Rgb& b) {
+    std::snprintf(line, sizeof line, "%.9g %.9g %.9g %d %d %d %.9g %.9g %.9g\n", p.x, p.y, p.z,
+                  to_srgb8(b[0] * exposure), to_srgb8(b[1] * exposure),
+                  to_srgb8(b[2] * exposure), b[0], b[1], b[2]);
+    out << line;
+  };
+  if (flat) {
+    for (std::size_t e = 0; e < m.elements.size(); ++e)
+      for (int k = 0; k < 3; ++k) vertex(m.vertices[m.elements[e].v[k]].position, s.radiosity[e]);
+  } else {
+    for (std::size_t v = 0; v < m.vertices.size(); ++v)
+      vertex(m.vertices[v].position, s.vertex_radiosity[v]);
+  }
+  for (std::size_t e = 0; e < m.elements.size(); ++e) {
+    const auto& el = m.elements[e];
+    if (flat)
+      out << "3 " << 3 * e << " " << 3 * e + 1 << " " << 3 * e + 2;
+    else
+      out << "3 " << el.v[0] << " " << el.v[1] << " " << el.v[2];
+    out << " " << el.face << "\n";
+  }
+  (void)scene;
+  write_bytes_atomically(path, out.str());
+}
+
+}  // namespace penumbra::output

@@ -1,0 +1,17 @@
+// The solved mesh as a PLY file with per-vertex colour (opens in MeshLab and
+// Blender) and the radiosity itself as float properties.
+#pragma once
+
+#include <filesystem>
+
+#include "scene/scene.h"
+#include "solve/pipeline.h"
+
+namespace penumbra::output {
+
+// Constant elements are written flat (three vertices of their own per
+// element), Gouraud elements with the shared per-face vertex values.
+void write_ply(const std::filesystem::path& path, const scene::Scene& scene,
+               const solve::Solution& s, double exposure);
+
+}  // namespace penumbra::output

@@ -1,0 +1,172 @@
+#include "output/probe.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "geometry/lambert.h"
+#include "output/field.h"
+#include "transport/exact_direct.h"
+#include "transport/transport.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+
+namespace penumbra::output {
+
+std::vector<ProbePoint> read_probe_points(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path.string(), "cannot open points file");
+  std::vector<ProbePoint> pts;
+  std::string line;
+  int number = 0;
+  bool header = false;
+  while (std::getline(in, line)) {
+    ++number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    if (!header) {
+      std::string h;
+      for (char c : line)
+        if (c != ' ' && c != '\t') h += c;
+      if (h != "x,y,z,nx,ny,nz")
+        throw InputError(path.string() + ":" + std::to_string(number),
+                         "expected the header x,y,z,nx,ny,nz");
+      header = true;
+      continue;
+    }
+    std::stringstream ss(line);
+    std::string cell;
+    double v[6];
+    int k = 0;
+    while (std::getline(ss, cell, ',')) {
+      if (k >= 6) {
+        k = 7;
+        break;
+      }
+      char* end = nullptr;
+      v[k] = std::strtod(cell.c_str(), &end);
+      while (end && (*end == ' ' || *end == '\t')) ++end;
+      if (end == cell.c_str() || (end && *end != '\0'))
+        throw InputError(path.string() + ":" + std::to_string(number),
+                         "'" + cell + "' is not a number");
+      if (!std::isfinite(v[k]))
+        throw InputError(path.string() + ":" + std::to_string(number),
+                         "non-finite number '" + cell + "'");
+      ++k;
+    }
+    if (k != 6)
+      throw InputError(path.string() + ":" + std::to_string(number),
+                       "expected 6 comma-separated numbers x,y,z,nx,ny,nz");
+    ProbePoint p;
+    p.position = {v[0], v[1], v[2]};
+    p.normal = {v[3], v[4], v[5]};
+    if (length(p.normal) == 0)
+      throw InputError(path.string() + ":" + std::to_string(number), "zero-length normal");
+    p.normal = normalize(p.normal);
+    p.line = number;
+    pts.push_back(p);
+  }
+  if (!header) throw InputError(path.string(), "empty points file (no header)");
+  return pts;
+}
+
+int find_face(const scene::Scene& scene, const Vec3& p, const Vec3& n) {
+  int best = -1;
+  double best_d = INFINITY;
+  const double inside_tol = 1e-9 * scene.diameter();
+  for (std::size_t f = 0; f < scene.faces.size(); ++f) {
+    const auto& face = scene.faces[f];
+    double d = std::abs(face.frame.height(p));
+    if (d > 1e-6 || dot(n, face.normal) <= 0.5) continue;
+    Vec2 q = face.frame.to_local(p);
+    if (!point_in_polygon(face.local, q) && distance_to_boundary(face.local, q) > inside_tol)
+      continue;
+    if (d < best_d) {
+      best_d = d;
+      best = int(f);
+    }
+  }
+  return best;
+}
+
+std::vector<ProbeResult> probe(const scene::Scene& scene, const solve::Solution& s,
+                               const std::vector<ProbePoint>& points) {
+  raytrace::RayScene rays(scene);
+  RadiosityField field(scene, s);
+  transport::DirectLight direct(scene, rays, s.options.transport);
+  std::vector<ProbeResult> out(points.size());
+  tbb::parallel_for(std::size_t(0), points.size(), [&](std::size_t k) {
+    raytrace::set_ray_thread_flags();
+    ProbeResult& r = out[k];
+    r.point = points[k];
+    r.face = find_face(scene, points[k].position, points[k].normal);
+    if (r.face < 0) return;
+    const auto& face = scene.faces[r.face];
+    Vec3 x = points[k].position - face.normal * face.frame.height(points[k].position);
+    r.radiosity = field.radiosity(r.face, x);
+    std::uint64_t seed = Rng::mix(s.options.transport.seed * 0xA24BAED4963EE407ULL + k);
+    r.irradiance = direct.irradiance(x, face.normal, r.face, seed);
+    if (s.options.transport.direct_only) return;
+    Rng rng(seed ^ 0x5bd1e995ULL);
+    std::vector<Vec3> tri(3);
+    const auto& m = s.mesh;
+    for (std::size_t j = 0; j < m.elements.size(); ++j) {
+      const auto& el = m.elements[j];
+      if (el.face == r.face || s.reflected[j].is_zero()) continue;
+      for (int i = 0; i < 3; ++i) tri[i] = m.vertices[el.v[i]].position;
+      double f = point_polygon_form_factor(x, face.normal, tri);
+      if (f <= 0) continue;
+      int strata = transport::adaptive_strata(f);
+      f *= transport::visible_fraction(rays, x, face.normal, r.face, tri[0], tri[1], tri[2],
+                                       scene.faces[el.face].normal, el.face, strata, rng);
+      r.irradiance += s.reflected[j] * f;
+    }
+  });
+  return out;
+}
+
+std::vector<ProbeResult> reference(const scene::Scene& scene,
+                                   const std::vector<ProbePoint>& points) {
+  transport::ExactDirect exact(scene);
+  std::vector<ProbeResult> out(points.size());
+  tbb::parallel_for(std::size_t(0), points.size(), [&](std::size_t k) {
+    ProbeResult& r = out[k];
+    r.point = points[k];
+    r.face = find_face(scene, points[k].position, points[k].normal);
+    if (r.face < 0) return;
+    const auto& face = scene.faces[r.face];
+    Vec3 x = points[k].position - face.normal * face.frame.height(points[k].position);
+    r.irradiance = exact.irradiance(x, face.normal, r.face);
+    const auto& mat = scene.material_of(r.face);
+    r.radiosity = mat.exitance + mat.reflectance * r.irradiance;
+  });
+  return out;
+}
+
+std::string probe_csv(const std::vector<ProbeResult>& rows) {
+  std::ostringstream out;
+  out << "x,y,z,face,B_r,B_g,B_b,H_r,H_g,H_b\n";
+  char buf[512];
+  for (const auto& r : rows) {
+    const Vec3& p = r.point.position;
+    if (r.face < 0) {
+      std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,-1,nan,nan,nan,nan,nan,nan\n", p.x, p.y,
+                    p.z);
+    } else {
+      std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                    p.x, p.y, p.z, r.face, r.radiosity[0], r.radiosity[1], r.radiosity[2],
+                    r.irradiance[0], r.irradiance[1], r.irradiance[2]);
+    }
+    out << buf;
+  }
+  return out.str();
+}
+
+void write_probe_csv(const std::filesystem::path& path, const std::vector<ProbeResult>& rows) {
+  write_bytes_atomically(path, probe_csv(rows));
+}
+
+}  // namespace penumbra::output

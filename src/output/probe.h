@@ -1,0 +1,50 @@
+// Probing a solution at given surface points (DESIGN.md): POINTS.csv has a
+// header `x,y,z,nx,ny,nz`; the answer has `x,y,z,face,B_r,B_g,B_b,H_r,H_g,H_b`.
+// A point lies on a face if it is within 1e-6 m of the face's plane, inside
+// the polygon (within 1e-9 of the scene size) and the given normal agrees with
+// the face's (cosine above 0.5). A point on no face is an error row: face -1
+// and nan values, and a warning naming its line.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "raytrace/ray_scene.h"
+#include "scene/scene.h"
+#include "solve/pipeline.h"
+
+namespace penumbra::output {
+
+struct ProbePoint {
+  Vec3 position, normal;
+  int line = 0;
+};
+
+struct ProbeResult {
+  ProbePoint point;
+  int face = -1;
+  Rgb radiosity, irradiance;
+};
+
+// Throws InputError naming the file and line for a malformed CSV.
+std::vector<ProbePoint> read_probe_points(const std::filesystem::path& path);
+
+// The face a point lies on, or -1.
+int find_face(const scene::Scene& scene, const Vec3& p, const Vec3& n);
+
+// B from the solution's basis at the point; H gathered at the point itself:
+// direct light (the run's direct mode) plus, unless the run was direct only,
+// sum_j F(x, j) R_j over all elements with ray-traced visibility.
+std::vector<ProbeResult> probe(const scene::Scene& scene, const solve::Solution& solution,
+                               const std::vector<ProbePoint>& points);
+
+// Exact direct light at the points (penumbra reference): H by back-projection,
+// B = E + rho H.
+std::vector<ProbeResult> reference(const scene::Scene& scene,
+                                   const std::vector<ProbePoint>& points);
+
+void write_probe_csv(const std::filesystem::path& path, const std::vector<ProbeResult>& rows);
+std::string probe_csv(const std::vector<ProbeResult>& rows);
+
+}  // namespace penumbra::output

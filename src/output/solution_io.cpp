@@ -1,0 +1,173 @@
+#include "output/solution_io.h"
+
+#include <sys/resource.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "util/atomic_file.h"
+#include "util/error.h"
+
+namespace penumbra::output {
+namespace {
+using nlohmann::json;
+
+json rgb_array(const std::vector<Rgb>& v) {
+  json a = json::array();
+  for (const Rgb& c : v) a.push_back({c[0], c[1], c[2]});
+  return a;
+}
+std::vector<Rgb> read_rgb_array(const json& a) {
+  std::vector<Rgb> v;
+  v.reserve(a.size());
+  for (const auto& c : a) v.emplace_back(c[0].get<double>(), c[1].get<double>(), c[2].get<double>());
+  return v;
+}
+const char* direct_name(transport::DirectMode m) {
+  return m == transport::DirectMode::kExact ? "exact" : "sampled";
+}
+const char* solver_name(solve::Method m) {
+  return m == solve::Method::kSor ? "sor" : "progressive";
+}
+json options_json(const solve::Solution& s) {
+  const auto& o = s.options;
+  return {{"mesh", o.mesh},
+          {"basis", basis::kind_name(o.basis)},
+          {"max_edge", s.max_edge},
+          {"direct", direct_name(o.transport.direct)},
+          {"direct_only", o.transport.direct_only},
+          {"direct_samples", o.transport.direct_samples},
+          {"visibility_samples", o.transport.visibility_samples},
+          {"seed", o.transport.seed},
+          {"solver", solver_name(o.solver.method)},
+          {"relaxation", o.solver.relaxation},
+          {"tolerance", o.solver.tolerance},
+          {"threads", o.threads}};
+}
+}  // namespace
+
+std::size_t peak_rss_bytes() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return std::size_t(u.ru_maxrss) * 1024;  // Linux reports kilobytes
+}
+
+void write_solution(const std::filesystem::path& path, const solve::Solution& s) {
+  json j;
+  j["format"] = "penumbra-solution-1";
+  j["scene"] = std::filesystem::absolute(s.scene_path).string();
+  j["options"] = options_json(s);
+  json verts = json::array();
+  for (const auto& v : s.mesh.vertices)
+    verts.push_back({v.position.x, v.position.y, v.position.z, v.local.x, v.local.y, v.face});
+  json els = json::array();
+  for (const auto& e : s.mesh.elements)
+    els.push_back({e.face, e.v[0], e.v[1], e.v[2], e.edge_degree[0], e.edge_degree[1],
+                   e.edge_degree[2]});
+  j["mesh"] = {{"vertices", verts},
+               {"elements", els},
+               {"faces", s.mesh.face_elements.size()},
+               {"min_angle_degrees", s.mesh.min_angle_degrees}};
+  j["reflected"] = rgb_array(s.reflected);
+  j["radiosity"] = rgb_array(s.radiosity);
+  j["irradiance"] = rgb_array(s.irradiance);
+  write_bytes_atomically(path, j.dump());
+}
+
+solve::Solution read_solution(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path.string(), "cannot open solution (run `penumbra solve` first)");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::exception& e) {
+    throw InputError(path.string(), std::string("not a valid solution file: ") + e.what());
+  }
+  if (j.value("format", "") != "penumbra-solution-1")
+    throw InputError(path.string(), "not a Penumbra solution file");
+  solve::Solution s;
+  try {
+    s.scene_path = j["scene"].get<std::string>();
+    const json& o = j["options"];
+    s.options.mesh = o["mesh"].get<std::string>();
+    s.options.basis = basis::parse_kind(o["basis"].get<std::string>());
+    s.max_edge = o["max_edge"].get<double>();
+    s.options.max_edge = s.max_edge;
+    s.options.transport.direct = o["direct"].get<std::string>() == "exact"
+                                     ? transport::DirectMode::kExact
+                                     : transport::DirectMode::kSampled;
+    s.options.transport.direct_only = o["direct_only"].get<bool>();
+    s.options.transport.direct_samples = o["direct_samples"].get<int>();
+    s.options.transport.visibility_samples = o["visibility_samples"].get<int>();
+    s.options.transport.seed = o["seed"].get<std::uint64_t>();
+    s.options.solver.method =
+        o["solver"].get<std::string>() == "sor" ? solve::Method::kSor : solve::Method::kProgressive;
+    for (const auto& v : j["mesh"]["vertices"]) {
+      mesh::Vertex mv;
+      mv.position = {v[0].get<double>(), v[1].get<double>(), v[2].get<double>()};
+      mv.local = {v[3].get<double>(), v[4].get<double>()};
+      mv.face = v[5].get<int>();
+      s.mesh.vertices.push_back(mv);
+    }
+    for (const auto& e : j["mesh"]["elements"]) {
+      mesh::Element me;
+      me.face = e[0].get<int>();
+      for (int k = 0; k < 3; ++k) {
+        me.v[k] = e[1 + k].get<int>();
+        me.edge_degree[k] = std::int8_t(e[4 + k].get<int>());
+      }
+      s.mesh.elements.push_back(me);
+    }
+    mesh::finish_mesh(s.mesh, j["mesh"]["faces"].get<std::size_t>());
+    s.mesh.min_angle_degrees = j["mesh"]["min_angle_degrees"].get<double>();
+    s.reflected = read_rgb_array(j["reflected"]);
+    s.radiosity = read_rgb_array(j["radiosity"]);
+    s.irradiance = read_rgb_array(j["irradiance"]);
+  } catch (const json::exception& e) {
+    throw InputError(path.string(), std::string("malformed solution file: ") + e.what());
+  }
+  s.vertex_radiosity = basis::vertex_averages(s.mesh, s.radiosity);
+  return s;
+}
+
+void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
+                 const solve::Solution& s) {
+  std::size_t emitters = 0;
+  for (std::size_t f = 0; f < scene.faces.size(); ++f)
+    if (scene.material_of(int(f)).emits()) ++emitters;
+  json j;
+  j["scene"] = s.scene_path;
+  j["faces"] = scene.faces.size();
+  j["emitters"] = emitters;
+  j["point_lights"] = scene.point_lights.size();
+  j["elements"] = s.mesh.elements.size();
+  j["dofs"] = s.mesh.elements.size();  // constant and Gouraud: one unknown per element
+  j["vertices"] = s.mesh.vertices.size();
+  j["critical_segments"] = 0;
+  j["min_angle_degrees"] = s.mesh.min_angle_degrees;
+  j["options"] = options_json(s);
+  j["solver"] = {{"iterations", s.iterations},
+                 {"residual", s.residual},
+                 {"converged", s.converged},
+                 {"residual_history", s.residual_history}};
+  j["rays"] = {{"matrix", s.matrix_rays}, {"direct", s.direct_rays}};
+  j["seconds"] = {{"mesh", s.seconds.mesh},
+                  {"transport", s.seconds.transport},
+                  {"solve", s.seconds.solve},
+                  {"total", s.seconds.total}};
+  j["peak_rss_bytes"] = peak_rss_bytes();
+  // Totals a lighting designer or thermal engineer asks for first.
+  Rgb power_emitted, power_absorbed;
+  for (std::size_t i = 0; i < s.mesh.elements.size(); ++i) {
+    const auto& el = s.mesh.elements[i];
+    const auto& m = scene.material_of(el.face);
+    power_emitted += m.exitance * el.area;
+    power_absorbed += (Rgb::all(1.0) - m.reflectance) * s.irradiance[i] * el.area;
+  }
+  for (const auto& l : scene.point_lights) power_emitted += l.intensity * (4 * kPi);
+  j["emitted_power_watts"] = {power_emitted[0], power_emitted[1], power_emitted[2]};
+  j["absorbed_power_watts"] = {power_absorbed[0], power_absorbed[1], power_absorbed[2]};
+  write_bytes_atomically(path, j.dump(2) + "\n");
+}
+
+}  // namespace penumbra::output

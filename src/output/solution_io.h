@@ -1,0 +1,24 @@
+// A solved run on disk (OUT/solution.json): the scene it came from, the
+// options, the mesh and the per-element values, so that probe and render can
+// evaluate b(x) without solving again.
+#pragma once
+
+#include <filesystem>
+
+#include "solve/pipeline.h"
+
+namespace penumbra::output {
+
+void write_solution(const std::filesystem::path& path, const solve::Solution& s);
+// Throws InputError if the file is missing or not a Penumbra solution.
+solve::Solution read_solution(const std::filesystem::path& path);
+
+// OUT/stats.json (DESIGN.md): elements, dofs, critical_segments, seconds
+// {mesh, transport, solve, total}, peak_rss_bytes, and the solver's figures.
+void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
+                 const solve::Solution& s);
+
+// Peak resident set size of this process so far, in bytes.
+std::size_t peak_rss_bytes();
+
+}  // namespace penumbra::output

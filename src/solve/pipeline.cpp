@@ -1,0 +1,68 @@
+#include "solve/pipeline.h"
+
+#include <chrono>
+
+#include "raytrace/ray_scene.h"
+#include "util/error.h"
+
+namespace penumbra::solve {
+
+void finish_solution(const scene::Scene& scene, const transport::Transport& t, Solution& s) {
+  const int n = int(s.mesh.elements.size());
+  s.radiosity.resize(n);
+  s.irradiance.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const auto& mat = scene.material_of(s.mesh.elements[i].face);
+    s.radiosity[i] = mat.exitance + s.reflected[i];
+    Rgb h = t.direct[i];
+    if (!t.form_factors.empty()) {
+      const float* row = &t.form_factors[std::size_t(i) * n];
+      for (int j = 0; j < n; ++j)
+        if (row[j] != 0) h += s.reflected[j] * double(row[j]);
+    }
+    s.irradiance[i] = h;
+  }
+  s.vertex_radiosity = basis::vertex_averages(s.mesh, s.radiosity);
+}
+
+Solution run(const scene::Scene& scene, const RunOptions& o) {
+  using clock = std::chrono::steady_clock;
+  auto start = clock::now();
+  Solution s;
+  s.scene_path = scene.path;
+  s.options = o;
+  s.max_edge = o.max_edge > 0 ? o.max_edge : mesh::default_max_edge(scene);
+  if (o.mesh != "uniform")
+    throw InputError("--mesh", "mesh kind '" + o.mesh + "' is not available (use uniform)");
+
+  auto t0 = clock::now();
+  s.mesh = mesh::uniform_mesh(scene, s.max_edge);
+  s.seconds.mesh = std::chrono::duration<double>(clock::now() - t0).count();
+
+  t0 = clock::now();
+  raytrace::RayScene rays(scene);
+  transport::Transport t = transport::compute_transport(scene, s.mesh, rays, o.transport);
+  s.seconds.transport = std::chrono::duration<double>(clock::now() - t0).count();
+  s.matrix_rays = t.matrix_rays;
+  s.direct_rays = t.direct_rays;
+
+  t0 = clock::now();
+  const int n = t.n;
+  std::vector<Rgb> rho(n), e(n);
+  for (int i = 0; i < n; ++i) {
+    rho[i] = scene.material_of(s.mesh.elements[i].face).reflectance;
+    e[i] = rho[i] * t.direct[i];
+  }
+  SolveResult r = solve(t, rho, e, o.solver);
+  s.reflected = std::move(r.reflected);
+  s.iterations = r.iterations;
+  s.residual = r.residual;
+  s.converged = r.converged;
+  s.residual_history = std::move(r.residual_history);
+  finish_solution(scene, t, s);
+  s.seconds.solve = std::chrono::duration<double>(clock::now() - t0).count();
+  s.seconds.total = std::chrono::duration<double>(clock::now() - start).count();
+  return s;
+}
+
+}  // namespace penumbra::solve

@@ -1,0 +1,161 @@
+// The command line end to end: exit codes, no partial output, thread-count
+// independence, probe rows, and the Cornell box picture against a stored one.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "output/image.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kBinary = PENUMBRA_BINARY;
+const fs::path kSource = PENUMBRA_SOURCE_DIR;
+
+struct RunResult {
+  int code = -1;
+  std::string err, out;
+};
+
+fs::path scratch(const std::string& name) {
+  fs::path p = fs::temp_directory_path() / ("penumbra_cli_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+RunResult run_cli(const std::string& args, const fs::path& dir) {
+  fs::path err = dir / "stderr.txt", out = dir / "stdout.txt";
+  std::string cmd = kBinary + " " + args + " > " + out.string() + " 2> " + err.string();
+  int status = std::system(cmd.c_str());
+  RunResult r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = slurp(err);
+  r.out = slurp(out);
+  return r;
+}
+
+TEST(Cli, EveryBadInputExitsTwoNamesTheRuleAndWritesNothing) {
+  fs::path data = kSource / "tests/data/scenes";
+  std::ifstream table(data / "bad_cases.txt");
+  ASSERT_TRUE(table) << "bad_cases.txt";
+  std::string line;
+  int cases = 0;
+  while (std::getline(table, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> cols;
+    std::size_t start = 0, bar;
+    while ((bar = line.find(" | ", start)) != std::string::npos) {
+      cols.push_back(line.substr(start, bar - start));
+      start = bar + 3;
+    }
+    cols.push_back(line.substr(start));
+    ASSERT_EQ(cols.size(), 3u) << line;
+    fs::path dir = scratch("bad");
+    RunResult r = run_cli("solve " + (data / cols[0]).string() + " -o " + (dir / "out").string(), dir);
+    EXPECT_EQ(r.code, 2) << cols[0] << ": " << r.err;
+    EXPECT_NE(r.err.find(cols[1] + ": "), std::string::npos) << cols[0] << ": " << r.err;
+    EXPECT_NE(r.err.find(cols[2]), std::string::npos) << cols[0] << ": " << r.err;
+    EXPECT_FALSE(fs::exists(dir / "out")) << cols[0] << " left output behind";
+    ++cases;
+  }
+  EXPECT_GE(cases, 20);
+}
+
+TEST(Cli, MissingSceneFileExitsTwo) {
+  fs::path dir = scratch("missing");
+  RunResult r = run_cli("solve " + (dir / "nope.obj").string() + " -o " + (dir / "out").string(), dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("nope.obj"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST(Cli, ProbeIsIdenticalForOneAndTwoThreads) {
+  fs::path dir = scratch("threads");
+  std::string scene = (kSource / "scenes/cornell_box.json").string();
+  for (int t : {1, 2}) {
+    RunResult r = run_cli("solve " + scene + " -o " + (dir / ("out" + std::to_string(t))).string() +
+                    " --max-edge 0.12 --no-image --threads " + std::to_string(t),
+                dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  {
+    std::ofstream pts(dir / "points.csv");
+    pts << "x,y,z,nx,ny,nz\n"
+        << "0.2,0,0.3,0,1,0\n"      // floor, lit
+        << "0.2,0.0,0.2,0,1,0\n"    // floor, beside the short block
+        << "0.0,0.3,0.3,1,0,0\n"    // green wall
+        << "0.3,0.2,5.0,0,1,0\n";   // on no face: error row
+  }
+  std::string csv[2];
+  for (int t : {1, 2}) {
+    RunResult r = run_cli("probe " + (dir / ("out" + std::to_string(t))).string() + " " +
+                    (dir / "points.csv").string() + " --threads " + std::to_string(t),
+                dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    csv[t - 1] = r.out;
+  }
+  EXPECT_EQ(csv[0], csv[1]);
+  EXPECT_NE(csv[0].find("\n0.29999999999999999,0.20000000000000001,5,-1,nan"), std::string::npos)
+      << csv[0];
+  EXPECT_EQ(fs::file_size(dir / "out1" / "solution.json"),
+            fs::file_size(dir / "out2" / "solution.json"));
+  EXPECT_EQ(slurp(dir / "out1" / "solution.json"), slurp(dir / "out2" / "solution.json"));
+}
+
+// The stored picture was looked at (shadows of both blocks on the floor, red
+// bleeding on the left of the short block, the light a bright rectangle).
+// Rule: a pixel differs if any channel differs by more than 12 of 255 (a
+// little more than the visibility noise of a different ray-tracing ISA path);
+// at most 0.5% of the pixels may differ (mesh edges and shadow boundaries that
+// move by one element under rounding).
+TEST(Cli, CornellBoxPictureMatchesStoredImage) {
+  fs::path dir = scratch("cornell");
+  std::string scene = (kSource / "scenes/cornell_box.json").string();
+  RunResult r = run_cli("solve " + scene + " -o " + (dir / "out").string() + " --basis gouraud", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"image.png", "stats.json", "radiosity.ply", "solution.json"})
+    EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
+  r = run_cli("render " + (dir / "out").string() + " -o " + (dir / "actual.png").string() +
+              " --width 256 --height 256",
+          dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto actual = penumbra::output::read_png(dir / "actual.png");
+  fs::path expected_path = kSource / "tests/data/images/cornell_box_gouraud.png";
+  ASSERT_TRUE(fs::exists(expected_path)) << "missing stored image; actual is " << dir / "actual.png";
+  auto expected = penumbra::output::read_png(expected_path);
+  ASSERT_EQ(actual.width, expected.width);
+  ASSERT_EQ(actual.height, expected.height);
+  penumbra::output::Image diff = actual;
+  int over = 0;
+  for (std::size_t p = 0; p < actual.rgb.size() / 3; ++p) {
+    int worst = 0;
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(worst, std::abs(int(actual.rgb[3 * p + c]) - int(expected.rgb[3 * p + c])));
+    if (worst > 12) ++over;
+    for (int c = 0; c < 3; ++c) diff.rgb[3 * p + c] = (unsigned char)std::min(255, worst * 8);
+  }
+  double fraction = double(over) / (actual.width * actual.height);
+  if (fraction > 0.005) {
+    fs::path keep = fs::current_path() / "cornell_box_image_check";
+    fs::create_directories(keep);
+    fs::copy_file(dir / "actual.png", keep / "actual.png", fs::copy_options::overwrite_existing);
+    fs::copy_file(expected_path, keep / "expected.png", fs::copy_options::overwrite_existing);
+    penumbra::output::write_png(keep / "diff.png", diff);
+    ADD_FAILURE() << fraction * 100 << "% of pixels differ by more than 12/255; see " << keep;
+  }
+}
+
+}  // namespace

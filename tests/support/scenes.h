@@ -1,0 +1,53 @@
+// Scenes built in code for tests: quads, boxes, the paper's configurations.
+#pragma once
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "scene/scene.h"
+
+namespace penumbra::test {
+
+inline int add_material(scene::Scene& s, const std::string& name, Rgb rho, Rgb exitance = {}) {
+  s.materials.push_back({name, rho, exitance});
+  return int(s.materials.size()) - 1;
+}
+
+// Adds a polygon (counter-clockwise seen from the front).
+inline int add_face(scene::Scene& s, std::vector<Vec3> vertices, int material, int object = -1) {
+  scene::Face f;
+  f.vertices = std::move(vertices);
+  f.material = material;
+  f.object = object >= 0 ? object : int(s.faces.size()) + 1000;
+  f.source = "test face " + std::to_string(s.faces.size());
+  scene::finish_face(f);
+  s.faces.push_back(std::move(f));
+  return int(s.faces.size()) - 1;
+}
+
+// Axis-aligned rectangle in the plane z = z0 facing +z (up = true) or -z.
+inline int add_rect_z(scene::Scene& s, double x0, double x1, double y0, double y1, double z0,
+                      bool up, int material, int object = -1) {
+  if (up)
+    return add_face(s, {{x0, y0, z0}, {x1, y0, z0}, {x1, y1, z0}, {x0, y1, z0}}, material, object);
+  return add_face(s, {{x0, y0, z0}, {x0, y1, z0}, {x1, y1, z0}, {x1, y0, z0}}, material, object);
+}
+
+// The six faces of the box [lo, hi], normals pointing inward (inside = true)
+// or outward; all in one object.
+inline void add_box(scene::Scene& s, Vec3 lo, Vec3 hi, bool inside, int material, int object) {
+  Vec3 c[8];
+  for (int i = 0; i < 8; ++i)
+    c[i] = {i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z};
+  // Outward-facing quads (counter-clockwise seen from outside).
+  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                       {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& f : q) {
+    std::vector<Vec3> v{c[f[0]], c[f[1]], c[f[2]], c[f[3]]};
+    if (inside) std::reverse(v.begin(), v.end());
+    add_face(s, v, material, object);
+  }
+}
+
+}  // namespace penumbra::test
