@@ -68,9 +68,9 @@ int main(int argc, char** argv) {
   // solve
   auto* solve_cmd = app.add_subcommand("solve", "mesh, solve and write OUT/");
   std::string scene_path, out_dir, mesh_kind = "uniform", basis_name = "constant",
-                                   direct_mode = "sampled", solver_name = "sor";
+                                   direct_mode = "exact", solver_name = "sor";
   double max_edge = 0, relaxation = 1.0, tolerance = 1e-6;
-  int visibility_samples = 0, direct_samples = 1024;
+  int visibility_samples = 0, direct_samples = 256;
   bool direct_only = false, no_image = false;
   std::uint64_t seed = 1;
   solve_cmd->add_option("scene", scene_path, "scene file (.obj or .json)")->required();

@@ -43,6 +43,62 @@ double visible_fraction(const raytrace::RayScene& rays, const Vec3& x, const Vec
   return weight_sum > 0 ? visible_sum / weight_sum : 0.0;
 }
 
+double adaptive_visible_fraction(const raytrace::RayScene& rays, const Vec3& x, const Vec3& n,
+                                 int face_x, const Vec3& a, const Vec3& b, const Vec3& c,
+                                 const Vec3& tn, int face_t, int strata, int refine, Rng& rng,
+                                 std::uint64_t* rays_used) {
+  // Kernel weight of a sample point (cos cos / r^2 up to constants).
+  auto weight = [&](const Vec3& y) {
+    Vec3 d = y - x;
+    double r2 = length_squared(d);
+    if (r2 == 0) return 0.0;
+    return std::max(0.0, dot(n, d)) * std::max(0.0, -dot(tn, d)) / (r2 * r2);
+  };
+  const int k = strata;
+  std::vector<std::uint8_t> visible(std::size_t(k) * k);
+  std::vector<double> w(std::size_t(k) * k);
+  std::uint64_t used = 0;
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j) {
+      Vec3 y = square_to_triangle((i + rng.uniform()) / k, (j + rng.uniform()) / k, a, b, c);
+      w[i * k + j] = weight(y);
+      visible[i * k + j] = w[i * k + j] > 0 && !rays.occluded(x, y, face_x, face_t);
+      ++used;
+    }
+  double weight_sum = 0, visible_sum = 0;
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j) {
+      const std::uint8_t v = visible[i * k + j];
+      // A 5 x 5 neighbourhood: near the warp's apex, strata that touch in
+      // the triangle are not always next to each other in (u, v).
+      bool boundary = false;
+      for (int di = -2; di <= 2 && !boundary; ++di)
+        for (int dj = -2; dj <= 2 && !boundary; ++dj) {
+          int ii = i + di, jj = j + dj;
+          if (ii < 0 || jj < 0 || ii >= k || jj >= k) continue;
+          if (visible[ii * k + jj] != v) boundary = true;
+        }
+      if (!boundary) {
+        weight_sum += w[i * k + j];
+        if (v) visible_sum += w[i * k + j];
+        continue;
+      }
+      for (int si = 0; si < refine; ++si)
+        for (int sj = 0; sj < refine; ++sj) {
+          double u = (i + (si + rng.uniform()) / refine) / k;
+          double t = (j + (sj + rng.uniform()) / refine) / k;
+          Vec3 y = square_to_triangle(u, t, a, b, c);
+          double ws = weight(y) / (refine * refine);
+          if (ws == 0) continue;
+          weight_sum += ws;
+          ++used;
+          if (!rays.occluded(x, y, face_x, face_t)) visible_sum += ws;
+        }
+    }
+  if (rays_used) *rays_used += used;
+  return weight_sum > 0 ? visible_sum / weight_sum : 0.0;
+}
+
 std::vector<std::uint8_t> face_pairs_maybe_occluded(const scene::Scene& s) {
   const std::size_t m = s.faces.size();
   std::vector<std::uint8_t> out(m * m, 0);
@@ -75,6 +131,9 @@ std::vector<std::uint8_t> face_pairs_maybe_occluded(const scene::Scene& s) {
   });
   return out;
 }
+
+// Refinement of direct-light strata next to a shadow boundary (per side).
+constexpr int kDirectRefine = 8;
 
 struct DirectLight::Impl {
   const scene::Scene& scene;
@@ -118,11 +177,9 @@ Rgb DirectLight::irradiance(const Vec3& x, const Vec3& n, int receiver, std::uin
         if (int(k) == e || int(k) == receiver) continue;
         if (shaft.may_intersect(s.faces[k].vertices, tol)) maybe = true;
       }
-      if (maybe) {
-        f *= visible_fraction(impl->rays, x, n, receiver, tri[0], tri[1], tri[2], ef.normal, e,
-                              strata, rng);
-        used += std::uint64_t(strata) * strata;
-      }
+      if (maybe)
+        f *= adaptive_visible_fraction(impl->rays, x, n, receiver, tri[0], tri[1], tri[2],
+                                       ef.normal, e, strata, kDirectRefine, rng, &used);
       f_total += f;
     }
     h += s.materials[ef.material].exitance * f_total;

@@ -29,10 +29,13 @@ struct TransportOptions {
   // Shadow rays per element pair: 0 = adaptive to the pair's form factor
   // (1 to 64, stratified), otherwise this many (rounded up to a square).
   int visibility_samples = 0;
-  // Shadow rays per emitter triangle for the direct term (rounded up to a
-  // square): sampled mode only.
-  int direct_samples = 1024;
-  DirectMode direct = DirectMode::kSampled;
+  // Base shadow rays per emitter triangle for the direct term (rounded up to
+  // a square of strata): sampled mode only. Strata next to a change of
+  // visibility are refined 8 x 8 (adaptive_visible_fraction).
+  int direct_samples = 256;
+  // Exact back-projection by default: exact, and faster than the 16 x 16
+  // sampled estimate on scenes of tens of faces (docs/accuracy.md).
+  DirectMode direct = DirectMode::kExact;
   bool direct_only = false;  // skip the matrix: first bounce only
   std::uint64_t seed = 1;
 };
@@ -74,6 +77,16 @@ class DirectLight {
 double visible_fraction(const raytrace::RayScene& rays, const Vec3& x, const Vec3& n, int face_x,
                         const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& tn, int face_t,
                         int strata, Rng& rng);
+
+// The same, adaptively: `strata` x `strata` jittered samples first; every
+// stratum whose visibility differs from a neighbour's (a shadow boundary
+// crosses it or passes near) is then resampled with `refine` x `refine`
+// jittered sub-strata. Boundaries are resolved at 1/(strata * refine) of the
+// triangle; an occluder that falls between all first-pass samples is missed.
+double adaptive_visible_fraction(const raytrace::RayScene& rays, const Vec3& x, const Vec3& n,
+                                 int face_x, const Vec3& a, const Vec3& b, const Vec3& c,
+                                 const Vec3& tn, int face_t, int strata, int refine, Rng& rng,
+                                 std::uint64_t* rays_used);
 
 // Builds F and H_direct for a mesh. Rows run in parallel (oneTBB); each row
 // has its own seed, so the result does not depend on the thread count.

@@ -2,6 +2,8 @@
 // independence, probe rows, and the Cornell box picture against a stored one.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -110,9 +112,12 @@ TEST(Cli, ProbeIsIdenticalForOneAndTwoThreads) {
   EXPECT_EQ(csv[0], csv[1]);
   EXPECT_NE(csv[0].find("\n0.29999999999999999,0.20000000000000001,5,-1,nan"), std::string::npos)
       << csv[0];
-  EXPECT_EQ(fs::file_size(dir / "out1" / "solution.json"),
-            fs::file_size(dir / "out2" / "solution.json"));
-  EXPECT_EQ(slurp(dir / "out1" / "solution.json"), slurp(dir / "out2" / "solution.json"));
+  // The solutions themselves, value for value (the files differ only in the
+  // recorded thread count).
+  auto a = nlohmann::json::parse(slurp(dir / "out1" / "solution.json"));
+  auto b = nlohmann::json::parse(slurp(dir / "out2" / "solution.json"));
+  for (const char* key : {"mesh", "reflected", "radiosity", "irradiance"})
+    EXPECT_TRUE(a[key] == b[key]) << key << " differs between 1 and 2 threads";
 }
 
 // The stored picture was looked at (shadows of both blocks on the floor, red

@@ -1,0 +1,54 @@
+// Critical curves of direct illumination (Heckbert 1992, sections 2.1-2.3):
+// the VE events of every emitter with every occluder that can matter, as
+// line segments on the receiving faces.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "geometry/vec.h"
+#include "scene/scene.h"
+
+namespace penumbra::discontinuity {
+
+enum class CurveKind : std::uint8_t {
+  kEV,       // wedge of an emitter vertex and an occluder edge
+  kVE,       // wedge of an occluder vertex and an emitter edge
+  kContact,  // a face touching or crossing another (degree 0)
+};
+
+// A critical segment on one face, in that face's local 2-D frame (Face::frame).
+struct CriticalSegment {
+  int face = -1;       // receiver (index in Scene::faces)
+  Vec2 a, b;           // end points, face-local
+  int degree = 2;      // 0, 1 or 2 (paper 2.2)
+  int emitter = -1;    // emitting face, or -(1 + point light index) for point lights
+  CurveKind kind = CurveKind::kEV;
+  int occluder = -1;   // face whose vertex or edge made the wedge
+  // The wedge's apex vertex and edge: for EV, emitter vertex index and
+  // occluder edge index (edge k = vertices k, k+1 of the occluder face); for
+  // VE, occluder vertex index and emitter edge index.
+  int vertex = -1, edge = -1;
+};
+
+struct CriticalOptions {
+  // Drop (emitter, occluder) pairs whose largest possible effect on direct
+  // irradiance is below this fraction of the emitter's largest contribution
+  // (docs/significance.md). 0 keeps everything.
+  double significance = 0;
+};
+
+struct CriticalStats {
+  std::uint64_t wedges = 0;           // wedges built
+  std::uint64_t candidate_pairs = 0;  // (emitter, occluder) pairs considered
+  std::uint64_t culled_pairs = 0;     // dropped by significance
+  double seconds = 0;
+};
+
+// All critical segments of the scene, grouped by nothing in particular
+// (sorted by face, then deterministic order). Deterministic for any thread count.
+std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
+                                               const CriticalOptions& options,
+                                               CriticalStats* stats = nullptr);
+
+}  // namespace penumbra::discontinuity
