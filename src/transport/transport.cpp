@@ -99,6 +99,23 @@ double adaptive_visible_fraction(const raytrace::RayScene& rays, const Vec3& x, 
   return weight_sum > 0 ? visible_sum / weight_sum : 0.0;
 }
 
+std::vector<std::uint8_t> face_pairs_facing(const scene::Scene& s) {
+  const std::size_t m = s.faces.size();
+  std::vector<std::uint8_t> out(m * m, 0);
+  // Some part of j strictly in front of i and some part of i strictly in
+  // front of j; otherwise every element pair between them has F = 0.
+  auto some_in_front = [&](const scene::Face& f, const scene::Face& plane) {
+    for (const Vec3& p : f.vertices)
+      if (dot(p - plane.vertices[0], plane.normal) > 0) return true;
+    return false;
+  };
+  for (std::size_t i = 0; i < m; ++i)
+    for (std::size_t j = 0; j < m; ++j)
+      out[i * m + j] = i != j && some_in_front(s.faces[j], s.faces[i]) &&
+                       some_in_front(s.faces[i], s.faces[j]);
+  return out;
+}
+
 std::vector<std::uint8_t> face_pairs_maybe_occluded(const scene::Scene& s) {
   const std::size_t m = s.faces.size();
   std::vector<std::uint8_t> out(m * m, 0);
@@ -229,6 +246,7 @@ Transport compute_transport(const scene::Scene& s, const mesh::Mesh& mesh,
   t0 = clock::now();
   const std::size_t m = s.faces.size();
   std::vector<std::uint8_t> maybe_occluded = face_pairs_maybe_occluded(s);
+  std::vector<std::uint8_t> faces_facing = face_pairs_facing(s);
   t.form_factors.assign(std::size_t(n) * n, 0.0f);
   std::vector<std::uint64_t> used(n, 0);
   Progress progress("form factors", std::size_t(n));
@@ -242,9 +260,10 @@ Transport compute_transport(const scene::Scene& s, const mesh::Mesh& mesh,
     Rng rng(Rng::mix(o.seed * 0x9E3779B97F4A7C15ULL + std::uint64_t(i)));
     float* row = &t.form_factors[std::size_t(i) * n];
     std::vector<Vec3> tri(3);
+    const std::uint8_t* face_row = &faces_facing[std::size_t(ei.face) * m];
     for (int j = 0; j < n; ++j) {
       const mesh::Element& ej = mesh.elements[j];
-      if (ej.face == ei.face) continue;
+      if (!face_row[ej.face]) continue;  // the faces cannot see each other at all
       for (int k = 0; k < 3; ++k) tri[k] = mesh.vertices[ej.v[k]].position;
       double f = point_polygon_form_factor(x, nx, tri);
       if (f <= 0) continue;

@@ -93,6 +93,10 @@ double adaptive_visible_fraction(const raytrace::RayScene& rays, const Vec3& x, 
 Transport compute_transport(const scene::Scene& scene, const mesh::Mesh& mesh,
                             const raytrace::RayScene& rays, const TransportOptions& options);
 
+// Face pairs that can exchange light at all (each has a part strictly in
+// front of the other): result[fi * m + fj].
+std::vector<std::uint8_t> face_pairs_facing(const scene::Scene& scene);
+
 // Face pairs between which some other face could block a segment (conservative):
 // result[fi * m + fj].
 std::vector<std::uint8_t> face_pairs_maybe_occluded(const scene::Scene& scene);

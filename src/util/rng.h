@@ -1,19 +1,28 @@
-// Deterministic random numbers: a 64-bit Mersenne Twister seeded per task
-// (per matrix row, per pixel), with the double conversion done here rather than
-// by std::uniform_real_distribution, whose output is not specified across
-// standard libraries.
+// Deterministic random numbers, seeded per task (per matrix row, per pixel):
+// Steele, Lea and Flood's SplitMix64 ("Fast splittable pseudorandom number
+// generators", OOPSLA 2014), which passes BigCrush, has one word of state
+// and costs a few multiplications per number: the visibility loop draws two
+// per shadow ray, where std::mt19937_64's block refills showed at 7% of the
+// transport time. The double conversion is done here, not by
+// std::uniform_real_distribution, whose output the standard leaves open.
 #pragma once
 
 #include <cstdint>
-#include <random>
 
 namespace penumbra {
 
 class Rng {
  public:
-  explicit Rng(std::uint64_t seed) : engine(mix(seed)) {}
+  explicit Rng(std::uint64_t seed) : state(mix(seed)) {}
+  std::uint64_t next() {
+    state += 0x9e3779b97f4a7c15ULL;
+    std::uint64_t z = state;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  }
   // Uniform in [0, 1).
-  double uniform() { return double(engine() >> 11) * 0x1.0p-53; }
+  double uniform() { return double(next() >> 11) * 0x1.0p-53; }
 
   static std::uint64_t mix(std::uint64_t x) {  // splitmix64 finaliser
     x += 0x9e3779b97f4a7c15ULL;
@@ -23,7 +32,7 @@ class Rng {
   }
 
  private:
-  std::mt19937_64 engine;
+  std::uint64_t state;
 };
 
 }  // namespace penumbra
