@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "output/image.h"
+#include "output/lines.h"
 #include "output/ply.h"
 #include "output/probe.h"
 #include "output/solution_io.h"
@@ -75,7 +76,9 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   solve_cmd->add_option("scene", scene_path, "scene file (.obj or .json)")->required();
   solve_cmd->add_option("-o,--out", out_dir, "output folder")->required();
-  solve_cmd->add_option("--mesh", mesh_kind, "uniform")->check(CLI::IsMember({"uniform", "discontinuity"}));
+  double significance = 0;
+  solve_cmd->add_option("--mesh", mesh_kind, "uniform|discontinuity")->check(CLI::IsMember({"uniform", "discontinuity"}));
+  solve_cmd->add_option("--significance", significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(0.0, 1.0));
   solve_cmd->add_option("--basis", basis_name, "constant|gouraud")->check(CLI::IsMember({"constant", "gouraud", "linear"}));
   solve_cmd->add_option("--max-edge", max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
   solve_cmd->add_flag("--direct-only", direct_only, "first bounce only: B = E + rho H_direct");
@@ -117,6 +120,14 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
   cam.add(render_cmd);
 
+  // lines
+  auto* lines_cmd = app.add_subcommand("lines", "critical curves: lines.json and one SVG per face");
+  lines_cmd->add_option("scene", scene_path, "scene file")->required();
+  lines_cmd->add_option("-o,--out", out_dir, "output folder")->required();
+  lines_cmd->add_option("--max-edge", max_edge, "element size of the pictured mesh")->check(CLI::PositiveNumber);
+  lines_cmd->add_option("--significance", significance, "significance threshold")->check(CLI::Range(0.0, 1.0));
+  lines_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -132,13 +143,12 @@ int main(int argc, char** argv) {
     if (*solve_cmd) {
       if (basis_name == "linear")
         throw InputError("--basis", "linear elements are not available yet (use constant or gouraud)");
-      if (mesh_kind != "uniform")
-        throw InputError("--mesh", "discontinuity meshing is not available yet (use uniform)");
       scene::Scene scene = load(scene_path);
       solve::RunOptions o;
       o.mesh = mesh_kind;
       o.basis = basis::parse_kind(basis_name);
       o.max_edge = max_edge;
+      o.critical.significance = significance;
       o.threads = threads;
       o.transport.direct = direct_mode == "exact" ? transport::DirectMode::kExact
                                                   : transport::DirectMode::kSampled;
@@ -189,6 +199,17 @@ int main(int argc, char** argv) {
         std::cout << output::probe_csv(rows);
       else
         output::write_probe_csv(csv_out, rows);
+    } else if (*lines_cmd) {
+      scene::Scene scene = load(scene_path);
+      discontinuity::CriticalOptions co;
+      co.significance = significance;
+      discontinuity::CriticalStats cs;
+      auto segments = discontinuity::critical_segments(scene, co, &cs);
+      mesh::Mesh m = mesh::discontinuity_mesh(
+          scene, segments, max_edge > 0 ? max_edge : mesh::default_max_edge(scene));
+      output::write_lines(out_dir, scene, segments, m);
+      std::fprintf(stderr, "penumbra: %zu critical segments from %llu wedges; wrote %s\n",
+                   segments.size(), (unsigned long long)cs.wedges, out_dir.c_str());
     } else if (*render_cmd) {
       solve::Solution s = output::read_solution(fs::path(out_dir) / "solution.json");
       scene::Scene scene = load(s.scene_path);

@@ -19,15 +19,20 @@ enum class CurveKind : std::uint8_t {
 
 // A critical segment on one face, in that face's local 2-D frame (Face::frame).
 struct CriticalSegment {
-  int face = -1;       // receiver (index in Scene::faces)
-  Vec2 a, b;           // end points, face-local
-  int degree = 2;      // 0, 1 or 2 (paper 2.2)
-  int emitter = -1;    // emitting face, or -(1 + point light index) for point lights
+  int face = -1;     // receiver (index in Scene::faces)
+  Vec2 a, b;         // end points, face-local
+  int degree = 2;    // 0, 1 or 2 (paper 2.2)
+  int emitter = -1;  // emitting face, or -(1 + point light index) for point lights
   CurveKind kind = CurveKind::kEV;
-  int occluder = -1;   // face whose vertex or edge made the wedge
+  int occluder = -1;  // face whose vertex or edge made the wedge
   // The wedge's apex vertex and edge: for EV, emitter vertex index and
   // occluder edge index (edge k = vertices k, k+1 of the occluder face); for
   // VE, occluder vertex index and emitter edge index.
+  // A point light is one vertex, index 0. An occluder edge or vertex shared
+  // by several faces of one object is named by its first face (in face
+  // order). A degree-1 segment is the union of the coincident wedges of one
+  // coplanar (emitter edge, occluder edge) pair on one receiver; it names the
+  // first of those wedges.
   int vertex = -1, edge = -1;
 };
 
@@ -42,11 +47,21 @@ struct CriticalStats {
   std::uint64_t wedges = 0;           // wedges built
   std::uint64_t candidate_pairs = 0;  // (emitter, occluder) pairs considered
   std::uint64_t culled_pairs = 0;     // dropped by significance
+  // Faces whose bounds passed a wedge's spatial query and were intersected
+  // with its plane, summed over wedges (face_visits / wedges is the cost of
+  // the 2-D visibility pass per wedge).
+  std::uint64_t face_visits = 0;
   double seconds = 0;
 };
 
-// All critical segments of the scene, grouped by nothing in particular
-// (sorted by face, then deterministic order). Deterministic for any thread count.
+// All critical segments of the scene, sorted by face, then in generation
+// order (emitters in face order, then point lights; per emitter, occluder
+// objects in order of first face; per pair, EV wedges by emitter vertex and
+// occluder edge, then VE wedges by occluder vertex and emitter edge, then the
+// united degree-1 segments). Deterministic for any thread count (tbb).
+// Segments lie on the front of their receiver, where the light reaches it;
+// a receiver's back side receives nothing (one-sided faces). Contact curves
+// (CurveKind::kContact) are not generated yet.
 std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
                                                const CriticalOptions& options,
                                                CriticalStats* stats = nullptr);

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <vector>
 
 #include "geometry/vec.h"
@@ -51,6 +52,13 @@ struct CdtInput {
   // which leaves only too-skinny triangles unrefined, not too-large ones (see
   // uniform_mesher.cpp), and checks CdtMesh::size_bound_met.
   bool split_constraints = true;
+  // With split_constraints: stop once refinement has added this many Steiner
+  // points (0: no limit), and set CdtMesh::refinement_stopped. Between two
+  // constraints nearly parallel at a distance d, Ruppert's refinement adds
+  // about length / d points (each piece of one is encroached by the other's
+  // vertices until it is about d long): a caller that can meet such input
+  // sets a budget and meshes again without splitting constraints.
+  std::size_t max_steiner_points = 0;
 };
 
 struct CdtVertex {
@@ -74,6 +82,7 @@ struct CdtMesh {
   std::vector<int> input_vertex;  // vertex index of each input point
   double min_angle_degrees = 0;   // smallest angle of the triangles
   bool size_bound_met = true;     // every edge <= max_edge (always, if split_constraints)
+  bool refinement_stopped = false;  // max_steiner_points reached: the bounds may not hold
 };
 
 // Triangulates and refines: every triangle edge is at most `max_edge`; every

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "discontinuity/critical.h"
 #include "geometry/vec.h"
 #include "scene/scene.h"
 
@@ -67,5 +68,47 @@ Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* 
 
 // Default element size for a scene: its diagonal / 16.
 double default_max_edge(const scene::Scene& scene);
+
+// The discontinuity mesher's snap tolerance, relative to each face's diameter
+// (its largest vertex distance): critical segments that come closer than this
+// to each other, to a vertex or to the face boundary are snapped together
+// (discontinuity_mesher.cpp), so no region of a face's arrangement is
+// thinner than it.
+constexpr double kSnapTolerance = 1e-9;
+
+// What the discontinuity mesher did, summed over faces (seconds: wall clock).
+struct DiscontinuityMeshStats {
+  std::size_t segments = 0;              // critical segments given
+  std::size_t arrangement_vertices = 0;  // of the final arrangements, on or inside faces
+  std::size_t arrangement_edges = 0;     // on or inside faces
+  std::size_t arrangement_faces = 0;     // regions: arrangement faces inside faces
+  // Snapping: vertices merged with a nearby one or moved onto the boundary,
+  // plus points that an edge passing within the tolerance was rerouted through.
+  std::size_t snapped_points = 0;
+  int snap_rounds = 0;               // most arrangement passes of one face (1: nothing to snap)
+  std::size_t unsnapped_faces = 0;   // faces still violating the tolerance after the last pass
+  // Faces meshed again without splitting constraints, after Delaunay
+  // refinement ran away next to a small angle (discontinuity_mesher.cpp).
+  std::size_t faces_without_constraint_splitting = 0;
+  double seconds = 0;
+};
+
+// The discontinuity mesher (Heckbert 1992, section 2.3): per face, the
+// arrangement of its boundary and its critical segments (CGAL Arrangement_2,
+// exact), clipped to the face and snapped at kSnapTolerance, then a
+// constrained Delaunay triangulation of its regions with every element edge
+// at most `max_edge` long and a 20-degree minimum angle away from small input
+// angles. Every critical segment inside a face is a union of element edges;
+// Element::edge_degree holds the lowest degree of the segments on an edge
+// (kBoundary on a face boundary edge no segment lies on). Faces of one object
+// share their boundary pre-splits (as uniform_mesh does), so they conform
+// except at the ends of critical segments on a shared edge and where
+// refinement split a shared edge: there they may meet in T-junctions.
+// Segments of faces that do not exist are a bug (checked). Deterministic,
+// whatever the thread count. Throws InputError unless max_edge is positive and
+// finite.
+Mesh discontinuity_mesh(const scene::Scene& scene,
+                        const std::vector<discontinuity::CriticalSegment>& segments,
+                        double max_edge, DiscontinuityMeshStats* stats = nullptr);
 
 }  // namespace penumbra::mesh

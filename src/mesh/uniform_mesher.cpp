@@ -58,6 +58,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "mesh/boundary_points.h"
 #include "mesh/cdt.h"
 #include "mesh/mesh.h"
 #include "util/check.h"
@@ -273,10 +274,21 @@ CdtMesh mesh_polygon(const CdtInput& in) {
   // compared in doubles), so it bounds every edge of every inside triangle.
   const double sine = std::sin(in.min_angle_degrees * kPi / 180);
   Criteria criteria(sine * sine, in.max_edge);  // Refine_faces keeps a non-const reference
+  bool stopped = false;
   if (in.split_constraints) {
     Mesher mesher(cdt, criteria);
     mesher.init(/*domain_specified=*/true);
-    mesher.refine_mesh();
+    if (in.max_steiner_points == 0) {
+      mesher.refine_mesh();
+    } else {
+      // One point at a time, in the order refine_mesh() takes them.
+      const std::size_t limit = cdt.number_of_vertices() + in.max_steiner_points;
+      while (mesher.step_by_step_refine_mesh())
+        if (cdt.number_of_vertices() >= limit) {
+          stopped = true;
+          break;
+        }
+    }
   } else {
     // Assembled as CGAL's Delaunay_mesher_no_edge_refinement_2 assembles its
     // levels, with the edge level above; the domain is marked already.
@@ -347,8 +359,9 @@ CdtMesh mesh_polygon(const CdtInput& in) {
     out.triangles.push_back(t);
   }
   PENUMBRA_CHECK(!out.triangles.empty());
-  // Ruppert's refinement meets the size bound always.
-  if (in.split_constraints) PENUMBRA_CHECK(out.size_bound_met);
+  // Ruppert's refinement meets the size bound always (when it finishes).
+  out.refinement_stopped = stopped;
+  if (in.split_constraints && !stopped) PENUMBRA_CHECK(out.size_bound_met);
   return out;
 }
 
@@ -427,9 +440,25 @@ class UniformMesher {
 
   UniformMeshStats stats;
 
-  Mesh run() {
+  // Steps 1 and 2 of the file comment, for every face.
+  void split_boundaries() {
     find_neighbors();
     for (std::size_t f = 0; f < state.size(); ++f) split_edges(int(f));
+  }
+
+  // The boundary points after split_boundaries(): per face, per edge, in order.
+  std::vector<std::vector<std::vector<Vec3>>> boundary_points() const {
+    std::vector<std::vector<std::vector<Vec3>>> out(state.size());
+    for (std::size_t f = 0; f < state.size(); ++f)
+      for (const auto& pts : state[f].edge_points) {
+        out[f].emplace_back();
+        for (const EdgePoint& e : pts) out[f].back().push_back(e.world);
+      }
+    return out;
+  }
+
+  Mesh run() {
+    split_boundaries();
     for (int round = 0;; ++round) {
       std::vector<int> dirty;
       for (std::size_t f = 0; f < state.size(); ++f)
@@ -596,9 +625,7 @@ class UniformMesher {
   // projected onto the world edge, so that the point handed to the
   // neighbours lies on the edge they share.
   Vec3 boundary_steiner_world(int f, int k, const Vec2& local) const {
-    const Vec3 &a = corner(f, k), &b = corner(f, k + 1);
-    const Vec3 p = scene.faces[f].frame.to_world(local);
-    return a + (b - a) * std::clamp(edge_parameter(p, a, b), 0.0, 1.0);
+    return boundary_point_world(scene.faces[f], k, local);
   }
 
   // Step 3 of the file comment, for the boundary Steiner points of face f's
@@ -651,6 +678,20 @@ class UniformMesher {
 };
 
 }  // namespace
+
+Vec3 boundary_point_world(const scene::Face& face, int edge, const Vec2& local) {
+  const std::size_t n = face.vertices.size();
+  const Vec3 &a = face.vertices[std::size_t(edge) % n], &b = face.vertices[std::size_t(edge + 1) % n];
+  const Vec3 p = face.frame.to_world(local);
+  return a + (b - a) * std::clamp(edge_parameter(p, a, b), 0.0, 1.0);
+}
+
+std::vector<std::vector<std::vector<Vec3>>> shared_boundary_points(const scene::Scene& scene,
+                                                                    double max_edge) {
+  UniformMesher mesher(scene, max_edge);
+  mesher.split_boundaries();
+  return mesher.boundary_points();
+}
 
 Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* stats) {
   if (!(max_edge > 0) || !std::isfinite(max_edge))

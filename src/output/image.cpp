@@ -7,6 +7,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "geometry/polygon.h"
 #include "util/atomic_file.h"
 #include "util/rng.h"
 
@@ -53,6 +54,12 @@ Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
   // World size of one pixel at unit distance, for overlay line widths.
   double pixel_angle = 2 * tan_half / o.height;
 
+  // Critical segments per face, for the overlay.
+  std::vector<std::vector<const discontinuity::CriticalSegment*>> critical(scene.faces.size());
+  if (o.overlay_critical)
+    for (const auto& c : field.solution().critical)
+      if (c.face >= 0 && std::size_t(c.face) < critical.size()) critical[c.face].push_back(&c);
+
   Image img;
   img.width = o.width;
   img.height = o.height;
@@ -63,7 +70,7 @@ Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
     Rng rng(Rng::mix(0xC0FFEEULL + std::uint64_t(y)));
     for (int x = 0; x < o.width; ++x) {
       Rgb sum;
-      double overlay = 0;
+      double overlay = 0, overlay_red = 0;
       for (int sy = 0; sy < k; ++sy)
         for (int sx = 0; sx < k; ++sx) {
           double px = (x + (sx + rng.uniform()) / k) / o.width;
@@ -77,19 +84,30 @@ Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
           Vec3 p = hit.point - f.normal * f.frame.height(hit.point);
           basis::Location at = field.locate(hit.face, p);
           sum += field.radiosity(at);
+          double width = 0.8 * pixel_angle * hit.t;
           if (o.overlay_mesh && at.element >= 0) {
-            double width = 0.8 * pixel_angle * hit.t;
             if (distance_to_element_edges(mesh, at.element, p) < width) overlay += 1;
+          }
+          if (!critical[hit.face].empty()) {
+            Vec2 q = f.frame.to_local(p);
+            for (const auto* c : critical[hit.face])
+              if (distance_to_segment(q, c->a, c->b) < 1.2 * width) {
+                overlay_red += 1;
+                break;
+              }
           }
         }
       Rgb c = sum * (exposure / (k * k));
-      double a = overlay / (k * k);
+      double a = overlay / (k * k), red = overlay_red / (k * k);
       unsigned char* out = &img.rgb[(std::size_t(y) * o.width + x) * 3];
       for (int ch = 0; ch < 3; ++ch) {
         double lin = std::clamp(c[ch], 0.0, 1.0);
         // Mesh lines in dark blue, blended by pixel coverage.
         const double line[3] = {0.02, 0.05, 0.35};
         lin = lin * (1 - a) + line[ch] * a;
+        // Critical curves in red, as in Heckbert's figure 14.
+        const double crit[3] = {1.0, 0.0, 0.0};
+        lin = lin * (1 - red) + crit[ch] * red;
         out[ch] = to_srgb8(lin);
       }
     }

@@ -2,6 +2,7 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -26,6 +27,18 @@ std::vector<Rgb> read_rgb_array(const json& a) {
 const char* direct_name(transport::DirectMode m) {
   return m == transport::DirectMode::kExact ? "exact" : "sampled";
 }
+const char* kind_name(discontinuity::CurveKind k) {
+  switch (k) {
+    case discontinuity::CurveKind::kEV: return "EV";
+    case discontinuity::CurveKind::kVE: return "VE";
+    default: return "contact";
+  }
+}
+discontinuity::CurveKind parse_curve_kind(const std::string& k) {
+  if (k == "EV") return discontinuity::CurveKind::kEV;
+  if (k == "VE") return discontinuity::CurveKind::kVE;
+  return discontinuity::CurveKind::kContact;
+}
 const char* solver_name(solve::Method m) {
   return m == solve::Method::kSor ? "sor" : "progressive";
 }
@@ -42,7 +55,8 @@ json options_json(const solve::Solution& s) {
           {"solver", solver_name(o.solver.method)},
           {"relaxation", o.solver.relaxation},
           {"tolerance", o.solver.tolerance},
-          {"threads", o.threads}};
+          {"threads", o.threads},
+          {"significance", o.critical.significance}};
 }
 }  // namespace
 
@@ -68,6 +82,11 @@ void write_solution(const std::filesystem::path& path, const solve::Solution& s)
                {"elements", els},
                {"faces", s.mesh.face_elements.size()},
                {"min_angle_degrees", s.mesh.min_angle_degrees}};
+  json crit = json::array();
+  for (const auto& c : s.critical)
+    crit.push_back({c.face, c.a.x, c.a.y, c.b.x, c.b.y, c.degree, c.emitter, kind_name(c.kind),
+                    c.occluder, c.vertex, c.edge});
+  j["critical"] = crit;
   j["reflected"] = rgb_array(s.reflected);
   j["radiosity"] = rgb_array(s.radiosity);
   j["irradiance"] = rgb_array(s.irradiance);
@@ -120,6 +139,19 @@ solve::Solution read_solution(const std::filesystem::path& path) {
     }
     mesh::finish_mesh(s.mesh, j["mesh"]["faces"].get<std::size_t>());
     s.mesh.min_angle_degrees = j["mesh"]["min_angle_degrees"].get<double>();
+    for (const auto& c : j.value("critical", json::array())) {
+      discontinuity::CriticalSegment seg;
+      seg.face = c[0].get<int>();
+      seg.a = {c[1].get<double>(), c[2].get<double>()};
+      seg.b = {c[3].get<double>(), c[4].get<double>()};
+      seg.degree = c[5].get<int>();
+      seg.emitter = c[6].get<int>();
+      seg.kind = parse_curve_kind(c[7].get<std::string>());
+      seg.occluder = c[8].get<int>();
+      seg.vertex = c[9].get<int>();
+      seg.edge = c[10].get<int>();
+      s.critical.push_back(seg);
+    }
     s.reflected = read_rgb_array(j["reflected"]);
     s.radiosity = read_rgb_array(j["radiosity"]);
     s.irradiance = read_rgb_array(j["irradiance"]);
@@ -142,8 +174,24 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
   j["point_lights"] = scene.point_lights.size();
   j["elements"] = s.mesh.elements.size();
   j["dofs"] = s.mesh.elements.size();  // constant and Gouraud: one unknown per element
+  j["contact_segments"] = std::count_if(s.critical.begin(), s.critical.end(), [](const auto& c) {
+    return c.kind == discontinuity::CurveKind::kContact;
+  });
   j["vertices"] = s.mesh.vertices.size();
-  j["critical_segments"] = 0;
+  j["critical_segments"] = s.critical.size();
+  {
+    std::size_t by_degree[3] = {0, 0, 0};
+    for (const auto& c : s.critical)
+      if (c.degree >= 0 && c.degree <= 2) ++by_degree[c.degree];
+    const auto& dc = s.discontinuity.curves;
+    const auto& dm = s.discontinuity.mesh;
+    j["discontinuity"] = {{"wedges", dc.wedges},
+                          {"candidate_pairs", dc.candidate_pairs},
+                          {"culled_pairs", dc.culled_pairs},
+                          {"segments_by_degree", {by_degree[0], by_degree[1], by_degree[2]}},
+                          {"snapped_points", dm.snapped_points},
+                          {"unsnapped_faces", dm.unsnapped_faces}};
+  }
   j["min_angle_degrees"] = s.mesh.min_angle_degrees;
   j["options"] = options_json(s);
   j["solver"] = {{"iterations", s.iterations},
@@ -151,7 +199,8 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
                  {"converged", s.converged},
                  {"residual_history", s.residual_history}};
   j["rays"] = {{"matrix", s.matrix_rays}, {"direct", s.direct_rays}};
-  j["seconds"] = {{"mesh", s.seconds.mesh},
+  j["seconds"] = {{"critical", s.seconds.critical},
+                  {"mesh", s.seconds.mesh},
                   {"transport", s.seconds.transport},
                   {"solve", s.seconds.solve},
                   {"total", s.seconds.total}};

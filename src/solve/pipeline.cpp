@@ -32,11 +32,17 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   s.scene_path = scene.path;
   s.options = o;
   s.max_edge = o.max_edge > 0 ? o.max_edge : mesh::default_max_edge(scene);
-  if (o.mesh != "uniform")
-    throw InputError("--mesh", "mesh kind '" + o.mesh + "' is not available (use uniform)");
-
   auto t0 = clock::now();
-  s.mesh = mesh::uniform_mesh(scene, s.max_edge);
+  if (o.mesh == "uniform") {
+    s.mesh = mesh::uniform_mesh(scene, s.max_edge);
+  } else if (o.mesh == "discontinuity") {
+    s.critical = discontinuity::critical_segments(scene, o.critical, &s.discontinuity.curves);
+    s.seconds.critical = std::chrono::duration<double>(clock::now() - t0).count();
+    t0 = clock::now();
+    s.mesh = mesh::discontinuity_mesh(scene, s.critical, s.max_edge, &s.discontinuity.mesh);
+  } else {
+    throw InputError("--mesh", "unknown mesh kind '" + o.mesh + "' (uniform or discontinuity)");
+  }
   s.seconds.mesh = std::chrono::duration<double>(clock::now() - t0).count();
 
   t0 = clock::now();

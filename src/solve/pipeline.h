@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "basis/basis.h"
+#include "discontinuity/critical.h"
 #include "mesh/mesh.h"
 #include "scene/scene.h"
 #include "solve/solve.h"
@@ -18,13 +19,21 @@ struct RunOptions {
   std::string mesh = "uniform";  // uniform | discontinuity
   basis::Kind basis = basis::Kind::kConstant;
   double max_edge = 0;  // 0: mesh::default_max_edge
+  discontinuity::CriticalOptions critical;  // --mesh discontinuity only
   transport::TransportOptions transport;
   SolveOptions solver;
   int threads = 0;  // 0: all cores
 };
 
 struct Timings {
+  double critical = 0;  // critical curves (discontinuity mesh only)
   double mesh = 0, transport = 0, solve = 0, total = 0;
+};
+
+// What the discontinuity stages did (zero for a uniform mesh).
+struct DiscontinuityStats {
+  discontinuity::CriticalStats curves;
+  mesh::DiscontinuityMeshStats mesh;
 };
 
 struct Solution {
@@ -32,6 +41,8 @@ struct Solution {
   RunOptions options;
   double max_edge = 0;
   mesh::Mesh mesh;
+  std::vector<discontinuity::CriticalSegment> critical;  // empty for a uniform mesh
+  DiscontinuityStats discontinuity;
   std::vector<Rgb> reflected;   // R per element
   std::vector<Rgb> radiosity;   // B = E + R per element
   std::vector<Rgb> irradiance;  // H at each collocation point (direct + interreflected)

@@ -1,0 +1,491 @@
+// Critical curves of direct illumination: the VE events of every emitter with
+// every occluder that can matter (Heckbert, "Discontinuity Meshing for
+// Radiosity", Third Eurographics Workshop on Rendering, 1992, sections 2.1-2.3;
+// figures 3, 5, 6, 7 and 8).
+//
+// For each emitter (polygon or point light) the candidate occluders are the
+// faces in front of it (a BVH half-space query), less the insignificant ones
+// (docs/significance.md). Each (emitter, occluder object) pair is one task:
+//   EV wedges: each emitter vertex with each occluder silhouette edge (the
+//     edge clipped to the emitter's front); a point light is one vertex;
+//   VE wedges: each occluder vertex in front of the emitter with each emitter
+//     edge (polygon emitters only).
+// Each wedge gathers the faces that may meet it (a BVH query with the wedge's
+// planar regions) and runs the 2-D visible-edge pass of wedge.cpp.
+//
+// Degrees (2.2): point-light shadow edges are degree 0, area-light wedges
+// degree 2, except that where an emitter edge and an occluder edge are
+// coplanar, the EV wedges of the emitter edge's end vertices with the
+// occluder edge and the VE wedges of the occluder edge's end vertices with the
+// emitter edge all lie in one plane (figure 6): their segments on each
+// receiver are united and emitted once, as degree 1.
+#include "discontinuity/critical.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <utility>
+
+#include "discontinuity/face_bvh.h"
+#include "discontinuity/significance.h"
+#include "discontinuity/topology.h"
+#include "discontinuity/wedge.h"
+
+namespace penumbra::discontinuity {
+namespace {
+
+// Tolerances, relative to the scene diameter L.
+// A vertex within 1e-9 L of a plane is on it: the loader welds vertices at
+// the same 1e-9 L (scene/loaders.h kWeldTolerance), so points meant to be
+// shared or coplanar are that close, and real geometry is far coarser.
+constexpr double kPlaneTolerance = 1e-9;
+// Critical segments shorter than 1e-9 L are dropped (zero length).
+constexpr double kLengthTolerance = 1e-9;
+// An emitter edge and an occluder edge are coplanar (figure 6) if the far
+// end of one is within 1e-6 L of the wedge plane through the other: two
+// degree-2 curves closer than that are one line to any mesh (an element is
+// never smaller than ~1e-4 L), and the loader's planarity rule already lets
+// coordinates with 6 significant digits (1e-6 relative) through.
+constexpr double kCoplanarTolerance = 1e-6;
+
+struct Context {
+  const scene::Scene& scene;
+  Topology topology;
+  FaceBvh bvh;
+  Vec3 centre;
+  double radius = 0;
+  double plane_tolerance = 0, length_tolerance = 0, coplanar_tolerance = 0;
+};
+
+// One task: an emitter and the significant faces of one occluder object.
+struct Unit {
+  int emitter = -1;        // face index, or -(1 + point light index)
+  std::vector<int> faces;  // ascending
+};
+
+struct UnitResult {
+  std::vector<CriticalSegment> segments;
+  CriticalStats stats;
+};
+
+// An edge is a silhouette edge for `apex` unless its faces all face it, or all
+// face away from it (2.1). A face whose plane holds the apex (within the
+// tolerance) sees it edge-on and votes for neither side; an edge with one
+// face, or with one face turned and the other edge-on, bounds the object's
+// outline. An edge whose faces are all edge-on casts a wedge lying in their
+// plane, with no shadow of positive area beside it: not a silhouette.
+bool is_silhouette(const scene::Scene& scene, const ObjectEdge& edge, const Vec3& apex,
+                   double tolerance) {
+  int front = 0, back = 0, edge_on = 0;
+  for (int f : edge.faces) {
+    const double h = scene.faces[std::size_t(f)].frame.height(apex);
+    if (h > tolerance)
+      ++front;
+    else if (h < -tolerance)
+      ++back;
+    else
+      ++edge_on;
+  }
+  if (front > 0 && back > 0) return true;
+  if (front + back == 0) return false;
+  return edge_on > 0 || edge.faces.size() == 1;
+}
+
+// The ranges of s in [0, 1] where occluder vertex v is on its object's
+// silhouette seen from D(s) = d0 + s (d1 - d0): where one of its edges is a
+// silhouette edge. Elsewhere the lines through v from the emitter edge pass
+// through the object's inside next to v (entering or leaving it at v, which
+// the visibility pass cannot see, as every face at v meets the wedge plane
+// along a single line of the family): no VE event there.
+std::vector<std::pair<double, double>> silhouette_ranges(const scene::Scene& scene,
+                                                         const Topology& topology,
+                                                         const ObjectVertex& v, const Vec3& d0,
+                                                         const Vec3& d1, double tolerance) {
+  std::vector<double> cuts{0.0, 1.0};
+  for (int k : v.edges)
+    for (int f : topology.edges[std::size_t(k)].faces) {
+      const Frame& frame = scene.faces[std::size_t(f)].frame;
+      const double h0 = frame.height(d0), h1 = frame.height(d1);
+      if (h0 == h1) continue;
+      // Where D(s) crosses the face's plane, and the tolerance band around it.
+      for (double h : {0.0, tolerance, -tolerance}) {
+        const double s = (h0 - h) / (h0 - h1);
+        if (s > 0 && s < 1) cuts.push_back(s);
+      }
+    }
+  std::sort(cuts.begin(), cuts.end());
+  cuts.erase(std::unique(cuts.begin(), cuts.end()), cuts.end());
+  std::vector<std::pair<double, double>> out;
+  for (std::size_t i = 0; i + 1 < cuts.size(); ++i) {
+    const double a = cuts[i], b = cuts[i + 1], mid = 0.5 * (a + b);
+    const Vec3 p = d0 + (d1 - d0) * mid;
+    bool on = false;
+    for (int k : v.edges)
+      on = on || is_silhouette(scene, topology.edges[std::size_t(k)], p, tolerance);
+    if (!on) continue;
+    if (!out.empty() && out.back().second == a)
+      out.back().second = b;
+    else
+      out.push_back({a, b});
+  }
+  return out;
+}
+
+class UnitRunner {
+ public:
+  UnitRunner(const Context& ctx_, const Unit& unit_, UnitResult& result_)
+      : ctx(ctx_), unit(unit_), result(result_) {}
+
+  // Enumerates the unit's wedges, traces them (in parallel: one object may
+  // hold most of a scene), then emits their segments in enumeration order.
+  void run() {
+    collect_generators();
+    if (unit.emitter >= 0)
+      enumerate_polygon_emitter();
+    else
+      enumerate_point_light();
+    tbb::parallel_for(std::size_t(0), jobs.size(), [&](std::size_t i) { trace(jobs[i]); });
+    for (const Job& job : jobs) {
+      ++result.stats.wedges;
+      result.stats.face_visits += job.visits;
+      emit(job);
+    }
+    flush_coincident();
+  }
+
+ private:
+  void collect_generators() {
+    for (int f : unit.faces) {
+      for (int e : ctx.topology.face_edges[std::size_t(f)])
+        if (e >= 0) edges.push_back(e);
+      for (int v : ctx.topology.face_vertices[std::size_t(f)]) vertices.push_back(v);
+    }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    std::sort(vertices.begin(), vertices.end());
+    vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+  }
+
+  struct Job {
+    Wedge wedge;
+    CriticalSegment proto;
+    int group_j = -1, group_k = -1;  // coincidence group, or -1
+    std::vector<WedgeSegment> found;
+    std::uint64_t visits = 0;
+  };
+
+  // The wedge plane's unit normal; false for a degenerate wedge (the centre
+  // on the generator's line), with the same test as wedge_regions.
+  static bool plane_of(const Wedge& w, Vec3& normal) {
+    const Vec3 e0 = w.d0 - w.c, e1 = w.d1 - w.c;
+    const double l0 = length(e0), l1 = length(e1);
+    if (!(l0 > 0) || !(l1 > 0)) return false;
+    const Vec3 n = cross(e0, e1);
+    const double len = length(n);
+    if (!(len > 1e-12 * l0 * l1)) return false;
+    normal = n / len;
+    return true;
+  }
+
+  // Gathers the faces that may meet the wedge and runs the visibility pass.
+  void trace(Job& job) const {
+    Vec3 normal;
+    std::vector<std::vector<Vec3>> regions;
+    if (!wedge_regions(job.wedge, ctx.centre, ctx.radius, normal, regions)) return;
+    std::vector<int> candidates;
+    for (const auto& region : regions)
+      ctx.bvh.query_region({region, normal}, ctx.plane_tolerance, candidates);
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    job.visits = candidates.size();
+    wedge_segments(job.wedge, ctx.scene, candidates, {ctx.plane_tolerance, ctx.length_tolerance},
+                   job.found);
+  }
+
+  void emit(const Job& job) {
+    for (const WedgeSegment& s : job.found) {
+      if (job.group_j >= 0) {
+        coincident.push_back({{job.group_j, job.group_k}, s.face, s.a, s.b, job.proto});
+        continue;
+      }
+      CriticalSegment c = job.proto;
+      c.face = s.face;
+      const Frame& frame = ctx.scene.faces[std::size_t(s.face)].frame;
+      c.a = frame.to_local(s.a);
+      c.b = frame.to_local(s.b);
+      result.segments.push_back(c);
+    }
+  }
+
+  void enumerate_polygon_emitter() {
+    const scene::Face& e = ctx.scene.faces[std::size_t(unit.emitter)];
+    const int n = int(e.vertices.size());
+    auto height = [&](const Vec3& p) { return e.frame.height(p); };
+    const double tol = ctx.plane_tolerance;
+
+    // EV: emitter vertex j, occluder silhouette edge.
+    for (int j = 0; j < n; ++j) {
+      const Vec3& apex = e.vertices[std::size_t(j)];
+      for (int id : edges) {
+        const ObjectEdge& edge = ctx.topology.edges[std::size_t(id)];
+        // The edge's part in front of the emitter: light leaves only there.
+        const double ha = height(edge.a), hb = height(edge.b);
+        if (!(ha > tol) && !(hb > tol)) continue;
+        if (!is_silhouette(ctx.scene, edge, apex, tol)) continue;
+        Wedge w;
+        w.kind = WedgeKind::kEV;
+        w.c = apex;
+        w.d0 = edge.a;
+        w.d1 = edge.b;
+        if (ha < 0) w.d0 = edge.a + (edge.b - edge.a) * (ha / (ha - hb));
+        if (hb < 0) w.d1 = edge.a + (edge.b - edge.a) * (ha / (ha - hb));
+        w.skip_faces = edge.faces;
+        w.skip_faces.push_back(unit.emitter);
+        Vec3 normal;
+        if (!plane_of(w, normal)) continue;
+        // Coincidence (figure 6): an emitter edge at j (j-1..j or j..j+1)
+        // lying in this wedge's plane.
+        int group_j = -1;
+        for (int jj : {j, (j + n - 1) % n}) {
+          const Vec3& far = e.vertices[std::size_t(jj == j ? (j + 1) % n : jj)];
+          if (std::abs(dot(far - apex, normal)) <= ctx.coplanar_tolerance) {
+            group_j = jj;
+            break;
+          }
+        }
+        CriticalSegment proto;
+        proto.degree = group_j >= 0 ? 1 : 2;
+        proto.emitter = unit.emitter;
+        proto.kind = CurveKind::kEV;
+        proto.occluder = edge.face;
+        proto.vertex = j;
+        proto.edge = edge.index;
+        jobs.push_back({std::move(w), proto, group_j, id, {}, 0});
+      }
+    }
+
+    // VE: occluder vertex, emitter edge J.
+    for (int id : vertices) {
+      const ObjectVertex& v = ctx.topology.vertices[std::size_t(id)];
+      if (!(height(v.p) > tol)) continue;
+      for (int jj = 0; jj < n; ++jj) {
+        Wedge w;
+        w.kind = WedgeKind::kVE;
+        w.c = v.p;
+        w.d0 = e.vertices[std::size_t(jj)];
+        w.d1 = e.vertices[std::size_t((jj + 1) % n)];
+        w.skip_faces = v.faces;
+        w.skip_faces.push_back(unit.emitter);
+        w.allowed = silhouette_ranges(ctx.scene, ctx.topology, v, w.d0, w.d1, tol);
+        if (w.allowed.empty()) continue;  // never on the silhouette
+        if (w.allowed.size() == 1 && w.allowed[0].first == 0 && w.allowed[0].second == 1)
+          w.allowed.clear();  // always
+        Vec3 normal;
+        if (!plane_of(w, normal)) continue;
+        // Coincidence: an occluder edge at v lying in this wedge's plane.
+        int group_k = -1;
+        for (int k : v.edges) {
+          const ObjectEdge& edge = ctx.topology.edges[std::size_t(k)];
+          const Vec3& far = edge.vertex_a == id ? edge.b : edge.a;
+          if (std::abs(dot(far - v.p, normal)) <= ctx.coplanar_tolerance) {
+            group_k = k;
+            break;
+          }
+        }
+        CriticalSegment proto;
+        proto.degree = group_k >= 0 ? 1 : 2;
+        proto.emitter = unit.emitter;
+        proto.kind = CurveKind::kVE;
+        proto.occluder = v.face;
+        proto.vertex = v.index;
+        proto.edge = jj;
+        jobs.push_back({std::move(w), proto, group_k >= 0 ? jj : -1, group_k, {}, 0});
+      }
+    }
+  }
+
+  void enumerate_point_light() {
+    const int light = -1 - unit.emitter;
+    const Vec3 apex = ctx.scene.point_lights[std::size_t(light)].position;
+    for (int id : edges) {
+      const ObjectEdge& edge = ctx.topology.edges[std::size_t(id)];
+      if (!is_silhouette(ctx.scene, edge, apex, ctx.plane_tolerance)) continue;
+      Wedge w;
+      w.kind = WedgeKind::kEV;
+      w.c = apex;
+      w.d0 = edge.a;
+      w.d1 = edge.b;
+      w.skip_faces = edge.faces;
+      Vec3 normal;
+      if (!plane_of(w, normal)) continue;
+      CriticalSegment proto;
+      proto.degree = 0;
+      proto.emitter = unit.emitter;
+      proto.kind = CurveKind::kEV;
+      proto.occluder = edge.face;
+      proto.vertex = 0;  // the light's one vertex
+      proto.edge = edge.index;
+      jobs.push_back({std::move(w), proto, -1, -1, {}, 0});
+    }
+  }
+
+  // The segments of one coincidence group (emitter edge J, occluder edge K)
+  // on one receiver lie on one line (the group's plane meets the receiver's
+  // plane in it): their union, emitted once as degree 1, in order of first
+  // appearance. The merged segment takes the generators of the group's first
+  // wedge.
+  void flush_coincident() {
+    std::vector<char> done(coincident.size(), 0);
+    for (std::size_t i = 0; i < coincident.size(); ++i) {
+      if (done[i]) continue;
+      const Coincident& first = coincident[i];
+      const Vec3 origin = first.a;
+      const Vec3 dir = normalize(first.b - first.a);
+      std::vector<std::pair<double, double>> spans;
+      for (std::size_t k = i; k < coincident.size(); ++k) {
+        const Coincident& c = coincident[k];
+        if (done[k] || c.group != first.group || c.face != first.face) continue;
+        done[k] = 1;
+        double ta = dot(c.a - origin, dir), tb = dot(c.b - origin, dir);
+        if (ta > tb) std::swap(ta, tb);
+        spans.push_back({ta, tb});
+      }
+      std::sort(spans.begin(), spans.end());
+      std::vector<std::pair<double, double>> merged;
+      for (const auto& s : spans) {
+        if (!merged.empty() && s.first <= merged.back().second + ctx.length_tolerance)
+          merged.back().second = std::max(merged.back().second, s.second);
+        else
+          merged.push_back(s);
+      }
+      const Frame& frame = ctx.scene.faces[std::size_t(first.face)].frame;
+      for (const auto& m : merged) {
+        CriticalSegment c = first.proto;
+        c.face = first.face;
+        c.degree = 1;
+        c.a = frame.to_local(origin + dir * m.first);
+        c.b = frame.to_local(origin + dir * m.second);
+        result.segments.push_back(c);
+      }
+    }
+  }
+
+  struct Coincident {
+    std::pair<int, int> group;  // (emitter edge, ObjectEdge id)
+    int face;
+    Vec3 a, b;
+    CriticalSegment proto;
+  };
+
+  const Context& ctx;
+  const Unit& unit;
+  UnitResult& result;
+  std::vector<int> edges, vertices;
+  std::vector<Job> jobs;
+  std::vector<Coincident> coincident;
+};
+
+}  // namespace
+
+std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
+                                               const CriticalOptions& options,
+                                               CriticalStats* stats) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<CriticalSegment> out;
+  CriticalStats total;
+  if (scene.faces.empty()) {
+    if (stats) *stats = total;
+    return out;
+  }
+  const Bounds3 bounds = scene.bounds();
+  double diameter = length(bounds.diagonal());
+  for (const scene::PointLight& l : scene.point_lights)
+    diameter = std::max(diameter, 2 * length(l.position - (bounds.lo + bounds.hi) * 0.5));
+  if (!(diameter > 0)) diameter = 1;
+
+  Context ctx{scene,
+              build_topology(scene, kPlaneTolerance * diameter),
+              FaceBvh(scene),
+              {},
+              0,
+              kPlaneTolerance * diameter,
+              kLengthTolerance * diameter,
+              kCoplanarTolerance * diameter};
+  ctx.centre = (bounds.lo + bounds.hi) * 0.5;
+  ctx.radius = 0.5 * length(bounds.diagonal());
+
+  const double threshold = options.significance;
+  std::vector<Unit> units;
+  auto add_units_for = [&](int emitter, const std::vector<int>& faces) {
+    // One unit per occluder object, in order of the object's first face.
+    std::map<int, std::size_t> unit_of_object;
+    for (int f : faces) {
+      const int object = scene.faces[std::size_t(f)].object;
+      auto [it, fresh] = unit_of_object.try_emplace(object, units.size());
+      if (fresh) units.push_back({emitter, {}});
+      units[it->second].faces.push_back(f);
+    }
+  };
+
+  std::vector<int> candidates;
+  for (std::size_t e = 0; e < scene.faces.size(); ++e) {
+    if (!scene.material_of(int(e)).emits()) continue;
+    const scene::Face& emitter = scene.faces[e];
+    candidates.clear();
+    ctx.bvh.query_half_space(emitter.vertices[0], emitter.normal, ctx.plane_tolerance, candidates);
+    std::sort(candidates.begin(), candidates.end());
+    std::vector<int> kept;
+    const double reference = threshold > 0 ? emitter_reference_factor(scene, int(e)) : 0;
+    for (int f : candidates) {
+      if (f == int(e)) continue;
+      // Exact test on the vertices (the query tested bounds).
+      bool in_front = false;
+      for (const Vec3& p : scene.faces[std::size_t(f)].vertices)
+        in_front = in_front || emitter.frame.height(p) > ctx.plane_tolerance;
+      if (!in_front) continue;
+      ++total.candidate_pairs;
+      if (threshold > 0 && emitter_pair_bound(scene, int(e), f) < threshold * reference) {
+        ++total.culled_pairs;
+        continue;
+      }
+      kept.push_back(f);
+    }
+    add_units_for(int(e), kept);
+  }
+  for (std::size_t l = 0; l < scene.point_lights.size(); ++l) {
+    const Vec3 x = scene.point_lights[l].position;
+    const double reference = threshold > 0 ? point_light_reference(scene, x) : 0;
+    std::vector<int> kept;
+    for (std::size_t f = 0; f < scene.faces.size(); ++f) {
+      ++total.candidate_pairs;
+      if (threshold > 0 && point_light_pair_bound(scene, x, int(f)) < threshold * reference) {
+        ++total.culled_pairs;
+        continue;
+      }
+      kept.push_back(int(f));
+    }
+    add_units_for(-1 - int(l), kept);
+  }
+
+  // Each unit writes only its own result; concatenating them in unit order
+  // makes the output independent of the thread count.
+  std::vector<UnitResult> results(units.size());
+  tbb::parallel_for(std::size_t(0), units.size(),
+                    [&](std::size_t i) { UnitRunner(ctx, units[i], results[i]).run(); });
+  for (UnitResult& r : results) {
+    total.wedges += r.stats.wedges;
+    total.face_visits += r.stats.face_visits;
+    out.insert(out.end(), r.segments.begin(), r.segments.end());
+  }
+  std::stable_sort(out.begin(), out.end(), [](const CriticalSegment& a, const CriticalSegment& b) {
+    return a.face < b.face;
+  });
+  total.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (stats) *stats = total;
+  return out;
+}
+
+}  // namespace penumbra::discontinuity

@@ -1,0 +1,170 @@
+#include "discontinuity/face_bvh.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "geometry/polygon.h"
+
+namespace penumbra::discontinuity {
+namespace {
+
+constexpr int kLeafSize = 4;
+
+// Signed distance range of a box from a plane through `point` with normal
+// `normal` (not necessarily unit): [centre - radius, centre + radius].
+void box_range(const Bounds3& b, const Vec3& point, const Vec3& normal, double& lo, double& hi) {
+  const Vec3 c = (b.lo + b.hi) * 0.5, e = (b.hi - b.lo) * 0.5;
+  const double d = dot(c - point, normal);
+  const double r = std::abs(normal.x) * e.x + std::abs(normal.y) * e.y + std::abs(normal.z) * e.z;
+  lo = d - r;
+  hi = d + r;
+}
+
+struct PreparedRegion {
+  Vec3 point, normal;
+  std::vector<Vec3> edge_points, edge_normals;  // outward, in the region's plane
+  Bounds3 bounds;
+};
+
+PreparedRegion prepare(const PlanarRegion& region) {
+  PreparedRegion r;
+  r.point = region.polygon.front();
+  r.normal = region.normal;
+  Vec3 centre;
+  for (const Vec3& p : region.polygon) {
+    centre += p;
+    r.bounds.extend(p);
+  }
+  centre = centre / double(region.polygon.size());
+  const std::size_t n = region.polygon.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& a = region.polygon[i];
+    const Vec3& b = region.polygon[(i + 1) % n];
+    Vec3 m = cross(b - a, region.normal);
+    const double len = length(m);
+    if (!(len > 0)) continue;  // a repeated vertex bounds nothing
+    m = m / len;
+    if (dot(centre - a, m) > 0) m = -m;
+    r.edge_points.push_back(a);
+    r.edge_normals.push_back(m);
+  }
+  return r;
+}
+
+bool may_meet(const Bounds3& b, const PreparedRegion& r, double tolerance) {
+  if (b.lo.x > r.bounds.hi.x + tolerance || b.hi.x < r.bounds.lo.x - tolerance ||
+      b.lo.y > r.bounds.hi.y + tolerance || b.hi.y < r.bounds.lo.y - tolerance ||
+      b.lo.z > r.bounds.hi.z + tolerance || b.hi.z < r.bounds.lo.z - tolerance)
+    return false;
+  double lo, hi;
+  box_range(b, r.point, r.normal, lo, hi);
+  if (lo > tolerance || hi < -tolerance) return false;
+  for (std::size_t i = 0; i < r.edge_points.size(); ++i) {
+    box_range(b, r.edge_points[i], r.edge_normals[i], lo, hi);
+    if (lo > tolerance) return false;  // wholly outside this edge
+  }
+  return true;
+}
+
+}  // namespace
+
+FaceBvh::FaceBvh(const scene::Scene& scene) {
+  const int n = int(scene.faces.size());
+  face_bounds.resize(std::size_t(n));
+  std::vector<Vec3> centres(static_cast<std::size_t>(n));
+  for (int f = 0; f < n; ++f) {
+    face_bounds[std::size_t(f)] = polygon_bounds(scene.faces[std::size_t(f)].vertices);
+    centres[std::size_t(f)] =
+        (face_bounds[std::size_t(f)].lo + face_bounds[std::size_t(f)].hi) * 0.5;
+  }
+  order.resize(std::size_t(n));
+  std::iota(order.begin(), order.end(), 0);
+  if (n > 0) {
+    nodes.reserve(std::size_t(2 * n));
+    build(0, n, centres);
+  }
+}
+
+int FaceBvh::build(int first, int count, const std::vector<Vec3>& centres) {
+  const int id = int(nodes.size());
+  nodes.push_back({});
+  Bounds3 b, cb;
+  for (int i = first; i < first + count; ++i) {
+    b.extend(face_bounds[std::size_t(order[std::size_t(i)])]);
+    cb.extend(centres[std::size_t(order[std::size_t(i)])]);
+  }
+  nodes[std::size_t(id)].bounds = b;
+  if (count <= kLeafSize) {
+    nodes[std::size_t(id)].first = first;
+    nodes[std::size_t(id)].count = count;
+    return id;
+  }
+  const Vec3 d = cb.diagonal();
+  const int axis = d.x >= d.y && d.x >= d.z ? 0 : (d.y >= d.z ? 1 : 2);
+  const int half = count / 2;
+  // Median split by centre; ties broken by face index so the tree (and so the
+  // order of query results) does not depend on the standard library.
+  auto begin = order.begin() + first;
+  std::nth_element(begin, begin + half, begin + count, [&](int a, int c) {
+    const double ka = centres[std::size_t(a)][axis], kc = centres[std::size_t(c)][axis];
+    return ka < kc || (ka == kc && a < c);
+  });
+  const int left = build(first, half, centres);
+  const int right = build(first + half, count - half, centres);
+  nodes[std::size_t(id)].left = left;
+  nodes[std::size_t(id)].right = right;
+  return id;
+}
+
+void FaceBvh::query_region(const PlanarRegion& region, double tolerance, std::vector<int>& out,
+                           std::uint64_t* boxes_tested) const {
+  if (nodes.empty() || region.polygon.size() < 3) return;
+  const PreparedRegion r = prepare(region);
+  std::uint64_t tested = 0;
+  int stack[128];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes[std::size_t(stack[--top])];
+    ++tested;
+    if (!may_meet(node.bounds, r, tolerance)) continue;
+    if (node.left < 0) {
+      for (int i = node.first; i < node.first + node.count; ++i) {
+        const int f = order[std::size_t(i)];
+        ++tested;
+        if (may_meet(face_bounds[std::size_t(f)], r, tolerance)) out.push_back(f);
+      }
+      continue;
+    }
+    stack[top++] = node.left;
+    stack[top++] = node.right;
+  }
+  if (boxes_tested) *boxes_tested += tested;
+}
+
+void FaceBvh::query_half_space(const Vec3& point, const Vec3& normal, double tolerance,
+                               std::vector<int>& out) const {
+  if (nodes.empty()) return;
+  int stack[128];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes[std::size_t(stack[--top])];
+    double lo, hi;
+    box_range(node.bounds, point, normal, lo, hi);
+    if (hi <= tolerance) continue;
+    if (node.left < 0) {
+      for (int i = node.first; i < node.first + node.count; ++i) {
+        const int f = order[std::size_t(i)];
+        box_range(face_bounds[std::size_t(f)], point, normal, lo, hi);
+        if (hi > tolerance) out.push_back(f);
+      }
+      continue;
+    }
+    stack[top++] = node.left;
+    stack[top++] = node.right;
+  }
+}
+
+}  // namespace penumbra::discontinuity

@@ -1,0 +1,51 @@
+// A bounding volume hierarchy over the faces' bounding boxes, for the two
+// spatial queries of the critical-curve pass: the faces in front of an
+// emitter (its candidate occluders) and the faces that may meet a wedge
+// (a convex planar region). Both queries are conservative: they never miss a
+// face that meets the region, and may return a few that do not.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "geometry/vec.h"
+#include "scene/scene.h"
+
+namespace penumbra::discontinuity {
+
+// A convex planar polygon (vertices in order, any orientation) with its
+// unit normal, as a query region.
+struct PlanarRegion {
+  std::vector<Vec3> polygon;
+  Vec3 normal;
+};
+
+class FaceBvh {
+ public:
+  explicit FaceBvh(const scene::Scene& scene);
+
+  // Appends the faces whose bounds may meet `region` (the box straddles the
+  // plane within `tolerance` and is not outside any of the region's edges).
+  // `boxes_tested` (if given) is increased by the number of boxes tested.
+  void query_region(const PlanarRegion& region, double tolerance, std::vector<int>& out,
+                    std::uint64_t* boxes_tested = nullptr) const;
+
+  // Appends the faces whose bounds reach beyond `tolerance` into the open
+  // half-space dot(x - point, normal) > 0.
+  void query_half_space(const Vec3& point, const Vec3& normal, double tolerance,
+                        std::vector<int>& out) const;
+
+ private:
+  struct Node {
+    Bounds3 bounds;
+    int left = -1, right = -1;  // children, or -1 for a leaf
+    int first = 0, count = 0;   // leaf: faces order[first, first + count)
+  };
+  int build(int first, int count, const std::vector<Vec3>& centres);
+
+  std::vector<Node> nodes;
+  std::vector<int> order;
+  std::vector<Bounds3> face_bounds;
+};
+
+}  // namespace penumbra::discontinuity

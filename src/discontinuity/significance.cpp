@@ -1,0 +1,82 @@
+#include "discontinuity/significance.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "geometry/lambert.h"
+#include "geometry/polygon.h"
+
+namespace penumbra::discontinuity {
+namespace {
+
+Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 ab = b - a;
+  const double len2 = length_squared(ab);
+  const double t = len2 > 0 ? std::clamp(dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
+  return a + ab * t;
+}
+
+}  // namespace
+
+Vec3 closest_point_on_face(const scene::Face& face, const Vec3& p) {
+  const Vec2 q = face.frame.to_local(p);
+  if (point_in_polygon(face.local, q)) return face.frame.to_world(q);
+  Vec3 best = face.vertices[0];
+  double best_d = INFINITY;
+  for (std::size_t k = 0; k < face.vertices.size(); ++k) {
+    const Vec3 c =
+        closest_on_segment(p, face.vertices[k], face.vertices[(k + 1) % face.vertices.size()]);
+    const double d = length_squared(c - p);
+    if (d < best_d) {
+      best_d = d;
+      best = c;
+    }
+  }
+  return best;
+}
+
+double emitter_reference_factor(const scene::Scene& scene, int emitter) {
+  const scene::Face& e = scene.faces[std::size_t(emitter)];
+  const Vec3 centroid = polygon_centroid(e.vertices);
+  double best = 0;
+  for (std::size_t f = 0; f < scene.faces.size(); ++f) {
+    if (int(f) == emitter) continue;
+    const scene::Face& r = scene.faces[f];
+    const Vec3 x = closest_point_on_face(r, centroid);
+    best = std::max(best, point_polygon_form_factor(x, r.normal, e.vertices));
+  }
+  return best;
+}
+
+double emitter_pair_bound(const scene::Scene& scene, int emitter, int occluder) {
+  const scene::Face& e = scene.faces[std::size_t(emitter)];
+  const scene::Face& o = scene.faces[std::size_t(occluder)];
+  // The least height of the occluder's part in front of the emitter's plane:
+  // height is linear, so over a polygon its least value is at a vertex; a
+  // polygon reaching the plane has 0.
+  double h = INFINITY;
+  for (const Vec3& p : o.vertices) h = std::min(h, std::max(0.0, e.frame.height(p)));
+  if (!(h > 0)) return 1;
+  return std::min(1.0, e.area / (kPi * h * h));
+}
+
+double point_light_reference(const scene::Scene& scene, const Vec3& x) {
+  double best = 0;
+  for (const scene::Face& r : scene.faces) {
+    const Vec3 p = closest_point_on_face(r, x);
+    const Vec3 d = x - p;
+    const double r2 = length_squared(d);
+    if (!(r2 > 0)) continue;
+    const double c = dot(d, r.normal) / std::sqrt(r2);
+    if (c > 0) best = std::max(best, c / r2);
+  }
+  return best;
+}
+
+double point_light_pair_bound(const scene::Scene& scene, const Vec3& x, int occluder) {
+  const Vec3 p = closest_point_on_face(scene.faces[std::size_t(occluder)], x);
+  const double d2 = length_squared(p - x);
+  return d2 > 0 ? 1 / d2 : INFINITY;
+}
+
+}  // namespace penumbra::discontinuity

@@ -1,0 +1,36 @@
+// Significance of (emitter, occluder) pairs: an upper bound on how much an
+// occluder can change the direct irradiance from one emitter anywhere in its
+// shadow, and a reference for the emitter's largest contribution. The
+// formulas and why they are bounds: docs/significance.md.
+#pragma once
+
+#include <vector>
+
+#include "geometry/vec.h"
+#include "scene/scene.h"
+
+namespace penumbra::discontinuity {
+
+// The point of `face` nearest to p.
+Vec3 closest_point_on_face(const scene::Face& face, const Vec3& p);
+
+// Polygon emitter E (exitance M): irradiances are M times the returned
+// factors.
+//   Reference: the largest unoccluded point-to-polygon form factor from E to
+//   the point of each other face nearest E's centroid (a lower bound on E's
+//   largest contribution to any receiver).
+//   Pair bound: min(1, A_E / (pi h^2)), h the least height above E's plane of
+//   the occluder's part in front of it (an upper bound on the form factor
+//   from any point of its shadow to E, hence on what it can take away).
+double emitter_reference_factor(const scene::Scene& scene, int emitter);
+double emitter_pair_bound(const scene::Scene& scene, int emitter, int occluder);
+
+// Point light at x (intensity I): irradiances are I times the returned
+// values, in 1/m^2.
+//   Reference: the largest cos(theta) / r^2 at the point of each face nearest
+//   the light.
+//   Pair bound: 1 / d^2, d the distance from the light to the occluder.
+double point_light_reference(const scene::Scene& scene, const Vec3& x);
+double point_light_pair_bound(const scene::Scene& scene, const Vec3& x, int occluder);
+
+}  // namespace penumbra::discontinuity

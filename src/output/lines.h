@@ -1,0 +1,34 @@
+// `penumbra lines`: the critical segments of a scene in world coordinates
+// (lines.json) and, per face, a picture of its arrangement and triangulation
+// (face_F.svg, after Heckbert's figures 10 and 11).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "discontinuity/critical.h"
+#include "mesh/mesh.h"
+#include "scene/scene.h"
+
+namespace penumbra::output {
+
+// {"segments": [{"face": F, "a": [x,y,z], "b": [x,y,z], "degree": D,
+//   "emitter": E, "kind": "EV"|"VE"|"contact"}]}; face and emitter are indices
+// in Scene::faces (a point light is emitter -1 - its index).
+std::string lines_json(const scene::Scene& scene,
+                       const std::vector<discontinuity::CriticalSegment>& segments);
+
+// An SVG of one face in its local frame: boundary in black, element edges in
+// grey, critical segments coloured by degree (0 magenta, 1 orange, 2 red).
+std::string face_svg(const scene::Scene& scene, int face,
+                     const std::vector<discontinuity::CriticalSegment>& segments,
+                     const mesh::Mesh& mesh);
+
+// Writes lines.json and face_F.svg for every face into `dir` (created), each
+// file atomically.
+void write_lines(const std::filesystem::path& dir, const scene::Scene& scene,
+                 const std::vector<discontinuity::CriticalSegment>& segments,
+                 const mesh::Mesh& mesh);
+
+}  // namespace penumbra::output

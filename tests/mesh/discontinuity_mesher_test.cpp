@@ -1,0 +1,729 @@
+// Tests of the discontinuity mesher (mesh.h, discontinuity_mesher.cpp): the
+// mesh covers each face, follows every critical segment with element edges
+// of the right degree, and stays free of slivers where segments meet or
+// coincide up to rounding. Critical segments are placed by hand here (the
+// discontinuity module computes the real ones); degenerate configurations are
+// data, in tests/data/mesh/degenerate_cases.txt.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "discontinuity/critical.h"
+#include "geometry/polygon.h"
+#include "mesh/mesh.h"
+#include "util/error.h"
+#include "util/rng.h"
+
+namespace penumbra::mesh {
+namespace {
+
+using discontinuity::CriticalSegment;
+using scene::Face;
+using scene::Scene;
+
+Scene make_scene(const std::vector<std::vector<Vec3>>& polygons, const std::vector<int>& objects) {
+  Scene s;
+  s.materials.push_back({"grey", Rgb::all(0.5), Rgb::all(0)});
+  for (std::size_t i = 0; i < polygons.size(); ++i) {
+    Face f;
+    f.vertices = polygons[i];
+    f.material = 0;
+    f.object = objects[i];
+    f.source = "test:" + std::to_string(i + 1);
+    scene::finish_face(f);
+    s.faces.push_back(f);
+  }
+  return s;
+}
+
+std::vector<Vec3> in_plane(const std::vector<Vec2>& poly) {
+  std::vector<Vec3> out;
+  for (const Vec2& p : poly) out.push_back(Vec3(p.x, p.y, 0));
+  return out;
+}
+
+// A rotation in general position and a shift, so that frames are not
+// axis-aligned and world-to-frame rounding differs from the plain numbers.
+std::vector<Vec3> moved(const std::vector<Vec3>& poly, std::uint64_t seed) {
+  Rng rng(seed);
+  const double a = 2 * kPi * rng.uniform(), b = 2 * kPi * rng.uniform(),
+               c = 2 * kPi * rng.uniform();
+  const double ca = std::cos(a), sa = std::sin(a), cb = std::cos(b), sb = std::sin(b),
+               cc = std::cos(c), sc = std::sin(c);
+  const Vec3 r0(ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc),
+      r1(sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc), r2(-sb, cb * sc, cb * cc);
+  const Vec3 shift(3.25 * rng.uniform(), -2.5, 5.125);
+  std::vector<Vec3> out;
+  for (const Vec3& p : poly) out.push_back(Vec3(dot(r0, p), dot(r1, p), dot(r2, p)) + shift);
+  return out;
+}
+
+CriticalSegment segment(int face, Vec2 a, Vec2 b, int degree) {
+  CriticalSegment s;
+  s.face = face;
+  s.a = a;
+  s.b = b;
+  s.degree = degree;
+  return s;
+}
+
+const std::vector<Vec2> kSquare{{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+const std::vector<Vec2> kLHexagon{{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}};
+
+double snap_tolerance(const Face& f) { return kSnapTolerance * polygon_diameter(f.vertices); }
+
+std::array<Vec2, 3> local_corners(const Mesh& m, const Element& e) {
+  return {m.vertices[e.v[0]].local, m.vertices[e.v[1]].local, m.vertices[e.v[2]].local};
+}
+
+// Smallest altitude of a triangle: twice its area over its longest edge.
+double thinness(const std::array<Vec2, 3>& p) {
+  const double longest =
+      std::max({length(p[1] - p[0]), length(p[2] - p[1]), length(p[0] - p[2])});
+  return std::abs(cross(p[1] - p[0], p[2] - p[0])) / longest;
+}
+
+// Element edges of face f on a critical curve: (a, b, degree), frame coordinates.
+struct CurveEdge {
+  Vec2 a, b;
+  int degree;
+};
+std::vector<CurveEdge> curve_edges(const Mesh& m, int f) {
+  std::vector<CurveEdge> out;
+  for (int i : m.face_elements[f]) {
+    const Element& e = m.elements[i];
+    for (int k = 0; k < 3; ++k)
+      if (e.edge_degree[k] >= 0)
+        out.push_back(
+            {m.vertices[e.v[k]].local, m.vertices[e.v[(k + 1) % 3]].local, e.edge_degree[k]});
+  }
+  return out;
+}
+
+// The checks every test makes. Tolerances:
+//  - areas: element areas come from rounded world coordinates, and the
+//    boundary may bend by rounding where a point was snapped onto it; the sum
+//    of N < 1e5 areas is off by about N * 1e-16 relative, while a missing or
+//    doubled element would change it by far more than 1e-9.
+//  - coverage: a sample of a segment must lie on an element edge of a degree
+//    at most the segment's, within 1e-9 of the face diameter: snapping moves a
+//    curve by at most the distance it snapped across (at most 1e-12 of the
+//    face in these tests, far below the 1e-9 snap tolerance it promises) and
+//    refinement's Steiner points on it are rounded (1e-16).
+//  - slivers (where asked): no element thinner than the snap tolerance.
+void check_mesh(const Scene& s, const std::vector<CriticalSegment>& segments, const Mesh& m,
+                bool no_slivers = false) {
+  ASSERT_EQ(m.face_elements.size(), s.faces.size());
+  for (std::size_t f = 0; f < s.faces.size(); ++f) {
+    const Face& face = s.faces[f];
+    double area = 0;
+    for (int i : m.face_elements[f]) area += m.elements[i].area;
+    EXPECT_NEAR(area, face.area, 1e-9 * face.area) << "face " << f;
+    const double tol = snap_tolerance(face);
+    for (int i : m.face_elements[f]) {
+      const Element& e = m.elements[i];
+      EXPECT_GT(e.area, 0);
+      const auto p = local_corners(m, e);
+      EXPECT_GT(cross(p[1] - p[0], p[2] - p[0]), 0);  // counter-clockwise in the frame
+      if (no_slivers) {
+        EXPECT_GE(thinness(p), tol) << "face " << f << " element " << i;
+      }
+    }
+    // Vertices inside the face or on its boundary (to rounding: 1e-12 of a
+    // face at most a few metres wide); clipped parts leave none outside.
+    for (int i : m.face_vertices[f]) {
+      const Vec2 q = m.vertices[i].local;
+      EXPECT_TRUE(point_in_polygon(face.local, q) || distance_to_boundary(face.local, q) < 1e-12)
+          << "face " << f << " vertex " << q;
+    }
+  }
+  std::map<int, std::vector<CurveEdge>> edges;
+  for (const CriticalSegment& c : segments) {
+    const Face& face = s.faces[c.face];
+    if (!edges.count(c.face)) edges[c.face] = curve_edges(m, c.face);
+    const double tol = 1e-9 * polygon_diameter(face.vertices);
+    // The curve edges near the segment's bounding box.
+    std::vector<CurveEdge> near;
+    for (const CurveEdge& e : edges[c.face])
+      if (std::max(e.a.x, e.b.x) >= std::min(c.a.x, c.b.x) - tol &&
+          std::min(e.a.x, e.b.x) <= std::max(c.a.x, c.b.x) + tol &&
+          std::max(e.a.y, e.b.y) >= std::min(c.a.y, c.b.y) - tol &&
+          std::min(e.a.y, e.b.y) <= std::max(c.a.y, c.b.y) + tol)
+        near.push_back(e);
+    constexpr int kSamples = 37;
+    for (int i = 0; i < kSamples; ++i) {
+      const Vec2 q = c.a + (c.b - c.a) * ((i + 0.5) / kSamples);
+      // Parts outside the face are clipped, not covered.
+      if (!point_in_polygon(face.local, q) && distance_to_boundary(face.local, q) > tol) continue;
+      bool covered = false;
+      for (const CurveEdge& e : near)
+        if (e.degree <= c.degree && distance_to_segment(q, e.a, e.b) <= tol) {
+          covered = true;
+          break;
+        }
+      EXPECT_TRUE(covered) << "face " << c.face << " segment " << c.a << "-" << c.b << " degree "
+                           << c.degree << ": sample " << q << " on no element edge";
+    }
+  }
+}
+
+// The degrees of the element edges of face f through point q (within 1e-12:
+// rounding of unit-size coordinates).
+std::set<int> degrees_at(const Mesh& m, int f, const Vec2& q) {
+  std::set<int> out;
+  for (int i : m.face_elements[f]) {
+    const Element& e = m.elements[i];
+    for (int k = 0; k < 3; ++k)
+      if (distance_to_segment(q, m.vertices[e.v[k]].local, m.vertices[e.v[(k + 1) % 3]].local) <
+          1e-12)
+        out.insert(e.edge_degree[k]);
+  }
+  return out;
+}
+
+bool same_mesh(const Mesh& a, const Mesh& b) {
+  if (a.vertices.size() != b.vertices.size() || a.elements.size() != b.elements.size())
+    return false;
+  for (std::size_t i = 0; i < a.vertices.size(); ++i)
+    if (!(a.vertices[i].position == b.vertices[i].position) ||
+        !(a.vertices[i].local == b.vertices[i].local) || a.vertices[i].face != b.vertices[i].face)
+      return false;
+  for (std::size_t i = 0; i < a.elements.size(); ++i)
+    if (a.elements[i].v != b.elements[i].v || a.elements[i].edge_degree != b.elements[i].edge_degree)
+      return false;
+  return true;
+}
+
+// ---------------------------------------------------------------------------
+
+TEST(DiscontinuityMesh, CrossFollowedWithTwentyDegreeMinimumAngle) {
+  const Scene s = make_scene({in_plane(kSquare)}, {0});
+  const std::vector<CriticalSegment> segs{segment(0, {0.5, 0}, {0.5, 1}, 1),
+                                          segment(0, {0, 0.5}, {1, 0.5}, 2)};
+  for (double max_edge : {2.0, 0.3, 0.05}) {
+    DiscontinuityMeshStats stats;
+    const Mesh m = discontinuity_mesh(s, segs, max_edge, &stats);
+    SCOPED_TRACE(testing::Message() << "max_edge " << max_edge);
+    check_mesh(s, segs, m, /*no_slivers=*/true);
+    std::printf("cross, max_edge %g: %zu elements, min angle %.3f degrees\n", max_edge,
+                m.elements.size(), m.min_angle_degrees);
+    // CGAL compares squared sines in doubles; angles recomputed from world
+    // coordinates differ by rounding, far below 1e-9 degrees.
+    EXPECT_GE(m.min_angle_degrees, 20 - 1e-9);
+    EXPECT_EQ(stats.arrangement_faces, 4u);
+    EXPECT_EQ(stats.snapped_points, 0u);
+    EXPECT_EQ(stats.snap_rounds, 1);
+    for (const Element& e : m.elements)
+      for (int k = 0; k < 3; ++k) {
+        // World edge lengths: the size bound, to rounding (1e-12).
+        const double len =
+            length(m.vertices[e.v[(k + 1) % 3]].position - m.vertices[e.v[k]].position);
+        EXPECT_LE(len, max_edge * (1 + 1e-12));
+      }
+    if (max_edge == 2.0) {
+      // No boundary pre-splits at this size: the corners, the four ends of
+      // the cross and its centre; 8 boundary and 4 inner edges.
+      EXPECT_EQ(stats.arrangement_vertices, 9u);
+      EXPECT_EQ(stats.arrangement_edges, 12u);
+    }
+  }
+}
+
+TEST(DiscontinuityMesh, EdgeDegreeIsTheLowestOfTheSegmentsOnIt) {
+  // Overlapping collinear segments of degree 2 (x in [0.1, 0.6]) and 1
+  // ([0.4, 0.9]), and a degree-0 segment along the bottom edge.
+  const Scene s = make_scene({in_plane(kSquare)}, {0});
+  const std::vector<CriticalSegment> segs{segment(0, {0.1, 0.5}, {0.6, 0.5}, 2),
+                                          segment(0, {0.4, 0.5}, {0.9, 0.5}, 1),
+                                          segment(0, {0.2, 0}, {0.7, 0}, 0)};
+  const Mesh m = discontinuity_mesh(s, segs, 0.1);
+  check_mesh(s, segs, m, true);
+  // Points off the round numbers where refinement puts vertices.
+  EXPECT_EQ(degrees_at(m, 0, {0.2345, 0.5}), (std::set<int>{2}));
+  EXPECT_EQ(degrees_at(m, 0, {0.5123, 0.5}), (std::set<int>{1}));
+  EXPECT_EQ(degrees_at(m, 0, {0.7321, 0.5}), (std::set<int>{1}));
+  EXPECT_EQ(degrees_at(m, 0, {0.4567, 0}), (std::set<int>{0}));
+  EXPECT_EQ(degrees_at(m, 0, {0.8765, 0}), (std::set<int>{kBoundary}));
+  EXPECT_EQ(degrees_at(m, 0, {0, 0.4321}), (std::set<int>{kBoundary}));
+}
+
+// Paper figure 6: where an emitter edge and an occluder edge are parallel,
+// two degree-2 curves coincide. Computed apart, they differ by rounding.
+TEST(DiscontinuityMesh, NearlyCoincidentSegmentsBecomeOne) {
+  const Scene s = make_scene({moved(in_plane(kSquare), 5)}, {0});
+  const double tol = snap_tolerance(s.faces[0]);
+  const Vec2 a(0.1, 0.3), b(0.9, 0.7);
+  const Vec2 normal = Vec2(-0.4, 0.8) * (1 / length(Vec2(-0.4, 0.8)));
+  const std::vector<CriticalSegment> one{segment(0, a, b, 2)};
+  for (double offset : {1e-13, 1e-15}) {
+    SCOPED_TRACE(testing::Message() << "offset " << offset);
+    const Vec2 d = normal * offset;
+    // The same segment shifted, and one crossing it at a tiny angle.
+    for (const auto& [a2, b2] : {std::pair{a + d, b + d}, std::pair{a - d, b + d}}) {
+      const std::vector<CriticalSegment> two{segment(0, a, b, 2), segment(0, a2, b2, 1)};
+      for (double max_edge : {0.3, 0.07}) {
+        DiscontinuityMeshStats stats;
+        const Mesh m1 = discontinuity_mesh(s, one, max_edge);
+        const Mesh m2 = discontinuity_mesh(s, two, max_edge, &stats);
+        check_mesh(s, two, m2, /*no_slivers=*/true);
+        EXPECT_GT(stats.snapped_points, 0u);
+        EXPECT_EQ(stats.arrangement_faces, 1u);  // no sliver region between them
+        EXPECT_EQ(stats.unsnapped_faces, 0u);
+        // Snapping leaves one curve (one of the two inputs' end points), so
+        // refinement sees the one-segment input moved by at most 1e-13: the
+        // element counts agree to a few elements (they were equal here).
+        EXPECT_EQ(m2.elements.size(), m1.elements.size());
+        // The merged curve has the lower degree all along.
+        EXPECT_EQ(degrees_at(m2, 0, a + (b - a) * 0.4321).count(2), 0u);
+        double thinnest = INFINITY;
+        for (const Element& e : m2.elements) thinnest = std::min(thinnest, thinness(local_corners(m2, e)));
+        EXPECT_GE(thinnest, tol);
+      }
+    }
+  }
+}
+
+TEST(DiscontinuityMesh, SegmentOutsideTheFaceChangesNothing) {
+  const Scene s = make_scene({moved(in_plane(kLHexagon), 9)}, {0});
+  // In the notch of the L (x, y in (1, 2)) and beyond the face.
+  const std::vector<CriticalSegment> segs{segment(0, {1.2, 1.3}, {1.8, 1.9}, 0),
+                                          segment(0, {3, 0}, {4, 1}, 1)};
+  const Mesh with = discontinuity_mesh(s, segs, 0.2), without = discontinuity_mesh(s, {}, 0.2);
+  EXPECT_TRUE(same_mesh(with, without));
+}
+
+TEST(DiscontinuityMesh, ClosedLoopEnclosesItsRegion) {
+  const Scene s = make_scene({in_plane(kSquare)}, {0});
+  const std::vector<CriticalSegment> segs{
+      segment(0, {0.3, 0.3}, {0.7, 0.3}, 2), segment(0, {0.7, 0.3}, {0.7, 0.7}, 1),
+      segment(0, {0.7, 0.7}, {0.3, 0.7}, 2), segment(0, {0.3, 0.7}, {0.3, 0.3}, 0)};
+  DiscontinuityMeshStats stats;
+  const Mesh m = discontinuity_mesh(s, segs, 0.1, &stats);
+  check_mesh(s, segs, m, true);
+  EXPECT_EQ(stats.arrangement_faces, 2u);
+  // Elements lie wholly inside or outside the loop; inside ones add up to its
+  // area (sums of unit-size areas: 1e-12).
+  double inside = 0;
+  for (const Element& e : m.elements) {
+    const Vec2 c = (m.vertices[e.v[0]].local + m.vertices[e.v[1]].local + m.vertices[e.v[2]].local) *
+                   (1.0 / 3);
+    if (c.x > 0.3 && c.x < 0.7 && c.y > 0.3 && c.y < 0.7) inside += e.area;
+  }
+  EXPECT_NEAR(inside, 0.16, 1e-12);
+}
+
+TEST(DiscontinuityMesh, NonConvexFaceClipsSegmentsAtTheNotch) {
+  const Scene s = make_scene({in_plane(kLHexagon)}, {0});
+  // Leaves the face through the notch and comes back; through the reflex
+  // corner (1, 1); from a corner to the far side.
+  const std::vector<CriticalSegment> segs{segment(0, {0.2, 1.8}, {1.8, 0.6}, 1),
+                                          segment(0, {0.5, 1.5}, {1.5, 0.5}, 2),
+                                          segment(0, {0, 0}, {1, 1.5}, 0)};
+  DiscontinuityMeshStats stats;
+  const Mesh m = discontinuity_mesh(s, segs, 0.15, &stats);
+  check_mesh(s, segs, m, true);
+  // No element reaches into the notch.
+  for (const Element& e : m.elements) {
+    const Vec2 c = (m.vertices[e.v[0]].local + m.vertices[e.v[1]].local + m.vertices[e.v[2]].local) *
+                   (1.0 / 3);
+    EXPECT_FALSE(c.x > 1 && c.y > 1) << c;
+  }
+  // The corner-to-edge segment splits the face; the one through the reflex
+  // corner and the first part of the one through the notch each close one
+  // more region off against it; the rest dangles.
+  EXPECT_EQ(stats.arrangement_faces, 4u);
+}
+
+TEST(DiscontinuityMesh, FacesOfOneObjectConformButForSegmentEnds) {
+  // Two squares of one object sharing the edge x = 1 (a crease), meshed with
+  // a loop inside each: the shared boundary pre-splits make the shared edge's
+  // vertices the same in both. Then a segment ending on the shared edge: its
+  // end is a vertex of one face only (a T-junction, as documented).
+  const std::vector<Vec3> left{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  const std::vector<Vec3> right{{1, 0, 0}, {1, 0, 1}, {1, 1, 1}, {1, 1, 0}};
+  const Scene s = make_scene({left, right}, {0, 0});
+  auto shared_edge_points = [&](const Mesh& m, int f) {
+    std::set<std::tuple<double, double, double>> out;
+    for (int i : m.face_vertices[f]) {
+      const Vec3 p = m.vertices[i].position;
+      if (p.x == 1 && p.z == 0) out.insert({p.x, p.y, p.z});
+    }
+    return out;
+  };
+  std::vector<CriticalSegment> segs;
+  for (int f : {0, 1}) {
+    const std::vector<Vec2> q{{0.3, 0.3}, {0.7, 0.3}, {0.7, 0.7}, {0.3, 0.7}};
+    for (int k = 0; k < 4; ++k) segs.push_back(segment(f, q[k], q[(k + 1) % 4], 2));
+  }
+  const Mesh m = discontinuity_mesh(s, segs, 0.2);
+  check_mesh(s, segs, m);
+  const auto p0 = shared_edge_points(m, 0), p1 = shared_edge_points(m, 1);
+  EXPECT_GT(p0.size(), 2u);  // pre-split
+  EXPECT_EQ(p0, p1);
+
+  // Face 0's frame is the plane's own (x, y); the segment ends at (1, 0.55).
+  segs.push_back(segment(0, {0.75, 0.55}, {1, 0.55}, 1));
+  const Mesh t = discontinuity_mesh(s, segs, 0.2);
+  check_mesh(s, segs, t);
+  const auto t0 = shared_edge_points(t, 0), t1 = shared_edge_points(t, 1);
+  EXPECT_TRUE(t0.count({1.0, 0.55, 0.0}));
+  EXPECT_FALSE(t1.count({1.0, 0.55, 0.0}));  // the T-junction
+  for (const auto& p : t1) EXPECT_TRUE(t0.count(p));
+}
+
+// Regression: face 624 of the random test (seed 2024). A segment from near
+// corner 0 runs 1.7 degrees from the face's last edge, inside a 63-degree
+// corner; CGAL's refinement split the two edges of that small angle on
+// shells and the corner's first edge at midpoints, each encroaching the
+// other, down to Steiner points 1e-81 from the corner, where world positions
+// coincide and finish_mesh found an element of zero area. The face must be
+// meshed without splitting constraints instead.
+TEST(DiscontinuityMesh, RefinementCascadeNextToACluster) {
+  const Scene s = make_scene({{{1.1995162048412125, -2.5736656060468652, 5.4167678245833359},
+                               {1.056637174162665, -2.5464355964751153, 5.0085945330805641},
+                               {1.2297342323707183, -2.4519606654943056, 4.8468713082795105},
+                               {1.4865419939931528, -2.405153927871492, 5.0875667318301607},
+                               {1.3953539762870049, -2.4622846687592665, 5.2106600445722453}}},
+                             {0});
+  const std::vector<CriticalSegment> segs{
+      segment(0, {0.56180066530365569, 0.043110714431409465},
+              {0.23661634680833465, 0.40392113540499275}, 0),
+      segment(0, {0.40753803540563321, 0.21427384029044547},
+              {0.31165000406497861, 0.32066704250398897}, 0),
+      segment(0, {5.7459859357301815e-15, 1.0170406728259158e-15},
+              {0.19384718531929854, 0.36069847099278457}, 1)};
+  DiscontinuityMeshStats stats;
+  const Mesh m = discontinuity_mesh(s, segs, 0.3, &stats);
+  check_mesh(s, segs, m);
+  EXPECT_EQ(stats.faces_without_constraint_splitting, 1u);
+  EXPECT_LT(m.elements.size(), 1000u);
+}
+
+// Regression: face 696 of the random test (seed 2024). Segments 1 and 5
+// share their lower end (after snapping) and diverge to upper ends 5e-7
+// apart, 0.8 m away: an angle of 6e-7 radians, farther apart than the snap
+// tolerance everywhere but at the shared end. Ruppert's refinement split both
+// into pieces about as long as their distance (millions of Steiner points,
+// ten minutes) until the Steiner budget stopped it; the face is meshed
+// without splitting constraints instead.
+TEST(DiscontinuityMesh, NearlyParallelSegmentsFartherApartThanTheTolerance) {
+  const Scene s = make_scene({{{2.498327365159358, -2.8291907818587285, 4.9779054082658876},
+                               {1.9283671588286357, -2.6462997871644958, 5.1652072499226866},
+                               {2.5911797224894988, -1.8138893943001499, 5.3320391999443659},
+                               {2.9003952004619706, -2.3145841186518261, 5.082662219844102}}},
+                             {0});
+  const double raw[][5] = {
+      {0.31754842186810373, 0.77422971754617154, 0.14800216321404783, 0.874280315568286, 1},
+      {0.10488965988916409, -0.017497288168163757, 0.31754842186810361, 0.77422971754617165, 0},
+      {0.31754842186810373, 0.77422971754617154, 0.14800216321404777, 0.87428031556828611, 1},
+      {0.31627772279887018, 0.77497956719070049, 0.31754842186810373, 0.77422971754617143, 0},
+      {0.31754842186813775, 0.77422971754606917, 9.1878418638718022e-14, 5.6630806906979744e-14, 2},
+      {0.31754799070523726, 0.77422997197881371, 0.11017238890779252, 0.0021702730882185535, 2},
+      {0.31743582931510594, 1.0315540240412742, 0.31754842186810361, 0.77422971754617165, 0},
+      {0.18121540032605823, 0.85468091973505889, 0.26843423903355429, 0.80321238813396034, 1}};
+  std::vector<CriticalSegment> segs;
+  for (const auto& r : raw) segs.push_back(segment(0, {r[0], r[1]}, {r[2], r[3]}, int(r[4])));
+  DiscontinuityMeshStats stats;
+  const Mesh m = discontinuity_mesh(s, segs, 0.3, &stats);
+  check_mesh(s, segs, m);
+  EXPECT_EQ(stats.faces_without_constraint_splitting, 1u);
+  EXPECT_LT(m.elements.size(), 1000u);
+  EXPECT_LT(stats.seconds, 2.0);  // took 10 minutes
+  for (const Element& e : m.elements)
+    for (int k = 0; k < 3; ++k)  // the size bound still holds (1e-12: rounding)
+      EXPECT_LE(length(m.vertices[e.v[(k + 1) % 3]].position - m.vertices[e.v[k]].position),
+                0.3 * (1 + 1e-12));
+}
+
+TEST(DiscontinuityMesh, RejectsNonPositiveMaxEdge) {
+  const Scene s = make_scene({in_plane(kSquare)}, {0});
+  EXPECT_THROW(discontinuity_mesh(s, {}, 0), InputError);
+  EXPECT_THROW(discontinuity_mesh(s, {}, -1), InputError);
+  EXPECT_THROW(discontinuity_mesh(s, {}, INFINITY), InputError);
+  EXPECT_THROW(discontinuity_mesh(s, {}, NAN), InputError);
+}
+
+// ---------------------------------------------------------------------------
+// Degenerate cases from tests/data/mesh/degenerate_cases.txt.
+
+struct DataCase {
+  std::string name;
+  int line = 0;
+  std::vector<Vec2> polygon;
+  std::vector<std::tuple<Vec2, Vec2, int>> segments;
+  double max_edge = 0.25;
+  int regions = -1;
+  bool snapped = false, no_slivers = false;
+  std::string like;
+  int like_margin = 0;
+};
+
+// "v", "v+d" or "v-d" (the sum in doubles).
+double parse_number(const std::string& token) {
+  const char* s = token.c_str();
+  char* end = nullptr;
+  const double v = std::strtod(s, &end);
+  if (end == s) ADD_FAILURE() << "not a number: " << token;
+  if (*end == 0) return v;
+  const char* rest = end;
+  const double d = std::strtod(rest, &end);
+  if (*end != 0) ADD_FAILURE() << "not a number: " << token;
+  return v + d;
+}
+
+std::vector<DataCase> read_cases() {
+  const std::string path = std::string(PENUMBRA_SOURCE_DIR) + "/tests/data/mesh/degenerate_cases.txt";
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << "cannot open " << path;
+  std::vector<DataCase> cases;
+  DataCase c;
+  int line_number = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++line_number;
+    std::istringstream words(line);
+    std::string key;
+    if (!(words >> key) || key[0] == '#') continue;
+    std::vector<std::string> args;
+    for (std::string w; words >> w;) args.push_back(w);
+    const std::string where = path + ":" + std::to_string(line_number);
+    if (key == "case") {
+      c = DataCase();
+      c.name = args.at(0);
+      c.line = line_number;
+    } else if (key == "polygon") {
+      EXPECT_EQ(args.size() % 2, 0u) << where;
+      for (std::size_t i = 0; i + 1 < args.size(); i += 2)
+        c.polygon.push_back({parse_number(args[i]), parse_number(args[i + 1])});
+    } else if (key == "segment") {
+      EXPECT_EQ(args.size(), 5u) << where;
+      c.segments.push_back({{parse_number(args[0]), parse_number(args[1])},
+                            {parse_number(args[2]), parse_number(args[3])},
+                            std::stoi(args[4])});
+    } else if (key == "max_edge") {
+      c.max_edge = parse_number(args.at(0));
+    } else if (key == "expect") {
+      const std::string what = args.at(0);
+      if (what == "regions")
+        c.regions = std::stoi(args.at(1));
+      else if (what == "snapped")
+        c.snapped = true;
+      else if (what == "no_slivers")
+        c.no_slivers = true;
+      else if (what == "like") {
+        c.like = args.at(1);
+        c.like_margin = std::stoi(args.at(2));
+      } else
+        ADD_FAILURE() << where << ": unknown expectation " << what;
+    } else if (key == "end") {
+      cases.push_back(c);
+    } else {
+      ADD_FAILURE() << where << ": unknown key " << key;
+    }
+  }
+  return cases;
+}
+
+TEST(DiscontinuityMesh, DegenerateCasesFromData) {
+  const std::vector<DataCase> cases = read_cases();
+  EXPECT_GE(cases.size(), 10u);
+  for (bool move : {false, true}) {
+    std::map<std::string, std::size_t> element_count;
+    for (const DataCase& c : cases) {
+      SCOPED_TRACE(testing::Message() << "case " << c.name << " (line " << c.line << "), moved "
+                                      << move);
+      std::vector<Vec3> poly = in_plane(c.polygon);
+      if (move) poly = moved(poly, 17);
+      const Scene s = make_scene({poly}, {0});
+      std::vector<CriticalSegment> segs;
+      for (const auto& [a, b, degree] : c.segments) segs.push_back(segment(0, a, b, degree));
+      DiscontinuityMeshStats stats;
+      const Mesh m = discontinuity_mesh(s, segs, c.max_edge, &stats);
+      check_mesh(s, segs, m, c.no_slivers);
+      EXPECT_EQ(stats.unsnapped_faces, 0u);
+      if (c.regions >= 0) {
+        EXPECT_EQ(stats.arrangement_faces, std::size_t(c.regions));
+      }
+      if (c.snapped) {
+        EXPECT_GT(stats.snapped_points, 0u);
+      }
+      if (!c.like.empty()) {
+        ASSERT_TRUE(element_count.count(c.like)) << "case " << c.like << " must come first";
+        EXPECT_NEAR(double(m.elements.size()), double(element_count[c.like]), c.like_margin);
+      }
+      element_count[c.name] = m.elements.size();
+      std::printf("%-32s moved %d: %5zu elements, min angle %6.2f, %zu snapped in %d rounds\n",
+                  c.name.c_str(), int(move), m.elements.size(), m.min_angle_degrees,
+                  stats.snapped_points, stats.snap_rounds);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Random faces with random, perturbed segments.
+
+// A random star-shaped polygon (3 to 7 corners, possibly non-convex) in the
+// z = 0 plane, `scale` metres across.
+std::vector<Vec3> random_polygon(Rng& rng, double scale) {
+  const int n = 3 + int(rng.uniform() * 5);
+  std::vector<Vec3> poly;
+  for (int k = 0; k < n; ++k) {
+    const double a = 2 * kPi * (k + 0.8 * rng.uniform()) / n, r = scale * (0.3 + 0.7 * rng.uniform());
+    poly.push_back(Vec3(r * std::cos(a), r * std::sin(a), 0));
+  }
+  return poly;
+}
+
+// Segments of the kinds critical curves produce: ending at corners, on edges,
+// on or at the end of other segments, repeating or overlapping other
+// segments, crossing the boundary; each end point moved by a random
+// 0 to 1e-12 of the face size (rounding of the curve computation).
+std::vector<CriticalSegment> random_segments(Rng& rng, int face_index, const Face& face,
+                                             int count) {
+  const std::vector<Vec2>& c = face.local;
+  const int n = int(c.size());
+  const double size = polygon_diameter(face.vertices);
+  Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+  for (const Vec2& p : c) {
+    lo = Vec2(std::min(lo.x, p.x), std::min(lo.y, p.y));
+    hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
+  }
+  auto jitter = [&](Vec2 p) {
+    static const double kScales[] = {0, 0, 1e-16, 1e-15, 1e-14, 1e-13, 1e-12};
+    const double r = size * kScales[int(rng.uniform() * 7)], a = 2 * kPi * rng.uniform();
+    return p + Vec2(std::cos(a), std::sin(a)) * r;
+  };
+  std::vector<CriticalSegment> out;
+  auto point = [&]() -> Vec2 {
+    const double u = rng.uniform();
+    if (u < 0.3 || out.empty()) {
+      if (u < 0.1) return c[int(rng.uniform() * n)];  // a corner
+      if (u < 0.2) {                                  // on an edge
+        const int k = int(rng.uniform() * n);
+        return c[k] + (c[(k + 1) % n] - c[k]) * rng.uniform();
+      }
+      // Anywhere in the bounding box grown by 20%: often outside.
+      const Vec2 d = hi - lo;
+      return Vec2(lo.x - 0.2 * d.x + 1.4 * d.x * rng.uniform(),
+                  lo.y - 0.2 * d.y + 1.4 * d.y * rng.uniform());
+    }
+    const CriticalSegment& o = out[int(rng.uniform() * out.size())];
+    if (u < 0.6) return rng.uniform() < 0.5 ? o.a : o.b;  // another segment's end
+    return o.a + (o.b - o.a) * rng.uniform();             // on another segment
+  };
+  while (int(out.size()) < count) {
+    CriticalSegment s = segment(face_index, {}, {}, int(rng.uniform() * 3));
+    const double u = rng.uniform();
+    if (u < 0.15 && !out.empty()) {  // a repeat of another one (figure 6)
+      const CriticalSegment& o = out[int(rng.uniform() * out.size())];
+      s.a = o.a;
+      s.b = o.b;
+    } else if (u < 0.25 && !out.empty()) {  // overlapping another one, collinear
+      const CriticalSegment& o = out[int(rng.uniform() * out.size())];
+      const double t0 = -0.3 + 0.6 * rng.uniform(), t1 = t0 + 0.2 + 0.8 * rng.uniform();
+      s.a = o.a + (o.b - o.a) * t0;
+      s.b = o.a + (o.b - o.a) * t1;
+    } else {
+      s.a = point();
+      s.b = point();
+    }
+    s.a = jitter(s.a);
+    s.b = jitter(s.b);
+    if (length(s.b - s.a) > 1e-3 * size) out.push_back(s);
+  }
+  return out;
+}
+
+struct RandomScene {
+  Scene scene;
+  std::vector<CriticalSegment> segments;
+};
+
+RandomScene random_scene(std::uint64_t seed, int faces) {
+  Rng rng(seed);
+  std::vector<std::vector<Vec3>> polys;
+  std::vector<int> objects;
+  for (int f = 0; f < faces; ++f) {
+    polys.push_back(moved(random_polygon(rng, 0.05 + rng.uniform()), seed * 7919 + f));
+    objects.push_back(f);
+  }
+  RandomScene r;
+  r.scene = make_scene(polys, objects);
+  for (int f = 0; f < faces; ++f) {
+    const auto segs = random_segments(rng, f, r.scene.faces[f], 1 + int(rng.uniform() * 8));
+    r.segments.insert(r.segments.end(), segs.begin(), segs.end());
+  }
+  return r;
+}
+
+TEST(DiscontinuityMesh, RandomSmallFacesStayValid) {
+  const RandomScene r = random_scene(2024, 1000);
+  const auto start = std::chrono::steady_clock::now();
+  DiscontinuityMeshStats stats;
+  const Mesh m = discontinuity_mesh(r.scene, r.segments, 0.3, &stats);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  check_mesh(r.scene, r.segments, m);
+  std::printf(
+      "1000 random faces, %zu segments: %zu elements, %zu arrangement vertices, %zu regions, "
+      "%zu snapped, at most %d rounds, %zu faces without constraint splitting, min angle %.2g, "
+      "%.2f s\n",
+      r.segments.size(), m.elements.size(), stats.arrangement_vertices, stats.arrangement_faces,
+      stats.snapped_points, stats.snap_rounds, stats.faces_without_constraint_splitting,
+      m.min_angle_degrees, seconds);
+  EXPECT_GT(stats.snapped_points, 100u);  // the perturbations did need snapping
+  EXPECT_EQ(stats.unsnapped_faces, 0u);
+}
+
+TEST(DiscontinuityMesh, DeterministicAndIndependentOfThreadCount) {
+  const RandomScene r = random_scene(77, 60);
+  const Mesh a = discontinuity_mesh(r.scene, r.segments, 0.2);
+  Mesh b;
+  {
+    tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+    b = discontinuity_mesh(r.scene, r.segments, 0.2);
+  }
+  const Mesh c = discontinuity_mesh(r.scene, r.segments, 0.2);
+  EXPECT_TRUE(same_mesh(a, b));
+  EXPECT_TRUE(same_mesh(a, c));
+}
+
+TEST(DiscontinuityMesh, Timing) {
+  // One 1 m square with n random segments 0.01 to 0.5 m long (end points
+  // uniform, directions uniform), at the default element size of a 1 m
+  // scene.
+  for (int n : {100, 1000}) {
+    Rng rng(n);
+    const Scene s = make_scene({in_plane(kSquare)}, {0});
+    std::vector<CriticalSegment> segs;
+    for (int i = 0; i < n; ++i) {
+      const Vec2 a(-0.1 + 1.2 * rng.uniform(), -0.1 + 1.2 * rng.uniform());
+      const double len = 0.01 + 0.49 * rng.uniform(), t = 2 * kPi * rng.uniform();
+      segs.push_back(segment(0, a, a + Vec2(std::cos(t), std::sin(t)) * len, int(rng.uniform() * 3)));
+    }
+    DiscontinuityMeshStats stats;
+    const Mesh m = discontinuity_mesh(s, segs, std::sqrt(2.0) / 16, &stats);
+    std::printf(
+        "%d random segments: %zu arrangement vertices, %zu edges, %zu regions, %zu elements, min "
+        "angle %.2f, %zu snapped, constraints split %d, %.3f s\n",
+        n, stats.arrangement_vertices, stats.arrangement_edges, stats.arrangement_faces,
+        m.elements.size(), m.min_angle_degrees, stats.snapped_points,
+        int(stats.faces_without_constraint_splitting == 0), stats.seconds);
+    check_mesh(s, segs, m);
+  }
+}
+
+}  // namespace
+}  // namespace penumbra::mesh

@@ -1,0 +1,164 @@
+// Output files: PLY structure, probe face lookup and error rows, the exact
+// reference at the points, atomic writes.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "geometry/lambert.h"
+#include "output/image.h"
+#include "output/ply.h"
+#include "output/probe.h"
+#include "output/solution_io.h"
+#include "solve/pipeline.h"
+#include "support/scenes.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+
+namespace fs = std::filesystem;
+
+namespace penumbra::output {
+namespace {
+
+// A floor lit by a square light above it, with a small blocker.
+scene::Scene lit_floor() {
+  scene::Scene s;
+  s.path = "lit_floor";
+  int light = test::add_material(s, "light", Rgb::all(0), Rgb(12, 10, 8));
+  int white = test::add_material(s, "white", Rgb::all(0.6));
+  test::add_rect_z(s, -0.25, 0.25, -0.25, 0.25, 1.0, false, light);
+  test::add_rect_z(s, -1, 1, -1, 1, 0.0, true, white);
+  test::add_rect_z(s, 0.2, 0.4, -0.1, 0.1, 0.5, true, white);
+  return s;
+}
+
+fs::path scratch(const std::string& name) {
+  fs::path p = fs::temp_directory_path() / ("penumbra_output_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+TEST(Ply, HeaderCountsMatchBody) {
+  scene::Scene s = lit_floor();
+  solve::RunOptions o;
+  o.max_edge = 0.25;
+  for (auto kind : {basis::Kind::kConstant, basis::Kind::kGouraud}) {
+    o.basis = kind;
+    solve::Solution sol = solve::run(s, o);
+    fs::path dir = scratch("ply");
+    write_ply(dir / "r.ply", s, sol, 1.0);
+    std::ifstream in(dir / "r.ply");
+    std::string line;
+    std::size_t vertices = 0, faces = 0;
+    while (std::getline(in, line) && line != "end_header") {
+      std::istringstream ls(line);
+      std::string a, b;
+      ls >> a >> b;
+      if (a == "element" && b == "vertex") ls >> vertices;
+      if (a == "element" && b == "face") ls >> faces;
+    }
+    ASSERT_EQ(line, "end_header");
+    EXPECT_EQ(faces, sol.mesh.elements.size());
+    std::size_t body = 0;
+    while (std::getline(in, line)) ++body;
+    EXPECT_EQ(body, vertices + faces);
+    // Constant elements are flat: three vertices of their own each.
+    if (kind == basis::Kind::kConstant) EXPECT_EQ(vertices, 3 * faces);
+    else EXPECT_EQ(vertices, sol.mesh.vertices.size());
+    for (const auto& e : fs::directory_iterator(dir))  // no temporary left behind
+      EXPECT_EQ(e.path().extension(), ".ply") << e.path();
+  }
+}
+
+TEST(Probe, FindsFacesAndRejectsPointsOnNone) {
+  scene::Scene s = lit_floor();
+  EXPECT_EQ(find_face(s, {0.5, 0.5, 0}, {0, 0, 1}), 1);
+  EXPECT_EQ(find_face(s, {0.5, 0.5, 1e-7}, {0, 0, 1}), 1);   // within 1e-6 of the plane
+  EXPECT_EQ(find_face(s, {0.5, 0.5, 1e-5}, {0, 0, 1}), -1);  // off the plane
+  EXPECT_EQ(find_face(s, {0.5, 0.5, 0}, {0, 0, -1}), -1);    // wrong side
+  EXPECT_EQ(find_face(s, {1.5, 0.5, 0}, {0, 0, 1}), -1);     // outside the polygon
+  EXPECT_EQ(find_face(s, {0.3, 0.0, 0.5}, {0, 0, 1}), 2);    // the blocker's top
+}
+
+TEST(Reference, EqualsLambertWhereUnoccludedAndZeroInUmbra) {
+  scene::Scene s = lit_floor();
+  std::vector<ProbePoint> pts(2);
+  pts[0].position = {-0.5, -0.5, 0};  // sees the whole light
+  pts[0].normal = {0, 0, 1};
+  pts[1].position = {0.3, 0.0, 0.0};  // under the blocker
+  pts[1].normal = {0, 0, 1};
+  auto rows = reference(s, pts);
+  double f = point_polygon_form_factor(pts[0].position, {0, 0, 1}, s.faces[0].vertices);
+  // Back-projection with nothing in the way is Lambert's formula itself.
+  EXPECT_NEAR(rows[0].irradiance[0], 12 * f, 1e-12);
+  EXPECT_NEAR(rows[0].radiosity[1], 0.6 * 10 * f, 1e-12);
+  EXPECT_EQ(rows[0].face, 1);
+  // Below the blocker's centre the blocker (0.2 x 0.2 at half height) hides
+  // part of the light, not all of it.
+  double free = 12 * point_polygon_form_factor(pts[1].position, {0, 0, 1}, s.faces[0].vertices);
+  EXPECT_LT(rows[1].irradiance[0], 0.9 * free);
+  EXPECT_GT(rows[1].irradiance[0], 0.0);
+}
+
+TEST(Probe, CsvHasHeaderAndErrorRow) {
+  scene::Scene s = lit_floor();
+  solve::RunOptions o;
+  o.max_edge = 0.25;
+  o.transport.direct_only = true;
+  solve::Solution sol = solve::run(s, o);
+  std::vector<ProbePoint> pts(2);
+  pts[0].position = {-0.5, -0.5, 0};
+  pts[0].normal = {0, 0, 1};
+  pts[1].position = {5, 5, 5};
+  pts[1].normal = {0, 0, 1};
+  auto rows = probe(s, sol, pts);
+  std::string csv = probe_csv(rows);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "x,y,z,face,B_r,B_g,B_b,H_r,H_g,H_b");
+  EXPECT_NE(csv.find("\n5,5,5,-1,nan,nan,nan,nan,nan,nan\n"), std::string::npos) << csv;
+  // Direct only with exact direct light: H at a probe point is exact.
+  double f = point_polygon_form_factor(pts[0].position, {0, 0, 1}, s.faces[0].vertices);
+  EXPECT_NEAR(rows[0].irradiance[0], 12 * f, 1e-12);
+}
+
+TEST(Probe, ReadsPointsAndNamesBadLines) {
+  fs::path dir = scratch("points");
+  {
+    std::ofstream(dir / "ok.csv") << "x,y,z,nx,ny,nz\n0,0,0,0,0,1\n\n1,2,3,0,1,0\n";
+    std::ofstream(dir / "bad.csv") << "x,y,z,nx,ny,nz\n0,0,0,0,0,1\n0,zero,0,0,0,1\n";
+    std::ofstream(dir / "short.csv") << "x,y,z,nx,ny,nz\n0,0,0,0,0\n";
+    std::ofstream(dir / "header.csv") << "x,y,z\n0,0,0\n";
+  }
+  EXPECT_EQ(read_probe_points(dir / "ok.csv").size(), 2u);
+  auto message = [&](const char* f) {
+    try {
+      read_probe_points(dir / f);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("bad.csv").find("bad.csv:3: 'zero' is not a number"), std::string::npos);
+  EXPECT_NE(message("short.csv").find("short.csv:2: expected 6"), std::string::npos);
+  EXPECT_NE(message("header.csv").find("header.csv:1: expected the header"), std::string::npos);
+}
+
+TEST(SolutionFile, RoundTrips) {
+  scene::Scene s = lit_floor();
+  solve::RunOptions o;
+  o.max_edge = 0.3;
+  o.basis = basis::Kind::kGouraud;
+  solve::Solution a = solve::run(s, o);
+  fs::path dir = scratch("solution");
+  write_solution(dir / "solution.json", a);
+  solve::Solution b = read_solution(dir / "solution.json");
+  EXPECT_EQ(b.mesh.elements.size(), a.mesh.elements.size());
+  EXPECT_EQ(b.options.basis, basis::Kind::kGouraud);
+  for (std::size_t i = 0; i < a.radiosity.size(); ++i) EXPECT_EQ(a.radiosity[i], b.radiosity[i]);
+  for (std::size_t v = 0; v < a.vertex_radiosity.size(); ++v)
+    EXPECT_EQ(a.vertex_radiosity[v], b.vertex_radiosity[v]);
+}
+
+}  // namespace
+}  // namespace penumbra::output

@@ -1,0 +1,1100 @@
+// End-to-end tests of the discontinuity pipeline of P. S. Heckbert,
+// "Discontinuity Meshing for Radiosity", Third Eurographics Workshop on
+// Rendering, 1992, section 2: critical curves (discontinuity::critical_segments,
+// 2.1-2.2) -> discontinuity mesh (mesh::discontinuity_mesh, 2.3) -> solve
+// (solve::run with RunOptions::mesh = "discontinuity", 2.4).
+//
+// The oracles are written here and produced by none of the code under test:
+//  - mesh validity: element areas recomputed from the vertices against the
+//    face's own area, and every critical segment sampled against the element
+//    edges (DiscontinuityPipeline.MeshIsValid*, .RandomSmallScenes);
+//  - the defining property of a discontinuity mesh: inside one element the
+//    emitter is seen through the same occluder edges, with the same emitter
+//    vertices visible (a back-projection and ray test written in this file,
+//    .VisibilityIsHomogeneousInsideEachElement);
+//  - the furnace, B = E / (1 - rho) (.FurnaceWithFloatingBlock);
+//  - the uniform-mesh solution where both meshes estimate the same smooth
+//    function (.CornellBoxAgreesWithUniformMeshOutsideShadows);
+//  - the exact direct light by back-projection, integrated with a triangle
+//    quadrature (.DirectLightL2ErrorBelowUniformMesh).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <condition_variable>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "basis/basis.h"
+#include "discontinuity/critical.h"
+#include "geometry/lambert.h"
+#include "geometry/polygon.h"
+#include "mesh/mesh.h"
+#include "scene/scene.h"
+#include "solve/pipeline.h"
+#include "support/scenes.h"
+#include "transport/exact_direct.h"
+#include "util/rng.h"
+
+namespace penumbra::solve {
+namespace {
+
+using discontinuity::CriticalSegment;
+using scene::Face;
+using scene::Scene;
+
+Scene load(const std::string& relative) {
+  return scene::load_scene(std::string(PENUMBRA_SOURCE_DIR) + "/" + relative);
+}
+
+int face_of_object(const Scene& s, const std::string& object) {
+  for (std::size_t f = 0; f < s.faces.size(); ++f)
+    if (s.faces[f].object >= 0 && std::size_t(s.faces[f].object) < s.object_names.size() &&
+        s.object_names[std::size_t(s.faces[f].object)] == object)
+      return int(f);
+  ADD_FAILURE() << "no face of object " << object;
+  return -1;
+}
+
+std::array<Vec2, 3> local_corners(const mesh::Mesh& m, const mesh::Element& e) {
+  return {m.vertices[std::size_t(e.v[0])].local, m.vertices[std::size_t(e.v[1])].local,
+          m.vertices[std::size_t(e.v[2])].local};
+}
+
+// ---------------------------------------------------------------------------
+// Mesh validity.
+
+struct Validity {
+  std::size_t elements = 0, segments = 0, samples = 0;
+  double min_angle = 180;  // degrees, recomputed here from the vertex positions
+  double worst_coverage = 0;  // largest sample distance to a curve edge / tolerance
+};
+
+// Element edges of one face: end points in the face's frame and degree.
+struct ElementEdge {
+  Vec2 a, b;
+  int degree;
+};
+
+// The checks every mesh must pass. Tolerances:
+//  - areas, 1e-9 relative: the areas are recomputed here from the element
+//    corners in the face's frame; with N < 1e5 elements their rounding sums
+//    to about N * 1e-16 of the face, and where the mesher snapped a point
+//    onto the boundary it bends by rounding only. A missing or doubled
+//    element, or an overlap, changes the sum by a whole element (far more
+//    than 1e-9 of the face, since no element is thinner than the mesher's
+//    1e-9 snap tolerance).
+//  - coverage, 1e-9 of the face diameter: the mesher snaps curves by at most
+//    its snap tolerance (mesh::kSnapTolerance = 1e-9 of the face diameter)
+//    and rounds Steiner points on them (1e-16), so a sample of a segment is
+//    that close to an element edge on a curve of at most its degree. Samples
+//    outside the face by more than that are clipped away, not covered.
+Validity expect_valid(const Scene& s, const std::vector<CriticalSegment>& segments,
+                      const mesh::Mesh& m, const std::string& what) {
+  Validity v;
+  v.elements = m.elements.size();
+  v.segments = segments.size();
+  EXPECT_EQ(m.face_elements.size(), s.faces.size()) << what;
+  if (m.face_elements.size() != s.faces.size()) return v;
+  std::vector<std::vector<ElementEdge>> edges(s.faces.size());
+  for (std::size_t f = 0; f < s.faces.size(); ++f) {
+    const Face& face = s.faces[f];
+    double area = 0;
+    for (int i : m.face_elements[f]) {
+      const mesh::Element& e = m.elements[std::size_t(i)];
+      EXPECT_EQ(e.face, int(f)) << what;
+      const auto p = local_corners(m, e);
+      const double a = 0.5 * cross(p[1] - p[0], p[2] - p[0]);  // > 0: counter-clockwise
+      EXPECT_GT(a, 0) << what << ": face " << f << " element " << i << " has area " << a;
+      area += a;
+      std::array<Vec3, 3> w;
+      for (int k = 0; k < 3; ++k) w[std::size_t(k)] = m.vertices[std::size_t(e.v[std::size_t(k)])].position;
+      for (int k = 0; k < 3; ++k) {
+        const Vec3 e1 = w[std::size_t((k + 1) % 3)] - w[std::size_t(k)],
+                   e2 = w[std::size_t((k + 2) % 3)] - w[std::size_t(k)];
+        v.min_angle =
+            std::min(v.min_angle, std::atan2(length(cross(e1, e2)), dot(e1, e2)) * 180 / kPi);
+        if (e.edge_degree[std::size_t(k)] >= 0)
+          edges[f].push_back({p[std::size_t(k)], p[std::size_t((k + 1) % 3)],
+                              int(e.edge_degree[std::size_t(k)])});
+      }
+    }
+    EXPECT_NEAR(area, face.area, 1e-9 * face.area) << what << ": face " << f << " (" << face.source
+                                                  << ") not covered exactly by its elements";
+  }
+  // The mesh's own minimum angle is the same number (its definition).
+  if (!m.elements.empty()) {
+    EXPECT_NEAR(m.min_angle_degrees, v.min_angle, 1e-9) << what;
+  }
+
+  constexpr int kSamples = 37;  // per segment, at the midpoints of 37 equal parts
+  for (const CriticalSegment& c : segments) {
+    if (c.face < 0 || std::size_t(c.face) >= s.faces.size()) {
+      ADD_FAILURE() << what << ": segment on face " << c.face;
+      continue;
+    }
+    const Face& face = s.faces[std::size_t(c.face)];
+    const double tol = 1e-9 * polygon_diameter(face.vertices);
+    std::vector<const ElementEdge*> near;
+    for (const ElementEdge& e : edges[std::size_t(c.face)])
+      if (std::max(e.a.x, e.b.x) >= std::min(c.a.x, c.b.x) - tol &&
+          std::min(e.a.x, e.b.x) <= std::max(c.a.x, c.b.x) + tol &&
+          std::max(e.a.y, e.b.y) >= std::min(c.a.y, c.b.y) - tol &&
+          std::min(e.a.y, e.b.y) <= std::max(c.a.y, c.b.y) + tol)
+        near.push_back(&e);
+    // The sample farthest from the curve edges decides (one report per segment).
+    double worst = 0;
+    Vec2 worst_at;
+    for (int i = 0; i < kSamples; ++i) {
+      const Vec2 q = c.a + (c.b - c.a) * ((i + 0.5) / kSamples);
+      if (!point_in_polygon(face.local, q) && distance_to_boundary(face.local, q) > tol) continue;
+      ++v.samples;
+      double best = INFINITY;
+      for (const ElementEdge* e : near)
+        if (e->degree <= c.degree) best = std::min(best, distance_to_segment(q, e->a, e->b));
+      if (best > worst) worst = best, worst_at = q;
+    }
+    v.worst_coverage = std::max(v.worst_coverage, worst / tol);
+    EXPECT_LE(worst, tol) << what << ": face " << c.face << " segment " << c.a << "-" << c.b
+                          << " (degree " << c.degree << ", occluder " << c.occluder
+                          << "): sample " << worst_at << " is " << worst
+                          << " from the nearest curve edge of at most its degree";
+  }
+  return v;
+}
+
+// Critical curves, discontinuity mesh, checks; records the minimum angle.
+Validity mesh_and_check(const Scene& s, const std::string& name, double max_edge = 0) {
+  const auto segments = discontinuity::critical_segments(s, {});
+  mesh::DiscontinuityMeshStats stats;
+  const double h = max_edge > 0 ? max_edge : mesh::default_max_edge(s);
+  const mesh::Mesh m = mesh::discontinuity_mesh(s, segments, h, &stats);
+  const Validity v = expect_valid(s, segments, m, name);
+  EXPECT_EQ(stats.segments, segments.size()) << name;
+  EXPECT_EQ(stats.unsnapped_faces, 0u) << name;
+  std::ostringstream angle;
+  angle << v.min_angle;
+  ::testing::Test::RecordProperty("min_angle_degrees_" + name, angle.str());
+  std::cout << "[ pipeline ] " << name << ": " << v.segments << " segments, " << v.elements
+            << " elements, " << v.samples << " segment samples checked, minimum angle "
+            << v.min_angle << " degrees\n";
+  return v;
+}
+
+// Degenerate scenes built in code. Materials: 0 white, 1 lamp.
+Scene floor_and_lamp(double half = 0.15, double height = 2) {
+  Scene s;
+  test::add_material(s, "white", Rgb::all(0.5));
+  test::add_material(s, "lamp", Rgb::all(0), Rgb::all(10));
+  test::add_rect_z(s, -2, 2, -2, 2, 0, true, 0, 0);
+  test::add_rect_z(s, -half, half, -half, half, height, false, 1, 1);
+  return s;
+}
+
+// A closed box whose bottom lies on the floor, and a tilted triangle that
+// touches the floor with one vertex: shadows start at the contact.
+Scene occluder_touching_receiver() {
+  Scene s = floor_and_lamp();
+  test::add_box(s, {-0.6, -0.2, 0}, {-0.1, 0.25, 0.5}, false, 0, 2);
+  test::add_face(s, {{0.3, 0.3, 0}, {0.8, 0.3, 0.4}, {0.5, 0.7, 0.5}}, 0, 3);
+  return s;
+}
+
+// A vertical quad whose plane x = 0 cuts the lamp in two, and one whose plane
+// y = -0.15 holds an edge of the lamp: wedges in the occluders' own planes.
+Scene occluder_edge_on() {
+  Scene s = floor_and_lamp();
+  test::add_face(s, {{0, -0.3, 0.5}, {0, 0.3, 0.5}, {0, 0.3, 1}, {0, -0.3, 1}}, 0, 2);
+  test::add_face(s, {{0.3, -0.15, 1}, {0.3, -0.15, 1.8}, {-0.3, -0.15, 1.8}, {-0.3, -0.15, 1}},
+                 0, 3);
+  return s;
+}
+
+// Two overlapping quads of different objects in one plane, and a third that
+// shares an edge with the first: equal depths, coincident wedges.
+Scene coplanar_overlapping() {
+  Scene s = floor_and_lamp();
+  test::add_rect_z(s, -0.4, 0.1, -0.3, 0.2, 1, true, 0, 2);
+  test::add_rect_z(s, -0.1, 0.35, -0.2, 0.3, 1, true, 0, 3);
+  test::add_rect_z(s, 0.1, 0.3, -0.3, -0.1, 1, false, 0, 4);
+  return s;
+}
+
+// A floor of three faces of one object meeting in a T-junction at the
+// origin, under an occluder whose shadow covers the junction, and one whose
+// edge (y = 0.075, z = 1) and the lamp's edge (y = 0.15, z = 2) span the
+// plane through the floor's inner edge y = 0: a degree-1 curve along the
+// boundary two floor faces share.
+Scene t_junctions() {
+  Scene s;
+  test::add_material(s, "white", Rgb::all(0.5));
+  test::add_material(s, "lamp", Rgb::all(0), Rgb::all(10));
+  test::add_rect_z(s, -2, 0, -2, 2, 0, true, 0, 0);
+  test::add_rect_z(s, 0, 2, -2, 0, 0, true, 0, 0);
+  test::add_rect_z(s, 0, 2, 0, 2, 0, true, 0, 0);
+  test::add_rect_z(s, -0.15, 0.15, -0.15, 0.15, 2, false, 1, 1);
+  test::add_rect_z(s, -0.3, 0.1, -0.35, 0.25, 1, true, 0, 2);
+  test::add_rect_z(s, 0.2, 0.6, 0.075, 0.4, 1, true, 0, 3);
+  return s;
+}
+
+// Occluders whose edges are collinear: two quads at z = 1 with edges on the
+// line y = 0, and one at z = 0.5 whose edge y = -0.075 projects from the
+// lamp vertices at y = 0.15 onto the same floor line y = -0.15 (rounded
+// differently), overlapping one of theirs.
+Scene collinear_segments() {
+  Scene s = floor_and_lamp();
+  test::add_rect_z(s, -0.6, -0.2, -0.4, 0, 1, true, 0, 2);
+  test::add_rect_z(s, 0.1, 0.5, -0.4, 0, 1, true, 0, 3);
+  test::add_rect_z(s, -0.15, 0.1, -0.075, 0.2, 0.5, true, 0, 4);
+  return s;
+}
+
+// A corner (floor, and a wall x = 0 facing +x) under a lamp whose edge lies
+// in the wall, with a quad between them.
+Scene light_touching_wall() {
+  Scene s;
+  test::add_material(s, "white", Rgb::all(0.5));
+  test::add_material(s, "lamp", Rgb::all(0), Rgb::all(10));
+  test::add_rect_z(s, 0, 2, -1, 1, 0, true, 0, 0);
+  test::add_face(s, {{0, -1, 0}, {0, 1, 0}, {0, 1, 1.5}, {0, -1, 1.5}}, 0, 1);
+  test::add_face(s, {{0, -0.1, 1}, {0, 0.1, 1}, {0.2, 0.1, 1}, {0.2, -0.1, 1}}, 1, 2);
+  test::add_rect_z(s, 0.05, 0.4, -0.2, 0.2, 0.5, true, 0, 3);
+  return s;
+}
+
+TEST(DiscontinuityPipeline, MeshIsValidOnTheExampleScenes) {
+  for (const char* name : {"cornell_box.json", "paper_a_square_light.json",
+                           "paper_b_distant_light.json", "paper_c_touching.json"}) {
+    const Scene s = load(std::string("scenes/") + name);
+    const Validity v = mesh_and_check(s, name);
+    EXPECT_GT(v.segments, 0u) << name;
+    EXPECT_GT(v.samples, 0u) << name;
+  }
+}
+
+TEST(DiscontinuityPipeline, MeshIsValidOnDegenerateScenes) {
+  const std::vector<std::pair<std::string, Scene>> scenes = {
+      {"occluder_touching_receiver", occluder_touching_receiver()},
+      {"occluder_edge_on", occluder_edge_on()},
+      {"coplanar_overlapping", coplanar_overlapping()},
+      {"t_junctions", t_junctions()},
+      {"collinear_segments", collinear_segments()},
+      {"light_touching_wall", light_touching_wall()}};
+  for (const auto& [name, s] : scenes) {
+    const Validity v = mesh_and_check(s, name);
+    EXPECT_GT(v.segments, 0u) << name;
+    EXPECT_GT(v.samples, 0u) << name;
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Homogeneous visibility (Heckbert 1992, 2.1-2.3: the critical curves are
+// where the topology of the visible part of the emitter changes, so between
+// them, in every element of a discontinuity mesh, it is the same).
+
+// The barycentric points of the test: every (a, b, c) in tenths with each
+// coordinate in 0.1 .. 0.8, summing to 1: 36 points strictly inside.
+std::vector<std::array<double, 3>> inner_barycentrics() {
+  std::vector<std::array<double, 3>> out;
+  for (int a = 1; a <= 8; ++a)
+    for (int b = 1; a + b <= 9; ++b) out.push_back({a / 10.0, b / 10.0, (10 - a - b) / 10.0});
+  return out;
+}
+
+// What a receiver point x sees of a convex polygonal emitter past one convex
+// occluder polygon lying strictly between x and the emitter's plane, by
+// back-projection (central projection from x onto the emitter's plane):
+//  bit k       occluder edge k (vertices k, k+1) projects to a segment that
+//              crosses the emitter's interior: it clips the visible part;
+//  bit 16 + j  emitter vertex j is visible from x (the segment from x to it
+//              misses the occluder);
+//  bit 32 + k  occluder vertex k projects strictly inside the emitter (the
+//              VE events; the brief's oracle is bits 0..31, this part makes
+//              it stricter).
+class BackProjection {
+ public:
+  BackProjection(const Face& emitter, const Face& occluder)
+      : emitter(emitter), occluder(occluder) {
+    // Convex and counter-clockwise in their frames (the test's assumption).
+    for (const Face* f : {&emitter, &occluder})
+      for (std::size_t k = 0; k < f->local.size(); ++k) {
+        const std::size_t n = f->local.size();
+        EXPECT_GT(cross(f->local[(k + 1) % n] - f->local[k], f->local[(k + 2) % n] - f->local[k]),
+                  0);
+      }
+  }
+
+  std::uint64_t signature(const Vec3& x) const {
+    std::uint64_t bits = 0;
+    const std::size_t n = occluder.vertices.size();
+    std::vector<Vec2> image(n);
+    for (std::size_t k = 0; k < n; ++k) image[k] = project(x, occluder.vertices[k]);
+    for (std::size_t k = 0; k < n; ++k)
+      if (crosses_interior(image[k], image[(k + 1) % n])) bits |= std::uint64_t(1) << k;
+    for (std::size_t j = 0; j < emitter.vertices.size(); ++j)
+      if (!hits_occluder(x, emitter.vertices[j])) bits |= std::uint64_t(1) << (16 + j);
+    for (std::size_t k = 0; k < n; ++k)
+      if (strictly_inside(emitter.local, image[k])) bits |= std::uint64_t(1) << (32 + k);
+    return bits;
+  }
+
+ private:
+  // Central projection from x of p onto the emitter's plane, in its frame.
+  Vec2 project(const Vec3& x, const Vec3& p) const {
+    const double hx = emitter.frame.height(x), hp = emitter.frame.height(p);
+    EXPECT_TRUE(hx > hp && hp > 0) << "occluder point " << p << " not between " << x
+                                   << " and the emitter";
+    return emitter.frame.to_local(x + (p - x) * (hx / (hx - hp)));
+  }
+
+  static bool strictly_inside(const std::vector<Vec2>& poly, const Vec2& q) {
+    for (std::size_t k = 0; k < poly.size(); ++k)
+      if (cross(poly[(k + 1) % poly.size()] - poly[k], q - poly[k]) <= 0) return false;
+    return true;
+  }
+
+  // Does the segment a-b meet the interior of the convex, counter-clockwise
+  // emitter? The part of it on the inner side of every edge line
+  // (Cyrus-Beck) must have positive length.
+  bool crosses_interior(const Vec2& a, const Vec2& b) const {
+    const std::vector<Vec2>& poly = emitter.local;
+    double lo = 0, hi = 1;
+    for (std::size_t k = 0; k < poly.size(); ++k) {
+      const Vec2 d = poly[(k + 1) % poly.size()] - poly[k];
+      const double fa = cross(d, a - poly[k]), fb = cross(d, b - poly[k]);  // > 0: inner side
+      if (fa <= 0 && fb <= 0) return false;
+      if (fa < 0) lo = std::max(lo, fa / (fa - fb));
+      if (fb < 0) hi = std::min(hi, fa / (fa - fb));
+    }
+    return lo < hi;
+  }
+
+  // Does the segment x-v cross the occluder? Where it crosses the
+  // occluder's plane, the point must be inside the (convex) occluder.
+  bool hits_occluder(const Vec3& x, const Vec3& v) const {
+    const double hx = occluder.frame.height(x), hv = occluder.frame.height(v);
+    if ((hx > 0) == (hv > 0)) return false;
+    const Vec2 q = occluder.frame.to_local(x + (v - x) * (hx / (hx - hv)));
+    return strictly_inside(occluder.local, q);
+  }
+
+  const Face& emitter;
+  const Face& occluder;
+};
+
+struct Homogeneity {
+  int elements = 0;  // floor elements checked
+  int mixed = 0;     // of them, where the samples disagree
+  std::set<std::uint64_t> seen;
+};
+
+Homogeneity check_homogeneity(const mesh::Mesh& m, int floor, const BackProjection& oracle) {
+  Homogeneity h;
+  const auto bary = inner_barycentrics();
+  for (int i : m.face_elements[std::size_t(floor)]) {
+    const mesh::Element& e = m.elements[std::size_t(i)];
+    const Vec3 p0 = m.vertices[std::size_t(e.v[0])].position,
+               p1 = m.vertices[std::size_t(e.v[1])].position,
+               p2 = m.vertices[std::size_t(e.v[2])].position;
+    std::set<std::uint64_t> here;
+    for (const auto& b : bary) {
+      const std::uint64_t sig = oracle.signature(p0 * b[0] + p1 * b[1] + p2 * b[2]);
+      here.insert(sig);
+      h.seen.insert(sig);
+    }
+    ++h.elements;
+    if (here.size() > 1) ++h.mixed;
+  }
+  return h;
+}
+
+TEST(DiscontinuityPipeline, VisibilityIsHomogeneousInsideEachElement) {
+  const Scene s = load("scenes/paper_a_square_light.json");
+  const int floor = face_of_object(s, "floor"), occluder = face_of_object(s, "occluder"),
+            lamp = face_of_object(s, "lamp");
+  ASSERT_GE(std::min({floor, occluder, lamp}), 0);
+  ASSERT_EQ(s.faces.size(), 3u);
+  const BackProjection oracle(s.faces[std::size_t(lamp)], s.faces[std::size_t(occluder)]);
+  // Coarse: elements 1 m across on the 4 m floor, so that the uniform mesh's
+  // elements are much larger than the penumbrae and must straddle them.
+  const double max_edge = 1.0;
+  const auto segments = discontinuity::critical_segments(s, {});
+  const mesh::Mesh dm = mesh::discontinuity_mesh(s, segments, max_edge);
+  const Homogeneity d = check_homogeneity(dm, floor, oracle);
+  const mesh::Mesh um = mesh::uniform_mesh(s, max_edge);
+  const Homogeneity u = check_homogeneity(um, floor, oracle);
+  std::cout << "[ pipeline ] homogeneous visibility, scene (a), max_edge " << max_edge << ": "
+            << d.elements << " discontinuity-mesh floor elements checked, " << d.mixed
+            << " mixed, " << d.seen.size() << " distinct visibility classes; uniform mesh: "
+            << u.mixed << " of " << u.elements << " elements mixed\n";
+  RecordProperty("discontinuity_floor_elements_checked", d.elements);
+  RecordProperty("uniform_floor_elements_mixed", u.mixed);
+  EXPECT_EQ(d.mixed, 0) << "elements of the discontinuity mesh whose samples see the emitter "
+                           "clipped by different occluder edges or vertices";
+  // Not vacuous: the floor shows the umbra, the fully lit part and the
+  // penumbra's regions (each edge, vertex and emitter corner event).
+  EXPECT_GE(d.seen.size(), 10u);
+  // The same check must be able to fail: on the uniform mesh, elements
+  // straddle the shadow's boundaries.
+  EXPECT_GT(u.mixed, 0);
+}
+
+// ---------------------------------------------------------------------------
+// Random small scenes.
+
+// A polygon given in its own plane, placed in space: spun by `spin` about
+// its normal, tilted about x then y, moved to `centre`; reversed if `flip`.
+std::vector<Vec3> place(const std::vector<Vec2>& poly, const Vec3& centre, double spin,
+                        double tilt_x, double tilt_y, bool flip) {
+  std::vector<Vec3> out;
+  const double cs = std::cos(spin), ss = std::sin(spin), cx = std::cos(tilt_x),
+               sx = std::sin(tilt_x), cy = std::cos(tilt_y), sy = std::sin(tilt_y);
+  for (const Vec2& p : poly) {
+    Vec3 q(cs * p.x - ss * p.y, ss * p.x + cs * p.y, 0);
+    q = Vec3(q.x, cx * q.y - sx * q.z, sx * q.y + cx * q.z);
+    q = Vec3(cy * q.x + sy * q.z, q.y, -sy * q.x + cy * q.z);
+    out.push_back(q + centre);
+  }
+  if (flip) std::reverse(out.begin(), out.end());
+  return out;
+}
+
+// A triangle or quad with perturbed corners, counter-clockwise around the
+// origin (star-shaped about it, hence simple).
+std::vector<Vec2> random_polygon(Rng& rng, int corners, double radius) {
+  std::vector<Vec2> out;
+  const double start = 2 * kPi * rng.uniform();
+  for (int k = 0; k < corners; ++k) {
+    const double a = start + 2 * kPi * (k + 0.3 * (rng.uniform() - 0.5)) / corners;
+    const double r = radius * (0.7 + 0.6 * rng.uniform());
+    out.push_back({r * std::cos(a), r * std::sin(a)});
+  }
+  return out;
+}
+
+double lowest(const std::vector<Vec3>& poly) {
+  double z = INFINITY;
+  for (const Vec3& p : poly) z = std::min(z, p.z);
+  return z;
+}
+
+std::vector<Vec3> shifted(std::vector<Vec3> poly, const Vec3& d) {
+  for (Vec3& p : poly) p += d;
+  return poly;
+}
+
+// One random scene: a 2 x 2 floor, a small square or triangular lamp 1.5 to
+// 2.5 above it facing down, one or two occluders. The scene's kind (seed % 5)
+// picks a near-degenerate arrangement:
+//  0  general position;
+//  1  a second occluder with an edge nearly parallel to an edge of the first
+//     (1e-9 to 1e-3 rad) and close to it (1e-9 to 1e-2 apart in the plane);
+//  2  nearly touching: the lowest corner of an occluder 0, 1e-12, 1e-9 or
+//     1e-6 above the floor;
+//  3  a second occluder that is the first turned by 1e-10 to 1e-5 rad about
+//     the vertical, at the same height or 1e-9 or 0.05 higher;
+//  4  an occluder edge nearly parallel to a lamp edge (1e-9 to 1e-3 rad).
+Scene random_scene(std::uint64_t seed) {
+  Rng rng(seed);
+  Scene s;
+  test::add_material(s, "white", Rgb::all(0.5));
+  test::add_material(s, "lamp", Rgb::all(0), Rgb::all(10));
+  test::add_rect_z(s, -1, 1, -1, 1, 0, true, 0, 0);
+  const int kind = int(seed % 5);
+  auto tiny = [&](double lo_exp, double hi_exp) {  // log-uniform in [10^lo, 10^hi]
+    return std::pow(10.0, lo_exp + (hi_exp - lo_exp) * rng.uniform()) *
+           (rng.uniform() < 0.5 ? -1 : 1);
+  };
+  const double height = 1.5 + rng.uniform();
+  const double lamp_spin = 2 * kPi * rng.uniform();
+  const int lamp_corners = rng.uniform() < 0.5 ? 3 : 4;
+  std::vector<Vec2> lamp_shape;
+  const double lamp_size = 0.05 + 0.25 * rng.uniform();
+  if (lamp_corners == 4)
+    lamp_shape = {{-lamp_size, -lamp_size}, {lamp_size, -lamp_size}, {lamp_size, lamp_size},
+                  {-lamp_size, lamp_size}};
+  else
+    lamp_shape = random_polygon(rng, 3, lamp_size);
+  const Vec3 lamp_centre(0.6 * (rng.uniform() - 0.5), 0.6 * (rng.uniform() - 0.5), height);
+  test::add_face(s,
+                 place(lamp_shape, lamp_centre, lamp_spin, 0.1 * (rng.uniform() - 0.5),
+                       0.1 * (rng.uniform() - 0.5), true),
+                 1, 1);
+
+  const int corners = rng.uniform() < 0.5 ? 3 : 4;
+  const std::vector<Vec2> shape = random_polygon(rng, corners, 0.1 + 0.4 * rng.uniform());
+  const Vec3 centre(rng.uniform() - 0.5, rng.uniform() - 0.5,
+                    0.2 + (height - 0.6) * rng.uniform());
+  double spin = 2 * kPi * rng.uniform();
+  if (kind == 4) {
+    // Edge 0 of the shape along the lamp's edge 0, up to a tiny angle.
+    const Vec2 e = shape[1] - shape[0], l = lamp_shape[1] - lamp_shape[0];
+    // The lamp is reversed by place(): its edge 0 there runs from its last
+    // corner; parallel lines either way.
+    spin = lamp_spin + std::atan2(l.y, l.x) - std::atan2(e.y, e.x) + tiny(-9, -3);
+  }
+  const double tx = 0.4 * (rng.uniform() - 0.5), ty = 0.4 * (rng.uniform() - 0.5);
+  std::vector<Vec3> first = place(shape, centre, spin, tx, ty, rng.uniform() < 0.3);
+  if (kind == 2) {
+    const double gaps[] = {0, 1e-12, 1e-9, 1e-6};
+    first = shifted(first, {0, 0, gaps[int(4 * rng.uniform())] - lowest(first)});
+  }
+  test::add_face(s, first, 0, 2);
+
+  const bool second = kind == 1 || kind == 3 || rng.uniform() < 0.4;
+  if (!second) return s;
+  std::vector<Vec3> other;
+  if (kind == 1) {
+    // A triangle on edge 0 of the first, turned by a tiny angle and moved
+    // off it by a tiny distance in the first's plane (roughly).
+    const Vec3 a = first[0], b = first[1];
+    const Vec3 along = normalize(b - a);
+    const Vec3 normal = newell_normal(first) / length(newell_normal(first));
+    const Vec3 side = cross(normal, along);
+    const double turn = tiny(-9, -3), gap = std::abs(tiny(-9, -2));
+    const Vec3 dir = along * std::cos(turn) + side * std::sin(turn);
+    const Vec3 a2 = a - side * gap, b2 = a2 + dir * length(b - a);
+    const Vec3 c2 = (a2 + b2) * 0.5 - side * (0.2 + 0.2 * rng.uniform());
+    other = {a2, b2, c2};
+    if (rng.uniform() < 0.5) other = shifted(other, {0, 0, std::abs(tiny(-9, -2))});
+  } else if (kind == 3) {
+    const double turn = tiny(-10, -5);
+    const double lifts[] = {0, 1e-9, 0.05};
+    other = place(shape, centre + Vec3(0, 0, lifts[int(3 * rng.uniform())]), spin + turn, tx, ty,
+                  false);
+  } else {
+    const std::vector<Vec2> shape2 =
+        random_polygon(rng, rng.uniform() < 0.5 ? 3 : 4, 0.1 + 0.3 * rng.uniform());
+    other = place(shape2,
+                  Vec3(rng.uniform() - 0.5, rng.uniform() - 0.5,
+                       0.2 + (height - 0.6) * rng.uniform()),
+                  2 * kPi * rng.uniform(), 0.4 * (rng.uniform() - 0.5),
+                  0.4 * (rng.uniform() - 0.5), rng.uniform() < 0.3);
+  }
+  test::add_face(s, other, 0, 3);
+  return s;
+}
+
+// Turns a hang into a failure in bounded time: if one unit of work (begin()
+// to the next begin() or to destruction) runs longer than the limit, prints
+// what it was and ends the test program (a stuck CGAL refinement cannot be
+// interrupted from inside the process).
+class Watchdog {
+ public:
+  explicit Watchdog(double limit_seconds) : limit(limit_seconds), thread([this] { watch(); }) {}
+  ~Watchdog() {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      done = true;
+    }
+    wake.notify_one();
+    thread.join();
+  }
+  void begin(const std::string& what) {
+    std::lock_guard<std::mutex> lock(mutex);
+    current = what;
+    started = std::chrono::steady_clock::now();
+  }
+
+ private:
+  void watch() {
+    std::unique_lock<std::mutex> lock(mutex);
+    while (!done) {
+      wake.wait_for(lock, std::chrono::milliseconds(100));
+      if (done || current.empty()) continue;
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      if (seconds > limit) {
+        std::cerr << "FAILURE: " << current << " did not finish in " << limit
+                  << " s (hang); ending the test program\n";
+        std::cout << std::flush;
+        std::_Exit(3);
+      }
+    }
+  }
+  const double limit;
+  std::mutex mutex;
+  std::condition_variable wake;
+  bool done = false;
+  std::string current;
+  std::chrono::steady_clock::time_point started;
+  std::thread thread;
+};
+
+// Failed assertions of the running test so far.
+int failure_count() {
+  const ::testing::TestResult* r =
+      ::testing::UnitTest::GetInstance()->current_test_info()->result();
+  int n = 0;
+  for (int i = 0; i < r->total_part_count(); ++i) n += r->GetTestPartResult(i).failed();
+  return n;
+}
+
+TEST(DiscontinuityPipeline, RandomSmallScenesMeshValidly) {
+  constexpr int kScenes = 1000;
+  // Coarse, to keep each scene to a few dozen elements: the arrangement of
+  // the critical segments is what is under test, not the refinement.
+  const double kMaxEdge = std::getenv("PIPELINE_H") ? std::atof(std::getenv("PIPELINE_H")) : 0.75;  // DEBUG
+  // No healthy scene takes more than a fraction of a second (measured: see
+  // the report printed below); 20 s means the mesher is stuck.
+  Watchdog watchdog(std::getenv("PIPELINE_LIMIT") ? std::atof(std::getenv("PIPELINE_LIMIT")) : 20);  // DEBUG
+  const auto start = std::chrono::steady_clock::now();
+  std::size_t segments = 0, elements = 0, samples = 0, with_segments = 0;
+  double min_angle = 180, slowest = 0, worst_coverage = 0;
+  int slowest_seed = 0;
+  std::vector<int> failing;  // seeds of the scenes that failed a check
+  const char* debug_first = std::getenv("PIPELINE_SEED");  // DEBUG
+  for (int seed = debug_first ? std::atoi(debug_first) : 1; seed <= kScenes; ++seed) {
+    const Scene s = random_scene(std::uint64_t(seed));
+    const std::string what = "random scene " + std::to_string(seed) + " (kind " +
+                             std::to_string(seed % 5) + ")";
+    watchdog.begin(what);
+    if (debug_first && std::getenv("PIPELINE_ONE")) {
+      std::cout.precision(17);
+      for (std::size_t f = 0; f < s.faces.size(); ++f) {
+        std::cout << "DEBUG pre face " << f << ":";
+        for (const auto& p : s.faces[f].vertices) std::cout << " " << p;
+        std::cout << std::endl;
+      }
+      auto sg = discontinuity::critical_segments(s, {});
+      for (const auto& c : sg) std::cout << "DEBUG pre seg face " << c.face << " " << c.a << " " << c.b << " deg " << c.degree << " occ " << c.occluder << " kind " << int(c.kind) << std::endl;
+    }
+    const int failures_before = failure_count();
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<CriticalSegment> segs;
+    mesh::Mesh m;
+    ASSERT_NO_THROW({
+      segs = discontinuity::critical_segments(s, {});
+      m = mesh::discontinuity_mesh(s, segs, kMaxEdge);
+    }) << what;
+    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (dt > slowest) slowest = dt, slowest_seed = seed;
+    if (debug_first) std::cout << "DEBUG seed " << seed << " " << dt << " s " << m.elements.size() << " elements " << segs.size() << " segments" << std::endl;
+    if (debug_first && std::getenv("PIPELINE_ONE")) {
+      std::cout.precision(17);
+      for (std::size_t f = 0; f < s.faces.size(); ++f) {
+        std::cout << "DEBUG face " << f << " elements " << m.face_elements[f].size() << ":";
+        for (const auto& p : s.faces[f].vertices) std::cout << " " << p;
+        std::cout << std::endl;
+      }
+      for (const auto& c : segs) std::cout << "DEBUG seg face " << c.face << " " << c.a << " " << c.b << " deg " << c.degree << " occ " << c.occluder << " kind " << int(c.kind) << std::endl;
+      break;
+    }
+    const Validity v = expect_valid(s, segs, m, what);
+    segments += v.segments;
+    elements += v.elements;
+    samples += v.samples;
+    with_segments += v.segments > 0;
+    min_angle = std::min(min_angle, v.min_angle);
+    worst_coverage = std::max(worst_coverage, v.worst_coverage);
+    if (failure_count() > failures_before) {
+      failing.push_back(seed);
+      if (debug_first) std::cout << "DEBUG failing " << seed << " coverage " << v.worst_coverage << std::endl;
+      if (failing.size() >= 10 && !std::getenv("PIPELINE_NOSTOP")) {
+        ADD_FAILURE() << "stopping after 10 failing scenes, at " << what;
+        break;
+      }
+    }
+  }
+  watchdog.begin("");
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::cout << "[ pipeline ] " << kScenes << " random scenes: " << segments << " segments, "
+            << elements << " elements, " << samples << " segment samples, smallest angle "
+            << min_angle << " degrees, " << seconds << " s (slowest: scene " << slowest_seed
+            << ", " << slowest << " s), worst segment sample at " << worst_coverage
+            << " of the coverage tolerance; " << failing.size() << " scenes failed";
+  for (int seed : failing) std::cout << " " << seed;
+  std::cout << "\n";
+  std::ostringstream angle;
+  angle << min_angle;
+  RecordProperty("random_scenes_min_angle_degrees", angle.str());
+  // Most scenes cast a shadow on the floor (a scene whose occluder misses
+  // the lamp's cone casts none).
+  EXPECT_GT(with_segments, std::size_t(kScenes * 3 / 4));
+}
+
+// ---------------------------------------------------------------------------
+// Solving on the discontinuity mesh.
+
+TEST(DiscontinuityPipeline, FurnaceWithFloatingBlock) {
+  // Closed cube of inward faces and a floating block inside, every face
+  // rho = 0.5 and E = 1: B = E / (1 - rho) = 2 everywhere. Every face is an
+  // emitter, and the block shadows walls from walls, so the discontinuity
+  // mesh has critical curves on the walls and on the block.
+  Scene s;
+  const int m = test::add_material(s, "furnace", Rgb::all(0.5), Rgb::all(1));
+  test::add_box(s, {0, 0, 0}, {1, 1, 1}, true, m, 0);
+  test::add_box(s, {0.3, 0.3, 0.1}, {0.6, 0.7, 0.4}, false, m, 1);
+  RunOptions o;
+  o.mesh = "discontinuity";
+  o.max_edge = 1.0 / 3;
+  o.transport.direct = transport::DirectMode::kExact;
+  const Solution sol = run(s, o);
+  ASSERT_TRUE(sol.converged);
+  EXPECT_GT(sol.critical.size(), 0u);
+  double worst = 0, mean = 0;
+  for (const Rgb& b : sol.radiosity) {
+    worst = std::max(worst, std::abs(b[0] - 2.0) / 2.0);
+    mean += std::abs(b[0] - 2.0) / 2.0;
+  }
+  mean /= double(sol.radiosity.size());
+  std::cout << "[ pipeline ] furnace on the discontinuity mesh: " << sol.critical.size()
+            << " critical segments, " << sol.mesh.elements.size() << " elements, worst |B - 2| / 2 "
+            << worst << ", mean " << mean << ", " << sol.seconds.total << " s\n";
+  // The direct term (E = 1 from every face) is exact by back-projection;
+  // only the ray-sampled interreflection factors carry noise, so the row
+  // sums of rho F miss 0.5 by the visibility sampling error. 0.2% is the
+  // furnace requirement of the engine (tests/solve/furnace_test.cpp).
+  EXPECT_LT(worst, 0.002) << "largest relative deviation from B = 2";
+}
+
+// True if x sees every emitter of the scene whole: the exact visible form
+// factor (back-projection) equals Lambert's unoccluded one. 1e-9 relative:
+// both are closed forms evaluated in doubles (rounding ~1e-14); an occluder
+// that hides even 1e-9 of the lamp is a shadow.
+bool fully_lit(const Scene& s, const transport::ExactDirect& exact, const Vec3& x, int receiver,
+               const std::vector<int>& emitters) {
+  const Vec3& n = s.faces[std::size_t(receiver)].normal;
+  for (int e : emitters) {
+    const double open = point_polygon_form_factor(x, n, s.faces[std::size_t(e)].vertices);
+    if (open <= 0) continue;
+    if (exact.visible_form_factor(x, n, receiver, e) < open * (1 - 1e-9)) return false;
+  }
+  return true;
+}
+
+std::vector<int> emitting_faces(const Scene& s) {
+  std::vector<int> out;
+  for (std::size_t f = 0; f < s.faces.size(); ++f)
+    if (s.material_of(int(f)).emits()) out.push_back(int(f));
+  return out;
+}
+
+// The support of a Gouraud value on a face: b(x) blends the vertex values of
+// x's element, each the area-weighted mean of the element values around that
+// vertex, each the solution at that element's centroid. So b(x) depends on
+// the light at exactly these centroids. Returns false if one of them is in a
+// shadow (not fully lit) or if a vertex of x's element lies on the face's
+// boundary (there the vertex mean is one-sided: an O(h) bias of each mesh's
+// own boundary elements, not a property of the function).
+class GouraudSupport {
+ public:
+  GouraudSupport(const Scene& s, const transport::ExactDirect& exact, const mesh::Mesh& m,
+                 int face)
+      : mesh(m), face(face), around(m.vertices.size()) {
+    const std::vector<int> emitters = emitting_faces(s);
+    for (int i : m.face_elements[std::size_t(face)])
+      for (int v : m.elements[std::size_t(i)].v) around[std::size_t(v)].push_back(i);
+    lit.assign(m.elements.size(), 0);
+    for (int i : m.face_elements[std::size_t(face)])
+      lit[std::size_t(i)] = fully_lit(s, exact, m.elements[std::size_t(i)].centroid, face, emitters);
+    const Face& f = s.faces[std::size_t(face)];
+    // 1e-12 of the face: boundary vertices are on it up to rounding.
+    const double tol = 1e-12 * polygon_diameter(f.vertices);
+    on_boundary.assign(m.vertices.size(), 0);
+    for (int v : m.face_vertices[std::size_t(face)])
+      on_boundary[std::size_t(v)] = distance_to_boundary(f.local, m.vertices[std::size_t(v)].local) < tol;
+  }
+  bool lit_and_interior(const basis::Location& at) const {
+    if (at.element < 0) return false;
+    for (int v : mesh.elements[std::size_t(at.element)].v) {
+      if (on_boundary[std::size_t(v)]) return false;
+      for (int i : around[std::size_t(v)])
+        if (!lit[std::size_t(i)]) return false;
+    }
+    return true;
+  }
+
+ private:
+  const mesh::Mesh& mesh;
+  int face;
+  std::vector<std::vector<int>> around;  // elements of the face around each vertex
+  std::vector<char> lit, on_boundary;
+};
+
+TEST(DiscontinuityPipeline, CornellBoxAgreesWithUniformMeshOutsideShadows) {
+  const Scene s = load("scenes/cornell_box.json");
+  RunOptions o;
+  o.basis = basis::Kind::kGouraud;
+  o.transport.direct = transport::DirectMode::kExact;
+  o.mesh = "discontinuity";
+  const Solution d = run(s, o);
+  o.mesh = "uniform";
+  const Solution u = run(s, o);
+
+  // Sane statistics.
+  EXPECT_GT(d.critical.size(), 0u);
+  EXPECT_GT(d.discontinuity.curves.wedges, 0u);
+  EXPECT_EQ(d.discontinuity.mesh.segments, d.critical.size());
+  EXPECT_EQ(d.discontinuity.mesh.unsnapped_faces, 0u);
+  EXPECT_GT(d.discontinuity.mesh.arrangement_faces, s.faces.size());
+  EXPECT_TRUE(d.converged);
+  EXPECT_TRUE(u.converged);
+  EXPECT_LE(d.residual, o.solver.tolerance);
+  EXPECT_GT(d.mesh.elements.size(), u.mesh.elements.size());  // the curves add elements
+  EXPECT_TRUE(u.critical.empty());
+
+  const int floor = face_of_object(s, "floor");
+  ASSERT_GE(floor, 0);
+  const Face& f = s.faces[std::size_t(floor)];
+  const transport::ExactDirect exact(s);
+  const GouraudSupport ds(s, exact, d.mesh, floor), us(s, exact, u.mesh, floor);
+  const basis::Locator dl(d.mesh, s.faces.size()), ul(u.mesh, s.faces.size());
+  double lo_x = INFINITY, lo_y = INFINITY, hi_x = -INFINITY, hi_y = -INFINITY;
+  for (const Vec2& p : f.local) {
+    lo_x = std::min(lo_x, p.x), lo_y = std::min(lo_y, p.y);
+    hi_x = std::max(hi_x, p.x), hi_y = std::max(hi_y, p.y);
+  }
+  // A 40 x 40 grid over the floor; compared where both values are free of
+  // shadow and boundary.
+  int compared = 0, skipped = 0;
+  double worst = 0, sum = 0;
+  constexpr int kGrid = 40;
+  for (int i = 0; i < kGrid; ++i)
+    for (int j = 0; j < kGrid; ++j) {
+      const Vec2 q(lo_x + (hi_x - lo_x) * (i + 0.5) / kGrid,
+                   lo_y + (hi_y - lo_y) * (j + 0.5) / kGrid);
+      if (!point_in_polygon(f.local, q)) continue;
+      const basis::Location at_d = dl.locate(floor, q), at_u = ul.locate(floor, q);
+      if (!ds.lit_and_interior(at_d) || !us.lit_and_interior(at_u)) {
+        ++skipped;
+        continue;
+      }
+      const Rgb bd =
+          basis::evaluate(basis::Kind::kGouraud, d.mesh, d.radiosity, d.vertex_radiosity, at_d);
+      const Rgb bu =
+          basis::evaluate(basis::Kind::kGouraud, u.mesh, u.radiosity, u.vertex_radiosity, at_u);
+      for (int c = 0; c < 3; ++c) {
+        const double rel = std::abs(bd[c] - bu[c]) / bu[c];
+        worst = std::max(worst, rel);
+        sum += rel;
+      }
+      if (std::getenv("PIPELINE_CORNELL")) {  // DEBUG
+        const Rgb hx = exact.irradiance(f.frame.to_world(q), f.normal, floor);
+        const Rgb rho = s.material_of(floor).reflectance;
+        auto gouraud_direct = [&](const Solution& sol, const basis::Location& at) {
+          std::vector<Rgb> ev(sol.mesh.elements.size());
+          for (int i : sol.mesh.face_elements[std::size_t(floor)]) ev[std::size_t(i)] = rho * exact.irradiance(sol.mesh.elements[std::size_t(i)].centroid, f.normal, floor);
+          return basis::evaluate(basis::Kind::kGouraud, sol.mesh, ev, basis::vertex_averages(sol.mesh, ev), at);
+        };
+        static std::vector<Rgb> dummy;
+        const Rgb gd = gouraud_direct(d, at_d), gu = gouraud_direct(u, at_u);
+        std::cout << "DEBUG q " << f.frame.to_world(q) << " bd " << bd[0] << " bu " << bu[0] << " direct " << rho[0]*hx[0] << " gdirect_d " << gd[0] << " gdirect_u " << gu[0] << std::endl;
+      }
+      ++compared;
+    }
+  std::cout << "[ pipeline ] Cornell box: " << d.critical.size() << " critical segments, "
+            << d.mesh.elements.size() << " discontinuity elements vs " << u.mesh.elements.size()
+            << " uniform; " << compared << " lit floor points compared (" << skipped
+            << " in or near a shadow or the boundary skipped), worst relative difference "
+            << worst << ", mean " << sum / (3.0 * std::max(compared, 1)) << "; "
+            << d.seconds.total << " s (transport " << d.seconds.transport << ") + "
+            << u.seconds.total << " s (transport " << u.seconds.transport << ")\n";
+  RecordProperty("cornell_lit_points_compared", compared);
+  std::ostringstream w;
+  w << worst;
+  RecordProperty("cornell_worst_relative_difference", w.str());
+  EXPECT_GE(compared, 50);  // the test compares something
+  EXPECT_GT(skipped, 50);   // and the shadows are really there
+  // 2%: both meshes solve the same system where B is smooth, so they differ
+  // by the Gouraud interpolation error of a smooth function (O(h^2), about
+  // (h / 8)^2 |B''| / B with h = 6 cm and B varying over ~0.5 m: a few
+  // tenths of a percent) and the noise of the ray-sampled form factors
+  // (tenths of a percent in the furnace). Measured: see the line above.
+  EXPECT_LT(worst, 0.02);
+}
+
+// ---------------------------------------------------------------------------
+// Accuracy of the direct light with constant elements.
+
+// 7-point triangle rule (Dunavant 1985, degree 5): barycentrics and weights.
+struct QuadraturePoint {
+  double a, b, c, w;
+};
+const std::array<QuadraturePoint, 7> kDunavant7 = {{
+    {1.0 / 3, 1.0 / 3, 1.0 / 3, 0.225},
+    {0.0597158717897698, 0.4701420641051151, 0.4701420641051151, 0.1323941527885062},
+    {0.4701420641051151, 0.0597158717897698, 0.4701420641051151, 0.1323941527885062},
+    {0.4701420641051151, 0.4701420641051151, 0.0597158717897698, 0.1323941527885062},
+    {0.7974269853530873, 0.1012865073234563, 0.1012865073234563, 0.1259391805448271},
+    {0.1012865073234563, 0.7974269853530873, 0.1012865073234563, 0.1259391805448271},
+    {0.1012865073234563, 0.1012865073234563, 0.7974269853530873, 0.1259391805448271},
+}};
+
+struct L2Error {
+  double error = 0, norm = 0;  // sqrt of the integrals of (B_h - B)^2 and B^2
+  int elements = 0;
+  double relative() const { return error / norm; }
+};
+
+// Over one face, the L2 distance between the element values (constant
+// basis) and the exact B = E + rho H_direct, with the 7-point rule on each
+// element split into 4^levels similar sub-triangles.
+L2Error direct_l2_error(const Scene& s, const transport::ExactDirect& exact, const Solution& sol,
+                        int face, int levels) {
+  const Face& f = s.faces[std::size_t(face)];
+  const scene::Material& mat = s.material_of(face);
+  L2Error r;
+  double err2 = 0, norm2 = 0;
+  for (int i : sol.mesh.face_elements[std::size_t(face)]) {
+    const mesh::Element& e = sol.mesh.elements[std::size_t(i)];
+    const double bh = sol.radiosity[std::size_t(i)][0];
+    std::vector<std::array<Vec3, 3>> parts = {{sol.mesh.vertices[std::size_t(e.v[0])].position,
+                                               sol.mesh.vertices[std::size_t(e.v[1])].position,
+                                               sol.mesh.vertices[std::size_t(e.v[2])].position}};
+    for (int l = 0; l < levels; ++l) {
+      std::vector<std::array<Vec3, 3>> next;
+      for (const auto& t : parts) {
+        const Vec3 m01 = (t[0] + t[1]) * 0.5, m12 = (t[1] + t[2]) * 0.5, m20 = (t[2] + t[0]) * 0.5;
+        next.push_back({t[0], m01, m20});
+        next.push_back({m01, t[1], m12});
+        next.push_back({m20, m12, t[2]});
+        next.push_back({m01, m12, m20});
+      }
+      parts = std::move(next);
+    }
+    for (const auto& t : parts) {
+      const double area = 0.5 * length(cross(t[1] - t[0], t[2] - t[0]));
+      for (const QuadraturePoint& q : kDunavant7) {
+        const Vec3 x = t[0] * q.a + t[1] * q.b + t[2] * q.c;
+        const double b = mat.exitance[0] + mat.reflectance[0] * exact.irradiance(x, f.normal, face)[0];
+        err2 += q.w * area * (bh - b) * (bh - b);
+        norm2 += q.w * area * b * b;
+      }
+    }
+    ++r.elements;
+  }
+  r.error = std::sqrt(err2);
+  r.norm = std::sqrt(norm2);
+  return r;
+}
+
+TEST(DiscontinuityPipeline, DirectLightL2ErrorBelowUniformMesh) {
+  const Scene s = load("scenes/paper_a_square_light.json");
+  const int floor = face_of_object(s, "floor");
+  ASSERT_GE(floor, 0);
+  RunOptions o;
+  o.basis = basis::Kind::kConstant;
+  o.transport.direct = transport::DirectMode::kExact;
+  o.transport.direct_only = true;
+  o.mesh = "discontinuity";
+  o.max_edge = mesh::default_max_edge(s);  // chosen before measuring: the engine's default
+  const Solution d = run(s, o);
+  const int nd = int(d.mesh.face_elements[std::size_t(floor)].size());
+  // The uniform mesh with the fewest floor elements that is not below nd:
+  // max_edge scanned down from 2 h in steps of 2% (uniform_mesh is cheap).
+  double hu = 2 * o.max_edge;
+  int nu = 0;
+  for (; hu > 0.01 * o.max_edge; hu *= 0.98) {
+    nu = int(mesh::uniform_mesh(s, hu).face_elements[std::size_t(floor)].size());
+    if (nu >= nd) break;
+  }
+  o.mesh = "uniform";
+  o.max_edge = hu;
+  const Solution u = run(s, o);
+  ASSERT_EQ(int(u.mesh.face_elements[std::size_t(floor)].size()), nu);
+  const transport::ExactDirect exact(s);
+  const L2Error ed = direct_l2_error(s, exact, d, floor, 2), eu = direct_l2_error(s, exact, u, floor, 2);
+  std::cout << "[ pipeline ] direct-light L2 error over the floor of scene (a), constant elements: "
+            << "discontinuity mesh " << ed.relative() << " (" << nd << " floor elements, max_edge "
+            << d.max_edge << "), uniform mesh " << eu.relative() << " (" << nu
+            << " floor elements, max_edge " << hu << ")\n";
+  std::ostringstream a, b;
+  a << ed.relative();
+  b << eu.relative();
+  RecordProperty("l2_discontinuity", a.str());
+  RecordProperty("l2_uniform", b.str());
+  EXPECT_LT(ed.relative(), eu.relative());
+}
+
+TEST(DiscontinuityPipelineScratch, Sweep) {  // DEBUG
+  if (!std::getenv("PIPELINE_SWEEP")) GTEST_SKIP();
+  for (double gap : {1e-13, 1e-11, 1e-9, 1e-7, 1e-5, 1e-3, 1e-2, 3e-2})
+    for (double turn : {0.0, 1e-9, 1e-6, 1e-3}) {
+      Scene s;
+      test::add_material(s, "white", Rgb::all(0.5));
+      test::add_material(s, "lamp", Rgb::all(0), Rgb::all(10));
+      test::add_rect_z(s, -1, 1, -1, 1, 0, true, 0, 0);
+      test::add_rect_z(s, -0.15, 0.15, -0.15, 0.15, 2, false, 1, 1);
+      test::add_face(s, {{-0.3, 0, 1}, {0.3, 0, 1}, {0, 0.4, 1}}, 0, 2);
+      const double c = std::cos(turn), sn = std::sin(turn);
+      // edge from (-0.3, -gap) along (c, sn), length 0.6, then apex below
+      const Vec3 a(-0.3, -gap, 1), b = a + Vec3(c, sn, 0) * 0.6;
+      test::add_face(s, {b, a, (a + b) * 0.5 + Vec3(0, -0.3, 0)}, 0, 3);
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto segs = discontinuity::critical_segments(s, {});
+      mesh::DiscontinuityMeshStats st;
+      Watchdog w(20);
+      w.begin("sweep");
+      const auto m = mesh::discontinuity_mesh(s, segs, 0.75, &st);
+      w.begin("");
+      std::cout << "SWEEP gap " << gap << " turn " << turn << ": " << segs.size() << " segments, "
+                << m.elements.size() << " elements, "
+                << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
+                << " s, snapped " << st.snapped_points << ", min angle " << m.min_angle_degrees << std::endl;
+    }
+}
+
+TEST(DiscontinuityPipelineScratch, L2Sweep) {  // DEBUG
+  if (!std::getenv("PIPELINE_L2SWEEP")) GTEST_SKIP();
+  const Scene s = load("scenes/paper_a_square_light.json");
+  const int floor = face_of_object(s, "floor");
+  const transport::ExactDirect exact(s);
+  for (double h : {2.0, 1.0, 0.5, 0.375, 0.25, 0.15}) {
+    RunOptions o;
+    o.transport.direct = transport::DirectMode::kExact;
+    o.transport.direct_only = true;
+    o.mesh = "discontinuity";
+    o.max_edge = h;
+    const Solution d = run(s, o);
+    const int nd = int(d.mesh.face_elements[std::size_t(floor)].size());
+    double hu = 2 * h;
+    int nu = 0;
+    for (; hu > 0.001; hu *= 0.98) {
+      nu = int(mesh::uniform_mesh(s, hu).face_elements[std::size_t(floor)].size());
+      if (nu >= nd) break;
+    }
+    o.mesh = "uniform";
+    o.max_edge = hu;
+    const Solution u = run(s, o);
+    for (int lv : {1, 2, 3})
+      std::cout << "L2SWEEP h " << h << " levels " << lv << ": disc " << direct_l2_error(s, exact, d, floor, lv).relative() << " (" << nd
+                << ") uniform " << direct_l2_error(s, exact, u, floor, lv).relative() << " (" << nu << ", h " << hu << ")" << std::endl;
+  }
+}
+
+TEST(DiscontinuityPipelineScratch, CornellMap) {  // DEBUG
+  if (!std::getenv("PIPELINE_MAP")) GTEST_SKIP();
+  const Scene s = load("scenes/cornell_box.json");
+  const int floor = face_of_object(s, "floor");
+  const Face& f = s.faces[std::size_t(floor)];
+  const transport::ExactDirect exact(s);
+  const std::vector<int> emitters = emitting_faces(s);
+  for (int j = 29; j >= 0; --j) {
+    for (int i = 0; i < 30; ++i) {
+      const Vec3 x(0.5528 * (i + 0.5) / 30, 0, 0.5592 * (j + 0.5) / 30);
+      const Vec2 q = f.frame.to_local(x);
+      if (!point_in_polygon(f.local, q)) { std::cout << ' '; continue; }
+      const Vec3 n = f.normal;
+      double open = point_polygon_form_factor(x, n, s.faces[std::size_t(emitters[0])].vertices);
+      double vis = exact.visible_form_factor(x, n, floor, emitters[0]);
+      std::cout << (vis >= open * (1 - 1e-9) ? '.' : vis <= 0 ? '#' : '+');
+    }
+    std::cout << "\n";
+  }
+}
+
+}  // namespace
+}  // namespace penumbra::solve
