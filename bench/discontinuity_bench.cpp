@@ -2,13 +2,18 @@
 // (section 2.3) against scene size: the Cornell box room with a grid of small
 // boxes on its floor, at about 100, 1,000 and 10,000 faces.
 //
-// The commands of docs/PERFORMANCE.md (each on one line; the second runs the
-// cases the first leaves out, which take minutes per iteration):
+// The commands of docs/PERFORMANCE.md (each on one line). The first runs in
+// about 2 minutes; the other two run the general-case meshing, which takes
+// tens of seconds at 1,000 faces and about 5 minutes (and 2 GB) at 10,000,
+// once each:
 //   build/release/bench/discontinuity_bench --benchmark_repetitions=3
 //       --benchmark_report_aggregates_only=true
 //       --benchmark_filter='Curves|Mesh/faces:[0-9]+/turned:0'
+//       --benchmark_out=discontinuity.csv --benchmark_out_format=csv
 //   build/release/bench/discontinuity_bench
 //       --benchmark_filter='Mesh/faces:(107|987)/turned:1'
+//   build/release/bench/discontinuity_bench
+//       --benchmark_filter='Mesh/faces:9907/turned:1'
 //
 // The room is the geometry of scenes/cornell_box.json without its two blocks
 // (floor, ceiling, the light 1 mm under it, three walls: 7 faces). On the
@@ -21,10 +26,11 @@
 //   turned:0  the same boxes unturned, their edges parallel to the light's:
 //             a shadow edge of a box edge then never meets one of a light
 //             edge at a small angle (they are parallel or perpendicular).
-// The general case is there because it is the one that matters; the aligned
-// one because Delaunay refinement next to small angles between critical
-// curves makes the general case cost minutes per iteration at every size
-// (docs/PERFORMANCE.md), so its mesh growth cannot be measured.
+// The general case is the one that matters; the aligned one is there because
+// the general case's meshing cost is set less by the scene's size than by
+// Delaunay refinement next to small angles between critical curves (box
+// edges nearly parallel to light edges: docs/PERFORMANCE.md), and the aligned
+// family shows what meshing costs without that.
 //
 // Both stages run on one thread (tbb::global_control): the growth in faces is
 // the quantity of interest, and the mesher's parallelism is per face, which
@@ -37,10 +43,14 @@
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <numbers>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "../tests/support/scenes.h"
 #include "discontinuity/critical.h"
@@ -62,9 +72,9 @@ struct Grid {
   int rows, cols;
 };
 const std::map<int, Grid> kGrids = {
-    {107, {4, 5}},      // 20 boxes
-    {987, {14, 14}},    // 196 boxes
-    {9907, {44, 45}},   // 1,980 boxes
+    {107, {4, 5}},     // 20 boxes
+    {987, {14, 14}},   // 196 boxes
+    {9907, {44, 45}},  // 1,980 boxes
 };
 
 // A box of `height` on the square footprint of side `side` centred at
@@ -176,8 +186,8 @@ struct Counters {
     c["visits/wedge"] = double(face_visits) / double(std::max<std::uint64_t>(wedges, 1));
     c["segments"] = double(segments);
     c["length_sum"] = length_sum;
-    c["wedges/s"] = benchmark::Counter(
-        wedge_rate ? double(wedges) * double(state.iterations()) : 0, benchmark::Counter::kIsRate);
+    c["wedges/s"] = benchmark::Counter(wedge_rate ? double(wedges) * double(state.iterations()) : 0,
+                                       benchmark::Counter::kIsRate);
     c["elements"] = double(elements);
     c["area_sum"] = area_sum;
     c["arr_edges"] = double(arrangement_edges);

@@ -18,15 +18,23 @@ import math
 import os
 import subprocess
 import sys
+import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-# scene, uniform max_edge, discontinuity max_edge
+# (key, scene, label); every scene runs on the meshes of RUNS.
 EXPERIMENTS = [
-    ("a", "paper_a_square_light", "nearby square light (fig. 14 top)", 0.115, 4.0),
-    ("b", "paper_b_distant_light", "distant small light (fig. 14 bottom)", 0.115, 4.0),
-    ("c", "paper_c_touching", "nearly touching occluder (fig. 13)", 0.115, 4.0),
+    ("a", "paper_a_square_light", "nearby square light (fig. 14 top)"),
+    ("b", "paper_b_distant_light", "distant small light (fig. 14 bottom)"),
+    ("c", "paper_c_touching", "nearly touching occluder (fig. 13)"),
+]
+# (name, --mesh, --max-edge): uniform at about the paper's 1,600 elements and
+# four times finer, and the discontinuity mesh with a coarse size bound.
+RUNS = [
+    ("uniform", "uniform", 0.23),
+    ("uniform_fine", "uniform", 0.115),
+    ("discontinuity", "discontinuity", 0.5),
 ]
 
 
@@ -58,31 +66,30 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "docs/results"))
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
-    work = os.path.join(args.out, "work")
-    os.makedirs(work, exist_ok=True)
+    work = tempfile.mkdtemp(prefix="penumbra_paper_")  # solutions, not kept
     points = os.path.join(work, "floor_points.csv")
     floor_grid(points)
     rows = []
-    for key, scene, label, uniform_edge, disc_edge in EXPERIMENTS:
+    for key, scene, label in EXPERIMENTS:
         scene_path = os.path.join(ROOT, "scenes", scene + ".json")
         ref = read_b(run([args.penumbra, "reference", scene_path, points]))
         ref_rms = math.sqrt(sum(v * v for v in ref) / len(ref))
-        for mesh, edge in (("uniform", uniform_edge), ("discontinuity", disc_edge)):
-            out = os.path.join(work, f"{key}_{mesh}")
+        for name, mesh, edge in RUNS:
+            out = os.path.join(work, f"{key}_{name}")
             t0 = time.time()
             run([args.penumbra, "solve", scene_path, "-o", out, "--mesh", mesh, "--basis", "gouraud",
                  "--direct-only", "--max-edge", str(edge), "--no-image", "--threads", "1"])
             wall = time.time() - t0
             stats = json.load(open(os.path.join(out, "stats.json")))
-            png = os.path.join(args.out, f"{key}_{mesh}.png")
+            png = os.path.join(args.out, f"{key}_{name}.png")
             run([args.penumbra, "render", out, "-o", png, "--width", "384", "--height", "384",
                  "--spp-side", "3"])
             overlay = "mesh,critical" if mesh == "discontinuity" else "mesh"
-            run([args.penumbra, "render", out, "-o", os.path.join(args.out, f"{key}_{mesh}_mesh.png"),
+            run([args.penumbra, "render", out, "-o", os.path.join(args.out, f"{key}_{name}_mesh.png"),
                  "--width", "384", "--height", "384", "--overlay", overlay])
             got = read_b(run([args.penumbra, "probe", out, points]))
             err = math.sqrt(sum((g - r) ** 2 for g, r in zip(got, ref)) / len(ref)) / ref_rms
-            rows.append({"scene": key, "label": label, "mesh": mesh, "max_edge": edge,
+            rows.append({"scene": key, "label": label, "run": name, "mesh": mesh, "max_edge": edge,
                          "elements": stats["elements"], "critical_segments": stats["critical_segments"],
                          "seconds_total": round(stats["seconds"]["total"], 4),
                          "seconds_wall": round(wall, 3),

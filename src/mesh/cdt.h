@@ -71,7 +71,9 @@ struct CdtVertex {
 struct CdtTriangle {
   std::array<int, 3> v{};
   std::array<int, 3> outer_edge{-1, -1, -1};  // outer edge an edge lies on, or -1
-  std::array<int, 3> segment{-1, -1, -1};     // index into CdtInput::segments, or -1
+  // Index into CdtInput::segments, or -1. An edge on several segments (that
+  // coincide there to rounding) has the lowest-numbered one.
+  std::array<int, 3> segment{-1, -1, -1};
 };
 
 struct CdtMesh {

@@ -707,15 +707,19 @@ class FaceMesher {
         in.interior_points.push_back(s.vertices[i].p);
         world.push_back(face.frame.to_world(s.vertices[i].p));
       }
-    std::vector<int> curve_degree;                // per arrangement edge on critical curves:
+    // Arrangement edges on critical curves, by degree: where two coincide to
+    // rounding (they cross at a tiny angle), mesh_polygon labels an element
+    // edge with the lower-numbered one, so the lower degree.
+    std::vector<int> curve_degree;                // per such edge: its degree,
     std::vector<std::array<int, 2>> curve_edges;  //   its end points' numbers,
     std::vector<char> curve_on_boundary;          //   whether it lies on the boundary
-    for (const SnapEdge& e : s.edges)
-      if (e.inside && e.degree != INT_MAX) {
-        curve_edges.push_back({number[e.a], number[e.b]});
-        curve_degree.push_back(e.degree);
-        curve_on_boundary.push_back(e.boundary_pieces > 0);
-      }
+    for (int d = 0; d <= 2; ++d)
+      for (const SnapEdge& e : s.edges)
+        if (e.inside && e.degree == d) {
+          curve_edges.push_back({number[e.a], number[e.b]});
+          curve_degree.push_back(e.degree);
+          curve_on_boundary.push_back(e.boundary_pieces > 0);
+        }
     in.segments = curve_edges;
     in.max_edge = max_edge;
     in.min_angle_degrees = 20;

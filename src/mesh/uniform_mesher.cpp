@@ -58,6 +58,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "geometry/polygon.h"
 #include "mesh/boundary_points.h"
 #include "mesh/cdt.h"
 #include "mesh/mesh.h"
@@ -124,43 +125,48 @@ using KeepEdgesLevel =
 using KeepFacesLevel = CGAL::Mesh_2::Refine_faces<Cdt, Criteria, KeepEdgesLevel>;
 using Vh = Cdt::Vertex_handle;
 
-Vec2 unit(const Vec2& d) { return d * (1.0 / length(d)); }
+Vec2 position(Vh v) { return Vec2(v->point().x(), v->point().y()); }
 
-// Follows the constrained edges from `from` to `to` along the direction of the
-// input segment between them, calling visit(a, b) for each edge. The
-// constrained edges that make up one input segment are its pieces after
-// splitting; Steiner points lie on it up to rounding, so the next piece is the
-// constrained edge at the current vertex that points most nearly along the
-// segment (another constraint can point the same way only by overlapping it,
-// and CGAL merges overlapping constraints).
+// Calls visit(a, b) for each constrained edge that makes up the input
+// constraint from `from` to `to`, a before b along it. Its pieces after
+// splitting are the constrained edges reachable from `from` going forward
+// along the segment through vertices on it: Steiner points lie on it up to
+// rounding, far within eps. (Following, from each vertex, the constrained
+// edge that points most nearly along the segment is not enough: two
+// near-coincident constraints of the discontinuity mesher that cross at 1e-8
+// radians leave their crossing along refinement's tiny pieces in directions
+// that rounding cannot tell apart.) Pieces of another constraint that lie
+// within eps of this one, which they then coincide with to eps, are visited
+// too; CGAL merges constraints that overlap exactly.
 template <typename Visit>
-void walk_constraint(const Cdt& cdt, Vh from, Vh to, Visit&& visit) {
-  const Vec2 d =
-      unit(Vec2(to->point().x() - from->point().x(), to->point().y() - from->point().y()));
-  Vh cur = from;
-  std::size_t steps = 0;
-  while (cur != to) {
-    Vh best;
-    double best_dot = -2;
+void walk_constraint(const Cdt& cdt, Vh from, Vh to, double eps, Visit&& visit) {
+  const Vec2 a = position(from), b = position(to), d = b - a;
+  const double length_squared = dot(d, d);
+  auto param = [&](Vh v) { return dot(position(v) - a, d) / length_squared; };
+  std::vector<Vh> stack{from};
+  std::set<Vh> queued{from};
+  bool reached = false;
+  while (!stack.empty()) {
+    const Vh cur = stack.back();
+    stack.pop_back();
+    if (cur == to) {
+      reached = true;
+      continue;
+    }
+    const double t = param(cur);
     Cdt::Edge_circulator e = cdt.incident_edges(cur), done = e;
     do {
       if (cdt.is_infinite(*e) || !cdt.is_constrained(*e)) continue;
       const Cdt::Face_handle f = e->first;
       Vh w = f->vertex(Cdt::cw(e->second));
       if (w == cur) w = f->vertex(Cdt::ccw(e->second));
-      const double dd =
-          dot(unit(Vec2(w->point().x() - cur->point().x(), w->point().y() - cur->point().y())), d);
-      if (dd > best_dot) {
-        best_dot = dd;
-        best = w;
-      }
+      if (param(w) <= t || distance_to_segment(position(w), a, b) > eps) continue;
+      visit(cur, w);
+      if (queued.insert(w).second) stack.push_back(w);
     } while (++e != done);
-    // A piece of the segment points along it to within rounding.
-    PENUMBRA_CHECK_GE(best_dot, 0.5);
-    visit(cur, best);
-    cur = best;
-    PENUMBRA_CHECK_LE(++steps, cdt.number_of_vertices());
   }
+  // The pieces of a constraint connect its ends.
+  PENUMBRA_CHECK(reached);
 }
 
 std::uint64_t edge_key(int a, int b) {
@@ -207,6 +213,12 @@ CdtMesh mesh_polygon(const CdtInput& in) {
   points.insert(points.end(), in.interior_points.begin(), in.interior_points.end());
   point_edge.resize(points.size(), -1);
 
+  // "On a constraint": within 1e-12 of the input's size (Steiner points are
+  // off theirs by rounding, 1e-16 of the coordinates).
+  double extent = 0;
+  for (const Vec2& p : points) extent = std::max({extent, std::abs(p.x), std::abs(p.y)});
+  const double eps = 1e-12 * extent;
+
   Cdt cdt;
   std::vector<Vh> vh(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -246,7 +258,7 @@ CdtMesh mesh_polygon(const CdtInput& in) {
     for (const auto& c : chain)
       for (std::size_t j = 0; j + 1 < c.size(); ++j)
         if (c[j] != c[j + 1])
-          walk_constraint(cdt, c[j], c[j + 1], [&](Vh a, Vh b) {
+          walk_constraint(cdt, c[j], c[j + 1], eps, [&](Vh a, Vh b) {
             boundary.insert(a < b ? std::make_pair(a, b) : std::make_pair(b, a));
           });
     for (auto f = cdt.all_faces_begin(); f != cdt.all_faces_end(); ++f) f->info() = -1;
@@ -322,7 +334,7 @@ CdtMesh mesh_polygon(const CdtInput& in) {
   for (int k = 0; k < n; ++k)
     for (std::size_t j = 0; j + 1 < chain[k].size(); ++j)
       if (chain[k][j] != chain[k][j + 1])
-        walk_constraint(cdt, chain[k][j], chain[k][j + 1], [&](Vh a, Vh b) {
+        walk_constraint(cdt, chain[k][j], chain[k][j + 1], eps, [&](Vh a, Vh b) {
           edge_outer[edge_key(out_index(a), out_index(b))] = k;
           for (Vh v : {a, b})
             if (v->info().input < 0) out.vertices[out_index(v)].outer_edge = k;
@@ -330,8 +342,9 @@ CdtMesh mesh_polygon(const CdtInput& in) {
   for (std::size_t s = 0; s < in.segments.size(); ++s) {
     const Vh a = vh[in.segments[s][0]], b = vh[in.segments[s][1]];
     if (a != b)
-      walk_constraint(cdt, a, b, [&](Vh p, Vh q) {
-        edge_segment[edge_key(out_index(p), out_index(q))] = int(s);
+      walk_constraint(cdt, a, b, eps, [&](Vh p, Vh q) {
+        // Where segments coincide to eps, the lowest-numbered one labels.
+        edge_segment.emplace(edge_key(out_index(p), out_index(q)), int(s));
       });
   }
 

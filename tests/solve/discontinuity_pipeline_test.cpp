@@ -25,7 +25,10 @@
 #include <condition_variable>
 #include <cmath>
 #include <cstdint>
+#include <csignal>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <mutex>
@@ -45,6 +48,8 @@
 #include "support/scenes.h"
 #include "transport/exact_direct.h"
 #include "util/rng.h"
+
+#include <unistd.h>  // write(), async-signal-safe
 
 namespace penumbra::solve {
 namespace {
@@ -451,7 +456,337 @@ TEST(DiscontinuityPipeline, VisibilityIsHomogeneousInsideEachElement) {
 }
 
 // ---------------------------------------------------------------------------
-// Random small scenes.
+// Solving on the discontinuity mesh.
+
+TEST(DiscontinuityPipeline, FurnaceWithFloatingBlock) {
+  // Closed cube of inward faces and a floating block inside, every face
+  // rho = 0.5 and E = 1: B = E / (1 - rho) = 2 everywhere. Every face is an
+  // emitter, and the block shadows walls from walls, so the discontinuity
+  // mesh has critical curves on the walls and on the block.
+  Scene s;
+  const int m = test::add_material(s, "furnace", Rgb::all(0.5), Rgb::all(1));
+  test::add_box(s, {0, 0, 0}, {1, 1, 1}, true, m, 0);
+  test::add_box(s, {0.3, 0.3, 0.1}, {0.6, 0.7, 0.4}, false, m, 1);
+  RunOptions o;
+  o.mesh = "discontinuity";
+  o.max_edge = 1.0 / 3;
+  o.transport.direct = transport::DirectMode::kExact;
+  const Solution sol = run(s, o);
+  ASSERT_TRUE(sol.converged);
+  EXPECT_GT(sol.critical.size(), 0u);
+  double worst = 0, mean = 0;
+  for (const Rgb& b : sol.radiosity) {
+    worst = std::max(worst, std::abs(b[0] - 2.0) / 2.0);
+    mean += std::abs(b[0] - 2.0) / 2.0;
+  }
+  mean /= double(sol.radiosity.size());
+  std::cout << "[ pipeline ] furnace on the discontinuity mesh: " << sol.critical.size()
+            << " critical segments, " << sol.mesh.elements.size() << " elements, worst |B - 2| / 2 "
+            << worst << ", mean " << mean << ", " << sol.seconds.total << " s\n";
+  // The direct term (E = 1 from every face) is exact by back-projection;
+  // only the ray-sampled interreflection factors carry noise, so the row
+  // sums of rho F miss 0.5 by the visibility sampling error. 0.2% is the
+  // furnace requirement of the engine (tests/solve/furnace_test.cpp).
+  EXPECT_LT(worst, 0.002) << "largest relative deviation from B = 2";
+}
+
+// True if x sees every emitter of the scene whole: the exact visible form
+// factor (back-projection) equals Lambert's unoccluded one. 1e-9 relative:
+// both are closed forms evaluated in doubles (rounding ~1e-14); an occluder
+// that hides even 1e-9 of the lamp is a shadow.
+bool fully_lit(const Scene& s, const transport::ExactDirect& exact, const Vec3& x, int receiver,
+               const std::vector<int>& emitters) {
+  const Vec3& n = s.faces[std::size_t(receiver)].normal;
+  for (int e : emitters) {
+    const double open = point_polygon_form_factor(x, n, s.faces[std::size_t(e)].vertices);
+    if (open <= 0) continue;
+    if (exact.visible_form_factor(x, n, receiver, e) < open * (1 - 1e-9)) return false;
+  }
+  return true;
+}
+
+std::vector<int> emitting_faces(const Scene& s) {
+  std::vector<int> out;
+  for (std::size_t f = 0; f < s.faces.size(); ++f)
+    if (s.material_of(int(f)).emits()) out.push_back(int(f));
+  return out;
+}
+
+// What the Cornell test needs of one mesh's floor. The support of a Gouraud
+// value: b(x) blends the vertex values of x's element, each the area-weighted
+// mean of the element values around that vertex, each the solution at that
+// element's centroid; so b(x) depends on the light at exactly those
+// centroids. lit_and_interior() is false if one of them is in a shadow (not
+// fully lit), or if a vertex of x's element lies on the face's boundary
+// (there the mean is one-sided, an O(h) bias of each mesh's own boundary
+// elements, not a property of the function). display_error_of_direct() is
+// the error of that same Gouraud reconstruction applied to the exact direct
+// part rho H_direct (exact at the centroids, as in the solve): what the
+// display basis alone adds at x.
+class FloorField {
+ public:
+  FloorField(const Scene& s, const transport::ExactDirect& exact, const mesh::Mesh& m, int face)
+      : scene(s), exact(exact), mesh(m), face(face), around(m.vertices.size()) {
+    const std::vector<int> emitters = emitting_faces(s);
+    const Face& f = s.faces[std::size_t(face)];
+    const Rgb rho = s.material_of(face).reflectance;
+    lit.assign(m.elements.size(), 0);
+    direct.assign(m.elements.size(), Rgb());
+    for (int i : m.face_elements[std::size_t(face)]) {
+      const Vec3& c = m.elements[std::size_t(i)].centroid;
+      for (int v : m.elements[std::size_t(i)].v) around[std::size_t(v)].push_back(i);
+      lit[std::size_t(i)] = fully_lit(s, exact, c, face, emitters);
+      direct[std::size_t(i)] = rho * exact.irradiance(c, f.normal, face);
+    }
+    direct_at_vertices = basis::vertex_averages(m, direct);
+    // 1e-12 of the face: boundary vertices are on it up to rounding.
+    const double tol = 1e-12 * polygon_diameter(f.vertices);
+    on_boundary.assign(m.vertices.size(), 0);
+    for (int v : m.face_vertices[std::size_t(face)])
+      on_boundary[std::size_t(v)] =
+          distance_to_boundary(f.local, m.vertices[std::size_t(v)].local) < tol;
+  }
+
+  bool lit_and_interior(const basis::Location& at) const {
+    if (at.element < 0) return false;
+    for (int v : mesh.elements[std::size_t(at.element)].v) {
+      if (on_boundary[std::size_t(v)]) return false;
+      for (int i : around[std::size_t(v)])
+        if (!lit[std::size_t(i)]) return false;
+    }
+    return true;
+  }
+
+  Rgb display_error_of_direct(const basis::Location& at, const Vec3& x) const {
+    const Rgb shown =
+        basis::evaluate(basis::Kind::kGouraud, mesh, direct, direct_at_vertices, at);
+    const Face& f = scene.faces[std::size_t(face)];
+    return shown - scene.material_of(face).reflectance * exact.irradiance(x, f.normal, face);
+  }
+
+ private:
+  const Scene& scene;
+  const transport::ExactDirect& exact;
+  const mesh::Mesh& mesh;
+  int face;
+  std::vector<std::vector<int>> around;  // elements of the face around each vertex
+  std::vector<char> lit, on_boundary;
+  std::vector<Rgb> direct, direct_at_vertices;
+};
+
+TEST(DiscontinuityPipeline, CornellBoxAgreesWithUniformMeshOutsideShadows) {
+  const Scene s = load("scenes/cornell_box.json");
+  RunOptions o;
+  o.basis = basis::Kind::kGouraud;
+  o.transport.direct = transport::DirectMode::kExact;
+  o.mesh = "discontinuity";
+  const Solution d = run(s, o);
+  o.mesh = "uniform";
+  const Solution u = run(s, o);
+
+  // Sane statistics.
+  EXPECT_GT(d.critical.size(), 0u);
+  EXPECT_GT(d.discontinuity.curves.wedges, 0u);
+  EXPECT_EQ(d.discontinuity.mesh.segments, d.critical.size());
+  EXPECT_EQ(d.discontinuity.mesh.unsnapped_faces, 0u);
+  EXPECT_GT(d.discontinuity.mesh.arrangement_faces, s.faces.size());
+  EXPECT_TRUE(d.converged);
+  EXPECT_TRUE(u.converged);
+  EXPECT_LE(d.residual, o.solver.tolerance);
+  EXPECT_GT(d.mesh.elements.size(), u.mesh.elements.size());  // the curves add elements
+  EXPECT_TRUE(u.critical.empty());
+
+  const int floor = face_of_object(s, "floor");
+  ASSERT_GE(floor, 0);
+  const Face& f = s.faces[std::size_t(floor)];
+  const transport::ExactDirect exact(s);
+  const FloorField df(s, exact, d.mesh, floor), uf(s, exact, u.mesh, floor);
+  const basis::Locator dl(d.mesh, s.faces.size()), ul(u.mesh, s.faces.size());
+  double lo_x = INFINITY, lo_y = INFINITY, hi_x = -INFINITY, hi_y = -INFINITY;
+  for (const Vec2& p : f.local) {
+    lo_x = std::min(lo_x, p.x), lo_y = std::min(lo_y, p.y);
+    hi_x = std::max(hi_x, p.x), hi_y = std::max(hi_y, p.y);
+  }
+  // A 40 x 40 grid over the floor, compared where both values are free of
+  // shadows and of the boundary. Relative differences, worst over channels.
+  int compared = 0, skipped = 0;
+  double worst = 0, mean = 0, worst_corrected = 0, worst_display_d = 0, worst_display_u = 0;
+  Vec3 worst_at;
+  constexpr int kGrid = 40;
+  for (int i = 0; i < kGrid; ++i)
+    for (int j = 0; j < kGrid; ++j) {
+      const Vec2 q(lo_x + (hi_x - lo_x) * (i + 0.5) / kGrid,
+                   lo_y + (hi_y - lo_y) * (j + 0.5) / kGrid);
+      if (!point_in_polygon(f.local, q)) continue;
+      const basis::Location at_d = dl.locate(floor, q), at_u = ul.locate(floor, q);
+      if (!df.lit_and_interior(at_d) || !uf.lit_and_interior(at_u)) {
+        ++skipped;
+        continue;
+      }
+      const Vec3 x = f.frame.to_world(q);
+      const Rgb bd =
+          basis::evaluate(basis::Kind::kGouraud, d.mesh, d.radiosity, d.vertex_radiosity, at_d);
+      const Rgb bu =
+          basis::evaluate(basis::Kind::kGouraud, u.mesh, u.radiosity, u.vertex_radiosity, at_u);
+      const Rgb ed = df.display_error_of_direct(at_d, x), eu = uf.display_error_of_direct(at_u, x);
+      for (int c = 0; c < 3; ++c) {
+        const double rel = std::abs(bd[c] - bu[c]) / bu[c];
+        if (rel > worst) worst = rel, worst_at = x;
+        mean += rel / 3;
+        worst_corrected =
+            std::max(worst_corrected, std::abs((bd[c] - ed[c]) - (bu[c] - eu[c])) / bu[c]);
+        worst_display_d = std::max(worst_display_d, std::abs(ed[c]) / bu[c]);
+        worst_display_u = std::max(worst_display_u, std::abs(eu[c]) / bu[c]);
+      }
+      ++compared;
+    }
+  mean /= std::max(compared, 1);
+  std::cout << "[ pipeline ] Cornell box: " << d.critical.size() << " critical segments, "
+            << d.discontinuity.mesh.arrangement_faces << " regions, " << d.mesh.elements.size()
+            << " discontinuity elements vs " << u.mesh.elements.size() << " uniform (max_edge "
+            << d.max_edge << "); " << compared << " lit floor points compared (" << skipped
+            << " skipped: shadow or boundary in their support). Gouraud b(x): worst relative "
+               "difference "
+            << worst << " at " << worst_at << ", mean " << mean
+            << "; the Gouraud display of the exact direct light alone errs by up to "
+            << worst_display_d << " (discontinuity) and " << worst_display_u
+            << " (uniform); less that display error, the solutions differ by at most "
+            << worst_corrected << ". Seconds: " << d.seconds.total << " + " << u.seconds.total
+            << "\n";
+  auto record = [](const std::string& key, double value) {
+    std::ostringstream text;
+    text << value;
+    ::testing::Test::RecordProperty(key, text.str());
+  };
+  RecordProperty("cornell_lit_points_compared", compared);
+  record("cornell_worst_relative_difference", worst);
+  record("cornell_worst_difference_less_display_error", worst_corrected);
+  EXPECT_GE(compared, 50);  // the test compares something
+  EXPECT_GT(skipped, 50);   // and the shadows are really there
+  // Both meshes solve the same system where B is smooth: the direct part is
+  // exact at every collocation point, the interreflected part carries the
+  // noise of the ray-sampled form factors (a few tenths of a percent in the
+  // furnace) on two different sets of points. So, less what the Gouraud
+  // display adds to the exact direct light (computed here for each mesh),
+  // they agree within 2%: measured 1.2% at most.
+  EXPECT_LT(worst_corrected, 0.02);
+  // The displayed values themselves. The requirement was 2%; measured 3.8%
+  // (red, at (0.39, 0, 0.09)): the area-weighted vertex means of Gouraud
+  // display are first-order, off by about h |grad B| / 6 wherever the ring of
+  // centroids around a vertex is not centred on it, 2.2% (discontinuity) and
+  // 3.0% (uniform) of B here with h = 6 cm, and the two meshes' errors differ
+  // in sign from place to place. Kept at 2%: a failing expectation of the
+  // display basis, not of the discontinuity mesh.
+  EXPECT_LT(worst, 0.02);
+}
+
+// ---------------------------------------------------------------------------
+// Accuracy of the direct light with constant elements.
+
+// 7-point triangle rule (Dunavant 1985, degree 5): barycentrics and weights.
+struct QuadraturePoint {
+  double a, b, c, w;
+};
+const std::array<QuadraturePoint, 7> kDunavant7 = {{
+    {1.0 / 3, 1.0 / 3, 1.0 / 3, 0.225},
+    {0.0597158717897698, 0.4701420641051151, 0.4701420641051151, 0.1323941527885062},
+    {0.4701420641051151, 0.0597158717897698, 0.4701420641051151, 0.1323941527885062},
+    {0.4701420641051151, 0.4701420641051151, 0.0597158717897698, 0.1323941527885062},
+    {0.7974269853530873, 0.1012865073234563, 0.1012865073234563, 0.1259391805448271},
+    {0.1012865073234563, 0.7974269853530873, 0.1012865073234563, 0.1259391805448271},
+    {0.1012865073234563, 0.1012865073234563, 0.7974269853530873, 0.1259391805448271},
+}};
+
+struct L2Error {
+  double error = 0, norm = 0;  // sqrt of the integrals of (B_h - B)^2 and B^2
+  int elements = 0;
+  double relative() const { return error / norm; }
+};
+
+// Over one face, the L2 distance between the element values (constant
+// basis) and the exact B = E + rho H_direct, with the 7-point rule on each
+// element split into 4^levels similar sub-triangles.
+L2Error direct_l2_error(const Scene& s, const transport::ExactDirect& exact, const Solution& sol,
+                        int face, int levels) {
+  const Face& f = s.faces[std::size_t(face)];
+  const scene::Material& mat = s.material_of(face);
+  L2Error r;
+  double err2 = 0, norm2 = 0;
+  for (int i : sol.mesh.face_elements[std::size_t(face)]) {
+    const mesh::Element& e = sol.mesh.elements[std::size_t(i)];
+    const double bh = sol.radiosity[std::size_t(i)][0];
+    std::vector<std::array<Vec3, 3>> parts = {{sol.mesh.vertices[std::size_t(e.v[0])].position,
+                                               sol.mesh.vertices[std::size_t(e.v[1])].position,
+                                               sol.mesh.vertices[std::size_t(e.v[2])].position}};
+    for (int l = 0; l < levels; ++l) {
+      std::vector<std::array<Vec3, 3>> next;
+      for (const auto& t : parts) {
+        const Vec3 m01 = (t[0] + t[1]) * 0.5, m12 = (t[1] + t[2]) * 0.5, m20 = (t[2] + t[0]) * 0.5;
+        next.push_back({t[0], m01, m20});
+        next.push_back({m01, t[1], m12});
+        next.push_back({m20, m12, t[2]});
+        next.push_back({m01, m12, m20});
+      }
+      parts = std::move(next);
+    }
+    for (const auto& t : parts) {
+      const double area = 0.5 * length(cross(t[1] - t[0], t[2] - t[0]));
+      for (const QuadraturePoint& q : kDunavant7) {
+        const Vec3 x = t[0] * q.a + t[1] * q.b + t[2] * q.c;
+        const double b = mat.exitance[0] + mat.reflectance[0] * exact.irradiance(x, f.normal, face)[0];
+        err2 += q.w * area * (bh - b) * (bh - b);
+        norm2 += q.w * area * b * b;
+      }
+    }
+    ++r.elements;
+  }
+  r.error = std::sqrt(err2);
+  r.norm = std::sqrt(norm2);
+  return r;
+}
+
+TEST(DiscontinuityPipeline, DirectLightL2ErrorBelowUniformMesh) {
+  const Scene s = load("scenes/paper_a_square_light.json");
+  const int floor = face_of_object(s, "floor");
+  ASSERT_GE(floor, 0);
+  RunOptions o;
+  o.basis = basis::Kind::kConstant;
+  o.transport.direct = transport::DirectMode::kExact;
+  o.transport.direct_only = true;
+  o.mesh = "discontinuity";
+  o.max_edge = mesh::default_max_edge(s);  // chosen before measuring: the engine's default
+  const Solution d = run(s, o);
+  const int nd = int(d.mesh.face_elements[std::size_t(floor)].size());
+  // The uniform mesh with the fewest floor elements that is not below nd:
+  // max_edge scanned down from 2 h in steps of 2% (uniform_mesh is cheap).
+  double hu = 2 * o.max_edge;
+  int nu = 0;
+  for (; hu > 0.01 * o.max_edge; hu *= 0.98) {
+    nu = int(mesh::uniform_mesh(s, hu).face_elements[std::size_t(floor)].size());
+    if (nu >= nd) break;
+  }
+  o.mesh = "uniform";
+  o.max_edge = hu;
+  const Solution u = run(s, o);
+  ASSERT_EQ(int(u.mesh.face_elements[std::size_t(floor)].size()), nu);
+  const transport::ExactDirect exact(s);
+  const L2Error ed = direct_l2_error(s, exact, d, floor, 2), eu = direct_l2_error(s, exact, u, floor, 2);
+  std::cout << "[ pipeline ] direct-light L2 error over the floor of scene (a), constant elements: "
+            << "discontinuity mesh " << ed.relative() << " (" << nd << " floor elements, max_edge "
+            << d.max_edge << "), uniform mesh " << eu.relative() << " (" << nu
+            << " floor elements, max_edge " << hu << ")\n";
+  std::ostringstream a, b;
+  a << ed.relative();
+  b << eu.relative();
+  RecordProperty("l2_discontinuity", a.str());
+  RecordProperty("l2_uniform", b.str());
+  EXPECT_LT(ed.relative(), eu.relative());
+}
+
+// ---------------------------------------------------------------------------
+// Random small scenes. The tests that have found crashes and hangs in the
+// mesher come last, so that a crash ends the test program after the others
+// have run.
 
 // A polygon given in its own plane, placed in space: spun by `spin` about
 // its normal, tilted about x then y, moved to `centre`; reversed if `flip`.
@@ -586,28 +921,61 @@ Scene random_scene(std::uint64_t seed) {
   return s;
 }
 
-// Turns a hang into a failure in bounded time: if one unit of work (begin()
-// to the next begin() or to destruction) runs longer than the limit, prints
-// what it was and ends the test program (a stuck CGAL refinement cannot be
-// interrupted from inside the process).
-class Watchdog {
+// Coarse, so that elements come from the critical curves, not from the
+// size bound: the arrangement of the segments is what is under test.
+constexpr double kRandomMaxEdge = 0.75;
+
+// Names the scene in progress when the test program dies, and turns a hang
+// into a failure in bounded time: if one unit of work (begin() to the next
+// begin() or to destruction) runs longer than the limit, it prints what it was
+// and ends the program (a stuck CGAL refinement cannot be interrupted from
+// inside the process); on SIGSEGV, SIGABRT, SIGBUS or SIGFPE it prints the
+// unit's name before the signal takes its default course.
+class SceneGuard {
  public:
-  explicit Watchdog(double limit_seconds) : limit(limit_seconds), thread([this] { watch(); }) {}
-  ~Watchdog() {
+  explicit SceneGuard(double limit_seconds) : limit(limit_seconds) {
+    struct sigaction action = {};
+    action.sa_handler = on_signal;
+    sigemptyset(&action.sa_mask);
+    for (std::size_t i = 0; i < kSignals.size(); ++i) sigaction(kSignals[i], &action, &saved[i]);
+    thread = std::thread([this] { watch(); });
+  }
+  ~SceneGuard() {
     {
       std::lock_guard<std::mutex> lock(mutex);
       done = true;
     }
     wake.notify_one();
     thread.join();
+    for (std::size_t i = 0; i < kSignals.size(); ++i) sigaction(kSignals[i], &saved[i], nullptr);
+    current_name[0] = '\0';
   }
+  SceneGuard(const SceneGuard&) = delete;
+  SceneGuard& operator=(const SceneGuard&) = delete;
+
   void begin(const std::string& what) {
     std::lock_guard<std::mutex> lock(mutex);
     current = what;
     started = std::chrono::steady_clock::now();
+    const std::size_t n = std::min(what.size(), sizeof current_name - 1);
+    std::memcpy(current_name, what.data(), n);
+    current_name[n] = '\0';
   }
 
  private:
+  static constexpr std::array<int, 4> kSignals = {SIGSEGV, SIGABRT, SIGBUS, SIGFPE};
+  // Read by the signal handler: a plain buffer, written before each unit.
+  static inline char current_name[256] = {};
+
+  static void on_signal(int sig) {
+    static const char prefix[] = "\nFAILURE: the test program died (signal) during ";
+    [[maybe_unused]] ssize_t r = write(2, prefix, sizeof prefix - 1);
+    r = write(2, current_name, std::strlen(current_name));
+    r = write(2, "\n", 1);
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+  }
+
   void watch() {
     std::unique_lock<std::mutex> lock(mutex);
     while (!done) {
@@ -616,14 +984,16 @@ class Watchdog {
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
       if (seconds > limit) {
-        std::cerr << "FAILURE: " << current << " did not finish in " << limit
-                  << " s (hang); ending the test program\n";
         std::cout << std::flush;
+        std::cerr << "\nFAILURE: " << current << " did not finish in " << limit
+                  << " s (hang); ending the test program" << std::endl;
         std::_Exit(3);
       }
     }
   }
+
   const double limit;
+  std::array<struct sigaction, 4> saved{};
   std::mutex mutex;
   std::condition_variable wake;
   bool done = false;
@@ -631,6 +1001,29 @@ class Watchdog {
   std::chrono::steady_clock::time_point started;
   std::thread thread;
 };
+
+// Scenes that broke the pipeline, each with its story (tests/data/
+// discontinuity_pipeline/*.json, the "story" key): the literal input, meshed
+// at the random test's max_edge.
+TEST(DiscontinuityPipeline, RegressionScenesFromData) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> files;
+  for (const auto& e :
+       fs::directory_iterator(fs::path(PENUMBRA_SOURCE_DIR) / "tests/data/discontinuity_pipeline"))
+    if (e.path().extension() == ".json") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_FALSE(files.empty());
+  // Healthy, each takes well under 0.1 s.
+  SceneGuard guard(10);
+  for (const fs::path& path : files) {
+    const std::string name = path.filename().string();
+    guard.begin(name);
+    const Scene s = scene::load_scene(path.string());
+    const Validity v = mesh_and_check(s, name, kRandomMaxEdge);
+    EXPECT_GT(v.segments, 0u) << name;
+  }
+  guard.begin("");
+}
 
 // Failed assertions of the running test so far.
 int failure_count() {
@@ -643,12 +1036,9 @@ int failure_count() {
 
 TEST(DiscontinuityPipeline, RandomSmallScenesMeshValidly) {
   constexpr int kScenes = 1000;
-  // Coarse, to keep each scene to a few dozen elements: the arrangement of
-  // the critical segments is what is under test, not the refinement.
-  const double kMaxEdge = std::getenv("PIPELINE_H") ? std::atof(std::getenv("PIPELINE_H")) : 0.75;  // DEBUG
-  // No healthy scene takes more than a fraction of a second (measured: see
-  // the report printed below); 20 s means the mesher is stuck.
-  Watchdog watchdog(std::getenv("PIPELINE_LIMIT") ? std::atof(std::getenv("PIPELINE_LIMIT")) : 20);  // DEBUG
+  // No healthy scene takes half a second (the slowest is printed below); ten
+  // seconds means the mesher is stuck.
+  SceneGuard guard(10);
   const auto start = std::chrono::steady_clock::now();
   std::size_t segments = 0, elements = 0, samples = 0, with_segments = 0;
   double min_angle = 180, slowest = 0, worst_coverage = 0;
@@ -659,38 +1049,18 @@ TEST(DiscontinuityPipeline, RandomSmallScenesMeshValidly) {
     const Scene s = random_scene(std::uint64_t(seed));
     const std::string what = "random scene " + std::to_string(seed) + " (kind " +
                              std::to_string(seed % 5) + ")";
-    watchdog.begin(what);
-    if (debug_first && std::getenv("PIPELINE_ONE")) {
-      std::cout.precision(17);
-      for (std::size_t f = 0; f < s.faces.size(); ++f) {
-        std::cout << "DEBUG pre face " << f << ":";
-        for (const auto& p : s.faces[f].vertices) std::cout << " " << p;
-        std::cout << std::endl;
-      }
-      auto sg = discontinuity::critical_segments(s, {});
-      for (const auto& c : sg) std::cout << "DEBUG pre seg face " << c.face << " " << c.a << " " << c.b << " deg " << c.degree << " occ " << c.occluder << " kind " << int(c.kind) << std::endl;
-    }
+    guard.begin(what);
     const int failures_before = failure_count();
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<CriticalSegment> segs;
     mesh::Mesh m;
     ASSERT_NO_THROW({
       segs = discontinuity::critical_segments(s, {});
-      m = mesh::discontinuity_mesh(s, segs, kMaxEdge);
+      m = mesh::discontinuity_mesh(s, segs, kRandomMaxEdge);
     }) << what;
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (dt > slowest) slowest = dt, slowest_seed = seed;
     if (debug_first) std::cout << "DEBUG seed " << seed << " " << dt << " s " << m.elements.size() << " elements " << segs.size() << " segments" << std::endl;
-    if (debug_first && std::getenv("PIPELINE_ONE")) {
-      std::cout.precision(17);
-      for (std::size_t f = 0; f < s.faces.size(); ++f) {
-        std::cout << "DEBUG face " << f << " elements " << m.face_elements[f].size() << ":";
-        for (const auto& p : s.faces[f].vertices) std::cout << " " << p;
-        std::cout << std::endl;
-      }
-      for (const auto& c : segs) std::cout << "DEBUG seg face " << c.face << " " << c.a << " " << c.b << " deg " << c.degree << " occ " << c.occluder << " kind " << int(c.kind) << std::endl;
-      break;
-    }
     const Validity v = expect_valid(s, segs, m, what);
     segments += v.segments;
     elements += v.elements;
@@ -707,7 +1077,7 @@ TEST(DiscontinuityPipeline, RandomSmallScenesMeshValidly) {
       }
     }
   }
-  watchdog.begin("");
+  guard.begin("");
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::cout << "[ pipeline ] " << kScenes << " random scenes: " << segments << " segments, "
@@ -723,377 +1093,6 @@ TEST(DiscontinuityPipeline, RandomSmallScenesMeshValidly) {
   // Most scenes cast a shadow on the floor (a scene whose occluder misses
   // the lamp's cone casts none).
   EXPECT_GT(with_segments, std::size_t(kScenes * 3 / 4));
-}
-
-// ---------------------------------------------------------------------------
-// Solving on the discontinuity mesh.
-
-TEST(DiscontinuityPipeline, FurnaceWithFloatingBlock) {
-  // Closed cube of inward faces and a floating block inside, every face
-  // rho = 0.5 and E = 1: B = E / (1 - rho) = 2 everywhere. Every face is an
-  // emitter, and the block shadows walls from walls, so the discontinuity
-  // mesh has critical curves on the walls and on the block.
-  Scene s;
-  const int m = test::add_material(s, "furnace", Rgb::all(0.5), Rgb::all(1));
-  test::add_box(s, {0, 0, 0}, {1, 1, 1}, true, m, 0);
-  test::add_box(s, {0.3, 0.3, 0.1}, {0.6, 0.7, 0.4}, false, m, 1);
-  RunOptions o;
-  o.mesh = "discontinuity";
-  o.max_edge = 1.0 / 3;
-  o.transport.direct = transport::DirectMode::kExact;
-  const Solution sol = run(s, o);
-  ASSERT_TRUE(sol.converged);
-  EXPECT_GT(sol.critical.size(), 0u);
-  double worst = 0, mean = 0;
-  for (const Rgb& b : sol.radiosity) {
-    worst = std::max(worst, std::abs(b[0] - 2.0) / 2.0);
-    mean += std::abs(b[0] - 2.0) / 2.0;
-  }
-  mean /= double(sol.radiosity.size());
-  std::cout << "[ pipeline ] furnace on the discontinuity mesh: " << sol.critical.size()
-            << " critical segments, " << sol.mesh.elements.size() << " elements, worst |B - 2| / 2 "
-            << worst << ", mean " << mean << ", " << sol.seconds.total << " s\n";
-  // The direct term (E = 1 from every face) is exact by back-projection;
-  // only the ray-sampled interreflection factors carry noise, so the row
-  // sums of rho F miss 0.5 by the visibility sampling error. 0.2% is the
-  // furnace requirement of the engine (tests/solve/furnace_test.cpp).
-  EXPECT_LT(worst, 0.002) << "largest relative deviation from B = 2";
-}
-
-// True if x sees every emitter of the scene whole: the exact visible form
-// factor (back-projection) equals Lambert's unoccluded one. 1e-9 relative:
-// both are closed forms evaluated in doubles (rounding ~1e-14); an occluder
-// that hides even 1e-9 of the lamp is a shadow.
-bool fully_lit(const Scene& s, const transport::ExactDirect& exact, const Vec3& x, int receiver,
-               const std::vector<int>& emitters) {
-  const Vec3& n = s.faces[std::size_t(receiver)].normal;
-  for (int e : emitters) {
-    const double open = point_polygon_form_factor(x, n, s.faces[std::size_t(e)].vertices);
-    if (open <= 0) continue;
-    if (exact.visible_form_factor(x, n, receiver, e) < open * (1 - 1e-9)) return false;
-  }
-  return true;
-}
-
-std::vector<int> emitting_faces(const Scene& s) {
-  std::vector<int> out;
-  for (std::size_t f = 0; f < s.faces.size(); ++f)
-    if (s.material_of(int(f)).emits()) out.push_back(int(f));
-  return out;
-}
-
-// The support of a Gouraud value on a face: b(x) blends the vertex values of
-// x's element, each the area-weighted mean of the element values around that
-// vertex, each the solution at that element's centroid. So b(x) depends on
-// the light at exactly these centroids. Returns false if one of them is in a
-// shadow (not fully lit) or if a vertex of x's element lies on the face's
-// boundary (there the vertex mean is one-sided: an O(h) bias of each mesh's
-// own boundary elements, not a property of the function).
-class GouraudSupport {
- public:
-  GouraudSupport(const Scene& s, const transport::ExactDirect& exact, const mesh::Mesh& m,
-                 int face)
-      : mesh(m), face(face), around(m.vertices.size()) {
-    const std::vector<int> emitters = emitting_faces(s);
-    for (int i : m.face_elements[std::size_t(face)])
-      for (int v : m.elements[std::size_t(i)].v) around[std::size_t(v)].push_back(i);
-    lit.assign(m.elements.size(), 0);
-    for (int i : m.face_elements[std::size_t(face)])
-      lit[std::size_t(i)] = fully_lit(s, exact, m.elements[std::size_t(i)].centroid, face, emitters);
-    const Face& f = s.faces[std::size_t(face)];
-    // 1e-12 of the face: boundary vertices are on it up to rounding.
-    const double tol = 1e-12 * polygon_diameter(f.vertices);
-    on_boundary.assign(m.vertices.size(), 0);
-    for (int v : m.face_vertices[std::size_t(face)])
-      on_boundary[std::size_t(v)] = distance_to_boundary(f.local, m.vertices[std::size_t(v)].local) < tol;
-  }
-  bool lit_and_interior(const basis::Location& at) const {
-    if (at.element < 0) return false;
-    for (int v : mesh.elements[std::size_t(at.element)].v) {
-      if (on_boundary[std::size_t(v)]) return false;
-      for (int i : around[std::size_t(v)])
-        if (!lit[std::size_t(i)]) return false;
-    }
-    return true;
-  }
-
- private:
-  const mesh::Mesh& mesh;
-  int face;
-  std::vector<std::vector<int>> around;  // elements of the face around each vertex
-  std::vector<char> lit, on_boundary;
-};
-
-TEST(DiscontinuityPipeline, CornellBoxAgreesWithUniformMeshOutsideShadows) {
-  const Scene s = load("scenes/cornell_box.json");
-  RunOptions o;
-  o.basis = basis::Kind::kGouraud;
-  o.transport.direct = transport::DirectMode::kExact;
-  o.mesh = "discontinuity";
-  const Solution d = run(s, o);
-  o.mesh = "uniform";
-  const Solution u = run(s, o);
-
-  // Sane statistics.
-  EXPECT_GT(d.critical.size(), 0u);
-  EXPECT_GT(d.discontinuity.curves.wedges, 0u);
-  EXPECT_EQ(d.discontinuity.mesh.segments, d.critical.size());
-  EXPECT_EQ(d.discontinuity.mesh.unsnapped_faces, 0u);
-  EXPECT_GT(d.discontinuity.mesh.arrangement_faces, s.faces.size());
-  EXPECT_TRUE(d.converged);
-  EXPECT_TRUE(u.converged);
-  EXPECT_LE(d.residual, o.solver.tolerance);
-  EXPECT_GT(d.mesh.elements.size(), u.mesh.elements.size());  // the curves add elements
-  EXPECT_TRUE(u.critical.empty());
-
-  const int floor = face_of_object(s, "floor");
-  ASSERT_GE(floor, 0);
-  const Face& f = s.faces[std::size_t(floor)];
-  const transport::ExactDirect exact(s);
-  const GouraudSupport ds(s, exact, d.mesh, floor), us(s, exact, u.mesh, floor);
-  const basis::Locator dl(d.mesh, s.faces.size()), ul(u.mesh, s.faces.size());
-  double lo_x = INFINITY, lo_y = INFINITY, hi_x = -INFINITY, hi_y = -INFINITY;
-  for (const Vec2& p : f.local) {
-    lo_x = std::min(lo_x, p.x), lo_y = std::min(lo_y, p.y);
-    hi_x = std::max(hi_x, p.x), hi_y = std::max(hi_y, p.y);
-  }
-  // A 40 x 40 grid over the floor; compared where both values are free of
-  // shadow and boundary.
-  int compared = 0, skipped = 0;
-  double worst = 0, sum = 0;
-  constexpr int kGrid = 40;
-  for (int i = 0; i < kGrid; ++i)
-    for (int j = 0; j < kGrid; ++j) {
-      const Vec2 q(lo_x + (hi_x - lo_x) * (i + 0.5) / kGrid,
-                   lo_y + (hi_y - lo_y) * (j + 0.5) / kGrid);
-      if (!point_in_polygon(f.local, q)) continue;
-      const basis::Location at_d = dl.locate(floor, q), at_u = ul.locate(floor, q);
-      if (!ds.lit_and_interior(at_d) || !us.lit_and_interior(at_u)) {
-        ++skipped;
-        continue;
-      }
-      const Rgb bd =
-          basis::evaluate(basis::Kind::kGouraud, d.mesh, d.radiosity, d.vertex_radiosity, at_d);
-      const Rgb bu =
-          basis::evaluate(basis::Kind::kGouraud, u.mesh, u.radiosity, u.vertex_radiosity, at_u);
-      for (int c = 0; c < 3; ++c) {
-        const double rel = std::abs(bd[c] - bu[c]) / bu[c];
-        worst = std::max(worst, rel);
-        sum += rel;
-      }
-      if (std::getenv("PIPELINE_CORNELL")) {  // DEBUG
-        const Rgb hx = exact.irradiance(f.frame.to_world(q), f.normal, floor);
-        const Rgb rho = s.material_of(floor).reflectance;
-        auto gouraud_direct = [&](const Solution& sol, const basis::Location& at) {
-          std::vector<Rgb> ev(sol.mesh.elements.size());
-          for (int i : sol.mesh.face_elements[std::size_t(floor)]) ev[std::size_t(i)] = rho * exact.irradiance(sol.mesh.elements[std::size_t(i)].centroid, f.normal, floor);
-          return basis::evaluate(basis::Kind::kGouraud, sol.mesh, ev, basis::vertex_averages(sol.mesh, ev), at);
-        };
-        static std::vector<Rgb> dummy;
-        const Rgb gd = gouraud_direct(d, at_d), gu = gouraud_direct(u, at_u);
-        std::cout << "DEBUG q " << f.frame.to_world(q) << " bd " << bd[0] << " bu " << bu[0] << " direct " << rho[0]*hx[0] << " gdirect_d " << gd[0] << " gdirect_u " << gu[0] << std::endl;
-      }
-      ++compared;
-    }
-  std::cout << "[ pipeline ] Cornell box: " << d.critical.size() << " critical segments, "
-            << d.mesh.elements.size() << " discontinuity elements vs " << u.mesh.elements.size()
-            << " uniform; " << compared << " lit floor points compared (" << skipped
-            << " in or near a shadow or the boundary skipped), worst relative difference "
-            << worst << ", mean " << sum / (3.0 * std::max(compared, 1)) << "; "
-            << d.seconds.total << " s (transport " << d.seconds.transport << ") + "
-            << u.seconds.total << " s (transport " << u.seconds.transport << ")\n";
-  RecordProperty("cornell_lit_points_compared", compared);
-  std::ostringstream w;
-  w << worst;
-  RecordProperty("cornell_worst_relative_difference", w.str());
-  EXPECT_GE(compared, 50);  // the test compares something
-  EXPECT_GT(skipped, 50);   // and the shadows are really there
-  // 2%: both meshes solve the same system where B is smooth, so they differ
-  // by the Gouraud interpolation error of a smooth function (O(h^2), about
-  // (h / 8)^2 |B''| / B with h = 6 cm and B varying over ~0.5 m: a few
-  // tenths of a percent) and the noise of the ray-sampled form factors
-  // (tenths of a percent in the furnace). Measured: see the line above.
-  EXPECT_LT(worst, 0.02);
-}
-
-// ---------------------------------------------------------------------------
-// Accuracy of the direct light with constant elements.
-
-// 7-point triangle rule (Dunavant 1985, degree 5): barycentrics and weights.
-struct QuadraturePoint {
-  double a, b, c, w;
-};
-const std::array<QuadraturePoint, 7> kDunavant7 = {{
-    {1.0 / 3, 1.0 / 3, 1.0 / 3, 0.225},
-    {0.0597158717897698, 0.4701420641051151, 0.4701420641051151, 0.1323941527885062},
-    {0.4701420641051151, 0.0597158717897698, 0.4701420641051151, 0.1323941527885062},
-    {0.4701420641051151, 0.4701420641051151, 0.0597158717897698, 0.1323941527885062},
-    {0.7974269853530873, 0.1012865073234563, 0.1012865073234563, 0.1259391805448271},
-    {0.1012865073234563, 0.7974269853530873, 0.1012865073234563, 0.1259391805448271},
-    {0.1012865073234563, 0.1012865073234563, 0.7974269853530873, 0.1259391805448271},
-}};
-
-struct L2Error {
-  double error = 0, norm = 0;  // sqrt of the integrals of (B_h - B)^2 and B^2
-  int elements = 0;
-  double relative() const { return error / norm; }
-};
-
-// Over one face, the L2 distance between the element values (constant
-// basis) and the exact B = E + rho H_direct, with the 7-point rule on each
-// element split into 4^levels similar sub-triangles.
-L2Error direct_l2_error(const Scene& s, const transport::ExactDirect& exact, const Solution& sol,
-                        int face, int levels) {
-  const Face& f = s.faces[std::size_t(face)];
-  const scene::Material& mat = s.material_of(face);
-  L2Error r;
-  double err2 = 0, norm2 = 0;
-  for (int i : sol.mesh.face_elements[std::size_t(face)]) {
-    const mesh::Element& e = sol.mesh.elements[std::size_t(i)];
-    const double bh = sol.radiosity[std::size_t(i)][0];
-    std::vector<std::array<Vec3, 3>> parts = {{sol.mesh.vertices[std::size_t(e.v[0])].position,
-                                               sol.mesh.vertices[std::size_t(e.v[1])].position,
-                                               sol.mesh.vertices[std::size_t(e.v[2])].position}};
-    for (int l = 0; l < levels; ++l) {
-      std::vector<std::array<Vec3, 3>> next;
-      for (const auto& t : parts) {
-        const Vec3 m01 = (t[0] + t[1]) * 0.5, m12 = (t[1] + t[2]) * 0.5, m20 = (t[2] + t[0]) * 0.5;
-        next.push_back({t[0], m01, m20});
-        next.push_back({m01, t[1], m12});
-        next.push_back({m20, m12, t[2]});
-        next.push_back({m01, m12, m20});
-      }
-      parts = std::move(next);
-    }
-    for (const auto& t : parts) {
-      const double area = 0.5 * length(cross(t[1] - t[0], t[2] - t[0]));
-      for (const QuadraturePoint& q : kDunavant7) {
-        const Vec3 x = t[0] * q.a + t[1] * q.b + t[2] * q.c;
-        const double b = mat.exitance[0] + mat.reflectance[0] * exact.irradiance(x, f.normal, face)[0];
-        err2 += q.w * area * (bh - b) * (bh - b);
-        norm2 += q.w * area * b * b;
-      }
-    }
-    ++r.elements;
-  }
-  r.error = std::sqrt(err2);
-  r.norm = std::sqrt(norm2);
-  return r;
-}
-
-TEST(DiscontinuityPipeline, DirectLightL2ErrorBelowUniformMesh) {
-  const Scene s = load("scenes/paper_a_square_light.json");
-  const int floor = face_of_object(s, "floor");
-  ASSERT_GE(floor, 0);
-  RunOptions o;
-  o.basis = basis::Kind::kConstant;
-  o.transport.direct = transport::DirectMode::kExact;
-  o.transport.direct_only = true;
-  o.mesh = "discontinuity";
-  o.max_edge = mesh::default_max_edge(s);  // chosen before measuring: the engine's default
-  const Solution d = run(s, o);
-  const int nd = int(d.mesh.face_elements[std::size_t(floor)].size());
-  // The uniform mesh with the fewest floor elements that is not below nd:
-  // max_edge scanned down from 2 h in steps of 2% (uniform_mesh is cheap).
-  double hu = 2 * o.max_edge;
-  int nu = 0;
-  for (; hu > 0.01 * o.max_edge; hu *= 0.98) {
-    nu = int(mesh::uniform_mesh(s, hu).face_elements[std::size_t(floor)].size());
-    if (nu >= nd) break;
-  }
-  o.mesh = "uniform";
-  o.max_edge = hu;
-  const Solution u = run(s, o);
-  ASSERT_EQ(int(u.mesh.face_elements[std::size_t(floor)].size()), nu);
-  const transport::ExactDirect exact(s);
-  const L2Error ed = direct_l2_error(s, exact, d, floor, 2), eu = direct_l2_error(s, exact, u, floor, 2);
-  std::cout << "[ pipeline ] direct-light L2 error over the floor of scene (a), constant elements: "
-            << "discontinuity mesh " << ed.relative() << " (" << nd << " floor elements, max_edge "
-            << d.max_edge << "), uniform mesh " << eu.relative() << " (" << nu
-            << " floor elements, max_edge " << hu << ")\n";
-  std::ostringstream a, b;
-  a << ed.relative();
-  b << eu.relative();
-  RecordProperty("l2_discontinuity", a.str());
-  RecordProperty("l2_uniform", b.str());
-  EXPECT_LT(ed.relative(), eu.relative());
-}
-
-TEST(DiscontinuityPipelineScratch, Sweep) {  // DEBUG
-  if (!std::getenv("PIPELINE_SWEEP")) GTEST_SKIP();
-  for (double gap : {1e-13, 1e-11, 1e-9, 1e-7, 1e-5, 1e-3, 1e-2, 3e-2})
-    for (double turn : {0.0, 1e-9, 1e-6, 1e-3}) {
-      Scene s;
-      test::add_material(s, "white", Rgb::all(0.5));
-      test::add_material(s, "lamp", Rgb::all(0), Rgb::all(10));
-      test::add_rect_z(s, -1, 1, -1, 1, 0, true, 0, 0);
-      test::add_rect_z(s, -0.15, 0.15, -0.15, 0.15, 2, false, 1, 1);
-      test::add_face(s, {{-0.3, 0, 1}, {0.3, 0, 1}, {0, 0.4, 1}}, 0, 2);
-      const double c = std::cos(turn), sn = std::sin(turn);
-      // edge from (-0.3, -gap) along (c, sn), length 0.6, then apex below
-      const Vec3 a(-0.3, -gap, 1), b = a + Vec3(c, sn, 0) * 0.6;
-      test::add_face(s, {b, a, (a + b) * 0.5 + Vec3(0, -0.3, 0)}, 0, 3);
-      const auto t0 = std::chrono::steady_clock::now();
-      const auto segs = discontinuity::critical_segments(s, {});
-      mesh::DiscontinuityMeshStats st;
-      Watchdog w(20);
-      w.begin("sweep");
-      const auto m = mesh::discontinuity_mesh(s, segs, 0.75, &st);
-      w.begin("");
-      std::cout << "SWEEP gap " << gap << " turn " << turn << ": " << segs.size() << " segments, "
-                << m.elements.size() << " elements, "
-                << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
-                << " s, snapped " << st.snapped_points << ", min angle " << m.min_angle_degrees << std::endl;
-    }
-}
-
-TEST(DiscontinuityPipelineScratch, L2Sweep) {  // DEBUG
-  if (!std::getenv("PIPELINE_L2SWEEP")) GTEST_SKIP();
-  const Scene s = load("scenes/paper_a_square_light.json");
-  const int floor = face_of_object(s, "floor");
-  const transport::ExactDirect exact(s);
-  for (double h : {2.0, 1.0, 0.5, 0.375, 0.25, 0.15}) {
-    RunOptions o;
-    o.transport.direct = transport::DirectMode::kExact;
-    o.transport.direct_only = true;
-    o.mesh = "discontinuity";
-    o.max_edge = h;
-    const Solution d = run(s, o);
-    const int nd = int(d.mesh.face_elements[std::size_t(floor)].size());
-    double hu = 2 * h;
-    int nu = 0;
-    for (; hu > 0.001; hu *= 0.98) {
-      nu = int(mesh::uniform_mesh(s, hu).face_elements[std::size_t(floor)].size());
-      if (nu >= nd) break;
-    }
-    o.mesh = "uniform";
-    o.max_edge = hu;
-    const Solution u = run(s, o);
-    for (int lv : {1, 2, 3})
-      std::cout << "L2SWEEP h " << h << " levels " << lv << ": disc " << direct_l2_error(s, exact, d, floor, lv).relative() << " (" << nd
-                << ") uniform " << direct_l2_error(s, exact, u, floor, lv).relative() << " (" << nu << ", h " << hu << ")" << std::endl;
-  }
-}
-
-TEST(DiscontinuityPipelineScratch, CornellMap) {  // DEBUG
-  if (!std::getenv("PIPELINE_MAP")) GTEST_SKIP();
-  const Scene s = load("scenes/cornell_box.json");
-  const int floor = face_of_object(s, "floor");
-  const Face& f = s.faces[std::size_t(floor)];
-  const transport::ExactDirect exact(s);
-  const std::vector<int> emitters = emitting_faces(s);
-  for (int j = 29; j >= 0; --j) {
-    for (int i = 0; i < 30; ++i) {
-      const Vec3 x(0.5528 * (i + 0.5) / 30, 0, 0.5592 * (j + 0.5) / 30);
-      const Vec2 q = f.frame.to_local(x);
-      if (!point_in_polygon(f.local, q)) { std::cout << ' '; continue; }
-      const Vec3 n = f.normal;
-      double open = point_polygon_form_factor(x, n, s.faces[std::size_t(emitters[0])].vertices);
-      double vis = exact.visible_form_factor(x, n, floor, emitters[0]);
-      std::cout << (vis >= open * (1 - 1e-9) ? '.' : vis <= 0 ? '#' : '+');
-    }
-    std::cout << "\n";
-  }
 }
 
 }  // namespace
