@@ -21,9 +21,12 @@
 #include <optional>
 #include <unordered_map>
 
+#include "geometry/point_welder.h"
 #include "geometry/polygon.h"
 #include "geometry/polygon2_cgal.h"
 #include "scene/loaders.h"
+
+#include "geometry/point_welder.h"
 
 namespace penumbra::scene {
 namespace {
@@ -67,56 +70,6 @@ class UnionFind {
 
  private:
   std::vector<std::size_t> parent;
-};
-
-// Gives points closer than `tolerance` the same id (the id of the first such
-// point seen), via a hash grid of cell size `tolerance`. Equal points always
-// get the same id.
-class VertexWelder {
- public:
-  VertexWelder(const Vec3& corner, double distance) : origin(corner), tolerance(distance) {}
-
-  int id_of(const Vec3& p) {
-    const Cell c = cell_of(p);
-    for (std::int64_t dx = -1; dx <= 1; ++dx)
-      for (std::int64_t dy = -1; dy <= 1; ++dy)
-        for (std::int64_t dz = -1; dz <= 1; ++dz) {
-          auto it = grid.find(Cell{c.x + dx, c.y + dy, c.z + dz});
-          if (it == grid.end()) continue;
-          for (int id : it->second)
-            if (length(points[std::size_t(id)] - p) <= tolerance) return id;
-        }
-    const int id = int(points.size());
-    points.push_back(p);
-    grid[c].push_back(id);
-    return id;
-  }
-
- private:
-  struct Cell {
-    std::int64_t x, y, z;
-    bool operator==(const Cell&) const = default;
-  };
-  struct CellHash {
-    std::size_t operator()(const Cell& c) const {
-      std::uint64_t h = std::uint64_t(c.x) * 0x9E3779B97F4A7C15ull;
-      h ^= std::uint64_t(c.y) * 0xC2B2AE3D27D4EB4Full + (h << 6) + (h >> 2);
-      h ^= std::uint64_t(c.z) * 0x165667B19E3779F9ull + (h << 6) + (h >> 2);
-      return std::size_t(h);
-    }
-  };
-  Cell cell_of(const Vec3& p) const {
-    // Relative to the scene's corner, so the cell numbers stay below ~1e9.
-    const double s = tolerance > 0 ? 1.0 / tolerance : 0.0;
-    return {std::int64_t(std::floor((p.x - origin.x) * s)),
-            std::int64_t(std::floor((p.y - origin.y) * s)),
-            std::int64_t(std::floor((p.z - origin.z) * s))};
-  }
-
-  Vec3 origin;
-  double tolerance;
-  std::vector<Vec3> points;
-  std::unordered_map<Cell, std::vector<int>, CellHash> grid;
 };
 
 struct Plane {
@@ -256,12 +209,12 @@ void merge_coplanar_faces(Scene& scene) {
   for (const Face& f : faces) bounds.extend(polygon_bounds(f.vertices));
   const double weld_tolerance = kWeldTolerance * length(bounds.diagonal());
 
-  VertexWelder welder(bounds.lo, weld_tolerance);
+  PointWelder welder(bounds.lo, weld_tolerance);
   std::vector<std::vector<int>> ids(n);
   std::vector<Plane> planes(n);
   std::map<Edge, std::vector<std::size_t>> edge_faces;
   for (std::size_t f = 0; f < n; ++f) {
-    for (const Vec3& p : faces[f].vertices) ids[f].push_back(welder.id_of(p));
+    for (const Vec3& p : faces[f].vertices) ids[f].push_back(welder.id(p));
     planes[f] = plane_of(faces[f].vertices);
     for (std::size_t k = 0; k < ids[f].size(); ++k)
       edge_faces[{ids[f][k], ids[f][(k + 1) % ids[f].size()]}].push_back(f);
