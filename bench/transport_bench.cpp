@@ -1,8 +1,8 @@
 // Transport-stage throughput on the Cornell box, against Embree's raw
 // occlusion throughput on the very same segments (the ceiling), in one run.
 //
-//   build/release/bench/transport_bench --benchmark_repetitions=3 \
-//       --benchmark_report_aggregates_only=true
+//   build/release/bench/transport_bench --benchmark_repetitions=3
+//       --benchmark_report_aggregates_only=true   (one command line)
 //
 // Everything runs on one thread (tbb::global_control) so that the ratio of
 // transport rays/s to ceiling rays/s is a ratio of like with like; the
