@@ -53,7 +53,9 @@ TEST(DirectLight, SampledAgreesWithExactWithinStatedNoise) {
     // below 0.1% of the unoccluded value.
     EXPECT_NEAR(hs[0], he[0], 1e-3 * free) << "x = " << x;
     // Exact and sampled agree on umbra and on full light exactly.
-    if (he[0] == 0) EXPECT_EQ(hs[0], 0.0) << x;
+    if (he[0] == 0) {
+      EXPECT_EQ(hs[0], 0.0) << x;
+    }
   }
   EXPECT_GT(penumbra_points, 10) << "the line should cross the penumbra";
   RecordProperty("worst_relative_error", std::to_string(worst));
