@@ -3,7 +3,7 @@
 // boxes on its floor, at about 100, 1,000 and 10,000 faces.
 //
 // The commands of docs/PERFORMANCE.md (each on one line). The first runs in
-// about 2 minutes; the other two run the general-case meshing, which takes
+// about 2.5 minutes; the other two run the general-case meshing, which takes
 // tens of seconds at 1,000 faces and about 5 minutes (and 2 GB) at 10,000,
 // once each:
 //   build/release/bench/discontinuity_bench --benchmark_repetitions=3

@@ -17,7 +17,7 @@ namespace penumbra::mesh {
 // max_edge / sqrt(2) long. A point on an edge that two faces share is, to the
 // bit, the same in both faces' lists.
 std::vector<std::vector<std::vector<Vec3>>> shared_boundary_points(const scene::Scene& scene,
-                                                                    double max_edge);
+                                                                   double max_edge);
 
 // The world position of a face-local point on (or within rounding of) edge
 // `edge` of `face`: its frame position projected onto the world edge, so that

@@ -59,6 +59,11 @@ struct CdtInput {
   // vertices until it is about d long): a caller that can meet such input
   // sets a budget and meshes again without splitting constraints.
   std::size_t max_steiner_points = 0;
+  // With split_constraints: stop as soon as refinement makes an edge shorter
+  // than this (0: never), and set CdtMesh::refinement_stopped. Refinement
+  // that collapses towards rounding scale would end in CGAL corrupting its
+  // triangulation (uniform_mesher.cpp, RefinementGuard).
+  double min_edge_length = 0;
 };
 
 struct CdtVertex {
@@ -84,7 +89,8 @@ struct CdtMesh {
   std::vector<int> input_vertex;  // vertex index of each input point
   double min_angle_degrees = 0;   // smallest angle of the triangles
   bool size_bound_met = true;     // every edge <= max_edge (always, if split_constraints)
-  bool refinement_stopped = false;  // max_steiner_points reached: the bounds may not hold
+  // max_steiner_points or min_edge_length reached: the bounds may not hold.
+  bool refinement_stopped = false;
 };
 
 // Triangulates and refines: every triangle edge is at most `max_edge`; every

@@ -55,11 +55,15 @@
 // which keeps the size bound and gives up the angle bound next to them
 // (DiscontinuityMeshStats::faces_without_constraint_splitting).
 //
-// Why 1e-9 of the face diameter: rounding errors of the critical-segment
-// computation are about 1e-15 relative, so misses are far below it; and a
-// real feature that thin (a penumbra a billionth of the face wide) shows in
-// no lighting, so merging it loses nothing. A feature between tol and a few
-// tol survives, and refinement resolves it with elements of about its size.
+// Why 1e-10 of the face diameter: rounding errors of the critical-segment
+// computation are about 1e-15 relative (1e-12 at grazing wedges), so misses
+// are far below it, and a real feature that thin shows in no lighting, so
+// merging it loses nothing. Curves move by less than tol per snap, but
+// clusters chain and passes add up: with near-coincident occluders (random
+// scenes of the pipeline tests) a 1e-9 tolerance moved curves by up to 1.4
+// tolerances; 1e-10 keeps every curve within 1e-9 of its input, the
+// coverage mesh.h promises. A feature between tol and a few tol survives,
+// and refinement resolves it with elements of about its size.
 //
 // Conformity between faces of one object: the boundary pre-splits of the
 // uniform mesher (boundary_points.h) are boundary points of the arrangement,
@@ -157,8 +161,8 @@ struct SnapEdge {
   int a = -1, b = -1;  // vertex indices
   std::vector<int> pieces;
   int boundary_pieces = 0;
-  int degree = INT_MAX;  // lowest degree of its critical pieces
-  bool inside = false;   // a side inside the face
+  int degree = INT_MAX;   // lowest degree of its critical pieces
+  bool inside = false;    // a side inside the face
   bool relevant = false;  // inside, or both ends relevant
 };
 
@@ -269,13 +273,9 @@ struct UnionFind {
 // mesher's kPieceLength: refinement for size then never splits them).
 constexpr double kPieceLength = 0.70710678118654752;  // 1 / sqrt(2)
 
-double shortest_edge(const CdtMesh& m) {
-  double shortest = INFINITY;
-  for (const CdtTriangle& t : m.triangles)
-    for (int k = 0; k < 3; ++k)
-      shortest = std::min(shortest, length(m.vertices[t.v[(k + 1) % 3]].p - m.vertices[t.v[k]].p));
-  return shortest;
-}
+// Refinement that works makes no edge far below the arrangement's feature
+// size (tol); one under this many tol means it is running away (triangulate).
+constexpr double kRunawayEdge = 1e-3;
 
 // The Steiner points Delaunay refinement may add to a face (cdt.h,
 // max_steiner_points): far more than a working refinement adds, which is
@@ -725,6 +725,7 @@ class FaceMesher {
     in.min_angle_degrees = 20;
     in.split_constraints = true;
     in.max_steiner_points = steiner_budget(in);
+    in.min_edge_length = kRunawayEdge * tol;
     CdtMesh cdt = mesh_polygon(in);
     std::vector<int> degree = curve_degree;  // per segment of the input meshed
 
@@ -742,15 +743,16 @@ class FaceMesher {
     //    over 60 degrees, the two kinds of split can encroach on each other
     //    without end (a segment 1.7 degrees from one edge of a 63-degree
     //    corner: regression test RefinementCascadeNextToACluster) down to
-    //    edges 1e-81 long, whose world positions coincide. Refinement that
-    //    works makes no edge far below the arrangement's feature size (tol):
-    //    one under 1e-3 tol means this has happened.
+    //    edges 1e-81 long, whose world positions coincide, or (random scene
+    //    93 of the pipeline tests) until CGAL left a flat triangle and
+    //    crashed. Refinement is stopped at the first edge under
+    //    kRunawayEdge * tol (cdt.h, min_edge_length).
     // The face is then meshed again without splitting constrained edges (as
     // the uniform mesher's step 4), its inner critical edges cut beforehand
     // into pieces at most max_edge / sqrt(2) long (boundary pieces are that
     // short already). That keeps the size bound (uniform_mesher.cpp,
     // kPieceLength) and gives up the angle bound only next to constraints.
-    if (cdt.refinement_stopped || shortest_edge(cdt) < 1e-3 * tol) {
+    if (cdt.refinement_stopped) {
       ++result.stats.faces_without_constraint_splitting;
       const std::size_t point_count = world.size();
       for (double piece = kPieceLength * max_edge;; piece *= 0.5) {
@@ -805,7 +807,7 @@ class FaceMesher {
       e.face = face_index;
       for (int k = 0; k < 3; ++k) {
         e.v[k] = t.v[k];
-        e.edge_degree[k] = t.segment[k] >= 0     ? std::int8_t(degree[t.segment[k]])
+        e.edge_degree[k] = t.segment[k] >= 0      ? std::int8_t(degree[t.segment[k]])
                            : t.outer_edge[k] >= 0 ? kBoundary
                                                   : kNoCurve;
       }

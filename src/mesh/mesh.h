@@ -73,8 +73,10 @@ double default_max_edge(const scene::Scene& scene);
 // (its largest vertex distance): critical segments that come closer than this
 // to each other, to a vertex or to the face boundary are snapped together
 // (discontinuity_mesher.cpp), so no region of a face's arrangement is
-// thinner than it.
-constexpr double kSnapTolerance = 1e-9;
+// thinner than it. Snapping moves a curve by at most a few tolerances, so
+// every critical segment lies on element edges to within 1e-9 of the face
+// diameter.
+constexpr double kSnapTolerance = 1e-10;
 
 // What the discontinuity mesher did, summed over faces (seconds: wall clock).
 struct DiscontinuityMeshStats {
@@ -85,8 +87,8 @@ struct DiscontinuityMeshStats {
   // Snapping: vertices merged with a nearby one or moved onto the boundary,
   // plus points that an edge passing within the tolerance was rerouted through.
   std::size_t snapped_points = 0;
-  int snap_rounds = 0;               // most arrangement passes of one face (1: nothing to snap)
-  std::size_t unsnapped_faces = 0;   // faces still violating the tolerance after the last pass
+  int snap_rounds = 0;              // most arrangement passes of one face (1: nothing to snap)
+  std::size_t unsnapped_faces = 0;  // faces still violating the tolerance after the last pass
   // Faces meshed again without splitting constraints, after Delaunay
   // refinement ran away next to a small angle (discontinuity_mesher.cpp).
   std::size_t faces_without_constraint_splitting = 0;

@@ -42,7 +42,10 @@
 #include <CGAL/Delaunay_mesh_size_criteria_2.h>
 #include <CGAL/Delaunay_mesher_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Mesh_2/Clusters.h>
 #include <CGAL/Mesh_2/Refine_edges.h>
+#include <CGAL/Mesh_2/Refine_edges_visitor.h>
+#include <CGAL/Mesh_2/Refine_edges_with_clusters.h>
 #include <CGAL/Mesh_2/Refine_faces.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
@@ -52,9 +55,11 @@
 #include <cmath>
 #include <cstdint>
 #include <iterator>
+#include <limits>
 #include <queue>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <unordered_map>
 #include <utility>
 
@@ -125,6 +130,63 @@ using KeepEdgesLevel =
 using KeepFacesLevel = CGAL::Mesh_2::Refine_faces<Cdt, Criteria, KeepEdgesLevel>;
 using Vh = Cdt::Vertex_handle;
 
+// Delaunay_mesher_2's own levels, for refinement with a guard.
+using ClusterEdgesLevel =
+    CGAL::Mesh_2::Refine_edges_with_clusters<Cdt, CGAL::Mesh_2::Is_locally_conforming_Gabriel<Cdt>>;
+using ClusterFacesLevel = CGAL::Mesh_2::Refine_faces<Cdt, Criteria, ClusterEdgesLevel>;
+
+// Trips when refinement inserts a vertex with an edge shorter than
+// CdtInput::min_edge_length. Refinement that collapses towards rounding
+// scale (CGAL's clusters next to angles a little over 60 degrees) ends, in
+// release builds, in a segmentation fault inside CGAL (a midpoint rounded
+// off its edge leaves a flat triangle: Refine_faces.h asserts in debug
+// builds), so it must be stopped while edges are still far above rounding.
+struct RefinementGuard {
+  const Cdt& cdt;
+  double min_length_squared;
+  bool tripped = false;
+  void check(Vh v) {
+    Cdt::Vertex_circulator w = cdt.incident_vertices(v), done = w;
+    if (w == nullptr) return;
+    do {
+      if (cdt.is_infinite(w)) continue;
+      const double dx = w->point().x() - v->point().x(), dy = w->point().y() - v->point().y();
+      if (dx * dx + dy * dy < min_length_squared) tripped = true;
+    } while (++w != done);
+  }
+};
+
+// A mesher-level visitor that does what `V` does and has the guard check
+// each vertex inserted, at its level and (through previous_level) below.
+template <typename V>
+class Guarded {
+ public:
+  using Previous_visitor = Guarded<std::decay_t<decltype(std::declval<V&>().previous_level())>>;
+  Guarded(const V& inner, RefinementGuard* guard) : inner(inner), guard(guard) {}
+  Previous_visitor previous_level() { return Previous_visitor(inner.previous_level(), guard); }
+  template <typename E, typename P>
+  void before_conflicts(E e, P p) {
+    inner.before_conflicts(e, p);
+  }
+  template <typename E, typename P, typename Z>
+  void before_insertion(E e, P p, Z& z) {
+    inner.before_insertion(e, p, z);
+  }
+  template <typename W>
+  void after_insertion(W v) {
+    inner.after_insertion(v);
+    guard->check(v);
+  }
+  template <typename E, typename P, typename Z>
+  void after_no_insertion(E e, P p, Z& z) {
+    inner.after_no_insertion(e, p, z);
+  }
+
+ private:
+  V inner;
+  RefinementGuard* guard;
+};
+
 Vec2 position(Vh v) { return Vec2(v->point().x(), v->point().y()); }
 
 // Calls visit(a, b) for each constrained edge that makes up the input
@@ -141,8 +203,6 @@ Vec2 position(Vh v) { return Vec2(v->point().x(), v->point().y()); }
 template <typename Visit>
 void walk_constraint(const Cdt& cdt, Vh from, Vh to, double eps, Visit&& visit) {
   const Vec2 a = position(from), b = position(to), d = b - a;
-  const double length_squared = dot(d, d);
-  auto param = [&](Vh v) { return dot(position(v) - a, d) / length_squared; };
   std::vector<Vh> stack{from};
   std::set<Vh> queued{from};
   bool reached = false;
@@ -153,14 +213,17 @@ void walk_constraint(const Cdt& cdt, Vh from, Vh to, double eps, Visit&& visit) 
       reached = true;
       continue;
     }
-    const double t = param(cur);
     Cdt::Edge_circulator e = cdt.incident_edges(cur), done = e;
     do {
       if (cdt.is_infinite(*e) || !cdt.is_constrained(*e)) continue;
       const Cdt::Face_handle f = e->first;
       Vh w = f->vertex(Cdt::cw(e->second));
       if (w == cur) w = f->vertex(Cdt::ccw(e->second));
-      if (param(w) <= t || distance_to_segment(position(w), a, b) > eps) continue;
+      // Forward by the edge's own direction, which rounding gets right
+      // however short the edge, and for one direction of it only (the dot
+      // products of w - cur and cur - w are exact negatives).
+      if (dot(position(w) - position(cur), d) <= 0 || distance_to_segment(position(w), a, b) > eps)
+        continue;
       visit(cur, w);
       if (queued.insert(w).second) stack.push_back(w);
     } while (++e != done);
@@ -287,20 +350,33 @@ CdtMesh mesh_polygon(const CdtInput& in) {
   const double sine = std::sin(in.min_angle_degrees * kPi / 180);
   Criteria criteria(sine * sine, in.max_edge);  // Refine_faces keeps a non-const reference
   bool stopped = false;
-  if (in.split_constraints) {
+  if (in.split_constraints && in.max_steiner_points == 0 && in.min_edge_length == 0) {
     Mesher mesher(cdt, criteria);
     mesher.init(/*domain_specified=*/true);
-    if (in.max_steiner_points == 0) {
-      mesher.refine_mesh();
-    } else {
-      // One point at a time, in the order refine_mesh() takes them.
-      const std::size_t limit = cdt.number_of_vertices() + in.max_steiner_points;
-      while (mesher.step_by_step_refine_mesh())
-        if (cdt.number_of_vertices() >= limit) {
-          stopped = true;
-          break;
-        }
-    }
+    mesher.refine_mesh();
+  } else if (in.split_constraints) {
+    // Delaunay_mesher_2's levels and visitor, assembled as it assembles them
+    // (its init(true) and refine_mesh()), one point at a time, with a guard
+    // on every point inserted (RefinementGuard).
+    CGAL::Null_mesher_level null_level;
+    CGAL::Null_mesh_visitor null_visitor;
+    CGAL::Mesh_2::Clusters<Cdt> clusters(cdt);
+    ClusterEdgesLevel edges(cdt, clusters, null_level);
+    ClusterFacesLevel faces(cdt, criteria, edges);
+    CGAL::Mesh_2::Refine_edges_visitor_from_faces<ClusterFacesLevel> visitor(faces, edges,
+                                                                             null_visitor);
+    clusters.create_clusters();
+    edges.scan_triangulation();
+    faces.scan_triangulation();
+    RefinementGuard guard{cdt, in.min_edge_length * in.min_edge_length};
+    const std::size_t limit = in.max_steiner_points == 0
+                                  ? std::numeric_limits<std::size_t>::max()
+                                  : cdt.number_of_vertices() + in.max_steiner_points;
+    while (faces.try_to_insert_one_point(Guarded<decltype(visitor)>(visitor, &guard)))
+      if (guard.tripped || cdt.number_of_vertices() >= limit) {
+        stopped = true;
+        break;
+      }
   } else {
     // Assembled as CGAL's Delaunay_mesher_no_edge_refinement_2 assembles its
     // levels, with the edge level above; the domain is marked already.
@@ -694,13 +770,14 @@ class UniformMesher {
 
 Vec3 boundary_point_world(const scene::Face& face, int edge, const Vec2& local) {
   const std::size_t n = face.vertices.size();
-  const Vec3 &a = face.vertices[std::size_t(edge) % n], &b = face.vertices[std::size_t(edge + 1) % n];
+  const Vec3 &a = face.vertices[std::size_t(edge) % n],
+             &b = face.vertices[std::size_t(edge + 1) % n];
   const Vec3 p = face.frame.to_world(local);
   return a + (b - a) * std::clamp(edge_parameter(p, a, b), 0.0, 1.0);
 }
 
 std::vector<std::vector<std::vector<Vec3>>> shared_boundary_points(const scene::Scene& scene,
-                                                                    double max_edge) {
+                                                                   double max_edge) {
   UniformMesher mesher(scene, max_edge);
   mesher.split_boundaries();
   return mesher.boundary_points();

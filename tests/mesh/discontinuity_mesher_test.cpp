@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
@@ -91,8 +92,7 @@ std::array<Vec2, 3> local_corners(const Mesh& m, const Element& e) {
 
 // Smallest altitude of a triangle: twice its area over its longest edge.
 double thinness(const std::array<Vec2, 3>& p) {
-  const double longest =
-      std::max({length(p[1] - p[0]), length(p[2] - p[1]), length(p[0] - p[2])});
+  const double longest = std::max({length(p[1] - p[0]), length(p[2] - p[1]), length(p[0] - p[2])});
   return std::abs(cross(p[1] - p[0], p[2] - p[0])) / longest;
 }
 
@@ -119,10 +119,11 @@ std::vector<CurveEdge> curve_edges(const Mesh& m, int f) {
 //    of N < 1e5 areas is off by about N * 1e-16 relative, while a missing or
 //    doubled element would change it by far more than 1e-9.
 //  - coverage: a sample of a segment must lie on an element edge of a degree
-//    at most the segment's, within 1e-9 of the face diameter: snapping moves a
-//    curve by at most the distance it snapped across (at most 1e-12 of the
-//    face in these tests, far below the 1e-9 snap tolerance it promises) and
-//    refinement's Steiner points on it are rounded (1e-16).
+//    at most the segment's, within 1e-9 of the face diameter (mesh.h's
+//    promise): snapping moves a curve by at most the distances it snapped
+//    across (at most 1e-12 of the face in these tests, far below the 1e-10
+//    snap tolerance) and refinement's Steiner points on it are rounded
+//    (1e-16).
 //  - slivers (where asked): no element thinner than the snap tolerance.
 void check_mesh(const Scene& s, const std::vector<CriticalSegment>& segments, const Mesh& m,
                 bool no_slivers = false) {
@@ -202,7 +203,8 @@ bool same_mesh(const Mesh& a, const Mesh& b) {
         !(a.vertices[i].local == b.vertices[i].local) || a.vertices[i].face != b.vertices[i].face)
       return false;
   for (std::size_t i = 0; i < a.elements.size(); ++i)
-    if (a.elements[i].v != b.elements[i].v || a.elements[i].edge_degree != b.elements[i].edge_degree)
+    if (a.elements[i].v != b.elements[i].v ||
+        a.elements[i].edge_degree != b.elements[i].edge_degree)
       return false;
   return true;
 }
@@ -289,7 +291,8 @@ TEST(DiscontinuityMesh, NearlyCoincidentSegmentsBecomeOne) {
         // The merged curve has the lower degree all along.
         EXPECT_EQ(degrees_at(m2, 0, a + (b - a) * 0.4321).count(2), 0u);
         double thinnest = INFINITY;
-        for (const Element& e : m2.elements) thinnest = std::min(thinnest, thinness(local_corners(m2, e)));
+        for (const Element& e : m2.elements)
+          thinnest = std::min(thinnest, thinness(local_corners(m2, e)));
         EXPECT_GE(thinnest, tol);
       }
     }
@@ -318,8 +321,9 @@ TEST(DiscontinuityMesh, ClosedLoopEnclosesItsRegion) {
   // area (sums of unit-size areas: 1e-12).
   double inside = 0;
   for (const Element& e : m.elements) {
-    const Vec2 c = (m.vertices[e.v[0]].local + m.vertices[e.v[1]].local + m.vertices[e.v[2]].local) *
-                   (1.0 / 3);
+    const Vec2 c =
+        (m.vertices[e.v[0]].local + m.vertices[e.v[1]].local + m.vertices[e.v[2]].local) *
+        (1.0 / 3);
     if (c.x > 0.3 && c.x < 0.7 && c.y > 0.3 && c.y < 0.7) inside += e.area;
   }
   EXPECT_NEAR(inside, 0.16, 1e-12);
@@ -337,8 +341,9 @@ TEST(DiscontinuityMesh, NonConvexFaceClipsSegmentsAtTheNotch) {
   check_mesh(s, segs, m, true);
   // No element reaches into the notch.
   for (const Element& e : m.elements) {
-    const Vec2 c = (m.vertices[e.v[0]].local + m.vertices[e.v[1]].local + m.vertices[e.v[2]].local) *
-                   (1.0 / 3);
+    const Vec2 c =
+        (m.vertices[e.v[0]].local + m.vertices[e.v[1]].local + m.vertices[e.v[2]].local) *
+        (1.0 / 3);
     EXPECT_FALSE(c.x > 1 && c.y > 1) << c;
   }
   // The corner-to-edge segment splits the face; the one through the reflex
@@ -485,7 +490,8 @@ double parse_number(const std::string& token) {
 }
 
 std::vector<DataCase> read_cases() {
-  const std::string path = std::string(PENUMBRA_SOURCE_DIR) + "/tests/data/mesh/degenerate_cases.txt";
+  const std::string path =
+      std::string(PENUMBRA_SOURCE_DIR) + "/tests/data/mesh/degenerate_cases.txt";
   std::ifstream in(path);
   EXPECT_TRUE(in.good()) << "cannot open " << path;
   std::vector<DataCase> cases;
@@ -542,8 +548,8 @@ TEST(DiscontinuityMesh, DegenerateCasesFromData) {
   for (bool move : {false, true}) {
     std::map<std::string, std::size_t> element_count;
     for (const DataCase& c : cases) {
-      SCOPED_TRACE(testing::Message() << "case " << c.name << " (line " << c.line << "), moved "
-                                      << move);
+      SCOPED_TRACE(testing::Message()
+                   << "case " << c.name << " (line " << c.line << "), moved " << move);
       std::vector<Vec3> poly = in_plane(c.polygon);
       if (move) poly = moved(poly, 17);
       const Scene s = make_scene({poly}, {0});
@@ -571,6 +577,52 @@ TEST(DiscontinuityMesh, DegenerateCasesFromData) {
   }
 }
 
+// Regression inputs that other tests found, kept as data with their story:
+// tests/data/mesh/regression_*.txt, lines "face x y z x y z ..." (world
+// corners; each face its own object), "segment FACE ax ay bx by DEGREE" and
+// "max_edge H".
+TEST(DiscontinuityMesh, RegressionInputsFromData) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(fs::path(PENUMBRA_SOURCE_DIR) / "tests/data/mesh"))
+    if (e.path().filename().string().rfind("regression_", 0) == 0) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  EXPECT_GE(files.size(), 2u);
+  for (const fs::path& path : files) {
+    SCOPED_TRACE(path.filename().string());
+    std::ifstream in(path);
+    std::vector<std::vector<Vec3>> faces;
+    std::vector<CriticalSegment> segs;
+    double max_edge = 0.25;
+    for (std::string line; std::getline(in, line);) {
+      std::istringstream words(line);
+      std::string key;
+      if (!(words >> key) || key[0] == '#') continue;
+      if (key == "face") {
+        faces.emplace_back();
+        for (double x, y, z; words >> x >> y >> z;) faces.back().push_back(Vec3(x, y, z));
+      } else if (key == "segment") {
+        CriticalSegment c;
+        words >> c.face >> c.a.x >> c.a.y >> c.b.x >> c.b.y >> c.degree;
+        EXPECT_FALSE(words.fail()) << line;
+        segs.push_back(c);
+      } else if (key == "max_edge") {
+        words >> max_edge;
+      } else {
+        ADD_FAILURE() << "unknown key " << key;
+      }
+    }
+    std::vector<int> objects(faces.size());
+    for (std::size_t f = 0; f < faces.size(); ++f) objects[f] = int(f);
+    const Scene s = make_scene(faces, objects);
+    DiscontinuityMeshStats stats;
+    const Mesh m = discontinuity_mesh(s, segs, max_edge, &stats);
+    check_mesh(s, segs, m);
+    EXPECT_EQ(stats.unsnapped_faces, 0u);
+    EXPECT_LT(stats.seconds, 2.0);
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Random faces with random, perturbed segments.
 
@@ -580,7 +632,8 @@ std::vector<Vec3> random_polygon(Rng& rng, double scale) {
   const int n = 3 + int(rng.uniform() * 5);
   std::vector<Vec3> poly;
   for (int k = 0; k < n; ++k) {
-    const double a = 2 * kPi * (k + 0.8 * rng.uniform()) / n, r = scale * (0.3 + 0.7 * rng.uniform());
+    const double a = 2 * kPi * (k + 0.8 * rng.uniform()) / n,
+                 r = scale * (0.3 + 0.7 * rng.uniform());
     poly.push_back(Vec3(r * std::cos(a), r * std::sin(a), 0));
   }
   return poly;
@@ -711,7 +764,8 @@ TEST(DiscontinuityMesh, Timing) {
     for (int i = 0; i < n; ++i) {
       const Vec2 a(-0.1 + 1.2 * rng.uniform(), -0.1 + 1.2 * rng.uniform());
       const double len = 0.01 + 0.49 * rng.uniform(), t = 2 * kPi * rng.uniform();
-      segs.push_back(segment(0, a, a + Vec2(std::cos(t), std::sin(t)) * len, int(rng.uniform() * 3)));
+      segs.push_back(
+          segment(0, a, a + Vec2(std::cos(t), std::sin(t)) * len, int(rng.uniform() * 3)));
     }
     DiscontinuityMeshStats stats;
     const Mesh m = discontinuity_mesh(s, segs, std::sqrt(2.0) / 16, &stats);
