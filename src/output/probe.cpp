@@ -92,6 +92,19 @@ int find_face(const scene::Scene& scene, const Vec3& p, const Vec3& n) {
   return best;
 }
 
+namespace {
+// Finds the face of a probe point and the point itself moved onto that face's
+// plane (it may be up to 1e-6 m off it); false if it is on no face.
+bool place_on_face(const scene::Scene& scene, const ProbePoint& p, ProbeResult& r, Vec3& x) {
+  r.point = p;
+  r.face = find_face(scene, p.position, p.normal);
+  if (r.face < 0) return false;
+  const auto& face = scene.faces[r.face];
+  x = p.position - face.normal * face.frame.height(p.position);
+  return true;
+}
+}  // namespace
+
 std::vector<ProbeResult> probe(const scene::Scene& scene, const solve::Solution& s,
                                const std::vector<ProbePoint>& points) {
   raytrace::RayScene rays(scene);
@@ -101,11 +114,9 @@ std::vector<ProbeResult> probe(const scene::Scene& scene, const solve::Solution&
   tbb::parallel_for(std::size_t(0), points.size(), [&](std::size_t k) {
     raytrace::set_ray_thread_flags();
     ProbeResult& r = out[k];
-    r.point = points[k];
-    r.face = find_face(scene, points[k].position, points[k].normal);
-    if (r.face < 0) return;
+    Vec3 x;
+    if (!place_on_face(scene, points[k], r, x)) return;
     const auto& face = scene.faces[r.face];
-    Vec3 x = points[k].position - face.normal * face.frame.height(points[k].position);
     r.radiosity = field.radiosity(r.face, x);
     std::uint64_t seed = Rng::mix(s.options.transport.seed * 0xA24BAED4963EE407ULL + k);
     r.irradiance = direct.irradiance(x, face.normal, r.face, seed);
@@ -134,12 +145,9 @@ std::vector<ProbeResult> reference(const scene::Scene& scene,
   std::vector<ProbeResult> out(points.size());
   tbb::parallel_for(std::size_t(0), points.size(), [&](std::size_t k) {
     ProbeResult& r = out[k];
-    r.point = points[k];
-    r.face = find_face(scene, points[k].position, points[k].normal);
-    if (r.face < 0) return;
-    const auto& face = scene.faces[r.face];
-    Vec3 x = points[k].position - face.normal * face.frame.height(points[k].position);
-    r.irradiance = exact.irradiance(x, face.normal, r.face);
+    Vec3 x;
+    if (!place_on_face(scene, points[k], r, x)) return;
+    r.irradiance = exact.irradiance(x, scene.faces[r.face].normal, r.face);
     const auto& mat = scene.material_of(r.face);
     r.radiosity = mat.exitance + mat.reflectance * r.irradiance;
   });
