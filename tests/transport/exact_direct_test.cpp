@@ -615,7 +615,7 @@ TEST(ExactDirect, ThroughputOnCornellLikeScene) {
       "checksum %.12g\n",
       pts.size(), s.faces.size(), seconds, pts.size() / seconds, shadowed, checksum);
   EXPECT_GT(shadowed, 100);  // the scene really exercises the occluded path
-  // The brief's budget: well under a minute on one core.
+  // The budget for the default direct mode: well under a minute on one core.
   EXPECT_LT(seconds, 60.0);
 }
 
