@@ -25,6 +25,7 @@
 #include "discontinuity/critical.h"
 #include "geometry/polygon.h"
 #include "mesh/mesh.h"
+#include "support/scenes.h"
 #include "util/error.h"
 #include "util/rng.h"
 
@@ -34,21 +35,6 @@ namespace {
 using discontinuity::CriticalSegment;
 using scene::Face;
 using scene::Scene;
-
-Scene make_scene(const std::vector<std::vector<Vec3>>& polygons, const std::vector<int>& objects) {
-  Scene s;
-  s.materials.push_back({"grey", Rgb::all(0.5), Rgb::all(0)});
-  for (std::size_t i = 0; i < polygons.size(); ++i) {
-    Face f;
-    f.vertices = polygons[i];
-    f.material = 0;
-    f.object = objects[i];
-    f.source = "test:" + std::to_string(i + 1);
-    scene::finish_face(f);
-    s.faces.push_back(f);
-  }
-  return s;
-}
 
 std::vector<Vec3> in_plane(const std::vector<Vec2>& poly) {
   std::vector<Vec3> out;
@@ -212,7 +198,7 @@ bool same_mesh(const Mesh& a, const Mesh& b) {
 // ---------------------------------------------------------------------------
 
 TEST(DiscontinuityMesh, CrossFollowedWithTwentyDegreeMinimumAngle) {
-  const Scene s = make_scene({in_plane(kSquare)}, {0});
+  const Scene s = test::scene_of_polygons({in_plane(kSquare)}, {0});
   const std::vector<CriticalSegment> segs{segment(0, {0.5, 0}, {0.5, 1}, 1),
                                           segment(0, {0, 0.5}, {1, 0.5}, 2)};
   for (double max_edge : {2.0, 0.3, 0.05}) {
@@ -247,7 +233,7 @@ TEST(DiscontinuityMesh, CrossFollowedWithTwentyDegreeMinimumAngle) {
 TEST(DiscontinuityMesh, EdgeDegreeIsTheLowestOfTheSegmentsOnIt) {
   // Overlapping collinear segments of degree 2 (x in [0.1, 0.6]) and 1
   // ([0.4, 0.9]), and a degree-0 segment along the bottom edge.
-  const Scene s = make_scene({in_plane(kSquare)}, {0});
+  const Scene s = test::scene_of_polygons({in_plane(kSquare)}, {0});
   const std::vector<CriticalSegment> segs{segment(0, {0.1, 0.5}, {0.6, 0.5}, 2),
                                           segment(0, {0.4, 0.5}, {0.9, 0.5}, 1),
                                           segment(0, {0.2, 0}, {0.7, 0}, 0)};
@@ -265,7 +251,7 @@ TEST(DiscontinuityMesh, EdgeDegreeIsTheLowestOfTheSegmentsOnIt) {
 // Paper figure 6: where an emitter edge and an occluder edge are parallel,
 // two degree-2 curves coincide. Computed apart, they differ by rounding.
 TEST(DiscontinuityMesh, NearlyCoincidentSegmentsBecomeOne) {
-  const Scene s = make_scene({moved(in_plane(kSquare), 5)}, {0});
+  const Scene s = test::scene_of_polygons({moved(in_plane(kSquare), 5)}, {0});
   const double tol = snap_tolerance(s.faces[0]);
   const Vec2 a(0.1, 0.3), b(0.9, 0.7);
   const Vec2 normal = Vec2(-0.4, 0.8) * (1 / length(Vec2(-0.4, 0.8)));
@@ -300,7 +286,7 @@ TEST(DiscontinuityMesh, NearlyCoincidentSegmentsBecomeOne) {
 }
 
 TEST(DiscontinuityMesh, SegmentOutsideTheFaceChangesNothing) {
-  const Scene s = make_scene({moved(in_plane(kLHexagon), 9)}, {0});
+  const Scene s = test::scene_of_polygons({moved(in_plane(kLHexagon), 9)}, {0});
   // In the notch of the L (x, y in (1, 2)) and beyond the face.
   const std::vector<CriticalSegment> segs{segment(0, {1.2, 1.3}, {1.8, 1.9}, 0),
                                           segment(0, {3, 0}, {4, 1}, 1)};
@@ -309,7 +295,7 @@ TEST(DiscontinuityMesh, SegmentOutsideTheFaceChangesNothing) {
 }
 
 TEST(DiscontinuityMesh, ClosedLoopEnclosesItsRegion) {
-  const Scene s = make_scene({in_plane(kSquare)}, {0});
+  const Scene s = test::scene_of_polygons({in_plane(kSquare)}, {0});
   const std::vector<CriticalSegment> segs{
       segment(0, {0.3, 0.3}, {0.7, 0.3}, 2), segment(0, {0.7, 0.3}, {0.7, 0.7}, 1),
       segment(0, {0.7, 0.7}, {0.3, 0.7}, 2), segment(0, {0.3, 0.7}, {0.3, 0.3}, 0)};
@@ -330,7 +316,7 @@ TEST(DiscontinuityMesh, ClosedLoopEnclosesItsRegion) {
 }
 
 TEST(DiscontinuityMesh, NonConvexFaceClipsSegmentsAtTheNotch) {
-  const Scene s = make_scene({in_plane(kLHexagon)}, {0});
+  const Scene s = test::scene_of_polygons({in_plane(kLHexagon)}, {0});
   // Leaves the face through the notch and comes back; through the reflex
   // corner (1, 1); from a corner to the far side.
   const std::vector<CriticalSegment> segs{segment(0, {0.2, 1.8}, {1.8, 0.6}, 1),
@@ -359,7 +345,7 @@ TEST(DiscontinuityMesh, FacesOfOneObjectConformButForSegmentEnds) {
   // end is a vertex of one face only (a T-junction, as documented).
   const std::vector<Vec3> left{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
   const std::vector<Vec3> right{{1, 0, 0}, {1, 0, 1}, {1, 1, 1}, {1, 1, 0}};
-  const Scene s = make_scene({left, right}, {0, 0});
+  const Scene s = test::scene_of_polygons({left, right}, {0, 0});
   auto shared_edge_points = [&](const Mesh& m, int f) {
     std::set<std::tuple<double, double, double>> out;
     for (int i : m.face_vertices[f]) {
@@ -397,7 +383,7 @@ TEST(DiscontinuityMesh, FacesOfOneObjectConformButForSegmentEnds) {
 // coincide and finish_mesh found an element of zero area. The face must be
 // meshed without splitting constraints instead.
 TEST(DiscontinuityMesh, RefinementCascadeNextToACluster) {
-  const Scene s = make_scene({{{1.1995162048412125, -2.5736656060468652, 5.4167678245833359},
+  const Scene s = test::scene_of_polygons({{{1.1995162048412125, -2.5736656060468652, 5.4167678245833359},
                                {1.056637174162665, -2.5464355964751153, 5.0085945330805641},
                                {1.2297342323707183, -2.4519606654943056, 4.8468713082795105},
                                {1.4865419939931528, -2.405153927871492, 5.0875667318301607},
@@ -425,7 +411,7 @@ TEST(DiscontinuityMesh, RefinementCascadeNextToACluster) {
 // ten minutes) until the Steiner budget stopped it; the face is meshed
 // without splitting constraints instead.
 TEST(DiscontinuityMesh, NearlyParallelSegmentsFartherApartThanTheTolerance) {
-  const Scene s = make_scene({{{2.498327365159358, -2.8291907818587285, 4.9779054082658876},
+  const Scene s = test::scene_of_polygons({{{2.498327365159358, -2.8291907818587285, 4.9779054082658876},
                                {1.9283671588286357, -2.6462997871644958, 5.1652072499226866},
                                {2.5911797224894988, -1.8138893943001499, 5.3320391999443659},
                                {2.9003952004619706, -2.3145841186518261, 5.082662219844102}}},
@@ -454,7 +440,7 @@ TEST(DiscontinuityMesh, NearlyParallelSegmentsFartherApartThanTheTolerance) {
 }
 
 TEST(DiscontinuityMesh, RejectsNonPositiveMaxEdge) {
-  const Scene s = make_scene({in_plane(kSquare)}, {0});
+  const Scene s = test::scene_of_polygons({in_plane(kSquare)}, {0});
   EXPECT_THROW(discontinuity_mesh(s, {}, 0), InputError);
   EXPECT_THROW(discontinuity_mesh(s, {}, -1), InputError);
   EXPECT_THROW(discontinuity_mesh(s, {}, INFINITY), InputError);
@@ -552,7 +538,7 @@ TEST(DiscontinuityMesh, DegenerateCasesFromData) {
                    << "case " << c.name << " (line " << c.line << "), moved " << move);
       std::vector<Vec3> poly = in_plane(c.polygon);
       if (move) poly = moved(poly, 17);
-      const Scene s = make_scene({poly}, {0});
+      const Scene s = test::scene_of_polygons({poly}, {0});
       std::vector<CriticalSegment> segs;
       for (const auto& [a, b, degree] : c.segments) segs.push_back(segment(0, a, b, degree));
       DiscontinuityMeshStats stats;
@@ -614,7 +600,7 @@ TEST(DiscontinuityMesh, RegressionInputsFromData) {
     }
     std::vector<int> objects(faces.size());
     for (std::size_t f = 0; f < faces.size(); ++f) objects[f] = int(f);
-    const Scene s = make_scene(faces, objects);
+    const Scene s = test::scene_of_polygons(faces, objects);
     DiscontinuityMeshStats stats;
     const Mesh m = discontinuity_mesh(s, segs, max_edge, &stats);
     check_mesh(s, segs, m);
@@ -713,7 +699,7 @@ RandomScene random_scene(std::uint64_t seed, int faces) {
     objects.push_back(f);
   }
   RandomScene r;
-  r.scene = make_scene(polys, objects);
+  r.scene = test::scene_of_polygons(polys, objects);
   for (int f = 0; f < faces; ++f) {
     const auto segs = random_segments(rng, f, r.scene.faces[f], 1 + int(rng.uniform() * 8));
     r.segments.insert(r.segments.end(), segs.begin(), segs.end());
@@ -759,7 +745,7 @@ TEST(DiscontinuityMesh, Timing) {
   // scene.
   for (int n : {100, 1000}) {
     Rng rng(n);
-    const Scene s = make_scene({in_plane(kSquare)}, {0});
+    const Scene s = test::scene_of_polygons({in_plane(kSquare)}, {0});
     std::vector<CriticalSegment> segs;
     for (int i = 0; i < n; ++i) {
       const Vec2 a(-0.1 + 1.2 * rng.uniform(), -0.1 + 1.2 * rng.uniform());

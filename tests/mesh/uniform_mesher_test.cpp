@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "mesh/mesh.h"
+#include "support/scenes.h"
 #include "util/error.h"
 #include "util/rng.h"
 
@@ -22,21 +23,6 @@ namespace {
 
 using scene::Face;
 using scene::Scene;
-
-Scene make_scene(const std::vector<std::vector<Vec3>>& polygons, const std::vector<int>& objects) {
-  Scene s;
-  s.materials.push_back({"grey", Rgb::all(0.5), Rgb::all(0)});
-  for (std::size_t i = 0; i < polygons.size(); ++i) {
-    Face f;
-    f.vertices = polygons[i];
-    f.material = 0;
-    f.object = objects[i];
-    f.source = "test:" + std::to_string(i + 1);
-    scene::finish_face(f);
-    s.faces.push_back(f);
-  }
-  return s;
-}
 
 // A fixed rigid motion in general position, so that face frames are not
 // axis-aligned and world-to-local rounding is exercised.
@@ -152,7 +138,7 @@ TEST(UniformMesh, AreasSizesAndNormalsOnSquareLAndTriangle) {
   const Motion motion = fixed_motion(7);
   for (const auto& poly : {kSquare, kLHexagon, kTriangle}) {
     for (bool move : {false, true}) {
-      const Scene s = make_scene({move ? moved(poly, motion) : poly}, {0});
+      const Scene s = test::scene_of_polygons({move ? moved(poly, motion) : poly}, {0});
       for (double max_edge : {0.5, 0.13, 1.0 / 32}) {
         const Mesh m = uniform_mesh(s, max_edge);
         SCOPED_TRACE(testing::Message()
@@ -166,7 +152,7 @@ TEST(UniformMesh, AreasSizesAndNormalsOnSquareLAndTriangle) {
 
 TEST(UniformMesh, MinimumAngleOnSquare) {
   for (double max_edge : {0.3, 0.1, 1.0 / 64}) {
-    const Scene s = make_scene({moved(kSquare, fixed_motion(11))}, {0});
+    const Scene s = test::scene_of_polygons({moved(kSquare, fixed_motion(11))}, {0});
     const Mesh m = uniform_mesh(s, max_edge);
     std::printf("square, max_edge %g: %zu elements, min angle %.3f degrees\n", max_edge,
                 m.elements.size(), m.min_angle_degrees);
@@ -177,7 +163,7 @@ TEST(UniformMesh, MinimumAngleOnSquare) {
 }
 
 TEST(UniformMesh, VerticesBelongToTheirFaceAndElementsListed) {
-  const Scene s = make_scene(cube_faces(), {0, 0, 0, 0, 0, 0});
+  const Scene s = test::scene_of_polygons(cube_faces(), {0, 0, 0, 0, 0, 0});
   const Mesh m = uniform_mesh(s, 0.3);
   std::size_t listed = 0;
   for (std::size_t f = 0; f < s.faces.size(); ++f) {
@@ -200,7 +186,7 @@ TEST(UniformMesh, CubeFacesConformAlongSharedEdges) {
     std::vector<std::vector<Vec3>> faces = cube_faces();
     if (move)
       for (auto& f : faces) f = moved(f, fixed_motion(3));
-    const Scene s = make_scene(faces, {0, 0, 0, 0, 0, 0});
+    const Scene s = test::scene_of_polygons(faces, {0, 0, 0, 0, 0, 0});
     for (double max_edge : {0.3, 0.25, 0.11, 1.0 / 40}) {
       SCOPED_TRACE(testing::Message() << "moved " << move << ", max_edge " << max_edge);
       const Mesh m = uniform_mesh(s, max_edge);
@@ -219,7 +205,7 @@ TEST(UniformMesh, TJunctionBigFaceMatchesTwoSmallFaces) {
   const Motion motion = fixed_motion(5);
   for (bool move : {false, true}) {
     auto mv = [&](std::vector<Vec3> p) { return move ? moved(p, motion) : p; };
-    const Scene s = make_scene({mv({{0, 0, 0}, {2, 0, 0}, {2, 1, 0}, {0, 1, 0}}),
+    const Scene s = test::scene_of_polygons({mv({{0, 0, 0}, {2, 0, 0}, {2, 1, 0}, {0, 1, 0}}),
                                 mv({{0, 0, 0}, {0, 0, -1}, {0.7, 0, -1}, {0.7, 0, 0}}),
                                 mv({{0.7, 0, 0}, {0.7, 0, -1}, {2, 0, -1}, {2, 0, 0}})},
                                {0, 0, 0});
@@ -255,7 +241,7 @@ TEST(UniformMesh, LPrismConforms) {
     faces.push_back({bottom[k], bottom[j], top[j], top[k]});
   }
   for (auto& f : faces) f = moved(f, motion);
-  const Scene s = make_scene(faces, std::vector<int>(faces.size(), 0));
+  const Scene s = test::scene_of_polygons(faces, std::vector<int>(faces.size(), 0));
   for (double max_edge : {0.35, 0.2, 0.09, 0.031}) {
     SCOPED_TRACE(testing::Message() << "max_edge " << max_edge);
     const Mesh m = uniform_mesh(s, max_edge);
@@ -278,7 +264,7 @@ TEST(UniformMesh, ThinConeConforms) {
   std::vector<std::vector<Vec3>> faces{std::vector<Vec3>(ring.rbegin(), ring.rend())};
   for (int k = 0; k < sides; ++k) faces.push_back({ring[k], ring[(k + 1) % sides], Vec3(0, 0, 1)});
   for (auto& f : faces) f = moved(f, motion);
-  const Scene s = make_scene(faces, std::vector<int>(faces.size(), 0));
+  const Scene s = test::scene_of_polygons(faces, std::vector<int>(faces.size(), 0));
   for (double max_edge : {0.2, 0.1, 0.043, 0.02}) {
     SCOPED_TRACE(testing::Message() << "max_edge " << max_edge);
     UniformMeshStats stats;
@@ -307,7 +293,7 @@ TEST(UniformMesh, RandomStarPolygonsMeetBounds) {
       const double a = 2 * kPi * (k + 0.8 * rng.uniform()) / n, r = 0.1 + rng.uniform();
       poly.push_back(Vec3(r * std::cos(a), r * std::sin(a), 0));
     }
-    const Scene s = make_scene({poly}, {0});
+    const Scene s = test::scene_of_polygons({poly}, {0});
     const double max_edge = 0.02 + 0.5 * rng.uniform();
     SCOPED_TRACE(testing::Message() << "trial " << t);
     check_bounds(s, uniform_mesh(s, max_edge), max_edge);
@@ -347,7 +333,7 @@ TEST(UniformMesh, CombPrismConformsAfterRounds) {
   }
   std::vector<std::vector<Vec3>> faces = prism(comb, 0.35);
   for (auto& f : faces) f = moved(f, fixed_motion(17));
-  const Scene s = make_scene(faces, std::vector<int>(faces.size(), 0));
+  const Scene s = test::scene_of_polygons(faces, std::vector<int>(faces.size(), 0));
   int most_rounds = 0;
   for (double max_edge : {0.3, 0.15, 0.07, 0.03}) {
     SCOPED_TRACE(testing::Message() << "max_edge " << max_edge);
@@ -367,7 +353,7 @@ TEST(UniformMesh, CombPrismConformsAfterRounds) {
 
 TEST(UniformMesh, DifferentObjectsNeedNotConformButStillMesh) {
   // Two faces of different objects sharing an edge are meshed independently.
-  const Scene s = make_scene(
+  const Scene s = test::scene_of_polygons(
       {{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, {{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}}},
       {0, 1});
   const Mesh m = uniform_mesh(s, 0.3);
@@ -378,7 +364,7 @@ TEST(UniformMesh, DeterministicAndIndependentOfThreadCount) {
   std::vector<std::vector<Vec3>> faces = cube_faces();
   for (auto& f : faces) f = moved(f, fixed_motion(3));
   faces.push_back(moved(kLHexagon, fixed_motion(4)));
-  const Scene s = make_scene(faces, {0, 0, 0, 0, 0, 0, 1});
+  const Scene s = test::scene_of_polygons(faces, {0, 0, 0, 0, 0, 0, 1});
   const Mesh a = uniform_mesh(s, 0.07);
   Mesh b;
   {
@@ -402,7 +388,7 @@ TEST(UniformMesh, DeterministicAndIndependentOfThreadCount) {
 }
 
 TEST(UniformMesh, BoundaryEdgesMarked) {
-  const Scene s = make_scene({kLHexagon}, {0});
+  const Scene s = test::scene_of_polygons({kLHexagon}, {0});
   const Mesh m = uniform_mesh(s, 0.2);
   double boundary_length = 0;
   for (const Element& e : m.elements)
@@ -416,12 +402,12 @@ TEST(UniformMesh, BoundaryEdgesMarked) {
 }
 
 TEST(UniformMesh, DefaultMaxEdgeIsDiagonalOver16) {
-  const Scene s = make_scene(cube_faces(), {0, 0, 0, 0, 0, 0});
+  const Scene s = test::scene_of_polygons(cube_faces(), {0, 0, 0, 0, 0, 0});
   EXPECT_DOUBLE_EQ(default_max_edge(s), std::sqrt(3.0) / 16);
 }
 
 TEST(UniformMesh, RejectsNonPositiveMaxEdge) {
-  const Scene s = make_scene({kSquare}, {0});
+  const Scene s = test::scene_of_polygons({kSquare}, {0});
   EXPECT_THROW(uniform_mesh(s, 0), InputError);
   EXPECT_THROW(uniform_mesh(s, -1), InputError);
   EXPECT_THROW(uniform_mesh(s, NAN), InputError);
@@ -430,8 +416,8 @@ TEST(UniformMesh, RejectsNonPositiveMaxEdge) {
 TEST(UniformMesh, Timing) {
   // Not a benchmark (bench/ has those): a record of the order of magnitude.
   for (double max_edge : {1.0 / 64, 1.0 / 128}) {
-    const Scene square = make_scene({kSquare}, {0});
-    const Scene cube = make_scene(cube_faces(), {0, 0, 0, 0, 0, 0});
+    const Scene square = test::scene_of_polygons({kSquare}, {0});
+    const Scene cube = test::scene_of_polygons(cube_faces(), {0, 0, 0, 0, 0, 0});
     for (const Scene* s : {&square, &cube}) {
       const auto t0 = std::chrono::steady_clock::now();
       const Mesh m = uniform_mesh(*s, max_edge);

@@ -26,6 +26,24 @@ inline int add_face(scene::Scene& s, std::vector<Vec3> vertices, int material, i
   return int(s.faces.size()) - 1;
 }
 
+// A scene of the given polygons, all of one grey material, polygon i in
+// object objects[i] (faces of one object conform in meshes).
+inline scene::Scene scene_of_polygons(const std::vector<std::vector<Vec3>>& polygons,
+                                      const std::vector<int>& objects) {
+  scene::Scene s;
+  s.materials.push_back({"grey", Rgb::all(0.5), Rgb::all(0)});
+  for (std::size_t i = 0; i < polygons.size(); ++i) {
+    scene::Face f;
+    f.vertices = polygons[i];
+    f.material = 0;
+    f.object = objects[i];
+    f.source = "test:" + std::to_string(i + 1);
+    scene::finish_face(f);
+    s.faces.push_back(std::move(f));
+  }
+  return s;
+}
+
 // Axis-aligned rectangle in the plane z = z0 facing +z (up = true) or -z.
 inline int add_rect_z(scene::Scene& s, double x0, double x1, double y0, double y1, double z0,
                       bool up, int material, int object = -1) {
