@@ -3,11 +3,13 @@
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 
+#include "output/error.h"
 #include "output/image.h"
 #include "output/lines.h"
 #include "output/ply.h"
@@ -79,7 +81,7 @@ int main(int argc, char** argv) {
   double significance = 0;
   solve_cmd->add_option("--mesh", mesh_kind, "uniform|discontinuity")->check(CLI::IsMember({"uniform", "discontinuity"}));
   solve_cmd->add_option("--significance", significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(0.0, 1.0));
-  solve_cmd->add_option("--basis", basis_name, "constant|gouraud")->check(CLI::IsMember({"constant", "gouraud", "linear"}));
+  solve_cmd->add_option("--basis", basis_name, "constant|gouraud|linear")->check(CLI::IsMember({"constant", "gouraud", "linear"}));
   solve_cmd->add_option("--max-edge", max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
   solve_cmd->add_flag("--direct-only", direct_only, "first bounce only: B = E + rho H_direct");
   solve_cmd->add_option("--direct", direct_mode, "direct light: sampled|exact")->check(CLI::IsMember({"sampled", "exact"}));
@@ -128,6 +130,20 @@ int main(int argc, char** argv) {
   lines_cmd->add_option("--significance", significance, "significance threshold")->check(CLI::Range(0.0, 1.0));
   lines_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
 
+  // error
+  std::string reference_arg, error_json;
+  int error_level = output::kDefaultErrorLevel;
+  auto* error_cmd = app.add_subcommand(
+      "error", "L2 error of a solution's reflected radiosity B - E against a reference");
+  error_cmd->add_option("out", out_dir, "solved output folder")->required();
+  error_cmd->add_option("--reference", reference_arg,
+                        "exact (back-projection, direct-only solutions) or another solved "
+                        "folder of the same scene")->required();
+  error_cmd->add_option("--level", error_level, "quadrature: each element split into 4^L sub-triangles")
+      ->check(CLI::Range(0, output::kMaxErrorLevel));
+  error_cmd->add_option("-o,--output", error_json, "JSON to write (default: OUT/error.json)");
+  error_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -141,8 +157,6 @@ int main(int argc, char** argv) {
 
   try {
     if (*solve_cmd) {
-      if (basis_name == "linear")
-        throw InputError("--basis", "linear elements are not available yet (use constant or gouraud)");
       scene::Scene scene = load(scene_path);
       solve::RunOptions o;
       o.mesh = mesh_kind;
@@ -210,6 +224,52 @@ int main(int argc, char** argv) {
       output::write_lines(out_dir, scene, segments, m);
       std::fprintf(stderr, "penumbra: %zu critical segments from %llu wedges; wrote %s\n",
                    segments.size(), (unsigned long long)cs.wedges, out_dir.c_str());
+    } else if (*error_cmd) {
+      auto start = std::chrono::steady_clock::now();
+      fs::path out(out_dir);
+      if (!fs::is_directory(out))
+        throw InputError(out_dir, "no such folder (expected a solved output folder, see `penumbra solve`)");
+      fs::path solution_file = out / "solution.json";
+      solve::Solution s = output::read_solution(solution_file);
+      scene::Scene scene = load(s.scene_path);
+      if (scene.faces.size() != s.mesh.face_elements.size())
+        throw InputError(s.scene_path, "scene changed since it was solved (face count differs)");
+      output::L2Options lo;
+      lo.level = error_level;
+      output::ErrorReport report;
+      report.solution = fs::absolute(out).string();
+      report.scene = s.scene_path;
+      report.elements = s.mesh.elements.size();
+      report.dofs = output::read_stats_dofs(out);
+      if (reference_arg == "exact") {
+        report.reference = "exact";
+        report.l2 = output::error_against_exact(scene, s, lo, solution_file.string());
+      } else {
+        fs::path ref_dir(reference_arg);
+        if (!fs::is_directory(ref_dir))
+          throw InputError(reference_arg, "no such folder (--reference is exact or a solved output folder)");
+        fs::path ref_file = ref_dir / "solution.json";
+        solve::Solution ref = output::read_solution(ref_file);
+        report.reference = fs::absolute(ref_dir).string();
+        report.reference_elements = ref.mesh.elements.size();
+        report.reference_dofs = output::read_stats_dofs(ref_dir);
+        bool on_reference_mesh = false;
+        report.l2 = output::error_between(scene, s, ref, lo, solution_file.string(),
+                                          ref_file.string(), &on_reference_mesh);
+        report.quadrature_mesh = on_reference_mesh ? "reference" : "solution";
+      }
+      report.seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      fs::path json_path = error_json.empty() ? out / "error.json" : fs::path(error_json);
+      output::write_error_json(json_path, report);
+      const auto& l2 = report.l2;
+      std::fprintf(stderr,
+                   "penumbra: L2 error of B - E against %s: %.4g%% (r %.4g%%, g %.4g%%, b %.4g%%), "
+                   "absolute %.4g W/m^2, over %.4g m^2, level %d, %llu points, %.2f s; wrote %s\n",
+                   reference_arg == "exact" ? "exact direct light" : report.reference.c_str(),
+                   100 * l2.summary_relative, 100 * l2.relative[0], 100 * l2.relative[1],
+                   100 * l2.relative[2], l2.summary_absolute, l2.area, l2.level,
+                   (unsigned long long)l2.points, report.seconds, json_path.string().c_str());
     } else if (*render_cmd) {
       solve::Solution s = output::read_solution(fs::path(out_dir) / "solution.json");
       scene::Scene scene = load(s.scene_path);

@@ -10,24 +10,16 @@ namespace penumbra::basis {
 Kind parse_kind(const std::string& name) {
   if (name == "constant") return Kind::kConstant;
   if (name == "gouraud") return Kind::kGouraud;
-  throw InputError("--basis", "unknown basis '" + name + "' (expected constant or gouraud)");
+  if (name == "linear") return Kind::kLinear;
+  throw InputError("--basis", "unknown basis '" + name + "' (expected constant, gouraud or linear)");
 }
 
-std::string kind_name(Kind kind) { return kind == Kind::kConstant ? "constant" : "gouraud"; }
-
-std::vector<Rgb> vertex_averages(const mesh::Mesh& mesh, const std::vector<Rgb>& values) {
-  std::vector<Rgb> sum(mesh.vertices.size());
-  std::vector<double> weight(mesh.vertices.size(), 0);
-  for (std::size_t e = 0; e < mesh.elements.size(); ++e) {
-    const auto& el = mesh.elements[e];
-    for (int k = 0; k < 3; ++k) {
-      sum[el.v[k]] += values[e] * el.area;
-      weight[el.v[k]] += el.area;
-    }
+std::string kind_name(Kind kind) {
+  switch (kind) {
+    case Kind::kConstant: return "constant";
+    case Kind::kGouraud: return "gouraud";
+    default: return "linear";
   }
-  for (std::size_t v = 0; v < sum.size(); ++v)
-    if (weight[v] > 0) sum[v] = sum[v] * (1.0 / weight[v]);
-  return sum;
 }
 
 namespace {
@@ -112,13 +104,14 @@ Location Locator::locate(int face, const Vec2& p) const {
   return best;
 }
 
-Rgb evaluate(Kind kind, const mesh::Mesh& mesh, const std::vector<Rgb>& element_values,
-             const std::vector<Rgb>& vertex_values, const Location& at) {
+Rgb evaluate(Kind kind, const Dofs& dofs,
+             const std::vector<Rgb>& element_values, const std::vector<Rgb>& dof_values,
+             const Location& at) {
   if (at.element < 0) return Rgb{};
   if (kind == Kind::kConstant) return element_values[at.element];
-  const auto& el = mesh.elements[at.element];
+  const auto& corner = dofs.corner[at.element];
   Rgb v;
-  for (int k = 0; k < 3; ++k) v += vertex_values[el.v[k]] * at.barycentric[k];
+  for (int k = 0; k < 3; ++k) v += dof_values[corner[k]] * at.barycentric[k];
   return v;
 }
 

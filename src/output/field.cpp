@@ -13,7 +13,7 @@ basis::Location RadiosityField::locate(int face, const Vec3& point) const {
 }
 
 Rgb RadiosityField::radiosity(const basis::Location& at) const {
-  return basis::evaluate(sol.options.basis, sol.mesh, sol.radiosity, sol.vertex_radiosity, at);
+  return basis::evaluate(sol.options.basis, sol.dofs, sol.radiosity, sol.nodal_radiosity, at);
 }
 
 Rgb RadiosityField::radiosity(int face, const Vec3& point) const {
@@ -22,8 +22,8 @@ Rgb RadiosityField::radiosity(int face, const Vec3& point) const {
 
 double auto_exposure(const scene::Scene& scene, const solve::Solution& s) {
   std::vector<double> v;
-  for (std::size_t i = 0; i < s.mesh.elements.size(); ++i)
-    if (!scene.material_of(s.mesh.elements[i].face).emits())
+  for (int i = 0; i < solve::unknown_count(s); ++i)
+    if (!scene.material_of(solve::unknown_face(s, i)).emits())
       v.push_back(s.radiosity[i].max_component());
   if (v.empty())
     for (const Rgb& b : s.radiosity) v.push_back(b.max_component());

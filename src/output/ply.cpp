@@ -11,8 +11,10 @@ namespace penumbra::output {
 void write_ply(const std::filesystem::path& path, const scene::Scene& scene,
                const solve::Solution& s, double exposure) {
   const auto& m = s.mesh;
+  // Constant: three vertices per element; Gouraud and linear: one vertex per
+  // DOF, so values jump across degree-0 curves.
   const bool flat = s.options.basis == basis::Kind::kConstant;
-  std::size_t nv = flat ? 3 * m.elements.size() : m.vertices.size();
+  std::size_t nv = flat ? 3 * m.elements.size() : std::size_t(s.dofs.count());
   std::ostringstream out;
   out << "ply\nformat ascii 1.0\ncomment Penumbra radiosity solution, units W/m^2\n"
       << "comment scene " << s.scene_path << "\n"
@@ -33,15 +35,16 @@ void write_ply(const std::filesystem::path& path, const scene::Scene& scene,
     for (std::size_t e = 0; e < m.elements.size(); ++e)
       for (int k = 0; k < 3; ++k) vertex(m.vertices[m.elements[e].v[k]].position, s.radiosity[e]);
   } else {
-    for (std::size_t v = 0; v < m.vertices.size(); ++v)
-      vertex(m.vertices[v].position, s.vertex_radiosity[v]);
+    for (int d = 0; d < s.dofs.count(); ++d)
+      vertex(m.vertices[s.dofs.vertex[d]].position, s.nodal_radiosity[d]);
   }
   for (std::size_t e = 0; e < m.elements.size(); ++e) {
     const auto& el = m.elements[e];
     if (flat)
       out << "3 " << 3 * e << " " << 3 * e + 1 << " " << 3 * e + 2;
     else
-      out << "3 " << el.v[0] << " " << el.v[1] << " " << el.v[2];
+      out << "3 " << s.dofs.corner[e][0] << " " << s.dofs.corner[e][1] << " "
+          << s.dofs.corner[e][2];
     out << " " << el.face << "\n";
   }
   (void)scene;

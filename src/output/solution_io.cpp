@@ -158,7 +158,15 @@ solve::Solution read_solution(const std::filesystem::path& path) {
   } catch (const json::exception& e) {
     throw InputError(path.string(), std::string("malformed solution file: ") + e.what());
   }
-  s.vertex_radiosity = basis::vertex_averages(s.mesh, s.radiosity);
+  s.dofs = basis::linear_dofs(s.mesh);
+  const std::size_t unknowns = std::size_t(solve::unknown_count(s));
+  if (s.reflected.size() != unknowns || s.radiosity.size() != unknowns ||
+      s.irradiance.size() != unknowns)
+    throw InputError(path.string(), "malformed solution file: " + std::to_string(unknowns) +
+                                        " unknowns expected for its mesh and basis");
+  s.nodal_radiosity = basis::solves_on_dofs(s.options.basis)
+                          ? s.radiosity
+                          : basis::dof_averages(s.mesh, s.dofs, s.radiosity);
   return s;
 }
 
@@ -173,7 +181,7 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
   j["emitters"] = emitters;
   j["point_lights"] = scene.point_lights.size();
   j["elements"] = s.mesh.elements.size();
-  j["dofs"] = s.mesh.elements.size();  // constant and Gouraud: one unknown per element
+  j["dofs"] = solve::unknown_count(s);  // constant and Gouraud: one unknown per element
   j["contact_segments"] = std::count_if(s.critical.begin(), s.critical.end(), [](const auto& c) {
     return c.kind == discontinuity::CurveKind::kContact;
   });
@@ -207,11 +215,11 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
   j["peak_rss_bytes"] = peak_rss_bytes();
   // Totals a lighting designer or thermal engineer asks for first.
   Rgb power_emitted, power_absorbed;
-  for (std::size_t i = 0; i < s.mesh.elements.size(); ++i) {
-    const auto& el = s.mesh.elements[i];
-    const auto& m = scene.material_of(el.face);
-    power_emitted += m.exitance * el.area;
-    power_absorbed += (Rgb::all(1.0) - m.reflectance) * s.irradiance[i] * el.area;
+  for (int i = 0; i < solve::unknown_count(s); ++i) {
+    const auto& m = scene.material_of(solve::unknown_face(s, i));
+    const double w = solve::unknown_weight(s, i);
+    power_emitted += m.exitance * w;
+    power_absorbed += (Rgb::all(1.0) - m.reflectance) * s.irradiance[i] * w;
   }
   for (const auto& l : scene.point_lights) power_emitted += l.intensity * (4 * kPi);
   j["emitted_power_watts"] = {power_emitted[0], power_emitted[1], power_emitted[2]};

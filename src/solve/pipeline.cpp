@@ -7,12 +7,22 @@
 
 namespace penumbra::solve {
 
+int unknown_count(const Solution& s) {
+  return basis::solves_on_dofs(s.options.basis) ? s.dofs.count() : int(s.mesh.elements.size());
+}
+int unknown_face(const Solution& s, int i) {
+  return basis::solves_on_dofs(s.options.basis) ? s.dofs.face[i] : s.mesh.elements[i].face;
+}
+double unknown_weight(const Solution& s, int i) {
+  return basis::solves_on_dofs(s.options.basis) ? s.dofs.support_area[i] : s.mesh.elements[i].area;
+}
+
 void finish_solution(const scene::Scene& scene, const transport::Transport& t, Solution& s) {
-  const int n = int(s.mesh.elements.size());
+  const int n = unknown_count(s);
   s.radiosity.resize(n);
   s.irradiance.resize(n);
   for (int i = 0; i < n; ++i) {
-    const auto& mat = scene.material_of(s.mesh.elements[i].face);
+    const auto& mat = scene.material_of(unknown_face(s, i));
     s.radiosity[i] = mat.exitance + s.reflected[i];
     Rgb h = t.direct[i];
     if (!t.form_factors.empty()) {
@@ -22,7 +32,9 @@ void finish_solution(const scene::Scene& scene, const transport::Transport& t, S
     }
     s.irradiance[i] = h;
   }
-  s.vertex_radiosity = basis::vertex_averages(s.mesh, s.radiosity);
+  s.nodal_radiosity = basis::solves_on_dofs(s.options.basis)
+                          ? s.radiosity
+                          : basis::dof_averages(s.mesh, s.dofs, s.radiosity);
 }
 
 Solution run(const scene::Scene& scene, const RunOptions& o) {
@@ -43,11 +55,15 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   } else {
     throw InputError("--mesh", "unknown mesh kind '" + o.mesh + "' (uniform or discontinuity)");
   }
+  s.dofs = basis::linear_dofs(s.mesh);
   s.seconds.mesh = std::chrono::duration<double>(clock::now() - t0).count();
 
   t0 = clock::now();
   raytrace::RayScene rays(scene);
-  transport::Transport t = transport::compute_transport(scene, s.mesh, rays, o.transport);
+  const bool on_dofs = basis::solves_on_dofs(o.basis);
+  transport::Transport t =
+      on_dofs ? throw InputError("--basis", "linear transport pending")
+              : transport::compute_transport(scene, s.mesh, rays, o.transport);
   s.seconds.transport = std::chrono::duration<double>(clock::now() - t0).count();
   s.matrix_rays = t.matrix_rays;
   s.direct_rays = t.direct_rays;
@@ -56,7 +72,7 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   const int n = t.n;
   std::vector<Rgb> rho(n), e(n);
   for (int i = 0; i < n; ++i) {
-    rho[i] = scene.material_of(s.mesh.elements[i].face).reflectance;
+    rho[i] = scene.material_of(unknown_face(s, i)).reflectance;
     e[i] = rho[i] * t.direct[i];
   }
   SolveResult r = solve(t, rho, e, o.solver);

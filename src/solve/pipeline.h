@@ -43,10 +43,12 @@ struct Solution {
   mesh::Mesh mesh;
   std::vector<discontinuity::CriticalSegment> critical;  // empty for a uniform mesh
   DiscontinuityStats discontinuity;
-  std::vector<Rgb> reflected;   // R per element
-  std::vector<Rgb> radiosity;   // B = E + R per element
+  basis::Dofs dofs;  // of linear elements (basis/dofs.h); Gouraud displays through them
+  // Per unknown: per element (constant, Gouraud) or per DOF (linear).
+  std::vector<Rgb> reflected;   // R
+  std::vector<Rgb> radiosity;   // B = E + R
   std::vector<Rgb> irradiance;  // H at each collocation point (direct + interreflected)
-  std::vector<Rgb> vertex_radiosity;  // Gouraud display values (B averaged to vertices)
+  std::vector<Rgb> nodal_radiosity;  // B per DOF: Gouraud display values, or linear's B
   int iterations = 0;
   double residual = 0;
   bool converged = true;
@@ -57,8 +59,16 @@ struct Solution {
 
 Solution run(const scene::Scene& scene, const RunOptions& options);
 
-// Fills B, H and vertex values from R and the transport (used by run and by
-// tests that drive the stages themselves).
+// The unknowns of a solution: their count, face and the area their basis
+// function integrates to (element area, or a DOF's support_area), for totals
+// such as absorbed power.
+int unknown_count(const Solution& s);
+int unknown_face(const Solution& s, int i);
+double unknown_weight(const Solution& s, int i);
+
+// Fills B, H and the DOF values from R and the transport (used by run, by
+// reading a solution back and by tests that drive the stages themselves);
+// s.dofs must be built (basis::linear_dofs).
 void finish_solution(const scene::Scene& scene, const transport::Transport& t, Solution& s);
 
 }  // namespace penumbra::solve

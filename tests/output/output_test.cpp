@@ -156,8 +156,9 @@ TEST(SolutionFile, RoundTrips) {
   EXPECT_EQ(b.mesh.elements.size(), a.mesh.elements.size());
   EXPECT_EQ(b.options.basis, basis::Kind::kGouraud);
   for (std::size_t i = 0; i < a.radiosity.size(); ++i) EXPECT_EQ(a.radiosity[i], b.radiosity[i]);
-  for (std::size_t v = 0; v < a.vertex_radiosity.size(); ++v)
-    EXPECT_EQ(a.vertex_radiosity[v], b.vertex_radiosity[v]);
+  ASSERT_EQ(a.nodal_radiosity.size(), b.nodal_radiosity.size());
+  for (std::size_t v = 0; v < a.nodal_radiosity.size(); ++v)
+    EXPECT_EQ(a.nodal_radiosity[v], b.nodal_radiosity[v]);
 }
 
 }  // namespace

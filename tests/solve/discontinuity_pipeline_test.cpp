@@ -556,7 +556,8 @@ std::vector<int> emitting_faces(const Scene& s) {
 class FloorField {
  public:
   FloorField(const Scene& s, const transport::ExactDirect& exact, const mesh::Mesh& m, int face)
-      : scene(s), exact(exact), mesh(m), face(face), around(m.vertices.size()) {
+      : scene(s), exact(exact), mesh(m), dofs(basis::linear_dofs(m)), face(face),
+        around(m.vertices.size()) {
     const std::vector<int> emitters = emitting_faces(s);
     const Face& f = s.faces[std::size_t(face)];
     const Rgb rho = s.material_of(face).reflectance;
@@ -568,7 +569,7 @@ class FloorField {
       lit[std::size_t(i)] = fully_lit(s, exact, c, face, emitters);
       direct[std::size_t(i)] = rho * exact.irradiance(c, f.normal, face);
     }
-    direct_at_vertices = basis::vertex_averages(m, direct);
+    direct_at_vertices = basis::dof_averages(m, dofs, direct);
     // 1e-12 of the face: boundary vertices are on it up to rounding.
     const double tol = 1e-12 * polygon_diameter(f.vertices);
     on_boundary.assign(m.vertices.size(), 0);
@@ -588,7 +589,7 @@ class FloorField {
   }
 
   Rgb display_error_of_direct(const basis::Location& at, const Vec3& x) const {
-    const Rgb shown = basis::evaluate(basis::Kind::kGouraud, mesh, direct, direct_at_vertices, at);
+    const Rgb shown = basis::evaluate(basis::Kind::kGouraud, dofs, direct, direct_at_vertices, at);
     const Face& f = scene.faces[std::size_t(face)];
     return shown - scene.material_of(face).reflectance * exact.irradiance(x, f.normal, face);
   }
@@ -597,6 +598,7 @@ class FloorField {
   const Scene& scene;
   const transport::ExactDirect& exact;
   const mesh::Mesh& mesh;
+  basis::Dofs dofs;
   int face;
   std::vector<std::vector<int>> around;  // elements of the face around each vertex
   std::vector<char> lit, on_boundary;
@@ -654,9 +656,9 @@ TEST(DiscontinuityPipeline, CornellBoxAgreesWithUniformMeshOutsideShadows) {
       }
       const Vec3 x = f.frame.to_world(q);
       const Rgb bd =
-          basis::evaluate(basis::Kind::kGouraud, d.mesh, d.radiosity, d.vertex_radiosity, at_d);
+          basis::evaluate(basis::Kind::kGouraud, d.dofs, d.radiosity, d.nodal_radiosity, at_d);
       const Rgb bu =
-          basis::evaluate(basis::Kind::kGouraud, u.mesh, u.radiosity, u.vertex_radiosity, at_u);
+          basis::evaluate(basis::Kind::kGouraud, u.dofs, u.radiosity, u.nodal_radiosity, at_u);
       const Rgb ed = df.display_error_of_direct(at_d, x), eu = uf.display_error_of_direct(at_u, x);
       for (int c = 0; c < 3; ++c) {
         const double rel = std::abs(bd[c] - bu[c]) / bu[c];
