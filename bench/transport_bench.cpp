@@ -6,15 +6,19 @@
 //
 // Everything runs on one thread (tbb::global_control) so that the ratio of
 // transport rays/s to ceiling rays/s is a ratio of like with like; the
-// transport/threads:2 case shows the parallel scaling.
+// transport/threads:2 case shows the parallel scaling. BM_DefaultMesh compares
+// constant (linear:0) and linear (linear:1) elements on the same mesh, the
+// Cornell box at the default element size: rows are elements or DOFs.
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
 #include <map>
 
+#include "basis/dofs.h"
 #include "mesh/mesh.h"
 #include "raytrace/ray_scene.h"
 #include "scene/scene.h"
+#include "transport/linear_transport.h"
 #include "transport/transport.h"
 
 using namespace penumbra;
@@ -103,8 +107,53 @@ void BM_EmbreeCeiling(benchmark::State& state) {
   state.counters["blocked"] = double(blocked);
 }
 
+const mesh::Mesh& default_mesh() {
+  static mesh::Mesh m = mesh::uniform_mesh(cornell(), mesh::default_max_edge(cornell()));
+  return m;
+}
+
+void BM_DefaultMesh(benchmark::State& state) {
+  const bool linear = state.range(0) != 0;
+  const int threads = int(state.range(1));
+  const mesh::Mesh& m = default_mesh();
+  static const basis::Dofs dofs = basis::linear_dofs(default_mesh());
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  transport::TransportOptions o;
+  std::uint64_t matrix_rays = 0, direct_rays = 0;
+  int rows = 0;
+  double checksum = 0, seconds_matrix = 0;
+  for (auto _ : state) {
+    transport::Transport t =
+        linear ? transport::compute_linear_transport(cornell(), m, dofs, rays(), o)
+               : transport::compute_transport(cornell(), m, rays(), o);
+    rows = t.n;
+    matrix_rays = t.matrix_rays;
+    direct_rays = t.direct_rays;
+    seconds_matrix = t.seconds_matrix;
+    checksum = 0;
+    for (float f : t.form_factors) checksum += f;
+    benchmark::DoNotOptimize(checksum);
+  }
+  state.counters["elements"] = double(m.elements.size());
+  state.counters["rows"] = rows;
+  state.counters["rows/s"] =
+      benchmark::Counter(double(rows) * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["matrix_rays"] = double(matrix_rays);
+  state.counters["direct_rays"] = double(direct_rays);
+  state.counters["matrix_s"] = seconds_matrix;  // of the last iteration
+  state.counters["checksum"] = checksum;
+}
+
 }  // namespace
 
+BENCHMARK(BM_DefaultMesh)
+    ->ArgNames({"linear", "threads"})
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Args({0, 2})
+    ->Args({1, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_Transport)
     ->ArgNames({"elements", "threads"})
     ->Args({1000, 1})

@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "raytrace/ray_scene.h"
+#include "transport/linear_transport.h"
 #include "util/error.h"
 
 namespace penumbra::solve {
@@ -62,7 +63,7 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   raytrace::RayScene rays(scene);
   const bool on_dofs = basis::solves_on_dofs(o.basis);
   transport::Transport t =
-      on_dofs ? throw InputError("--basis", "linear transport pending")
+      on_dofs ? transport::compute_linear_transport(scene, s.mesh, s.dofs, rays, o.transport)
               : transport::compute_transport(scene, s.mesh, rays, o.transport);
   s.seconds.transport = std::chrono::duration<double>(clock::now() - t0).count();
   s.matrix_rays = t.matrix_rays;

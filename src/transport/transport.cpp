@@ -9,6 +9,7 @@
 #include "geometry/sampling.h"
 #include "geometry/shaft.h"
 #include "transport/exact_direct.h"
+#include "transport/kernel_internal.h"
 #include "util/progress.h"
 
 namespace penumbra::transport {
@@ -32,10 +33,7 @@ double visible_fraction(const raytrace::RayScene& rays, const Vec3& x, const Vec
     for (int j = 0; j < strata; ++j) {
       double u = (i + rng.uniform()) / strata, v = (j + rng.uniform()) / strata;
       Vec3 y = square_to_triangle(u, v, a, b, c);
-      Vec3 d = y - x;
-      double r2 = length_squared(d);
-      if (r2 == 0) continue;
-      double w = std::max(0.0, dot(n, d)) * std::max(0.0, -dot(tn, d)) / (r2 * r2);
+      double w = detail::kernel_weight(x, n, y, tn);
       if (w == 0) continue;
       weight_sum += w;
       if (!rays.occluded(x, y, face_x, face_t)) visible_sum += w;
@@ -48,12 +46,7 @@ double adaptive_visible_fraction(const raytrace::RayScene& rays, const Vec3& x, 
                                  const Vec3& tn, int face_t, int strata, int refine, Rng& rng,
                                  std::uint64_t* rays_used) {
   // Kernel weight of a sample point (cos cos / r^2 up to constants).
-  auto weight = [&](const Vec3& y) {
-    Vec3 d = y - x;
-    double r2 = length_squared(d);
-    if (r2 == 0) return 0.0;
-    return std::max(0.0, dot(n, d)) * std::max(0.0, -dot(tn, d)) / (r2 * r2);
-  };
+  auto weight = [&](const Vec3& y) { return detail::kernel_weight(x, n, y, tn); };
   const int k = strata;
   std::vector<std::uint8_t> visible(std::size_t(k) * k);
   std::vector<double> w(std::size_t(k) * k);
@@ -214,15 +207,12 @@ Rgb DirectLight::irradiance(const Vec3& x, const Vec3& n, int receiver, std::uin
   return h;
 }
 
-Transport compute_transport(const scene::Scene& s, const mesh::Mesh& mesh,
-                            const raytrace::RayScene& rays, const TransportOptions& o) {
+void detail::compute_direct_term(const scene::Scene& s, const raytrace::RayScene& rays,
+                                 const TransportOptions& o, const CollocationPoints& points,
+                                 Transport& t) {
   using clock = std::chrono::steady_clock;
-  Transport t;
-  t.n = int(mesh.elements.size());
-  const int n = t.n;
+  const int n = int(points.point.size());
   t.direct.assign(n, Rgb{});
-
-  // Direct term at every collocation point.
   auto t0 = clock::now();
   {
     DirectLight direct(s, rays, o);
@@ -230,20 +220,36 @@ Transport compute_transport(const scene::Scene& s, const mesh::Mesh& mesh,
     std::vector<std::uint64_t> used(n, 0);
     tbb::parallel_for(0, n, [&](int i) {
       raytrace::set_ray_thread_flags();
-      const mesh::Element& el = mesh.elements[i];
-      const Vec3& normal = s.faces[el.face].normal;
-      t.direct[i] = direct.irradiance(el.centroid, normal, el.face,
-                                      Rng::mix(o.seed * 0x100000001b3ULL + std::uint64_t(i)),
-                                      &used[i]);
+      const int face = points.face[i];
+      t.direct[i] = direct.irradiance(points.point[i], s.faces[face].normal, face,
+                                      direct_row_seed(o.seed, i), &used[i]);
       progress.advance();
     });
     for (auto u : used) t.direct_rays += u;
   }
   t.seconds_direct = std::chrono::duration<double>(clock::now() - t0).count();
+}
+
+Transport compute_transport(const scene::Scene& s, const mesh::Mesh& mesh,
+                            const raytrace::RayScene& rays, const TransportOptions& o) {
+  using clock = std::chrono::steady_clock;
+  Transport t;
+  t.n = int(mesh.elements.size());
+  const int n = t.n;
+
+  // Direct term at every collocation point (the element centroids).
+  detail::CollocationPoints points;
+  points.point.reserve(n);
+  points.face.reserve(n);
+  for (const mesh::Element& el : mesh.elements) {
+    points.point.push_back(el.centroid);
+    points.face.push_back(el.face);
+  }
+  detail::compute_direct_term(s, rays, o, points, t);
   if (o.direct_only) return t;
 
   // Form factor matrix.
-  t0 = clock::now();
+  auto t0 = clock::now();
   const std::size_t m = s.faces.size();
   std::vector<std::uint8_t> maybe_occluded = face_pairs_maybe_occluded(s);
   std::vector<std::uint8_t> faces_facing = face_pairs_facing(s);
@@ -257,7 +263,7 @@ Transport compute_transport(const scene::Scene& s, const mesh::Mesh& mesh,
     const mesh::Element& ei = mesh.elements[i];
     const Vec3& x = ei.centroid;
     const Vec3& nx = s.faces[ei.face].normal;
-    Rng rng(Rng::mix(o.seed * 0x9E3779B97F4A7C15ULL + std::uint64_t(i)));
+    Rng rng(detail::matrix_row_seed(o.seed, i));
     float* row = &t.form_factors[std::size_t(i) * n];
     std::vector<Vec3> tri(3);
     const std::uint8_t* face_row = &faces_facing[std::size_t(ei.face) * m];

@@ -1,0 +1,285 @@
+#include "transport/linear_transport.h"
+
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "geometry/lambert.h"
+#include "geometry/polygon.h"
+#include "geometry/sampling.h"
+#include "transport/kernel_internal.h"
+#include "util/check.h"
+#include "util/progress.h"
+
+namespace penumbra::transport {
+
+namespace {
+
+using Bary = std::array<double, 3>;
+
+// Dunavant's degree-5 rule on the triangle, 7 points (D. A. Dunavant, "High
+// degree efficient symmetrical Gaussian quadrature rules for the triangle",
+// IJNME 21, 1985): the centroid and two orbits of three, weights summing to 1.
+struct RulePoint {
+  Bary b;
+  double w;
+};
+std::array<RulePoint, 7> make_dunavant7() {
+  const double s = std::sqrt(15.0);
+  const double b1 = (6 + s) / 21, a1 = 1 - 2 * b1, w1 = (155 + s) / 1200;
+  const double b2 = (6 - s) / 21, a2 = 1 - 2 * b2, w2 = (155 - s) / 1200;
+  return {{{{1.0 / 3, 1.0 / 3, 1.0 / 3}, 9.0 / 40},
+           {{a1, b1, b1}, w1},
+           {{b1, a1, b1}, w1},
+           {{b1, b1, a1}, w1},
+           {{a2, b2, b2}, w2},
+           {{b2, a2, b2}, w2},
+           {{b2, b2, a2}, w2}}};
+}
+const std::array<RulePoint, 7> kDunavant7 = make_dunavant7();
+
+// A sub-triangle is integrated by the point rule once its radius (largest
+// distance of a corner from its centroid) is at most this fraction of its
+// distance from x (a lower bound: centroid distance minus radius). The
+// kernel then varies by a bounded factor over it, and the degree-5 rule
+// splits its exact factor among the corners to about 1e-5 of each moment
+// (measured against polar integration, tests/transport/linear_transport_test.cpp).
+constexpr double kMomentSizeRatio = 0.5;
+
+// Room for a depth-first walk that pushes four children per split: three
+// waiting siblings per level plus the four newest, plus the pieces of a
+// clipped triangle (reserved once, so the walk never reallocates).
+constexpr int kStackSize = 3 * kMomentMaxDepth + 8;
+
+struct MomentNode {
+  std::array<Vec3, 3> p;
+  std::array<Bary, 3> lambda;  // barycentrics of p[k] in the whole triangle
+  int depth;
+};
+
+// Barycentric coordinates of p (in the plane of (a, b, c)) in that triangle.
+Bary barycentric(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  Vec3 normal = cross(b - a, c - a);
+  double inv = 1 / dot(normal, normal);
+  double la = dot(cross(b - p, c - p), normal) * inv;
+  double lb = dot(cross(c - p, a - p), normal) * inv;
+  return {la, lb, 1 - la - lb};
+}
+
+// True if the node is small enough, seen from x, for the point rule.
+bool small_node(const Vec3& x, const std::array<Vec3, 3>& p) {
+  Vec3 centre = (p[0] + p[1] + p[2]) / 3;
+  double radius = 0;
+  for (const Vec3& q : p) radius = std::max(radius, length(q - centre));
+  double distance = length(centre - x) - radius;  // lower bound on |y - x| over the node
+  return radius <= kMomentSizeRatio * distance;
+}
+
+// Adds the node's factor f split among the corners by the kernel-weighted
+// mean of the barycentrics over the node (7-point rule).
+void split_factor(const Vec3& x, const Vec3& n, const Vec3& tn, const std::array<Vec3, 3>& p,
+                  const std::array<Bary, 3>& lambda, double f, std::array<double, 3>& out) {
+  double weight_sum = 0;
+  Bary mean{0, 0, 0};
+  for (const RulePoint& q : kDunavant7) {
+    Vec3 y = p[0] * q.b[0] + p[1] * q.b[1] + p[2] * q.b[2];
+    double w = q.w * detail::kernel_weight(x, n, y, tn);
+    if (w == 0) continue;
+    weight_sum += w;
+    for (int k = 0; k < 3; ++k)
+      mean[k] += w * (q.b[0] * lambda[0][k] + q.b[1] * lambda[1][k] + q.b[2] * lambda[2][k]);
+  }
+  for (int k = 0; k < 3; ++k) {
+    // No rule point weighs (a sliver along x's tangent plane): its centroid.
+    double share =
+        weight_sum > 0 ? mean[k] / weight_sum : (lambda[0][k] + lambda[1][k] + lambda[2][k]) / 3;
+    out[k] += f * share;
+  }
+}
+
+const std::array<Bary, 3> kCorners{Bary{1, 0, 0}, Bary{0, 1, 0}, Bary{0, 0, 1}};
+
+}  // namespace
+
+std::array<double, 3> triangle_kernel_moments(const Vec3& x, const Vec3& n, const Vec3& a,
+                                              const Vec3& b, const Vec3& c, const Vec3& tn,
+                                              MomentStats* stats) {
+  return triangle_kernel_moments(x, n, a, b, c, tn, point_polygon_form_factor(x, n, {a, b, c}),
+                                 stats);
+}
+
+std::array<double, 3> triangle_kernel_moments(const Vec3& x, const Vec3& n, const Vec3& a,
+                                              const Vec3& b, const Vec3& c, const Vec3& tn,
+                                              double factor, MomentStats* stats) {
+  std::array<double, 3> out{0, 0, 0};
+  MomentStats local;
+  MomentStats& st = stats ? *stats : local;
+  st = MomentStats{};
+  if (!(factor > 0)) return out;
+
+  // The hot path (most element pairs of a row): a whole triangle above x's
+  // tangent plane, small as seen from x: one rule, no allocation.
+  const std::array<Vec3, 3> whole{a, b, c};
+  bool above = dot(a - x, n) >= 0 && dot(b - x, n) >= 0 && dot(c - x, n) >= 0;
+  if (above && small_node(x, whole)) {
+    st.nodes = st.leaves = 1;
+    split_factor(x, n, tn, whole, kCorners, factor, out);
+    return out;
+  }
+
+  std::vector<MomentNode> stack;
+  stack.reserve(kStackSize);
+  // The kernel is clamped at 0 below x's tangent plane: integrate only the
+  // part of the triangle above it (a triangle or a quadrilateral), on which
+  // the kernel is smooth, as Lambert's formula does.
+  if (above) {
+    stack.push_back({whole, kCorners, 0});
+  } else {
+    std::vector<Vec3> part = clip_polygon({a, b, c}, x, n);
+    for (std::size_t k = 1; k + 1 < part.size(); ++k) {
+      const Vec3 &p0 = part[0], &p1 = part[k], &p2 = part[k + 1];
+      if (length_squared(cross(p1 - p0, p2 - p0)) == 0) continue;  // degenerate bridge
+      stack.push_back(
+          {{p0, p1, p2},
+           {barycentric(p0, a, b, c), barycentric(p1, a, b, c), barycentric(p2, a, b, c)},
+           0});
+    }
+  }
+
+  std::vector<Vec3> tri(3);
+  double total = 0;
+  while (!stack.empty()) {
+    MomentNode node = stack.back();
+    stack.pop_back();
+    ++st.nodes;
+    bool small = small_node(x, node.p);
+    bool bound =
+        node.depth >= kMomentMaxDepth || st.nodes + int(stack.size()) + 4 > kMomentMaxNodes;
+    if (!small && !bound) {
+      // Four children at the edge midpoints (the corner ones and the middle one).
+      Vec3 m01 = (node.p[0] + node.p[1]) * 0.5, m12 = (node.p[1] + node.p[2]) * 0.5,
+           m20 = (node.p[2] + node.p[0]) * 0.5;
+      Bary l01, l12, l20;
+      for (int k = 0; k < 3; ++k) {
+        l01[k] = (node.lambda[0][k] + node.lambda[1][k]) * 0.5;
+        l12[k] = (node.lambda[1][k] + node.lambda[2][k]) * 0.5;
+        l20[k] = (node.lambda[2][k] + node.lambda[0][k]) * 0.5;
+      }
+      const int d = node.depth + 1;
+      stack.push_back({{node.p[0], m01, m20}, {node.lambda[0], l01, l20}, d});
+      stack.push_back({{m01, node.p[1], m12}, {l01, node.lambda[1], l12}, d});
+      stack.push_back({{m20, m12, node.p[2]}, {l20, l12, node.lambda[2]}, d});
+      stack.push_back({{m01, m12, m20}, {l01, l12, l20}, d});
+      continue;
+    }
+    if (!small) st.bounded = true;
+    ++st.leaves;
+    st.max_depth = std::max(st.max_depth, node.depth);
+    // Each leaf's own closed form (Lambert's formula), so that the leaves
+    // add up to the exact total whatever the rule does.
+    for (int k = 0; k < 3; ++k) tri[k] = node.p[k];
+    double f = point_polygon_form_factor(x, n, tri);
+    if (!(f > 0)) continue;
+    split_factor(x, n, tn, node.p, node.lambda, f, out);
+    total += f;
+  }
+  // The leaves' closed forms add up to the triangle's factor up to rounding;
+  // scale so that the moments sum to the very value the caller has.
+  if (total > 0) {
+    double scale = factor / total;
+    for (double& m : out) m *= scale;
+  } else {
+    out = {factor / 3, factor / 3, factor / 3};
+  }
+  return out;
+}
+
+std::array<double, 3> corner_visible_fractions(const raytrace::RayScene& rays, const Vec3& x,
+                                               const Vec3& n, int face_x, const Vec3& a,
+                                               const Vec3& b, const Vec3& c, const Vec3& tn,
+                                               int face_t, int strata, Rng& rng) {
+  Bary weight{0, 0, 0}, visible{0, 0, 0};
+  for (int i = 0; i < strata; ++i)
+    for (int j = 0; j < strata; ++j) {
+      double u = (i + rng.uniform()) / strata, v = (j + rng.uniform()) / strata;
+      Vec3 y = square_to_triangle(u, v, a, b, c);
+      double w = detail::kernel_weight(x, n, y, tn);
+      if (w == 0) continue;
+      // The barycentrics of the warped sample (square_to_triangle).
+      double s = std::sqrt(u);
+      Bary lambda{1 - s, s * (1 - v), s * v};
+      bool seen = !rays.occluded(x, y, face_x, face_t);
+      for (int k = 0; k < 3; ++k) {
+        weight[k] += w * lambda[k];
+        if (seen) visible[k] += w * lambda[k];
+      }
+    }
+  double weight_all = weight[0] + weight[1] + weight[2];
+  double visible_all = visible[0] + visible[1] + visible[2];
+  double overall = weight_all > 0 ? visible_all / weight_all : 0.0;
+  Bary out;
+  for (int k = 0; k < 3; ++k) out[k] = weight[k] > 0 ? visible[k] / weight[k] : overall;
+  return out;
+}
+
+Transport compute_linear_transport(const scene::Scene& s, const mesh::Mesh& mesh,
+                                   const basis::Dofs& dofs, const raytrace::RayScene& rays,
+                                   const TransportOptions& o) {
+  using clock = std::chrono::steady_clock;
+  PENUMBRA_CHECK_EQ(dofs.corner.size(), mesh.elements.size());
+  Transport t;
+  t.n = dofs.count();
+  const int n = t.n;
+
+  detail::CollocationPoints points{dofs.point, dofs.face};
+  detail::compute_direct_term(s, rays, o, points, t);
+  if (o.direct_only) return t;
+
+  auto t0 = clock::now();
+  const std::size_t m = s.faces.size();
+  std::vector<std::uint8_t> maybe_occluded = face_pairs_maybe_occluded(s);
+  std::vector<std::uint8_t> faces_facing = face_pairs_facing(s);
+  t.form_factors.assign(std::size_t(n) * n, 0.0f);
+  std::vector<std::uint64_t> used(n, 0);
+  Progress progress("form factors", std::size_t(n));
+  int fixed_strata =
+      o.visibility_samples > 0 ? int(std::ceil(std::sqrt(double(o.visibility_samples)))) : 0;
+  tbb::parallel_for(0, n, [&](int i) {
+    raytrace::set_ray_thread_flags();
+    const int face_i = dofs.face[i];
+    const Vec3& x = dofs.point[i];
+    const Vec3& nx = s.faces[face_i].normal;
+    Rng rng(detail::matrix_row_seed(o.seed, i));
+    // A row accumulates up to six elements per DOF: in double, stored as float.
+    std::vector<double> row(n, 0.0);
+    std::vector<Vec3> tri(3);
+    const std::uint8_t* face_row = &faces_facing[std::size_t(face_i) * m];
+    for (std::size_t j = 0; j < mesh.elements.size(); ++j) {
+      const mesh::Element& ej = mesh.elements[j];
+      if (!face_row[ej.face]) continue;  // the faces cannot see each other at all
+      for (int k = 0; k < 3; ++k) tri[k] = mesh.vertices[ej.v[k]].position;
+      double f = point_polygon_form_factor(x, nx, tri);
+      if (f <= 0) continue;
+      const Vec3& tn = s.faces[ej.face].normal;
+      std::array<double, 3> moment =
+          triangle_kernel_moments(x, nx, tri[0], tri[1], tri[2], tn, f, nullptr);
+      if (maybe_occluded[std::size_t(face_i) * m + ej.face]) {
+        int k = fixed_strata ? fixed_strata : adaptive_strata(f);
+        std::array<double, 3> seen = corner_visible_fractions(rays, x, nx, face_i, tri[0], tri[1],
+                                                              tri[2], tn, ej.face, k, rng);
+        for (int c = 0; c < 3; ++c) moment[c] *= seen[c];
+        used[i] += std::uint64_t(k) * k;
+      }
+      for (int c = 0; c < 3; ++c) row[dofs.corner[j][c]] += moment[c];
+    }
+    float* out = &t.form_factors[std::size_t(i) * n];
+    for (int j = 0; j < n; ++j) out[j] = float(row[j]);
+    progress.advance();
+  });
+  for (auto u : used) t.matrix_rays += u;
+  t.seconds_matrix = std::chrono::duration<double>(clock::now() - t0).count();
+  return t;
+}
+
+}  // namespace penumbra::transport

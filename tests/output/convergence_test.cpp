@@ -1,0 +1,114 @@
+// Convergence on the paper's triangle under a distant small square light
+// (scenes/paper_b_distant_light.json), direct light only, against the exact
+// back-projection: the reduced form of bench/accuracy (docs/RESULTS.md).
+// Heckbert 1992, figure 2: discontinuity meshing with linear elements is
+// over ten times more accurate than uniform meshing with constant elements.
+//
+// What is not asserted: a steeper log-log slope. Here discontinuity + linear
+// reaches 0.13% at the coarsest size and stays there, because --max-edge does
+// not refine across the 3 mm wide penumbra strips (they are far narrower
+// than any max-edge used); on the nearby square light (scene a) the shadow
+// boundaries are all of degree 2, where P1 gains little from alignment, and
+// uniform + linear converges as fast. docs/RESULTS.md shows both.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "output/error.h"
+#include "scene/scene.h"
+#include "solve/pipeline.h"
+
+namespace penumbra::output {
+namespace {
+
+struct MethodRun {
+  std::size_t elements = 0;
+  int dofs = 0;
+  double error = 0;
+};
+
+MethodRun solve_and_measure(const scene::Scene& scene, const std::string& mesh, basis::Kind basis,
+                      double max_edge) {
+  solve::RunOptions o;
+  o.mesh = mesh;
+  o.basis = basis;
+  o.max_edge = max_edge;
+  o.transport.direct_only = true;
+  solve::Solution s = solve::run(scene, o);
+  L2Options lo;
+  lo.show_progress = false;
+  lo.level = 1;  // settled to 0.25% on this scene (docs/usage.md, error)
+  MethodRun r;
+  r.elements = s.mesh.elements.size();
+  r.dofs = solve::unknown_count(s);
+  r.error = error_against_exact(scene, s, lo).summary_relative;
+  return r;
+}
+
+// log-log interpolation of a method's error at an element count.
+double error_at(const std::vector<MethodRun>& runs, double elements) {
+  std::size_t k = 0;
+  while (k + 2 < runs.size() && double(runs[k + 1].elements) < elements) ++k;
+  const MethodRun &a = runs[k], &b = runs[k + 1];
+  const double t = (std::log(elements) - std::log(double(a.elements))) /
+                   (std::log(double(b.elements)) - std::log(double(a.elements)));
+  return std::exp(std::log(a.error) + t * (std::log(b.error) - std::log(a.error)));
+}
+
+class Convergence : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scene = new scene::Scene(
+        scene::load_scene(std::string(PENUMBRA_SOURCE_DIR) + "/scenes/paper_b_distant_light.json"));
+  }
+  static void TearDownTestSuite() { delete scene; }
+  static scene::Scene* scene;
+};
+scene::Scene* Convergence::scene = nullptr;
+
+const std::vector<double> kEdges = {0.5, 0.25, 0.125};
+
+TEST_F(Convergence, DiscontinuityLinearIsTenTimesMoreAccurateThanUniformConstant) {
+  std::map<std::string, std::vector<MethodRun>> runs;
+  const std::pair<const char*, basis::Kind> bases[] = {{"constant", basis::Kind::kConstant},
+                                                       {"gouraud", basis::Kind::kGouraud},
+                                                       {"linear", basis::Kind::kLinear}};
+  for (double h : kEdges) {
+    for (auto [name, kind] : bases)
+      runs[std::string("uniform+") + name].push_back(solve_and_measure(*scene, "uniform", kind, h));
+    runs["discontinuity+linear"].push_back(
+        solve_and_measure(*scene, "discontinuity", basis::Kind::kLinear, h));
+  }
+  for (const auto& [name, rs] : runs)
+    for (std::size_t k = 0; k < rs.size(); ++k)
+      std::printf("%-22s h=%-6g elements=%-6zu dofs=%-6d error=%.4f%%\n", name.c_str(), kEdges[k],
+                  rs[k].elements, rs[k].dofs, 100 * rs[k].error);
+
+  const auto& dl = runs["discontinuity+linear"];
+  // At the finest element count both methods cover (the second discontinuity
+  // mesh; the finest one has a few more elements than the finest uniform
+  // mesh), its error is at least 10 times lower than uniform + constant's
+  // there (log-log interpolation between the uniform runs that bracket it).
+  const auto& uc = runs["uniform+constant"];
+  const double n = double(dl[dl.size() - 2].elements);
+  ASSERT_GE(double(uc.back().elements), n) << "uniform runs do not reach the element count";
+  const double ratio = error_at(uc, n) / dl[dl.size() - 2].error;
+  std::printf("error ratio uniform+constant / discontinuity+linear at %.0f elements: %.1f\n", n,
+              ratio);
+  EXPECT_GE(ratio, 10.0);
+  // And the ordering at every size (the reduced study's assertion): lower
+  // error than every uniform method at the same element count.
+  for (const auto& [name, rs] : runs) {
+    if (name == "discontinuity+linear") continue;
+    for (const MethodRun& r : dl) {
+      if (double(r.elements) < double(rs.front().elements) ||
+          double(r.elements) > double(rs.back().elements))
+        continue;
+      EXPECT_LT(r.error, error_at(rs, double(r.elements))) << name << " at " << r.elements;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace penumbra::output
