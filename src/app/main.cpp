@@ -79,8 +79,10 @@ int main(int argc, char** argv) {
   solve_cmd->add_option("scene", scene_path, "scene file (.obj or .json)")->required();
   solve_cmd->add_option("-o,--out", out_dir, "output folder")->required();
   double significance = 0;
+  bool no_contact = false;
   solve_cmd->add_option("--mesh", mesh_kind, "uniform|discontinuity")->check(CLI::IsMember({"uniform", "discontinuity"}));
   solve_cmd->add_option("--significance", significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(0.0, 1.0));
+  solve_cmd->add_flag("--no-contact", no_contact, "no contact curves where faces touch or cross (docs/contact-curves.md)");
   solve_cmd->add_option("--basis", basis_name, "constant|gouraud|linear")->check(CLI::IsMember({"constant", "gouraud", "linear"}));
   solve_cmd->add_option("--max-edge", max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
   solve_cmd->add_flag("--direct-only", direct_only, "first bounce only: B = E + rho H_direct");
@@ -128,6 +130,7 @@ int main(int argc, char** argv) {
   lines_cmd->add_option("-o,--out", out_dir, "output folder")->required();
   lines_cmd->add_option("--max-edge", max_edge, "element size of the pictured mesh")->check(CLI::PositiveNumber);
   lines_cmd->add_option("--significance", significance, "significance threshold")->check(CLI::Range(0.0, 1.0));
+  lines_cmd->add_flag("--no-contact", no_contact, "no contact curves");
   lines_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
 
   // error
@@ -163,6 +166,7 @@ int main(int argc, char** argv) {
       o.basis = basis::parse_kind(basis_name);
       o.max_edge = max_edge;
       o.critical.significance = significance;
+      o.critical.contact = !no_contact;
       o.threads = threads;
       o.transport.direct = direct_mode == "exact" ? transport::DirectMode::kExact
                                                   : transport::DirectMode::kSampled;
@@ -217,6 +221,7 @@ int main(int argc, char** argv) {
       scene::Scene scene = load(scene_path);
       discontinuity::CriticalOptions co;
       co.significance = significance;
+      co.contact = !no_contact;
       discontinuity::CriticalStats cs;
       auto segments = discontinuity::critical_segments(scene, co, &cs);
       mesh::Mesh m = mesh::discontinuity_mesh(

@@ -19,6 +19,9 @@
 // occluder edge and the VE wedges of the occluder edge's end vertices with the
 // emitter edge all lie in one plane (figure 6): their segments on each
 // receiver are united and emitted once, as degree 1.
+//
+// Contact curves (2.2, degree 0: faces touching or crossing each other) come
+// from contact.cpp and are appended, with the same BVH.
 #include "discontinuity/critical.h"
 
 #include <tbb/parallel_for.h>
@@ -29,6 +32,7 @@
 #include <map>
 #include <utility>
 
+#include "discontinuity/contact.h"
 #include "discontinuity/face_bvh.h"
 #include "discontinuity/significance.h"
 #include "discontinuity/topology.h"
@@ -479,6 +483,21 @@ std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
     total.wedges += r.stats.wedges;
     total.face_visits += r.stats.face_visits;
     out.insert(out.end(), r.segments.begin(), r.segments.end());
+  }
+  if (options.contact) {
+    ContactStats contact;
+    const double tolerance = contact_tolerance(scene);
+    const auto found = contact_segments(scene, ctx.bvh, tolerance, &contact);
+    total.contact_pairs = contact.pairs;
+    total.contact_segments = contact.segments;
+    // Shadow edges that start at a contact line start on it (contact.h).
+    // A segment whose two ends went to one point was shorter than the
+    // tolerance next to the contact: dropped, as the wedge pass drops
+    // segments of no length.
+    total.contact_snapped_ends = snap_to_contacts(scene, found, tolerance, out);
+    std::erase_if(
+        out, [&](const CriticalSegment& c) { return !(length(c.b - c.a) > ctx.length_tolerance); });
+    out.insert(out.end(), found.begin(), found.end());
   }
   std::stable_sort(out.begin(), out.end(), [](const CriticalSegment& a, const CriticalSegment& b) {
     return a.face < b.face;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "geometry/vec.h"
@@ -17,17 +18,26 @@ enum class CurveKind : std::uint8_t {
   kContact,  // a face touching or crossing another (degree 0)
 };
 
+// The `emitter` of a contact segment, which no light made: the most negative
+// int, which no point light index (-1 - k) can reach. lines.json writes it
+// as null.
+constexpr int kNoEmitter = std::numeric_limits<int>::min();
+
 // A critical segment on one face, in that face's local 2-D frame (Face::frame).
 struct CriticalSegment {
-  int face = -1;     // receiver (index in Scene::faces)
-  Vec2 a, b;         // end points, face-local
-  int degree = 2;    // 0, 1 or 2 (paper 2.2)
-  int emitter = -1;  // emitting face, or -(1 + point light index) for point lights
+  int face = -1;   // receiver (index in Scene::faces)
+  Vec2 a, b;       // end points, face-local
+  int degree = 2;  // 0, 1 or 2 (paper 2.2)
+  // Emitting face, or -(1 + point light index) for point lights; kNoEmitter
+  // for a contact segment.
+  int emitter = -1;
   CurveKind kind = CurveKind::kEV;
-  int occluder = -1;  // face whose vertex or edge made the wedge
+  // Face whose vertex or edge made the wedge; for a contact segment, the
+  // face that touches or crosses the receiver (contact.h).
+  int occluder = -1;
   // The wedge's apex vertex and edge: for EV, emitter vertex index and
   // occluder edge index (edge k = vertices k, k+1 of the occluder face); for
-  // VE, occluder vertex index and emitter edge index.
+  // VE, occluder vertex index and emitter edge index; -1 for contact.
   // A point light is one vertex, index 0. An occluder edge or vertex shared
   // by several faces of one object is named by its first face (in face
   // order). A degree-1 segment is the union of the coincident wedges of one
@@ -41,6 +51,9 @@ struct CriticalOptions {
   // irradiance is below this fraction of the emitter's largest contribution
   // (docs/significance.md). 0 keeps everything.
   double significance = 0;
+  // Add the contact and intersection curves of faces touching or crossing
+  // each other (contact.h, docs/contact-curves.md).
+  bool contact = true;
 };
 
 struct CriticalStats {
@@ -51,6 +64,12 @@ struct CriticalStats {
   // with its plane, summed over wedges (face_visits / wedges is the cost of
   // the 2-D visibility pass per wedge).
   std::uint64_t face_visits = 0;
+  // Contact curves (contact.h): face pairs tested exactly after the BVH
+  // query, segments emitted, and end points of EV and VE segments moved
+  // onto them (snap_to_contacts).
+  std::uint64_t contact_pairs = 0;
+  std::uint64_t contact_segments = 0;
+  std::uint64_t contact_snapped_ends = 0;
   double seconds = 0;
 };
 
@@ -60,8 +79,11 @@ struct CriticalStats {
 // occluder edge, then VE wedges by occluder vertex and emitter edge, then the
 // united degree-1 segments). Deterministic for any thread count (tbb).
 // Segments lie on the front of their receiver, where the light reaches it;
-// a receiver's back side receives nothing (one-sided faces). Contact curves
-// (CurveKind::kContact) are not generated yet.
+// a receiver's back side receives nothing (one-sided faces). With
+// options.contact, each face's contact segments (contact.h) follow its
+// other segments, sorted as contact_segments sorts them, and the other
+// segments' end points within the contact tolerance of a contact segment
+// are moved onto it (snap_to_contacts).
 std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
                                                const CriticalOptions& options,
                                                CriticalStats* stats = nullptr);

@@ -24,11 +24,14 @@ std::string lines_json(const scene::Scene& scene,
   for (const auto& c : segments) {
     const auto& fr = scene.faces[c.face].frame;
     Vec3 a = fr.to_world(c.a), b = fr.to_world(c.b);
+    // A contact curve has no emitter (discontinuity::kNoEmitter): null.
+    nlohmann::json emitter = nullptr;
+    if (c.emitter != discontinuity::kNoEmitter) emitter = c.emitter;
     segs.push_back({{"face", c.face},
                     {"a", {a.x, a.y, a.z}},
                     {"b", {b.x, b.y, b.z}},
                     {"degree", c.degree},
-                    {"emitter", c.emitter},
+                    {"emitter", emitter},
                     {"kind", kind_label(c.kind)}});
   }
   nlohmann::json j;

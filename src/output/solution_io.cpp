@@ -56,7 +56,8 @@ json options_json(const solve::Solution& s) {
           {"relaxation", o.solver.relaxation},
           {"tolerance", o.solver.tolerance},
           {"threads", o.threads},
-          {"significance", o.critical.significance}};
+          {"significance", o.critical.significance},
+          {"contact", o.critical.contact}};
 }
 }  // namespace
 
@@ -194,6 +195,8 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
     const auto& dc = s.discontinuity.curves;
     const auto& dm = s.discontinuity.mesh;
     j["discontinuity"] = {{"wedges", dc.wedges},
+                          {"contact_pairs", dc.contact_pairs},
+                          {"contact_snapped_ends", dc.contact_snapped_ends},
                           {"candidate_pairs", dc.candidate_pairs},
                           {"culled_pairs", dc.culled_pairs},
                           {"segments_by_degree", {by_degree[0], by_degree[1], by_degree[2]}},

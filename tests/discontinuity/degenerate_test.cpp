@@ -53,7 +53,13 @@ void expect_well_formed(const Scene& s, const std::vector<CriticalSegment>& segs
       EXPECT_TRUE(point_in_polygon(f.local, p) || distance_to_boundary(f.local, p) <= tol)
           << what << ": end point " << p << " outside face " << c.face << " by "
           << distance_to_boundary(f.local, p);
-    if (c.emitter >= 0) {
+    if (c.kind == CurveKind::kContact) {
+      // Contact curves (contact.h) have no emitter; the other face is named.
+      EXPECT_EQ(c.emitter, kNoEmitter) << what;
+      EXPECT_EQ(c.degree, 0) << what;
+      EXPECT_TRUE(c.occluder >= 0 && c.occluder < int(s.faces.size()) && c.occluder != c.face)
+          << what;
+    } else if (c.emitter >= 0) {
       EXPECT_TRUE(s.material_of(c.emitter).emits()) << what;
     } else {
       EXPECT_LT(-1 - c.emitter, int(s.point_lights.size())) << what;
@@ -196,16 +202,25 @@ TEST(CornellBox, CountsAndTiming) {
     options.significance = t;
     CriticalStats stats;
     const auto segs = critical_segments(s, options, &stats);
-    int by_degree[3] = {0, 0, 0};
-    for (const CriticalSegment& c : segs) ++by_degree[c.degree];
+    int by_degree[3] = {0, 0, 0}, contact = 0;
+    for (const CriticalSegment& c : segs) {
+      if (c.kind == CurveKind::kContact)
+        ++contact;
+      else
+        ++by_degree[c.degree];
+    }
     std::cout << "[ cornell  ] T = " << t << ": " << stats.wedges << " wedges, " << segs.size()
               << " segments (degree 0/1/2: " << by_degree[0] << "/" << by_degree[1] << "/"
-              << by_degree[2] << "), " << stats.candidate_pairs << " candidate pairs, "
-              << stats.culled_pairs << " culled, " << stats.face_visits << " face visits, "
-              << stats.seconds << " s\n";
+              << by_degree[2] << ", contact " << contact << "), " << stats.candidate_pairs
+              << " candidate pairs, " << stats.culled_pairs << " culled, " << stats.face_visits
+              << " face visits, " << stats.seconds << " s\n";
     expect_well_formed(s, segs, "cornell box");
     EXPECT_GT(segs.size(), 50u);
     EXPECT_EQ(by_degree[0], 0);  // one area light, no point lights
+    // The two blocks stand on the floor (no bottom faces): the four bottom
+    // edges of each are its footprint on the floor. They touch nothing else.
+    EXPECT_EQ(contact, 8);
+    EXPECT_EQ(stats.contact_segments, 8u);
   }
 }
 

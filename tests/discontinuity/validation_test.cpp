@@ -65,6 +65,8 @@ void validate(const Scene& s, const std::string& what) {
   int checked = 0;
   for (const CriticalSegment& c : segs) {
     if (c.degree == 1) continue;  // a union of coincident wedges; fig. 6 tests them
+    // Contact curves are no light's event (contact_test.cpp checks them).
+    if (c.kind == CurveKind::kContact) continue;
     const scene::Face& r = s.faces[std::size_t(c.face)];
     const scene::Face& o = s.faces[std::size_t(c.occluder)];
     for (double f : {0.25, 0.5, 0.75}) {
@@ -198,8 +200,9 @@ bool segments_cross(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) 
 // grid over the floor (a z = 0 square), every pair of neighbouring points
 // that disagree (found by brute force, every face tested) must be separated
 // by an EV segment of that vertex (or a degree-1 segment of that emitter,
-// which unites EV wedges). Occluders must float above the floor: contact
-// curves (where visibility also changes) are not part of this module yet.
+// which unites EV wedges). Occluders must float above the floor: where they
+// touch it, visibility also changes across their contact curves (contact.h),
+// which this test does not look for.
 // Returns the number of visibility changes seen.
 int expect_complete(const Scene& s, int floor, int n, const std::string& what) {
   const auto segs = critical_segments(s, {});

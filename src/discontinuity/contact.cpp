@@ -1,0 +1,301 @@
+// Contact and intersection curves (Heckbert 1992, section 2.2; Baum et al.
+// 1991). See contact.h for what is found and docs/contact-curves.md for the
+// tolerance and the cost.
+//
+// For a receiver A and another face B, both planar, not coplanar, the
+// candidate line is L = plane(A) ∩ plane(B), parametrized by t along the
+// unit direction d = nA x nB. Two sets of intervals of t are intersected:
+//   front(B): where B reaches just in front of A. This is the limit, as
+//     eps -> 0+, of B ∩ {height over A = eps}: crossings of B's boundary with
+//     that level, taken along L and paired in order (even-odd, so non-convex
+//     B is handled). A vertex within the tolerance of A's plane counts as on
+//     it (height 0), so it is below every positive level: an edge from such
+//     a vertex to one in front crosses the level at the vertex, and an edge
+//     lying in the plane never crosses it. B touching A's plane from behind,
+//     or lying in it, gives nothing; B standing on it gives its edge there.
+//   interior(A): A's open interior along L, the intersection of the same
+//     limits of A ∩ {height over B = +eps} and A ∩ {height over B = -eps}.
+//     A boundary edge of A lying on L (within the tolerance of B's plane) is
+//     in only one of the two: it is dropped, as it is a mesh edge already.
+// What is left, less pieces no longer than the tolerance, is the contact
+// segment on A. Everything is decided on the snapped heights, so the two
+// passes agree on which vertices are on which plane.
+#include "discontinuity/contact.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "geometry/polygon.h"
+
+namespace penumbra::discontinuity {
+namespace {
+
+using Interval = std::pair<double, double>;
+
+// Below this sine of the angle between the planes the line L is
+// undetermined. Two faces that reach through each other's planes by more
+// than the tolerance, and are at most the scene's diagonal wide, meet at a
+// sine of at least ~1e-6 (kContactTolerance), far above this.
+constexpr double kParallelSine = 1e-12;
+
+// Signed heights of `poly` over the plane of `frame`, with those within
+// `tolerance` set to exactly 0.
+void snapped_heights(const std::vector<Vec3>& poly, const Frame& frame, double tolerance,
+                     std::vector<double>& h) {
+  h.resize(poly.size());
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const double v = frame.height(poly[i]);
+    h[i] = std::abs(v) <= tolerance ? 0.0 : v;
+  }
+}
+
+// The limit intervals along L of `poly` ∩ {height = side * eps}, eps -> 0+
+// (side = +1 or -1): the vertices strictly on that side are "in"; an edge
+// from an in vertex to one that is not crosses the level at the other end if
+// that end is on the plane (height 0), else where the height is 0. The
+// crossings, sorted along L and paired, bound the intervals (even-odd rule:
+// a simple polygon's boundary crosses a generic level line an even number of
+// times). Touching or overlapping intervals are merged.
+std::vector<Interval> level_intervals(const std::vector<Vec3>& poly, const std::vector<double>& h,
+                                      double side, const Vec3& origin, const Vec3& d) {
+  std::vector<double> t;
+  const std::size_t n = poly.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t j = (i + 1) % n;
+    const bool in_i = side * h[i] > 0, in_j = side * h[j] > 0;
+    if (in_i == in_j) continue;
+    const std::size_t out = in_i ? j : i;
+    Vec3 p;
+    if (h[out] == 0)
+      p = poly[out];
+    else
+      p = poly[i] + (poly[j] - poly[i]) * (h[i] / (h[i] - h[j]));
+    t.push_back(dot(p - origin, d));
+  }
+  std::sort(t.begin(), t.end());
+  std::vector<Interval> out;
+  for (std::size_t k = 0; k + 1 < t.size(); k += 2) {
+    if (!out.empty() && t[k] <= out.back().second)
+      out.back().second = std::max(out.back().second, t[k + 1]);
+    else
+      out.push_back({t[k], t[k + 1]});
+  }
+  return out;
+}
+
+// The intersection of two sorted lists of disjoint intervals.
+std::vector<Interval> intersect(const std::vector<Interval>& a, const std::vector<Interval>& b) {
+  std::vector<Interval> out;
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    const double lo = std::max(a[i].first, b[j].first);
+    const double hi = std::min(a[i].second, b[j].second);
+    if (lo < hi) out.push_back({lo, hi});
+    if (a[i].second < b[j].second)
+      ++i;
+    else
+      ++j;
+  }
+  return out;
+}
+
+bool has(const std::vector<double>& h, bool positive) {
+  for (double v : h)
+    if (positive ? v > 0 : v < 0) return true;
+  return false;
+}
+
+// The contact segments on `receiver` from `other` (appended). Scratch
+// vectors are passed in to spare allocations.
+void contact_pair(const scene::Scene& scene, int receiver, int other, double tolerance,
+                  std::vector<double>& ha, std::vector<double>& hb,
+                  std::vector<CriticalSegment>& out) {
+  const scene::Face& a = scene.faces[std::size_t(receiver)];
+  const scene::Face& b = scene.faces[std::size_t(other)];
+  snapped_heights(b.vertices, a.frame, tolerance, hb);
+  // B must reach in front of A, and reach A's plane.
+  if (!has(hb, true)) return;
+  bool reaches = false;
+  for (double v : hb) reaches = reaches || v <= 0;
+  if (!reaches) return;
+  // A must reach both sides of B's plane to have interior points on L.
+  snapped_heights(a.vertices, b.frame, tolerance, ha);
+  if (!has(ha, true) || !has(ha, false)) return;
+
+  const Vec3 nxn = cross(a.frame.n, b.frame.n);
+  const double sine = length(nxn);
+  if (!(sine > kParallelSine)) return;
+  const Vec3 d = nxn / sine;
+  // A point of L: the point nearest to a point r of B near A's plane (the
+  // vertex of B nearest to it), so that the correction is small and t stays
+  // well conditioned: r + alpha nA + gamma nB with
+  //   alpha + gamma c = -height_A(r),  alpha c + gamma = -height_B(r).
+  std::size_t nearest = 0;
+  for (std::size_t i = 1; i < hb.size(); ++i)
+    if (std::abs(a.frame.height(b.vertices[i])) < std::abs(a.frame.height(b.vertices[nearest])))
+      nearest = i;
+  const Vec3 r = b.vertices[nearest];
+  const double c = dot(a.frame.n, b.frame.n);
+  const double ra = -a.frame.height(r), rb = -b.frame.height(r);
+  const double det = sine * sine;  // 1 - c^2
+  const double alpha = (ra - c * rb) / det, gamma = (rb - c * ra) / det;
+  const Vec3 origin = r + a.frame.n * alpha + b.frame.n * gamma;
+
+  const auto front = level_intervals(b.vertices, hb, +1, origin, d);
+  if (front.empty()) return;
+  const auto inside = intersect(level_intervals(a.vertices, ha, +1, origin, d),
+                                level_intervals(a.vertices, ha, -1, origin, d));
+  for (const Interval& s : intersect(front, inside)) {
+    if (!(s.second - s.first > tolerance)) continue;
+    CriticalSegment seg;
+    seg.face = receiver;
+    seg.a = a.frame.to_local(origin + d * s.first);
+    seg.b = a.frame.to_local(origin + d * s.second);
+    seg.degree = 0;
+    seg.emitter = kNoEmitter;
+    seg.kind = CurveKind::kContact;
+    seg.occluder = other;
+    seg.vertex = -1;
+    seg.edge = -1;
+    out.push_back(seg);
+  }
+}
+
+}  // namespace
+
+double contact_tolerance(const scene::Scene& scene) {
+  Bounds3 bounds;
+  for (const scene::Face& f : scene.faces) bounds.extend(polygon_bounds(f.vertices));
+  const double diagonal = bounds.empty() ? 0.0 : length(bounds.diagonal());
+  return kContactTolerance * (diagonal > 0 ? diagonal : 1.0);
+}
+
+std::vector<CriticalSegment> contact_segments(const scene::Scene& scene, const FaceBvh& bvh,
+                                              double tolerance, ContactStats* stats) {
+  const std::size_t n = scene.faces.size();
+  std::vector<std::vector<CriticalSegment>> per_face(n);
+  std::vector<std::uint64_t> pairs(n, 0);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t f) {
+    const scene::Face& a = scene.faces[f];
+    // The query region: A's bounding rectangle in its own frame, grown by
+    // the tolerance. A face whose bounds do not meet A's plane within the
+    // tolerance, inside that rectangle, cannot touch A's interior.
+    Vec2 lo{INFINITY, INFINITY}, hi{-INFINITY, -INFINITY};
+    for (const Vec2& p : a.local) {
+      lo = {std::min(lo.x, p.x), std::min(lo.y, p.y)};
+      hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)};
+    }
+    lo = lo - Vec2{tolerance, tolerance};
+    hi = hi + Vec2{tolerance, tolerance};
+    PlanarRegion region{{a.frame.to_world(lo), a.frame.to_world({hi.x, lo.y}), a.frame.to_world(hi),
+                         a.frame.to_world({lo.x, hi.y})},
+                        a.frame.n};
+    std::vector<int> candidates;
+    bvh.query_region(region, tolerance, candidates);
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    std::vector<double> ha, hb;
+    for (int g : candidates) {
+      if (g == int(f)) continue;
+      ++pairs[f];
+      contact_pair(scene, int(f), g, tolerance, ha, hb, per_face[f]);
+    }
+  });
+  std::vector<CriticalSegment> out;
+  ContactStats total;
+  for (std::size_t f = 0; f < n; ++f) {
+    total.pairs += pairs[f];
+    out.insert(out.end(), per_face[f].begin(), per_face[f].end());
+  }
+  total.segments = out.size();
+  if (stats) *stats = total;
+  return out;
+}
+
+std::size_t snap_to_contacts(const scene::Scene& scene,
+                             const std::vector<CriticalSegment>& contacts, double tolerance,
+                             std::vector<CriticalSegment>& segments) {
+  // Per face, a uniform grid over the bounds of its contact segments (grown
+  // by the tolerance), so that each end point is compared with the few
+  // contact segments near it: the cost stays linear in the number of
+  // segments when a face holds many contacts (a floor under many boxes).
+  struct Grid {
+    Vec2 lo, cell;
+    int nx = 0, ny = 0;
+    std::vector<std::vector<int>> cells;
+  };
+  std::vector<std::vector<int>> of_face(scene.faces.size());
+  for (std::size_t i = 0; i < contacts.size(); ++i)
+    of_face[std::size_t(contacts[i].face)].push_back(int(i));
+  std::vector<Grid> grids(scene.faces.size());
+  auto box_of = [&](const CriticalSegment& c, Vec2& lo, Vec2& hi) {
+    lo = {std::min(c.a.x, c.b.x) - tolerance, std::min(c.a.y, c.b.y) - tolerance};
+    hi = {std::max(c.a.x, c.b.x) + tolerance, std::max(c.a.y, c.b.y) + tolerance};
+  };
+  for (std::size_t f = 0; f < scene.faces.size(); ++f) {
+    if (of_face[f].empty()) continue;
+    Grid& g = grids[f];
+    Vec2 lo{INFINITY, INFINITY}, hi{-INFINITY, -INFINITY};
+    for (int i : of_face[f]) {
+      Vec2 a, b;
+      box_of(contacts[std::size_t(i)], a, b);
+      lo = {std::min(lo.x, a.x), std::min(lo.y, a.y)};
+      hi = {std::max(hi.x, b.x), std::max(hi.y, b.y)};
+    }
+    const int side = std::clamp(int(std::sqrt(double(of_face[f].size()))) + 1, 1, 256);
+    g.lo = lo;
+    g.nx = g.ny = side;
+    g.cell = {(hi.x - lo.x) / side, (hi.y - lo.y) / side};
+    g.cells.resize(std::size_t(side * side));
+    for (int i : of_face[f]) {
+      Vec2 a, b;
+      box_of(contacts[std::size_t(i)], a, b);
+      const int x0 = std::clamp(int((a.x - lo.x) / g.cell.x), 0, side - 1);
+      const int x1 = std::clamp(int((b.x - lo.x) / g.cell.x), 0, side - 1);
+      const int y0 = std::clamp(int((a.y - lo.y) / g.cell.y), 0, side - 1);
+      const int y1 = std::clamp(int((b.y - lo.y) / g.cell.y), 0, side - 1);
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) g.cells[std::size_t(y * side + x)].push_back(i);
+    }
+  }
+  std::size_t moved = 0;
+  auto snap = [&](const Grid& g, Vec2& p) {
+    if (p.x < g.lo.x || p.y < g.lo.y) return;
+    const int x = int((p.x - g.lo.x) / g.cell.x), y = int((p.y - g.lo.y) / g.cell.y);
+    if (!(x >= 0 && x < g.nx && y >= 0 && y < g.ny)) return;
+    // The nearest contact segment within the tolerance, by index on ties.
+    double best = tolerance;
+    Vec2 to = p;
+    for (int i : g.cells[std::size_t(y * g.nx + x)]) {
+      const CriticalSegment& c = contacts[std::size_t(i)];
+      const double d = distance_to_segment(p, c.a, c.b);
+      if (!(d <= best)) continue;
+      best = d;
+      if (length(p - c.a) <= tolerance) {
+        to = c.a;
+      } else if (length(p - c.b) <= tolerance) {
+        to = c.b;
+      } else {
+        const Vec2 ab = c.b - c.a;
+        const double u = std::clamp(dot(p - c.a, ab) / dot(ab, ab), 0.0, 1.0);
+        to = c.a + ab * u;
+      }
+    }
+    if (!(to == p)) {
+      p = to;
+      ++moved;
+    }
+  };
+  for (CriticalSegment& s : segments) {
+    if (s.kind == CurveKind::kContact || of_face[std::size_t(s.face)].empty()) continue;
+    const Grid& g = grids[std::size_t(s.face)];
+    snap(g, s.a);
+    snap(g, s.b);
+  }
+  return moved;
+}
+
+}  // namespace penumbra::discontinuity

@@ -1,0 +1,80 @@
+// Contact and intersection curves (Heckbert 1992, section 2.2: "touching or
+// intersecting surfaces usually yield degree 0 discontinuities along their
+// common curve"; D. R. Baum, S. Mann, K. P. Smith and J. M. Winget, "Making
+// Radiosity Usable: Automatic Preprocessing and Meshing Techniques for the
+// Generation of Accurate Radiosity Solutions", SIGGRAPH 1991, whose mesher
+// resolved them; docs/references.bib).
+//
+// Where a face B touches or crosses the plane of a face A inside A, and B
+// reaches into the space in front of A there, the light A receives can jump
+// across the common line: on one side B stands in the way (a box resting on
+// the floor, seen from under it), on the other it does not. No wedge of a
+// light source lies along that line when the contact edge is not a
+// silhouette edge for the light, so the line is found here from the geometry
+// alone and given to the mesher as a degree-0 critical segment
+// (CurveKind::kContact) on A; the same is done with the roles of A and B
+// swapped. See docs/contact-curves.md.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "discontinuity/critical.h"
+#include "discontinuity/face_bvh.h"
+#include "scene/scene.h"
+
+namespace penumbra::discontinuity {
+
+// A vertex within this fraction of the diagonal of the faces' bounds from a
+// plane is on it, and shorter contact pieces are dropped
+// (docs/contact-curves.md, "Tolerance"): coordinates written with six
+// significant digits, the precision the loader's planarity rule allows for,
+// put a box meant to stand on the floor up to ~1e-6 of the scene's size off
+// it; and the sliver of light such a gap lets in under the box is a few
+// times narrower than 1e-6 of the scene, far below any element.
+constexpr double kContactTolerance = 1e-6;
+
+struct ContactStats {
+  // Ordered (receiver, other face) pairs returned by the BVH query and
+  // tested exactly.
+  std::uint64_t pairs = 0;
+  std::uint64_t segments = 0;  // contact segments emitted
+};
+
+// The absolute tolerance for `scene`: kContactTolerance times the diagonal
+// of its faces' bounds (point lights do not count: contact is about faces).
+double contact_tolerance(const scene::Scene& scene);
+
+// The contact segments of every face A of the scene, as CriticalSegments of
+// kind kContact, degree 0, emitter kNoEmitter, occluder = the other face B,
+// vertex = edge = -1, in A's local frame; sorted by A, then by B, then along
+// the contact line. For each pair of non-coplanar faces (A, B) whose bounds
+// the BVH finds meeting A's plane inside A's bounds, the segment on A is
+//   the part of B's intersection with A's plane where B reaches into the
+//   open half-space in front of A (B's vertices within `tolerance` of the
+//   plane are on it),
+//   inside A's interior (parts on A's boundary are already mesh edges; A's
+//   vertices within `tolerance` of B's plane are on it),
+// less pieces no longer than `tolerance`. A pair whose faces lie in one
+// plane (every vertex of B within `tolerance` of A's plane) gives nothing.
+// Faces may be non-convex and have any number of vertices. Deterministic for
+// any thread count (tbb).
+std::vector<CriticalSegment> contact_segments(const scene::Scene& scene, const FaceBvh& bvh,
+                                              double tolerance, ContactStats* stats = nullptr);
+
+// Moves the end points of the other critical segments (EV, VE) of each
+// face onto the face's contact segments where they are within `tolerance`
+// of one: onto its end point if that is within `tolerance`, else onto the
+// nearest point of the segment. Shadow edges start at contact lines (the
+// shadow of a box standing on the floor starts at its footprint), but the
+// wedge pass computes those ends within its own 1e-9 L bands (wedge.cpp),
+// while the mesher merges only points closer than 1e-10 of the face's
+// diameter (mesh.h kSnapTolerance): left alone, an end 1e-9 L off a contact
+// corner is a feature a billionth of the scene wide, which Delaunay
+// refinement resolves with a cascade of needle elements. Returns the number
+// of end points moved. `contacts` holds contact segments only.
+std::size_t snap_to_contacts(const scene::Scene& scene,
+                             const std::vector<CriticalSegment>& contacts, double tolerance,
+                             std::vector<CriticalSegment>& segments);
+
+}  // namespace penumbra::discontinuity
