@@ -20,8 +20,9 @@ Writes OUT/study.csv (one row per run: elements, DOFs, L2 error, seconds per
 stage, peak memory), OUT/<scene>_error_vs_elements.png and
 OUT/<scene>_error_vs_time.png (log-log), and OUT/headline.json (at equal
 error, the DOF and time ratios of uniform + constant to discontinuity +
-linear). Needs python3-matplotlib for the plots (apt-get install
-python3-matplotlib); without it the CSV is still written.
+linear). The plots need Debian's python3-matplotlib (apt-get install
+python3-matplotlib, then run with /usr/bin/python3); without it the CSV is
+still written, and `--plot-only` redraws from it later.
 """
 import argparse
 import csv
@@ -46,16 +47,16 @@ METHODS = [(mesh, basis) for mesh in ("uniform", "discontinuity")
 # --max-edge ranges (metres), halving. Scenes (a)-(c) have a 4 m floor; the
 # Cornell box is 0.56 m across.
 EDGES = {
-    "a": [1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125],
-    "b": [1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125],
-    "c": [1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125],
-    "d": [0.16, 0.08, 0.04, 0.02],
+    "a": [1.0, 0.5, 0.25, 0.125, 0.0625],
+    "b": [1.0, 0.5, 0.25, 0.125, 0.0625],
+    "c": [1.0, 0.5, 0.25, 0.125, 0.0625],
+    "d": [0.16, 0.08, 0.04],
 }
 QUICK_EDGES = {"a": [0.5, 0.25, 0.125], "b": [0.5, 0.25, 0.125], "c": [0.5, 0.25, 0.125],
                "d": [0.16, 0.08]}
 # The Cornell reference: discontinuity mesh + linear elements at this size,
 # and at twice it to show how far the reference itself has converged.
-CORNELL_REFERENCE_EDGE = 0.0125
+CORNELL_REFERENCE_EDGE = 0.02
 TARGET_ERROR = 0.01  # the headline is read at 1% relative L2 error
 
 
@@ -81,7 +82,7 @@ def solve(args, scene, out, mesh, basis, edge, direct_only):
 def error(args, out, reference):
     path = os.path.join(out, "error.json")
     run([args.penumbra, "error", out, "--reference", reference, "-o", path,
-         "--threads", str(args.threads)])
+         "--level", str(args.level), "--threads", str(args.threads)])
     with open(path) as f:
         return json.load(f)
 
@@ -102,22 +103,31 @@ def row_of(key, mesh, basis, edge, stats, wall, err, reference):
 
 
 def at_error(rows, x_key, target):
-    """x (DOFs or seconds) where the error curve crosses `target`, by
-    log-log interpolation between the two runs around it; extrapolated from
-    the last two runs (flagged) when the curve does not reach it."""
+    """x (elements, DOFs or seconds) where a method's error curve crosses
+    `target`, by log-log interpolation between the two runs around it.
+    Returns (x, how): how is "interpolated"; "upper bound" when even the
+    coarsest run is below the target (x is that run's); "extrapolated" along
+    the finest two runs when no run reaches it, if they still converge (slope
+    steeper than -0.1) and the target is within 10x of the last run's x;
+    otherwise (None, "not reached")."""
     pts = sorted(((r[x_key], r["relative_l2"]) for r in rows if r["relative_l2"]), key=lambda p: p[0])
     pts = [(math.log(x), math.log(e)) for x, e in pts if x > 0 and e > 0]
-    if len(pts) < 2:
-        return None, False
+    if not pts:
+        return None, "no runs"
     lt = math.log(target)
+    if all(e <= lt for _, e in pts):
+        return math.exp(pts[0][0]), "upper bound"
     for (x0, e0), (x1, e1) in zip(pts, pts[1:]):
-        if (e0 - lt) * (e1 - lt) <= 0 and e0 != e1:
-            return math.exp(x0 + (lt - e0) * (x1 - x0) / (e1 - e0)), False
-    # Not bracketed: extrapolate along the finest (or coarsest) two points.
-    (x0, e0), (x1, e1) = (pts[-2], pts[-1]) if pts[-1][1] > lt else (pts[0], pts[1])
-    if e1 == e0:
-        return None, True
-    return math.exp(x0 + (lt - e0) * (x1 - x0) / (e1 - e0)), True
+        if e0 > lt >= e1:
+            return math.exp(x0 + (lt - e0) * (x1 - x0) / (e1 - e0)), "interpolated"
+    if len(pts) >= 2:
+        (x0, e0), (x1, e1) = pts[-2], pts[-1]
+        slope = (e1 - e0) / (x1 - x0) if x1 != x0 else 0
+        if slope < -0.1:
+            x = x1 + (lt - e1) / slope
+            if x - x1 <= math.log(10):
+                return math.exp(x), "extrapolated"
+    return None, "not reached"
 
 
 def plot(rows, key, label, out_dir):
@@ -151,16 +161,72 @@ def plot(rows, key, label, out_dir):
         plt.close(fig)
 
 
+def numeric(row):
+    out = {}
+    for k, v in row.items():
+        try:
+            out[k] = float(v) if k in ("max_edge", "relative_l2", "absolute_l2") or "seconds" in k \
+                else int(v)
+        except ValueError:
+            out[k] = v
+    return out
+
+
+def headline_of(rows, scenes):
+    headline = {}
+    for key in scenes:
+        uc = [r for r in rows if r["scene"] == key and r["mesh"] == "uniform" and r["basis"] == "constant"]
+        dl = [r for r in rows if r["scene"] == key and r["mesh"] == "discontinuity" and r["basis"] == "linear"]
+        if not uc or not dl:
+            continue
+        h = {"target_relative_l2": TARGET_ERROR}
+        for x_key in ("elements", "dofs", "seconds_total"):
+            xu, hu = at_error(uc, x_key, TARGET_ERROR)
+            xd, hd = at_error(dl, x_key, TARGET_ERROR)
+            h[x_key] = {"uniform_constant": xu, "uniform_constant_how": hu,
+                        "discontinuity_linear": xd, "discontinuity_linear_how": hd,
+                        "ratio": (xu / xd) if xu and xd else None}
+        finest = min(r["max_edge"] for r in uc)
+        eu = [r["relative_l2"] for r in uc if r["max_edge"] == finest]
+        ed = [r["relative_l2"] for r in dl if r["max_edge"] == finest]
+        if eu and ed and ed[0]:
+            h["finest_max_edge"] = finest
+            h["error_ratio_at_finest_max_edge"] = eu[0] / ed[0]
+        headline[key] = h
+    return headline
+
+
+def replot(args):
+    with open(os.path.join(args.out, "study.csv")) as f:
+        rows = [numeric(r) for r in csv.DictReader(f) if r["reference"] != "reference"]
+    scenes = sorted({r["scene"] for r in rows})
+    for key in scenes:
+        plot(rows, key, SCENES[key][1], args.out)
+    headline = headline_of(rows, scenes)
+    with open(os.path.join(args.out, "headline.json"), "w") as f:
+        json.dump(headline, f, indent=2)
+    print(json.dumps(headline, indent=2))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--penumbra", default=os.path.join(ROOT, "build/release/src/app/penumbra"))
     ap.add_argument("--out", default=os.path.join(ROOT, "docs/results/accuracy"))
     ap.add_argument("--scenes", default="a,b,c,d")
     ap.add_argument("--threads", type=int, default=0)
+    # Quadrature level of `penumbra error`: 1 is within 2% of the settled
+    # error on the coarsest uniform meshes of (b), where a sharp shadow cuts
+    # through elements, and within 0.3% elsewhere (docs/usage.md, error).
+    ap.add_argument("--level", type=int, default=1)
     ap.add_argument("--quick", action="store_true", help="three sizes per scene, for a smoke run")
     ap.add_argument("--keep", help="keep the solutions in this folder")
+    ap.add_argument("--plot-only", action="store_true",
+                    help="only redraw the plots and the headline from OUT/study.csv")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
+    if args.plot_only:
+        replot(args)
+        return
     work = args.keep or tempfile.mkdtemp(prefix="penumbra_accuracy_")
     os.makedirs(work, exist_ok=True)
     edges = QUICK_EDGES if args.quick else EDGES
@@ -199,25 +265,7 @@ def main():
         w = csv.DictWriter(f, fieldnames=fields)
         w.writeheader()
         w.writerows(reference_rows + rows)
-    headline = {}
-    for key in args.scenes.split(","):
-        uc = [r for r in rows if r["scene"] == key and r["mesh"] == "uniform" and r["basis"] == "constant"]
-        dl = [r for r in rows if r["scene"] == key and r["mesh"] == "discontinuity" and r["basis"] == "linear"]
-        h = {"target_relative_l2": TARGET_ERROR}
-        for x_key in ("elements", "dofs", "seconds_total"):
-            xu, eu = at_error(uc, x_key, TARGET_ERROR)
-            xd, ed = at_error(dl, x_key, TARGET_ERROR)
-            h[x_key] = {"uniform_constant": xu, "uniform_constant_extrapolated": eu,
-                        "discontinuity_linear": xd, "discontinuity_linear_extrapolated": ed,
-                        "ratio": (xu / xd) if xu and xd else None}
-        # At the finest common size: the error ratio.
-        finest = min(r["max_edge"] for r in uc)
-        eu = [r["relative_l2"] for r in uc if r["max_edge"] == finest]
-        ed = [r["relative_l2"] for r in dl if r["max_edge"] == finest]
-        if eu and ed and ed[0]:
-            h["finest_max_edge"] = finest
-            h["error_ratio_at_finest_max_edge"] = eu[0] / ed[0]
-        headline[key] = h
+    headline = headline_of(rows, args.scenes.split(","))
     with open(os.path.join(args.out, "headline.json"), "w") as f:
         json.dump(headline, f, indent=2)
     print(json.dumps(headline, indent=2))
