@@ -12,41 +12,23 @@
 
 #include "output/image.h"
 
+#include "support/cli.h"
+
 namespace fs = std::filesystem;
+using namespace penumbra;
 
 namespace {
 
 const std::string kBinary = PENUMBRA_BINARY;
 const fs::path kSource = PENUMBRA_SOURCE_DIR;
 
-struct RunResult {
-  int code = -1;
-  std::string err, out;
-};
+using test::RunResult;
+using test::slurp;
 
-fs::path scratch(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("penumbra_cli_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+fs::path scratch(const std::string& name) { return test::scratch("penumbra_cli_", name); }
 
 RunResult run_cli(const std::string& args, const fs::path& dir) {
-  fs::path err = dir / "stderr.txt", out = dir / "stdout.txt";
-  std::string cmd = kBinary + " " + args + " > " + out.string() + " 2> " + err.string();
-  int status = std::system(cmd.c_str());
-  RunResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = slurp(err);
-  r.out = slurp(out);
-  return r;
+  return test::run_cli(kBinary, args, dir);
 }
 
 TEST(Cli, EveryBadInputExitsTwoNamesTheRuleAndWritesNothing) {
