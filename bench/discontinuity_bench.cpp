@@ -2,18 +2,10 @@
 // (section 2.3) against scene size: the Cornell box room with a grid of small
 // boxes on its floor, at about 100, 1,000 and 10,000 faces.
 //
-// The commands of docs/PERFORMANCE.md (each on one line). The first runs in
-// about 2.5 minutes; the other two run the general-case meshing, which takes
-// tens of seconds at 1,000 faces and about 5 minutes (and 2 GB) at 10,000,
-// once each:
+// The command of docs/PERFORMANCE.md (on one line), about 2.5 minutes:
 //   build/release/bench/discontinuity_bench --benchmark_repetitions=3
 //       --benchmark_report_aggregates_only=true
-//       --benchmark_filter='Curves|Mesh/faces:[0-9]+/turned:0'
 //       --benchmark_out=discontinuity.csv --benchmark_out_format=csv
-//   build/release/bench/discontinuity_bench
-//       --benchmark_filter='Mesh/faces:(107|987)/turned:1'
-//   build/release/bench/discontinuity_bench
-//       --benchmark_filter='Mesh/faces:9907/turned:1'
 //
 // The room is the geometry of scenes/cornell_box.json without its two blocks
 // (floor, ceiling, the light 1 mm under it, three walls: 7 faces). On the
@@ -26,11 +18,11 @@
 //   turned:0  the same boxes unturned, their edges parallel to the light's:
 //             a shadow edge of a box edge then never meets one of a light
 //             edge at a small angle (they are parallel or perpendicular).
-// The general case is the one that matters; the aligned one is there because
-// the general case's meshing cost is set less by the scene's size than by
-// Delaunay refinement next to small angles between critical curves (box
-// edges nearly parallel to light edges: docs/PERFORMANCE.md), and the aligned
-// family shows what meshing costs without that.
+// The general case is the one that matters. The aligned one is there
+// because small angles between critical curves (box edges nearly parallel to
+// light edges) are what made Delaunay refinement run away in the general
+// case (docs/PERFORMANCE.md): the aligned family shows what meshing costs
+// without them.
 //
 // Both stages run on one thread (tbb::global_control): the growth in faces is
 // the quantity of interest, and the mesher's parallelism is per face, which
@@ -177,6 +169,7 @@ struct Counters {
   std::uint64_t wedges = 0, face_visits = 0;
   double length_sum = 0, area_sum = 0;  // the checksums
   std::size_t arrangement_edges = 0, unsnapped_faces = 0, unsplit_faces = 0;
+  std::size_t steiner_points = 0, thin_elements = 0, skinny_elsewhere = 0;
   bool wedge_rate = false;  // wedges/s is the curves' rate; 0 on meshing rows
 
   void set(benchmark::State& state) const {
@@ -193,6 +186,9 @@ struct Counters {
     c["arr_edges"] = double(arrangement_edges);
     c["unsnapped"] = double(unsnapped_faces);
     c["unsplit_faces"] = double(unsplit_faces);
+    c["steiner"] = double(steiner_points);
+    c["thin_elements"] = double(thin_elements);
+    c["skinny_elsewhere"] = double(skinny_elsewhere);
   }
 };
 
@@ -247,6 +243,11 @@ void BM_DiscontinuityMesh(benchmark::State& state) {
   counters.arrangement_edges = stats.arrangement_edges;
   counters.unsnapped_faces = stats.unsnapped_faces;
   counters.unsplit_faces = stats.faces_without_constraint_splitting;
+  counters.steiner_points = stats.steiner_points;
+  counters.thin_elements = stats.thin_elements;
+  // Elements under 20 degrees outside thin parts and flat ones (refused
+  // refinements): 0 expected.
+  counters.skinny_elsewhere = stats.skinny_elements_elsewhere;
   counters.set(state);
 }
 
@@ -254,8 +255,8 @@ void BM_DiscontinuityMesh(benchmark::State& state) {
 
 // The curves are cheap at every size: a short warm-up (at least one
 // iteration) and Google Benchmark's own iteration count. The meshing cases
-// run for seconds to minutes: no warm-up beyond the untimed curve run, and
-// one iteration per repetition.
+// run for up to 20 seconds: no warm-up beyond the untimed curve run, and one
+// iteration per repetition.
 BENCHMARK(BM_CriticalCurves)
     ->ArgNames({"faces", "turned"})
     ->ArgsProduct({{107, 987, 9907}, {0, 1}})

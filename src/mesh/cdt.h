@@ -1,15 +1,17 @@
 // Private to the mesh module: constrained Delaunay triangulation of one face's
 // polygon in its local 2-D frame, refined to a maximum edge length and a
-// minimum angle. Shared by the uniform mesher and the discontinuity mesher
-// (which feeds the critical segments of a face's arrangement as constraints).
-//
-// Algorithm: Ruppert's Delaunay refinement as implemented by CGAL's
-// Delaunay_mesher_2 (J. Ruppert, "A Delaunay refinement algorithm for quality
-// 2-dimensional mesh generation", J. Algorithms 18(3), 1995; CGAL's variant
-// with clusters at small input angles follows Shewchuk, "Delaunay refinement
-// algorithms for triangular mesh generation", Comput. Geom. 22, 2002, section
-// 3.6). The implementation is in uniform_mesher.cpp, the module's only CGAL
-// translation unit.
+// minimum angle. Two refinements share the input and output types:
+//  - mesh_polygon: Ruppert's Delaunay refinement as implemented by CGAL's
+//    Delaunay_mesher_2 (J. Ruppert, "A Delaunay refinement algorithm for
+//    quality 2-dimensional mesh generation", J. Algorithms 18(3), 1995;
+//    CGAL's variant with clusters at small input angles follows Shewchuk,
+//    "Delaunay refinement algorithms for triangular mesh generation", Comput.
+//    Geom. 22, 2002, section 3.6), in uniform_mesher.cpp. The uniform mesher's,
+//    and the discontinuity mesher's fallback.
+//  - refine_outside_thin_parts: Ruppert's refinement that leaves thin parts
+//    of the domain (narrow strips between nearly parallel constraints, tips
+//    of small angles) unrefined for angle, in cdt.cpp. The discontinuity
+//    mesher's, whose critical curves make such parts.
 #pragma once
 
 #include <array>
@@ -104,5 +106,72 @@ CdtMesh mesh_polygon(const CdtInput& input);
 
 // Number of the first point of `edge_points[edge]` in the input numbering.
 int first_edge_point_number(const CdtInput& input, int edge);
+
+// Thin parts of a refine_outside_thin_parts input, at h = max_edge *
+// kThinFraction: a point is in one when two constraints (segments, or
+// boundary pieces between consecutive boundary points) both pass within h of
+// it, their lines meet at under kThinAngleDegrees (or are parallel), and it
+// lies between them, in their acute angle. That is a strip narrower than
+// about 2h between nearly parallel constraints, or the tip of an input angle
+// under 60 degrees out to where it is about 2h wide (h / sin(angle / 2) from
+// the corner). Pieces of one straight curve put a point on the same side of
+// both, so they never make a thin part.
+//
+// Why 1/16: strips narrower than an eighth of the element size are left
+// unrefined for angle. On the paper's scenes and the benchmark's floors, 1/8
+// gave 6-18% fewer elements and 1/32 8-51% more (docs/PERFORMANCE.md).
+constexpr double kThinFraction = 1.0 / 16;
+// Ruppert's refinement is guaranteed to end only for input angles of at
+// least 60 degrees.
+constexpr double kThinAngleDegrees = 60;
+
+class ThinParts {
+ public:
+  ThinParts(const CdtInput& input, double h);
+  bool contains(const Vec2& x) const;
+
+ private:
+  double h;
+  std::vector<std::array<Vec2, 2>> features;
+  // A uniform grid listing, per cell, the features within h of it (CSR).
+  Vec2 lo;
+  double cell = 1;
+  int nx = 1, ny = 1;
+  std::vector<int> start, cells;
+  int column(double x) const;
+  int row(double y) const;
+};
+
+struct RefinementStats {
+  std::size_t steiner_points = 0;     // vertices refinement added
+  std::size_t refinement_points = 0;  // of those, circumcentres
+  std::size_t segment_splits = 0;     // of those, midpoints of constrained edges
+  // Refinements the guard refused: a constrained edge or a new edge that
+  // would be shorter than min_edge_length, a split that would invert a face
+  // flat to rounding next to the edge, a circumcentre hidden behind a
+  // constrained edge that neither it nor the face encroaches, or a walk to
+  // the circumcentre through a vertex from all four starting points. The
+  // face stays as it is.
+  std::size_t refused = 0;
+  // Triangles at the end: flat to rounding (an altitude under 1e-9 of the
+  // coordinates' size), in a thin part (by centroid; not flat), and neither
+  // but with an angle under the bound (refused refinements only).
+  std::size_t flat_triangles = 0;
+  std::size_t thin_triangles = 0;
+  std::size_t skinny_thin_triangles = 0;  // of the thin ones, with an angle under the bound
+  std::size_t skinny_elsewhere = 0;
+  double min_angle_outside_thin_parts = 180;  // of triangles neither flat nor thin
+};
+
+// Triangulates and refines as mesh_polygon with split_constraints (which it
+// ignores: constrained edges are split where refinement needs it), except
+// that triangles in thin parts (ThinParts, by centroid) and triangles flat to
+// rounding are refined for size only. Every edge is at most max_edge (unless
+// refinement stopped, or a split for size was refused); every other triangle
+// has angles of at least min_angle_degrees unless the guard refused its
+// refinement (stats). max_steiner_points stops refinement and sets
+// CdtMesh::refinement_stopped; min_edge_length is the guard's bound.
+// Deterministic: the same input gives the same mesh.
+CdtMesh refine_outside_thin_parts(const CdtInput& input, RefinementStats* stats = nullptr);
 
 }  // namespace penumbra::mesh

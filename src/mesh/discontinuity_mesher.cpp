@@ -47,13 +47,22 @@
 // DiscontinuityMeshStats::unsnapped_faces). Of two coinciding segments the
 // earlier one in the input stays exactly where it was.
 //
-// Triangulation: mesh_polygon (cdt.h) with the arrangement's vertices and
-// edges; critical edges carry their degree through CdtTriangle::segment.
-// Where Ruppert's refinement runs away (nearly parallel constraints farther
-// apart than tol; a CGAL cluster next to a 60-odd-degree angle: see
-// triangulate()), the face is meshed again without splitting constraints,
-// which keeps the size bound and gives up the angle bound next to them
-// (DiscontinuityMeshStats::faces_without_constraint_splitting).
+// Triangulation: refine_outside_thin_parts (cdt.h, cdt.cpp) with the
+// arrangement's vertices and edges; critical edges carry their degree through
+// CdtTriangle::segment. Ruppert's refinement to max_edge and 20 degrees,
+// except that thin parts of the arrangement are refined for size only:
+// strips narrower than about max_edge / 8 between critical curves (or the
+// boundary) that are nearly parallel, and the tips of angles under 60
+// degrees between them, which Delaunay refinement can fill only with
+// elements as small as the strip is wide (a penumbra 3 mm wide under a
+// distant light, the shadow strip of a box edge 1 mm above the floor, two
+// shadow edges leaving a common point at 0.07 degrees). Their elements are
+// long and thin across the strip, which is where the radiosity varies. Should
+// refinement reach its Steiner budget anyway, the face is meshed again
+// without splitting constraints, which keeps the size bound and gives up the
+// angle bound next to them
+// (DiscontinuityMeshStats::faces_without_constraint_splitting; no face in
+// the tests and benchmarks).
 //
 // Why 1e-10 of the face diameter: rounding errors of the critical-segment
 // computation are about 1e-15 relative (1e-12 at grazing wedges), so misses
@@ -274,14 +283,15 @@ struct UnionFind {
 constexpr double kPieceLength = 0.70710678118654752;  // 1 / sqrt(2)
 
 // Refinement that works makes no edge far below the arrangement's feature
-// size (tol); one under this many tol means it is running away (triangulate).
+// size (tol); the guard refuses refinements that would make one under this
+// many tol (cdt.h, min_edge_length).
 constexpr double kRunawayEdge = 1e-3;
 
 // The Steiner points Delaunay refinement may add to a face (cdt.h,
-// max_steiner_points): far more than a working refinement adds, which is
-// about one per max_edge^2 of area for the size bound and a few dozen per
-// input point where features are small (graded down by halving to a size of
-// tol: 30 levels at most), far fewer than the millions a runaway would.
+// max_steiner_points): far more than refinement adds, which is about one per
+// max_edge^2 of area for the size bound and under one per input point in the
+// benchmark's floors (thin parts are not refined for angle), far fewer than
+// the millions a runaway would.
 std::size_t steiner_budget(const CdtInput& in) {
   std::size_t points = in.outer.size() + in.interior_points.size();
   for (const std::vector<Vec2>& pts : in.edge_points) points += pts.size();
@@ -726,33 +736,39 @@ class FaceMesher {
     in.split_constraints = true;
     in.max_steiner_points = steiner_budget(in);
     in.min_edge_length = kRunawayEdge * tol;
-    CdtMesh cdt = mesh_polygon(in);
+    RefinementStats refinement;
+    CdtMesh cdt = refine_outside_thin_parts(in, &refinement);
     std::vector<int> degree = curve_degree;  // per segment of the input meshed
 
-    // Two ways Ruppert's refinement fails on what snapping leaves, both met
-    // in the random test:
-    //  - constraints nearly parallel over a long stretch but farther apart
-    //    than tol (two segments from one point, 5e-7 apart 0.8 m away:
-    //    regression test NearlyParallelSegmentsFarAparterThanTol). Each piece
-    //    of one is encroached by the other's vertices until it is about as
-    //    long as their distance: millions of Steiner points. The budget
-    //    (steiner_budget) stops that.
-    //  - CGAL's Delaunay_mesher_2 splits the constrained edges of a cluster
-    //    (edges meeting at under 60 degrees) on concentric shells but others
-    //    at their midpoints; where a cluster sits next to an angle a little
-    //    over 60 degrees, the two kinds of split can encroach on each other
-    //    without end (a segment 1.7 degrees from one edge of a 63-degree
-    //    corner: regression test RefinementCascadeNextToACluster) down to
-    //    edges 1e-81 long, whose world positions coincide, or (random scene
-    //    93 of the pipeline tests) until CGAL left a flat triangle and
-    //    crashed. Refinement is stopped at the first edge under
-    //    kRunawayEdge * tol (cdt.h, min_edge_length).
-    // The face is then meshed again without splitting constrained edges (as
-    // the uniform mesher's step 4), its inner critical edges cut beforehand
-    // into pieces at most max_edge / sqrt(2) long (boundary pieces are that
-    // short already). That keeps the size bound (uniform_mesher.cpp,
-    // kPieceLength) and gives up the angle bound only next to constraints.
-    if (cdt.refinement_stopped) {
+    // Refinement leaves thin parts (strips between nearly parallel curves,
+    // tips of small angles between them) and faces flat to rounding
+    // unrefined for angle (cdt.h, refine_outside_thin_parts). The two inputs
+    // on which CGAL's Ruppert refinement (mesh_polygon) used to run away now
+    // refine with a few dozen Steiner points: constraints nearly parallel
+    // over a long stretch but farther apart than tol (regression test
+    // NearlyParallelSegmentsFartherApartThanTheTolerance: two segments from
+    // one point, 5e-7 apart 0.8 m away), and a segment 1.7 degrees from one
+    // edge of a 63-degree corner, where CGAL's clusters and midpoint splits
+    // encroached on each other down to edges 1e-81 long (regression test
+    // RefinementCascadeNextToACluster).
+    //
+    // Should refinement still stop at the Steiner budget (steiner_budget),
+    // or miss the size bound because the guard refused a split (never seen),
+    // the face is meshed again without splitting constrained edges (as the
+    // uniform mesher's step 4), its inner critical edges cut beforehand into
+    // pieces at most max_edge / sqrt(2) long (boundary pieces are that short
+    // already). That keeps the size bound (uniform_mesher.cpp, kPieceLength)
+    // and gives up the angle bound next to constraints.
+    const bool fall_back = cdt.refinement_stopped || !cdt.size_bound_met;
+    if (!fall_back) {
+      result.stats.steiner_points += refinement.steiner_points;
+      result.stats.refused_refinements += refinement.refused;
+      result.stats.thin_elements += refinement.thin_triangles;
+      result.stats.flat_elements += refinement.flat_triangles;
+      result.stats.skinny_elements_elsewhere += refinement.skinny_elsewhere;
+      result.stats.min_angle_outside_thin_parts = std::min(
+          result.stats.min_angle_outside_thin_parts, refinement.min_angle_outside_thin_parts);
+    } else {
       ++result.stats.faces_without_constraint_splitting;
       const std::size_t point_count = world.size();
       for (double piece = kPieceLength * max_edge;; piece *= 0.5) {
@@ -882,6 +898,13 @@ Mesh discontinuity_mesh(const scene::Scene& scene, const std::vector<CriticalSeg
     total.snap_rounds = std::max(total.snap_rounds, r.stats.snap_rounds);
     total.unsnapped_faces += r.stats.unsnapped_faces;
     total.faces_without_constraint_splitting += r.stats.faces_without_constraint_splitting;
+    total.steiner_points += r.stats.steiner_points;
+    total.refused_refinements += r.stats.refused_refinements;
+    total.thin_elements += r.stats.thin_elements;
+    total.flat_elements += r.stats.flat_elements;
+    total.skinny_elements_elsewhere += r.stats.skinny_elements_elsewhere;
+    total.min_angle_outside_thin_parts =
+        std::min(total.min_angle_outside_thin_parts, r.stats.min_angle_outside_thin_parts);
   }
   finish_mesh(mesh, face_count);
   total.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

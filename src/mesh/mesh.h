@@ -90,8 +90,23 @@ struct DiscontinuityMeshStats {
   int snap_rounds = 0;              // most arrangement passes of one face (1: nothing to snap)
   std::size_t unsnapped_faces = 0;  // faces still violating the tolerance after the last pass
   // Faces meshed again without splitting constraints, after Delaunay
-  // refinement ran away next to a small angle (discontinuity_mesher.cpp).
+  // refinement reached its Steiner budget (discontinuity_mesher.cpp; none
+  // seen since thin parts are left unrefined for angle).
   std::size_t faces_without_constraint_splitting = 0;
+  // Delaunay refinement of the other faces (mesh/cdt.h,
+  // refine_outside_thin_parts): vertices it added; elements in thin parts
+  // (strips between nearly parallel curves narrower than about max_edge / 8,
+  // tips of angles under 60 degrees), refined for size only; elements flat
+  // to rounding, likewise; refinements the guard refused, and elements
+  // outside both under 20 degrees, which only those leave (both 0 in the
+  // tests and benchmarks); and the smallest angle outside thin parts and flat
+  // elements (180: none).
+  std::size_t steiner_points = 0;
+  std::size_t thin_elements = 0;
+  std::size_t flat_elements = 0;
+  std::size_t refused_refinements = 0;
+  std::size_t skinny_elements_elsewhere = 0;
+  double min_angle_outside_thin_parts = 180;
   double seconds = 0;
 };
 
@@ -99,9 +114,14 @@ struct DiscontinuityMeshStats {
 // arrangement of its boundary and its critical segments (CGAL Arrangement_2,
 // exact), clipped to the face and snapped at kSnapTolerance, then a
 // constrained Delaunay triangulation of its regions with every element edge
-// at most `max_edge` long and a 20-degree minimum angle away from small input
-// angles. Every critical segment inside a face is a union of element edges;
-// Element::edge_degree holds the lowest degree of the segments on an edge
+// at most `max_edge` long and a 20-degree minimum angle except in thin parts
+// of the arrangement: elements whose centroid lies between two critical
+// curves (or boundary edges) that pass within max_edge / 16 of it and meet at
+// under 60 degrees (strips narrower than about max_edge / 8, tips of small
+// angles), and elements flat to rounding, are refined for size only
+// (mesh/cdt.h, ThinParts; DiscontinuityMeshStats counts them, and any other
+// element under 20 degrees). Every critical segment inside a face is a union
+// of element edges; Element::edge_degree holds the lowest degree of the segments on an edge
 // (kBoundary on a face boundary edge no segment lies on). Faces of one object
 // share their boundary pre-splits (as uniform_mesh does), so they conform
 // except at the ends of critical segments on a shared edge and where

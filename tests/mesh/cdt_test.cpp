@@ -1,12 +1,15 @@
-// Tests of the shared constrained Delaunay refinement (mesh/cdt.h) with what
-// the discontinuity mesher will feed it: interior segments, crossing segments,
-// segments ending on boundary points.
+// Tests of the constrained Delaunay refinements (mesh/cdt.h) with what the
+// discontinuity mesher feeds them: interior segments, crossing segments,
+// segments ending on boundary points, and (refine_outside_thin_parts) the
+// thin parts that critical curves make: strips between nearly parallel
+// segments and small angles between segments from one point.
 #include "mesh/cdt.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <tuple>
 #include <vector>
 
@@ -133,6 +136,210 @@ TEST(MeshPolygon, KeepingConstraintsStillRefinesRightTrianglePairs) {
   for (const CdtTriangle& t : m.triangles) area += triangle_area(m, t);
   // Sum of ~4,700 areas of unit-size coordinates: 1e-12.
   EXPECT_NEAR(area, signed_area(in.outer), 1e-12);
+}
+
+// ---------------------------------------------------------------------------
+// refine_outside_thin_parts and ThinParts.
+
+struct Summary {
+  double area = 0;
+  double longest = 0;
+  std::size_t skinny = 0;           // triangles with an angle under 20 degrees
+  std::size_t skinny_not_thin = 0;  // of those, with the centroid outside thin parts
+};
+
+Summary summarize(const CdtInput& in, const CdtMesh& m) {
+  const ThinParts thin(in, in.max_edge * kThinFraction);
+  Summary out;
+  for (const CdtTriangle& t : m.triangles) {
+    const Vec2 a = m.vertices[t.v[0]].p, b = m.vertices[t.v[1]].p, c = m.vertices[t.v[2]].p;
+    EXPECT_GT(triangle_area(m, t), 0);  // counter-clockwise, not flat
+    out.area += triangle_area(m, t);
+    out.longest = std::max({out.longest, length(b - a), length(c - b), length(a - c)});
+    double smallest = 180;
+    const std::array<Vec2, 3> p{a, b, c};
+    for (int k = 0; k < 3; ++k) {
+      const Vec2 e1 = p[(k + 1) % 3] - p[k], e2 = p[(k + 2) % 3] - p[k];
+      smallest = std::min(smallest, std::atan2(std::abs(cross(e1, e2)), dot(e1, e2)) * 180 / kPi);
+    }
+    // 1e-9 degrees: the refinement compares squared sines, this atan2.
+    if (smallest < 20 - 1e-9) {
+      ++out.skinny;
+      if (!thin.contains((a + b + c) * (1.0 / 3))) ++out.skinny_not_thin;
+    }
+  }
+  return out;
+}
+
+TEST(ThinParts, StripsAndTipsOfSmallAnglesButNotCrossingsOrStraightCurves) {
+  CdtInput in;
+  in.outer = {{0, 0}, {10, 0}, {10, 10}, {0, 10}};
+  // Points 4..: a strip 0.01 wide; a 30-degree angle at (5, 5); a right-angle
+  // crossing at (2, 8); a straight curve in two pieces.
+  const double a30 = 30 * kPi / 180;
+  in.interior_points = {{1, 1},
+                        {3, 1},
+                        {1, 1.01},
+                        {3, 1.01},
+                        {5, 5},
+                        {7, 5},
+                        {5 + 2 * std::cos(a30), 5 + 2 * std::sin(a30)},
+                        {1, 8},
+                        {3, 8},
+                        {2, 7},
+                        {2, 9},
+                        {6, 8},
+                        {7, 8},
+                        {8, 8}};
+  in.segments = {{4, 5}, {6, 7}, {8, 9}, {8, 10}, {11, 12}, {13, 14}, {15, 16}, {16, 17}};
+  in.max_edge = 1.6;  // h = 0.1
+  const ThinParts thin(in, 0.1);
+  EXPECT_TRUE(thin.contains({2, 1.005}));     // inside the strip
+  EXPECT_FALSE(thin.contains({2, 0.99}));     // beside it, outside
+  EXPECT_FALSE(thin.contains({2, 1.2}));      // too far from the lower segment
+  EXPECT_TRUE(thin.contains({5.15, 5.03}));   // the 30-degree tip (0.03 and 0.1 from its sides)
+  EXPECT_FALSE(thin.contains({5.5, 5.6}));    // farther out, the angle is wide
+  EXPECT_FALSE(thin.contains({4.95, 4.97}));  // behind the tip, in the other angle
+  EXPECT_FALSE(thin.contains({2.05, 8.05}));  // next to a right-angle crossing
+  EXPECT_FALSE(thin.contains({7.02, 8.01}));  // next to the joint of a straight curve
+  EXPECT_FALSE(thin.contains({5, 2}));        // nothing near
+}
+
+TEST(RefineOutsideThinParts, MeetsBothBoundsWithoutThinParts) {
+  // The input of SegmentsBecomeLabelledEdges: right angles only.
+  CdtInput in;
+  in.outer = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  in.edge_points = {{{0.5, 0}}, {}, {}, {}};
+  in.interior_points = {{0.5, 0.6}, {0.2, 0.3}, {0.8, 0.3}};
+  in.segments = {{4, 5}, {6, 7}};
+  in.max_edge = 0.1;
+  RefinementStats stats;
+  const CdtMesh m = refine_outside_thin_parts(in, &stats);
+  const Summary sum = summarize(in, m);
+  // Sums of a few hundred areas of unit-size coordinates: 1e-12.
+  EXPECT_NEAR(sum.area, 1, 1e-12);
+  EXPECT_LE(sum.longest, in.max_edge);
+  EXPECT_TRUE(m.size_bound_met);
+  EXPECT_FALSE(m.refinement_stopped);
+  EXPECT_EQ(sum.skinny, 0u);
+  EXPECT_EQ(stats.thin_triangles, 0u);
+  EXPECT_EQ(stats.refused, 0u);
+  EXPECT_GE(m.min_angle_degrees, 20 - 1e-9);  // rounding of atan2
+  double seg_length[2] = {0, 0};
+  for (const CdtTriangle& t : m.triangles)
+    for (int k = 0; k < 3; ++k)
+      if (t.segment[k] >= 0)
+        seg_length[t.segment[k]] +=
+            0.5 * length(m.vertices[t.v[(k + 1) % 3]].p - m.vertices[t.v[k]].p);
+  EXPECT_NEAR(seg_length[0], 0.6, 1e-12);  // sums of unit-size lengths
+  EXPECT_NEAR(seg_length[1], 0.6, 1e-12);
+  std::printf("square with 2 segments: %zu triangles, %zu Steiner points\n", m.triangles.size(),
+              stats.steiner_points);
+}
+
+// Two parallel segments 0.8 long and 1e-4 apart (a penumbra strip, or the
+// shadow strip of a box edge just above the floor), in a unit square.
+// Ruppert's refinement fills the strip with elements about as small as it is
+// wide; here the strip gets pieces of about max_edge.
+TEST(RefineOutsideThinParts, StripBetweenParallelSegmentsIsRefinedForSizeOnly) {
+  CdtInput in;
+  in.outer = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  in.interior_points = {{0.1, 0.5}, {0.9, 0.5}, {0.1, 0.5001}, {0.9, 0.5001}};
+  in.segments = {{4, 5}, {6, 7}};
+  in.max_edge = 0.1;
+  RefinementStats stats;
+  const CdtMesh m = refine_outside_thin_parts(in, &stats);
+  const Summary sum = summarize(in, m);
+  EXPECT_NEAR(sum.area, 1, 1e-12);  // sums of unit-size areas
+  EXPECT_LE(sum.longest, in.max_edge);
+  EXPECT_GT(sum.skinny, 0u);
+  EXPECT_EQ(sum.skinny_not_thin, 0u);
+  EXPECT_EQ(stats.refused, 0u);
+  EXPECT_GE(stats.min_angle_outside_thin_parts, 20 - 1e-9);  // rounding of atan2
+  const CdtMesh ruppert = mesh_polygon(in);
+  std::printf("strip 1e-4 wide: %zu triangles (%zu thin); CGAL's Ruppert refinement: %zu\n",
+              m.triangles.size(), stats.thin_triangles, ruppert.triangles.size());
+  // The square alone takes about 300; the strip about 2 * 0.8 / 0.07 more.
+  EXPECT_LT(m.triangles.size(), 600u);
+  EXPECT_GT(ruppert.triangles.size(), 5 * m.triangles.size());
+}
+
+// Two segments from one point at 0.066 degrees (a box edge's shadow and a
+// light edge's shadow when the box is turned by that much from the light).
+TEST(RefineOutsideThinParts, SmallAngleBetweenSegmentsFromOnePoint) {
+  const double angle = 0.066 * kPi / 180;
+  CdtInput in;
+  in.outer = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  in.interior_points = {
+      {0.2, 0.3}, {0.9, 0.3}, {0.2 + 0.7 * std::cos(angle), 0.3 + 0.7 * std::sin(angle)}};
+  in.segments = {{4, 5}, {4, 6}};
+  in.max_edge = 0.1;
+  RefinementStats stats;
+  const CdtMesh m = refine_outside_thin_parts(in, &stats);
+  const Summary sum = summarize(in, m);
+  EXPECT_NEAR(sum.area, 1, 1e-12);  // sums of unit-size areas
+  EXPECT_LE(sum.longest, in.max_edge);
+  EXPECT_EQ(sum.skinny_not_thin, 0u);
+  EXPECT_EQ(stats.refused, 0u);
+  EXPECT_FALSE(m.refinement_stopped);
+  std::printf("segments at 0.066 degrees: %zu triangles, %zu Steiner points\n", m.triangles.size(),
+              stats.steiner_points);
+  EXPECT_LT(m.triangles.size(), 600u);
+}
+
+// A boundary edge whose points lie off the line by an ulp, alternately to
+// either side, as points mapped from world to frame coordinates do, with a
+// segment running close to it. The faces of three consecutive boundary
+// points are flat to rounding where they are triangles at all; splitting the
+// boundary next to them must neither invert them nor go on without end.
+TEST(RefineOutsideThinParts, BoundaryPointsOffTheLineByAnUlp) {
+  CdtInput in;
+  in.outer = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  in.edge_points.resize(4);
+  for (int i = 1; i < 64; ++i) in.edge_points[0].push_back({i / 64.0, (i % 2 ? 1 : -1) * 1e-17});
+  in.interior_points = {{0.3, 0.0002}, {0.7, 0.0002}};  // a segment close to that edge
+  in.segments = {{67, 68}};
+  in.max_edge = 0.1;
+  in.min_edge_length = 1e-13;
+  RefinementStats stats;
+  const CdtMesh m = refine_outside_thin_parts(in, &stats);
+  const Summary sum = summarize(in, m);
+  EXPECT_NEAR(sum.area, 1, 1e-12);  // sums of unit-size areas
+  EXPECT_LE(sum.longest, in.max_edge);
+  EXPECT_EQ(stats.refused, 0u);
+  EXPECT_EQ(stats.skinny_elsewhere, 0u);
+  std::printf("boundary off by an ulp: %zu triangles, %zu flat, %zu thin\n", m.triangles.size(),
+              stats.flat_triangles, stats.thin_triangles);
+  EXPECT_LT(m.triangles.size(), 800u);
+}
+
+TEST(RefineOutsideThinParts, Deterministic) {
+  CdtInput in;
+  in.outer = {{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}};
+  in.interior_points = {{0.1, 0.1}, {1.9, 0.2}, {0.1, 0.11}, {1.5, 0.9}, {0.5, 1.9}, {0.3, 0.2}};
+  in.segments = {{6, 7}, {6, 8}, {8, 9}, {10, 11}, {11, 7}};
+  in.max_edge = 0.07;
+  const CdtMesh a = refine_outside_thin_parts(in), b = refine_outside_thin_parts(in);
+  ASSERT_EQ(a.vertices.size(), b.vertices.size());
+  ASSERT_EQ(a.triangles.size(), b.triangles.size());
+  for (std::size_t i = 0; i < a.vertices.size(); ++i)
+    EXPECT_TRUE(a.vertices[i].p == b.vertices[i].p);
+  for (std::size_t i = 0; i < a.triangles.size(); ++i) {
+    EXPECT_EQ(a.triangles[i].v, b.triangles[i].v);
+    EXPECT_EQ(a.triangles[i].segment, b.triangles[i].segment);
+  }
+}
+
+TEST(RefineOutsideThinParts, BudgetStopsRefinement) {
+  CdtInput in;
+  in.outer = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  in.max_edge = 0.01;  // about 20,000 triangles
+  in.max_steiner_points = 100;
+  RefinementStats stats;
+  const CdtMesh m = refine_outside_thin_parts(in, &stats);
+  EXPECT_TRUE(m.refinement_stopped);
+  EXPECT_FALSE(m.size_bound_met);
+  EXPECT_LE(stats.steiner_points, 100u);
 }
 
 }  // namespace

@@ -195,6 +195,17 @@ bool same_mesh(const Mesh& a, const Mesh& b) {
   return true;
 }
 
+// Refinement met the 20-degree bound everywhere but in thin parts and on
+// elements flat to rounding (mesh.h), with no face left to the fallback.
+// The angles come from the same doubles the refinement compared: 1e-9
+// degrees is rounding of atan2.
+void expect_angle_bound_outside_thin_parts(const DiscontinuityMeshStats& stats) {
+  EXPECT_EQ(stats.faces_without_constraint_splitting, 0u);
+  EXPECT_EQ(stats.refused_refinements, 0u);
+  EXPECT_EQ(stats.skinny_elements_elsewhere, 0u);
+  EXPECT_GE(stats.min_angle_outside_thin_parts, 20 - 1e-9);
+}
+
 // ---------------------------------------------------------------------------
 
 TEST(DiscontinuityMesh, CrossFollowedWithTwentyDegreeMinimumAngle) {
@@ -211,6 +222,8 @@ TEST(DiscontinuityMesh, CrossFollowedWithTwentyDegreeMinimumAngle) {
     // CGAL compares squared sines in doubles; angles recomputed from world
     // coordinates differ by rounding, far below 1e-9 degrees.
     EXPECT_GE(m.min_angle_degrees, 20 - 1e-9);
+    expect_angle_bound_outside_thin_parts(stats);
+    EXPECT_EQ(stats.thin_elements, 0u);  // four right angles: nothing thin
     EXPECT_EQ(stats.arrangement_faces, 4u);
     EXPECT_EQ(stats.snapped_points, 0u);
     EXPECT_EQ(stats.snap_rounds, 1);
@@ -380,15 +393,17 @@ TEST(DiscontinuityMesh, FacesOfOneObjectConformButForSegmentEnds) {
 // corner; CGAL's refinement split the two edges of that small angle on
 // shells and the corner's first edge at midpoints, each encroaching the
 // other, down to Steiner points 1e-81 from the corner, where world positions
-// coincide and finish_mesh found an element of zero area. The face must be
-// meshed without splitting constraints instead.
+// coincide and finish_mesh found an element of zero area. The face was then
+// meshed without splitting constraints. Now the tip of the 1.7-degree angle
+// is a thin part, not refined for angle, and refinement ends by itself.
 TEST(DiscontinuityMesh, RefinementCascadeNextToACluster) {
-  const Scene s = test::scene_of_polygons({{{1.1995162048412125, -2.5736656060468652, 5.4167678245833359},
-                               {1.056637174162665, -2.5464355964751153, 5.0085945330805641},
-                               {1.2297342323707183, -2.4519606654943056, 4.8468713082795105},
-                               {1.4865419939931528, -2.405153927871492, 5.0875667318301607},
-                               {1.3953539762870049, -2.4622846687592665, 5.2106600445722453}}},
-                             {0});
+  const Scene s =
+      test::scene_of_polygons({{{1.1995162048412125, -2.5736656060468652, 5.4167678245833359},
+                                {1.056637174162665, -2.5464355964751153, 5.0085945330805641},
+                                {1.2297342323707183, -2.4519606654943056, 4.8468713082795105},
+                                {1.4865419939931528, -2.405153927871492, 5.0875667318301607},
+                                {1.3953539762870049, -2.4622846687592665, 5.2106600445722453}}},
+                              {0});
   const std::vector<CriticalSegment> segs{
       segment(0, {0.56180066530365569, 0.043110714431409465},
               {0.23661634680833465, 0.40392113540499275}, 0),
@@ -399,7 +414,7 @@ TEST(DiscontinuityMesh, RefinementCascadeNextToACluster) {
   DiscontinuityMeshStats stats;
   const Mesh m = discontinuity_mesh(s, segs, 0.3, &stats);
   check_mesh(s, segs, m);
-  EXPECT_EQ(stats.faces_without_constraint_splitting, 1u);
+  expect_angle_bound_outside_thin_parts(stats);
   EXPECT_LT(m.elements.size(), 1000u);
 }
 
@@ -408,14 +423,16 @@ TEST(DiscontinuityMesh, RefinementCascadeNextToACluster) {
 // apart, 0.8 m away: an angle of 6e-7 radians, farther apart than the snap
 // tolerance everywhere but at the shared end. Ruppert's refinement split both
 // into pieces about as long as their distance (millions of Steiner points,
-// ten minutes) until the Steiner budget stopped it; the face is meshed
-// without splitting constraints instead.
+// ten minutes) until the Steiner budget stopped it, and the face was meshed
+// without splitting constraints. Now the wedge between them is a thin part
+// all along, not refined for angle.
 TEST(DiscontinuityMesh, NearlyParallelSegmentsFartherApartThanTheTolerance) {
-  const Scene s = test::scene_of_polygons({{{2.498327365159358, -2.8291907818587285, 4.9779054082658876},
-                               {1.9283671588286357, -2.6462997871644958, 5.1652072499226866},
-                               {2.5911797224894988, -1.8138893943001499, 5.3320391999443659},
-                               {2.9003952004619706, -2.3145841186518261, 5.082662219844102}}},
-                             {0});
+  const Scene s =
+      test::scene_of_polygons({{{2.498327365159358, -2.8291907818587285, 4.9779054082658876},
+                                {1.9283671588286357, -2.6462997871644958, 5.1652072499226866},
+                                {2.5911797224894988, -1.8138893943001499, 5.3320391999443659},
+                                {2.9003952004619706, -2.3145841186518261, 5.082662219844102}}},
+                              {0});
   const double raw[][5] = {
       {0.31754842186810373, 0.77422971754617154, 0.14800216321404783, 0.874280315568286, 1},
       {0.10488965988916409, -0.017497288168163757, 0.31754842186810361, 0.77422971754617165, 0},
@@ -430,13 +447,95 @@ TEST(DiscontinuityMesh, NearlyParallelSegmentsFartherApartThanTheTolerance) {
   DiscontinuityMeshStats stats;
   const Mesh m = discontinuity_mesh(s, segs, 0.3, &stats);
   check_mesh(s, segs, m);
-  EXPECT_EQ(stats.faces_without_constraint_splitting, 1u);
+  expect_angle_bound_outside_thin_parts(stats);
+  EXPECT_GT(stats.thin_elements, 0u);
   EXPECT_LT(m.elements.size(), 1000u);
   EXPECT_LT(stats.seconds, 2.0);  // took 10 minutes
   for (const Element& e : m.elements)
     for (int k = 0; k < 3; ++k)  // the size bound still holds (1e-12: rounding)
       EXPECT_LE(length(m.vertices[e.v[(k + 1) % 3]].position - m.vertices[e.v[k]].position),
                 0.3 * (1 + 1e-12));
+}
+
+// Regression: face 313 of the random test (seed 2024). Five segments leave
+// one point (after snapping) nearly along one line, two of them repeating
+// each other to 1e-12. Snapping leaves faces of three points of nearly
+// straight constraints, the middle one off the line by rounding, flat to
+// rounding; refinement for angle could not improve them (their circumcentres
+// lie far beyond their own constrained edges, which nothing encroaches) and
+// the guard refused five refinements. They are now refined for size only.
+TEST(DiscontinuityMesh, FacesFlatToRoundingAreNotRefinedForAngle) {
+  const Scene s =
+      test::scene_of_polygons({{{2.7602294207431797, -2.8889611984040053, 5.3943298459169586},
+                                {2.7091231210252453, -2.7420051601533624, 5.1258351676965797},
+                                {2.7333165813970646, -2.4614983782226769, 4.8330386765911104},
+                                {2.9794881117526, -1.9559629221346475, 4.6709136759978769},
+                                {3.2309601356763538, -1.9539624839615888, 5.1223234202584873},
+                                {3.2524651407567151, -2.3443435393915326, 5.6293775100132546}}},
+                              {0});
+  const double raw[][5] = {
+      {-0.026522911950773869, 0.77035598141654382, 0.035969455156963516, 0.83719830396820516, 2},
+      {-0.026522911950772693, 0.77035598141654404, -0.023619166565836264, 0.68601691525556308, 2},
+      {-0.02652291194963027, 0.77035598141690997, -0.024939577306101905, 0.72436814582854658, 0},
+      {-0.026522911949642278, 0.7703559814169102, -0.024939577307200582, 0.7243681458290312, 2},
+      {-0.024389261600566533, 0.70838426757965456, 0.36169944677118226, 0.018497600276195413, 0},
+      {-0.02652291195077279, 0.77035598141654393, -0.023619166565845433, 0.6860169152555553, 1}};
+  std::vector<CriticalSegment> segs;
+  for (const auto& r : raw) segs.push_back(segment(0, {r[0], r[1]}, {r[2], r[3]}, int(r[4])));
+  DiscontinuityMeshStats stats;
+  const Mesh m = discontinuity_mesh(s, segs, 0.3, &stats);
+  check_mesh(s, segs, m);
+  expect_angle_bound_outside_thin_parts(stats);
+  EXPECT_GT(stats.flat_elements, 0u);
+}
+
+// The benchmark's general case (bench/discontinuity_bench.cpp) with one box:
+// a floor 0.55 m square under a 0.13 x 0.105 m light 0.548 m above it, and a
+// box 0.05 m wide and 0.04 m tall floating 1 mm above the floor, turned about
+// the vertical. The shadows of its bottom edges are strips about 0.2 mm wide
+// along the box's outline; turned by a small angle, the shadow of a box edge
+// and the shadow of the light edge nearly parallel to it leave a common point
+// at about that angle. CGAL's Ruppert refinement (mesh_polygon) split both
+// kinds of thin part into pieces as short as they are wide: in the
+// benchmark's 107-face scene one box at 0.066 degrees made 88% of 3.7
+// million floor elements (docs/PERFORMANCE.md), before a Steiner budget made
+// the mesher fall back. Now they are refined for size only.
+TEST(DiscontinuityMesh, ShadowOfABoxNearlyParallelToTheLightStaysSmall) {
+  for (double degrees : {0.0, 0.066, 1.0, 30.0}) {
+    SCOPED_TRACE(testing::Message() << "box turned by " << degrees << " degrees");
+    Scene s;
+    const int white = test::add_material(s, "white", Rgb::all(0.7));
+    const int lamp = test::add_material(s, "lamp", Rgb::all(0), Rgb::all(10));
+    const int floor = test::add_rect_z(s, 0, 0.55, 0, 0.55, 0, true, white, 0);
+    test::add_rect_z(s, 0.21, 0.34, 0.22, 0.325, 0.548, false, lamp, 1);
+    const double a = degrees * kPi / 180, c = 0.025 * std::cos(a), sn = 0.025 * std::sin(a);
+    const double ux[4] = {-1, 1, 1, -1}, uy[4] = {-1, -1, 1, 1};  // counter-clockwise from +z
+    Vec3 bottom[4], top[4];
+    for (int i = 0; i < 4; ++i) {
+      const double x = 0.33 + c * ux[i] - sn * uy[i], y = 0.31 + sn * ux[i] + c * uy[i];
+      bottom[i] = {x, y, 0.001};
+      top[i] = {x, y, 0.041};
+    }
+    test::add_face(s, {top[0], top[1], top[2], top[3]}, white, 2);
+    for (int i = 0; i < 4; ++i)
+      test::add_face(s, {bottom[i], bottom[(i + 1) % 4], top[(i + 1) % 4], top[i]}, white, 2);
+    const std::vector<CriticalSegment> segs = discontinuity::critical_segments(s, {});
+    DiscontinuityMeshStats stats;
+    const Mesh m = discontinuity_mesh(s, segs, 0.05, &stats);
+    check_mesh(s, segs, m);
+    expect_angle_bound_outside_thin_parts(stats);
+    std::printf(
+        "box turned %.3f degrees: %zu segments, %zu floor elements (%zu thin, %zu flat), %zu "
+        "Steiner points, %.3f s\n",
+        degrees, segs.size(), m.face_elements[floor].size(), stats.thin_elements,
+        stats.flat_elements, stats.steiner_points, stats.seconds);
+    EXPECT_GT(stats.thin_elements, 0u);
+    // Measured: 688 to 776 floor elements. CGAL's refinement made 1,180
+    // (not turned) and 4,396 (30 degrees), and at 0.066 and 1 degree fell
+    // back to meshing without constraint splitting.
+    EXPECT_LT(m.face_elements[floor].size(), 1000u);
+    EXPECT_LT(stats.seconds, 2.0);
+  }
 }
 
 TEST(DiscontinuityMesh, RejectsNonPositiveMaxEdge) {
@@ -717,13 +816,17 @@ TEST(DiscontinuityMesh, RandomSmallFacesStayValid) {
   check_mesh(r.scene, r.segments, m);
   std::printf(
       "1000 random faces, %zu segments: %zu elements, %zu arrangement vertices, %zu regions, "
-      "%zu snapped, at most %d rounds, %zu faces without constraint splitting, min angle %.2g, "
-      "%.2f s\n",
+      "%zu snapped, at most %d rounds, %zu faces without constraint splitting, %zu Steiner "
+      "points, %zu thin and %zu flat elements, min angle %.2g (%.2f outside thin parts), %.2f s\n",
       r.segments.size(), m.elements.size(), stats.arrangement_vertices, stats.arrangement_faces,
       stats.snapped_points, stats.snap_rounds, stats.faces_without_constraint_splitting,
-      m.min_angle_degrees, seconds);
+      stats.steiner_points, stats.thin_elements, stats.flat_elements, m.min_angle_degrees,
+      stats.min_angle_outside_thin_parts, seconds);
   EXPECT_GT(stats.snapped_points, 100u);  // the perturbations did need snapping
   EXPECT_EQ(stats.unsnapped_faces, 0u);
+  // Seven faces fell back to meshing without constraint splitting with
+  // CGAL's refinement (mesh_polygon), and the mesh had 169,693 elements.
+  expect_angle_bound_outside_thin_parts(stats);
 }
 
 TEST(DiscontinuityMesh, DeterministicAndIndependentOfThreadCount) {
@@ -762,6 +865,7 @@ TEST(DiscontinuityMesh, Timing) {
         m.elements.size(), m.min_angle_degrees, stats.snapped_points,
         int(stats.faces_without_constraint_splitting == 0), stats.seconds);
     check_mesh(s, segs, m);
+    expect_angle_bound_outside_thin_parts(stats);
   }
 }
 

@@ -1,0 +1,822 @@
+// Delaunay refinement that leaves thin parts of the domain unrefined for
+// angle (cdt.h, refine_outside_thin_parts), for the discontinuity mesher.
+//
+// Algorithm: Ruppert's refinement (J. Ruppert, "A Delaunay refinement
+// algorithm for quality 2-dimensional mesh generation", J. Algorithms 18(3),
+// 1995) in the variant that splits a constrained edge only when a
+// circumcentre encroaches it (lies inside its diametral circle) or is hidden
+// behind it, instead of keeping every constrained edge Gabriel (J. R.
+// Shewchuk, "Delaunay refinement algorithms for triangular mesh generation",
+// Comput. Geom. 22, 2002, sections 2 and 3). The constrained Delaunay
+// triangulation is CGAL's, on the Exact_predicates_inexact_constructions_kernel
+// (DEPENDENCIES.md: the exact one is about 1,000 times slower here); the
+// refinement loop is ours, because CGAL's Delaunay_mesher_2 cannot be told
+// where not to refine.
+//
+// Why not CGAL's Delaunay_mesher_2 (mesh_polygon in uniform_mesher.cpp) for
+// the discontinuity mesher. Its edge level keeps every constrained edge
+// Gabriel, whatever the face criteria: two constraints nearly parallel at a
+// distance w (the penumbra between two shadow edges, the shadow strip of a box
+// edge 1 mm above the floor) are split into pieces about w long, length / w
+// of them; and two constraints leaving a common point at a small angle (the
+// shadow of a box edge nearly parallel to a light edge, and the shadow of that
+// light edge) into pieces graded down to the point, about log(length / tol) /
+// angle of them, or without end (CGAL's clusters next to an angle a little
+// over 60 degrees). That is what a 20-degree bound costs there, and it buys
+// nothing: the radiosity varies across a penumbra strip, not along it.
+// docs/PERFORMANCE.md has the numbers (a floor under 1,980 turned boxes: 18.7
+// million elements in 280 s; now 0.24 million).
+//
+// Thin parts (ThinParts, cdt.h). With h = max_edge * kThinFraction, a point
+// is in a thin part when two constraints (segments or boundary pieces) pass
+// within h of it, their lines meet at under 60 degrees (or are parallel), and
+// it lies between them, in the acute angle of the two lines: a strip
+// narrower than about 2h, or the tip of an input angle under 60 degrees out to
+// where it is about 2h wide. A triangle whose centroid is in a thin part is
+// refined for size only. So is a triangle flat to rounding (an altitude under
+// 1e-9 of the coordinates' size): three points of nearly straight
+// constraints whose middle one is off the line by an ulp or a snap, such as a
+// face of the convex hull of a boundary edge's points; its circumcentre lies
+// far beyond its own constrained edges, and nothing inserted anywhere makes
+// it better. Every other triangle ends with angles of at least the bound,
+// unless the guard below refused its refinement (RefinementStats::refused,
+// and then skinny_elsewhere, which the discontinuity mesher reports; both
+// zero in the tests and benchmarks).
+//
+// Why it ends. Ruppert's argument (each new vertex is no closer to the others
+// than a constant times the local feature size) needs input angles of at
+// least 60 degrees; where two constraints meet at less, triangles near the
+// tip are in a thin part and not refined for angle, and strips are never
+// refined across. That is an argument, not a proof for every input: the
+// Steiner budget (CdtInput::max_steiner_points) stops refinement and sets
+// CdtMesh::refinement_stopped, and the guard (CdtInput::min_edge_length)
+// refuses a refinement that would make an edge shorter, or a split that
+// would invert a face flat to rounding next to the edge split.
+#include "mesh/cdt.h"
+
+#ifndef CGAL_NO_CDT_2_WARNING
+#define CGAL_NO_CDT_2_WARNING  // debug builds: no message per constraint intersection
+#endif
+
+#include <CGAL/Constrained_Delaunay_triangulation_2.h>
+#include <CGAL/Constrained_triangulation_face_base_2.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Triangulation_face_base_with_info_2.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <iterator>
+#include <numeric>
+#include <queue>
+#include <set>
+#include <tuple>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "geometry/polygon.h"
+#include "util/check.h"
+
+namespace penumbra::mesh {
+
+// ---------------------------------------------------------------------------
+// Thin parts.
+
+ThinParts::ThinParts(const CdtInput& in, double h) : h(h) {
+  PENUMBRA_CHECK(h > 0);
+  const int n = int(in.outer.size());
+  std::vector<Vec2> points = in.outer;
+  for (const auto& pts : in.edge_points) points.insert(points.end(), pts.begin(), pts.end());
+  points.insert(points.end(), in.interior_points.begin(), in.interior_points.end());
+  // Boundary pieces between consecutive boundary points, then the segments.
+  int next = n;
+  for (int k = 0; k < n; ++k) {
+    Vec2 prev = in.outer[k];
+    const int m = in.edge_points.empty() ? 0 : int(in.edge_points[k].size());
+    for (int j = 0; j < m; ++j) {
+      const Vec2 p = points[std::size_t(next++)];
+      if (p != prev) features.push_back({prev, p});
+      prev = p;
+    }
+    if (in.outer[(k + 1) % n] != prev) features.push_back({prev, in.outer[(k + 1) % n]});
+  }
+  for (const auto& s : in.segments)
+    if (points[std::size_t(s[0])] != points[std::size_t(s[1])])
+      features.push_back({points[std::size_t(s[0])], points[std::size_t(s[1])]});
+
+  lo = Vec2(INFINITY, INFINITY);
+  Vec2 hi(-INFINITY, -INFINITY);
+  for (const Vec2& p : points) {
+    lo = Vec2(std::min(lo.x, p.x), std::min(lo.y, p.y));
+    hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
+  }
+  // Cells at least h wide (a query disk then spans at most 3 x 3 of them)
+  // and at most 512 a side.
+  cell = std::max({h, (hi.x - lo.x) / 512, (hi.y - lo.y) / 512});
+  nx = int((hi.x - lo.x) / cell) + 1;
+  ny = int((hi.y - lo.y) / cell) + 1;
+  // Each feature goes into the cells that its h-neighbourhood overlaps,
+  // column by column (a long feature costs its length in cells, not its
+  // bounding box's area).
+  std::vector<std::pair<std::uint32_t, int>> entries;
+  for (int f = 0; f < int(features.size()); ++f) {
+    const Vec2 a = features[std::size_t(f)][0], b = features[std::size_t(f)][1];
+    const double x0 = std::min(a.x, b.x), x1 = std::max(a.x, b.x);
+    for (int ix = column(x0 - h); ix <= column(x1 + h); ++ix) {
+      double y0 = std::min(a.y, b.y), y1 = std::max(a.y, b.y);
+      if (a.x != b.x) {
+        const double xa = std::max(x0, lo.x + ix * cell - h),
+                     xb = std::min(x1, lo.x + (ix + 1) * cell + h);
+        const double ta = std::clamp((xa - a.x) / (b.x - a.x), 0.0, 1.0),
+                     tb = std::clamp((xb - a.x) / (b.x - a.x), 0.0, 1.0);
+        const double ya = a.y + (b.y - a.y) * ta, yb = a.y + (b.y - a.y) * tb;
+        y0 = std::min(ya, yb);
+        y1 = std::max(ya, yb);
+      }
+      for (int iy = row(y0 - h); iy <= row(y1 + h); ++iy)
+        entries.emplace_back(std::uint32_t(iy * nx + ix), f);
+    }
+  }
+  std::sort(entries.begin(), entries.end());
+  start.assign(std::size_t(nx) * ny + 1, 0);
+  for (const auto& e : entries) ++start[e.first + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  cells.reserve(entries.size());
+  for (const auto& e : entries) cells.push_back(e.second);
+}
+
+int ThinParts::column(double x) const {
+  return std::clamp(int(std::floor((x - lo.x) / cell)), 0, nx - 1);
+}
+int ThinParts::row(double y) const {
+  return std::clamp(int(std::floor((y - lo.y) / cell)), 0, ny - 1);
+}
+
+bool ThinParts::contains(const Vec2& x) const {
+  if (features.empty()) return false;
+  // The features within h of x (a feature is listed once per cell).
+  std::vector<int> near;
+  const std::size_t c = std::size_t(row(x.y)) * nx + column(x.x);
+  for (int k = start[c]; k < start[c + 1]; ++k) {
+    const auto& f = features[std::size_t(cells[std::size_t(k)])];
+    if (distance_to_segment(x, f[0], f[1]) < h) near.push_back(cells[std::size_t(k)]);
+  }
+  // The acute angle between two lines is under kThinAngleDegrees when the
+  // cross product of their unit directions is under its sine.
+  const double sin_limit = std::sin(kThinAngleDegrees * kPi / 180);
+  for (std::size_t i = 0; i < near.size(); ++i)
+    for (std::size_t j = i + 1; j < near.size(); ++j) {
+      const auto& f = features[std::size_t(near[i])];
+      const auto& g = features[std::size_t(near[j])];
+      Vec2 df = f[1] - f[0], dg = g[1] - g[0];
+      df = df * (1 / length(df));
+      dg = dg * (1 / length(dg));
+      if (dot(df, dg) < 0) dg = dg * -1.0;
+      if (std::abs(cross(df, dg)) >= sin_limit) continue;
+      // Between the two lines, in their acute angle: on opposite sides of
+      // them, with the directions pointing the same way. Two pieces of one
+      // straight curve put x on the same side of both.
+      if (cross(df, x - f[0]) * cross(dg, x - g[0]) < 0) return true;
+    }
+  return false;
+}
+
+namespace {
+
+// ---------------------------------------------------------------------------
+// The triangulation.
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+
+struct VertexInfo {
+  int id = -1;          // creation order: deterministic keys for edge labels
+  int input = -1;       // input point number, -1 for Steiner points
+  int outer_edge = -1;  // outer edge the vertex lies on, -1 inside
+  int out = -1;         // index in CdtMesh::vertices (+1; 0: used, not numbered yet)
+};
+struct FaceInfo {
+  int parity = -1;  // boundary edges crossed from the infinite face, mod 2; -1 not reached
+  bool in_domain = false;
+};
+using Vb = CGAL::Triangulation_vertex_base_with_info_2<VertexInfo, K>;
+using Fb = CGAL::Constrained_triangulation_face_base_2<
+    K, CGAL::Triangulation_face_base_with_info_2<FaceInfo, K>>;
+using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
+// Exact_intersections_tag: crossing segments (none after the discontinuity
+// mesher's snapping, but the input does not promise it) are split at exactly
+// computed intersections.
+using Cdt = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_intersections_tag>;
+using Vh = Cdt::Vertex_handle;
+using Fh = Cdt::Face_handle;
+
+Vec2 position(Vh v) { return Vec2(v->point().x(), v->point().y()); }
+K::Point_2 point(const Vec2& p) { return K::Point_2(p.x, p.y); }
+
+std::uint64_t edge_key(int a, int b) {
+  if (a > b) std::swap(a, b);
+  return (std::uint64_t(std::uint32_t(a)) << 32) | std::uint32_t(b);
+}
+
+// What an edge lies on: an outer edge, an input segment (the lowest-numbered
+// one where several coincide), or both.
+struct Label {
+  int outer_edge = -1;
+  int segment = -1;
+};
+
+double min_triangle_angle(const Vec2& a, const Vec2& b, const Vec2& c) {
+  const std::array<Vec2, 3> p{a, b, c};
+  double m = 180;
+  for (int k = 0; k < 3; ++k) {
+    const Vec2 e1 = p[(k + 1) % 3] - p[k], e2 = p[(k + 2) % 3] - p[k];
+    m = std::min(m, std::atan2(std::abs(cross(e1, e2)), dot(e1, e2)) * 180 / kPi);
+  }
+  return m;
+}
+
+// Calls visit(a, b) for each constrained edge that makes up the input
+// constraint from `from` to `to`, a before b along it: the constrained edges
+// reachable from `from` going forward through vertices within eps of the
+// segment (where CGAL split it at an input point or a crossing). The same
+// walk as uniform_mesher.cpp's, which explains the choice.
+template <typename Visit>
+void walk_constraint(const Cdt& cdt, Vh from, Vh to, double eps, Visit&& visit) {
+  const Vec2 a = position(from), b = position(to), d = b - a;
+  std::vector<Vh> stack{from};
+  std::set<int> queued{from->info().id};
+  bool reached = false;
+  while (!stack.empty()) {
+    const Vh cur = stack.back();
+    stack.pop_back();
+    if (cur == to) {
+      reached = true;
+      continue;
+    }
+    Cdt::Edge_circulator e = cdt.incident_edges(cur), done = e;
+    do {
+      if (cdt.is_infinite(*e) || !cdt.is_constrained(*e)) continue;
+      const Fh f = e->first;
+      Vh w = f->vertex(Cdt::cw(e->second));
+      if (w == cur) w = f->vertex(Cdt::ccw(e->second));
+      if (dot(position(w) - position(cur), d) <= 0 || distance_to_segment(position(w), a, b) > eps)
+        continue;
+      visit(cur, w);
+      if (queued.insert(w->info().id).second) stack.push_back(w);
+    } while (++e != done);
+  }
+  PENUMBRA_CHECK(reached);  // the pieces of a constraint connect its ends
+}
+
+class Refiner {
+ public:
+  Refiner(const CdtInput& in, double thin_size, RefinementStats& stats)
+      : in(in), thin(in, thin_size), stats(stats) {}
+
+  CdtMesh run() {
+    build();
+    refine();
+    return output();
+  }
+
+ private:
+  const CdtInput& in;
+  const ThinParts thin;
+  RefinementStats& stats;
+  Cdt cdt;
+  std::vector<Vh> vh;                               // per input point
+  std::vector<std::vector<Vh>> chain;               // per outer edge: corner, edge points, corner
+  std::unordered_map<std::uint64_t, Label> labels;  // constrained edges, by vertex ids
+  int next_id = 0;
+  std::size_t input_vertices = 0;
+  double eps = 0;
+  double max_edge_squared = 0, sine_squared = 0;
+  double flat_squared = 0;  // squared altitude under which a face is flat to rounding
+
+  // Bad faces, worst first (as CGAL's Delaunay_mesher_2 takes them): too
+  // large before too skinny, larger before smaller, skinnier before less
+  // skinny, then in the order found (the sequence number, for determinism).
+  struct Queued {
+    Fh f;
+    std::array<Vh, 3> v;
+    int kind;      // 0: too large, 1: too skinny
+    double value;  // kind 0: minus the longest squared edge; 1: sin^2 of the smallest angle
+    std::uint64_t sequence;
+    bool operator>(const Queued& o) const {
+      return std::tie(kind, value, sequence) > std::tie(o.kind, o.value, o.sequence);
+    }
+  };
+  std::priority_queue<Queued, std::vector<Queued>, std::greater<Queued>> queue;
+  std::uint64_t sequence = 0;
+
+  void number(Vh v) {
+    if (v->info().id < 0) v->info().id = next_id++;
+  }
+
+  void build() {
+    const int n = int(in.outer.size());
+    PENUMBRA_CHECK_GE(n, 3);
+    PENUMBRA_CHECK(in.edge_points.empty() || int(in.edge_points.size()) == n);
+    PENUMBRA_CHECK(in.max_edge > 0 && std::isfinite(in.max_edge));
+    PENUMBRA_CHECK(in.min_angle_degrees > 0 && in.min_angle_degrees <= 20.7);
+    max_edge_squared = in.max_edge * in.max_edge;
+    const double sine = std::sin(in.min_angle_degrees * kPi / 180);
+    sine_squared = sine * sine;
+
+    std::vector<Vec2> points = in.outer;
+    std::vector<int> point_edge(static_cast<std::size_t>(n));
+    std::iota(point_edge.begin(), point_edge.end(), 0);
+    if (!in.edge_points.empty())
+      for (int k = 0; k < n; ++k)
+        for (const Vec2& p : in.edge_points[std::size_t(k)]) {
+          points.push_back(p);
+          point_edge.push_back(k);
+        }
+    points.insert(points.end(), in.interior_points.begin(), in.interior_points.end());
+    point_edge.resize(points.size(), -1);
+    double extent = 0;
+    for (const Vec2& p : points) extent = std::max({extent, std::abs(p.x), std::abs(p.y)});
+    eps = 1e-12 * extent;  // "on a constraint", as mesh_polygon
+    // Flat: an altitude under 1e-9 of the coordinates' size, 1e7 times
+    // rounding and ten times the discontinuity mesher's snap tolerance.
+    flat_squared = (1e-9 * extent) * (1e-9 * extent);
+
+    vh.resize(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      vh[i] = cdt.insert(point(points[i]));
+      VertexInfo& info = vh[i]->info();
+      if (info.input < 0) {  // a repeated point keeps its first number
+        info.input = int(i);
+        info.outer_edge = point_edge[i];
+      }
+      number(vh[i]);
+    }
+    PENUMBRA_CHECK_EQ(cdt.dimension(), 2);
+    // Four far corners around the input, so that the triangles outside the
+    // polygon reach out to them. Without them the outside is the convex
+    // hull's, whose faces along a straight boundary edge are flat to
+    // rounding (boundary points off the line by an ulp), and splitting a
+    // boundary edge next to one can invert it (split()).
+    {
+      Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+      for (const Vec2& p : points) {
+        lo = Vec2(std::min(lo.x, p.x), std::min(lo.y, p.y));
+        hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
+      }
+      const double margin = std::max(hi.x - lo.x, hi.y - lo.y);
+      for (const Vec2& corner :
+           {Vec2(lo.x - margin, lo.y - margin), Vec2(hi.x + margin, lo.y - margin),
+            Vec2(hi.x + margin, hi.y + margin), Vec2(lo.x - margin, hi.y + margin)})
+        number(cdt.insert(point(corner)));
+    }
+
+    chain.assign(std::size_t(n), {});
+    int next = n;
+    for (int k = 0; k < n; ++k) {
+      chain[std::size_t(k)].push_back(vh[std::size_t(k)]);
+      const int m = in.edge_points.empty() ? 0 : int(in.edge_points[std::size_t(k)].size());
+      for (int j = 0; j < m; ++j) chain[std::size_t(k)].push_back(vh[std::size_t(next++)]);
+      chain[std::size_t(k)].push_back(vh[std::size_t((k + 1) % n)]);
+    }
+    for (const auto& c : chain)
+      for (std::size_t j = 0; j + 1 < c.size(); ++j)
+        if (c[j] != c[j + 1]) cdt.insert_constraint(c[j], c[j + 1]);
+    for (const auto& s : in.segments) {
+      PENUMBRA_CHECK(s[0] >= 0 && s[0] < int(points.size()) && s[1] >= 0 &&
+                     s[1] < int(points.size()));
+      if (vh[std::size_t(s[0])] != vh[std::size_t(s[1])])
+        cdt.insert_constraint(vh[std::size_t(s[0])], vh[std::size_t(s[1])]);
+    }
+    // Crossings CGAL inserted are vertices too.
+    for (auto v = cdt.finite_vertices_begin(); v != cdt.finite_vertices_end(); ++v) number(v);
+    input_vertices = cdt.number_of_vertices();
+
+    // Labels, by walking each input constraint along the constrained edges.
+    for (int k = 0; k < n; ++k) {
+      const auto& c = chain[std::size_t(k)];
+      for (std::size_t j = 0; j + 1 < c.size(); ++j)
+        if (c[j] != c[j + 1])
+          walk_constraint(cdt, c[j], c[j + 1], eps, [&](Vh a, Vh b) {
+            labels[edge_key(a->info().id, b->info().id)].outer_edge = k;
+            for (Vh v : {a, b})
+              if (v->info().input < 0) v->info().outer_edge = k;
+          });
+    }
+    for (std::size_t s = 0; s < in.segments.size(); ++s) {
+      const Vh a = vh[std::size_t(in.segments[s][0])], b = vh[std::size_t(in.segments[s][1])];
+      if (a != b)
+        walk_constraint(cdt, a, b, eps, [&](Vh p, Vh q) {
+          Label& l = labels[edge_key(p->info().id, q->info().id)];
+          if (l.segment < 0) l.segment = int(s);
+        });
+    }
+
+    // The domain: faces reached from the infinite face across an odd number
+    // of boundary edges (as mesh_polygon marks it).
+    std::queue<Fh> fifo;
+    cdt.infinite_face()->info().parity = 0;
+    fifo.push(cdt.infinite_face());
+    while (!fifo.empty()) {
+      const Fh f = fifo.front();
+      fifo.pop();
+      for (int i = 0; i < 3; ++i) {
+        const Fh g = f->neighbor(i);
+        if (g->info().parity >= 0) continue;
+        g->info().parity = f->info().parity ^ int(on_boundary(f, i));
+        fifo.push(g);
+      }
+    }
+    for (auto f = cdt.all_faces_begin(); f != cdt.all_faces_end(); ++f)
+      f->info().in_domain = !cdt.is_infinite(f) && f->info().parity == 1;
+  }
+
+  const Label* label(Fh f, int i) const {
+    auto it =
+        labels.find(edge_key(f->vertex(Cdt::cw(i))->info().id, f->vertex(Cdt::ccw(i))->info().id));
+    return it == labels.end() ? nullptr : &it->second;
+  }
+  bool on_boundary(Fh f, int i) const {
+    const Label* l = label(f, i);
+    return l && l->outer_edge >= 0;
+  }
+
+  // Badness of an inside face: too large, or too skinny outside thin parts.
+  // sin^2 of the smallest angle of the triangle p: the smallest angle is
+  // opposite the shortest edge, and sin^2 of it is (2 area)^2 over the
+  // product of the other two squared lengths (as CGAL's criteria compute it).
+  static double smallest_sine_squared(const Vec2 p[3]) {
+    double len2[3];
+    for (int k = 0; k < 3; ++k) {
+      const Vec2 e = p[(k + 2) % 3] - p[(k + 1) % 3];  // opposite vertex k
+      len2[k] = dot(e, e);
+    }
+    const int s = int(std::min_element(len2, len2 + 3) - len2);
+    const double twice_area = cross(p[1] - p[0], p[2] - p[0]);
+    return twice_area * twice_area / (len2[(s + 1) % 3] * len2[(s + 2) % 3]);
+  }
+
+  enum class Bad { kNo, kSize, kShape };
+  Bad badness(Fh f) const {
+    double value;
+    return badness(f, value);
+  }
+  Bad badness(Fh f, double& value) const {
+    const Vec2 p[3] = {position(f->vertex(0)), position(f->vertex(1)), position(f->vertex(2))};
+    double len2[3];
+    for (int k = 0; k < 3; ++k) {
+      const Vec2 e = p[(k + 2) % 3] - p[(k + 1) % 3];  // opposite vertex k
+      len2[k] = dot(e, e);
+    }
+    // The same squared lengths in doubles that the size check compares.
+    if (std::max({len2[0], len2[1], len2[2]}) > max_edge_squared) {
+      value = -std::max({len2[0], len2[1], len2[2]});
+      return Bad::kSize;
+    }
+    const double sine2 = smallest_sine_squared(p);
+    if (sine2 >= sine_squared) return Bad::kNo;
+    const double twice_area = cross(p[1] - p[0], p[2] - p[0]);
+    // Flat to rounding: three points of nearly straight constraints whose
+    // middle one lies off the line by rounding or by a snap (a face of the
+    // convex hull of the points of a boundary edge, for instance). No point
+    // inserted near it makes it better; it is thinner than any thin part.
+    const double longest2 = std::max({len2[0], len2[1], len2[2]});
+    if (twice_area * twice_area < flat_squared * longest2) return Bad::kNo;
+    if (thin.contains((p[0] + p[1] + p[2]) * (1.0 / 3))) return Bad::kNo;
+    value = sine2;
+    return Bad::kShape;
+  }
+
+  void push_if_bad(Fh f) {
+    if (!f->info().in_domain) return;
+    double value = 0;
+    const Bad bad = badness(f, value);
+    if (bad != Bad::kNo)
+      queue.push({f,
+                  {f->vertex(0), f->vertex(1), f->vertex(2)},
+                  bad == Bad::kSize ? 0 : 1,
+                  value,
+                  sequence++});
+  }
+  void push_star(Vh v) {
+    Cdt::Face_circulator fc = cdt.incident_faces(v), done = fc;
+    do push_if_bad(fc);
+    while (++fc != done);
+  }
+  // The face queued is still there (a face with the same three vertices is
+  // the same triangle).
+  static bool alive(const Queued& q) {
+    for (int k = 0; k < 3; ++k)
+      if (q.f->vertex(k) != q.v[std::size_t(k)]) return false;
+    return true;
+  }
+
+  // Where the straight walk from inside f towards p ends.
+  struct Walk {
+    enum { kReached, kBlocked, kDegenerate } result = kDegenerate;
+    Fh face;        // kReached: the face containing p (closed)
+    int edge = -1;  // kBlocked: the constrained edge (face, edge) in the way
+  };
+  Walk walk(Fh f, const K::Point_2& p) const {
+    static constexpr double kWeights[4][3] = {
+        {1.0 / 3, 1.0 / 3, 1.0 / 3}, {0.5, 0.25, 0.25}, {0.25, 0.5, 0.25}, {0.25, 0.25, 0.5}};
+    const K::Orientation_2 orientation = cdt.geom_traits().orientation_2_object();
+    for (const auto& w : kWeights) {
+      const Vec2 o2 = position(f->vertex(0)) * w[0] + position(f->vertex(1)) * w[1] +
+                      position(f->vertex(2)) * w[2];
+      const K::Point_2 o = point(o2);
+      bool inside = true;
+      for (int i = 0; i < 3; ++i)
+        inside &= orientation(f->vertex(Cdt::ccw(i))->point(), f->vertex(Cdt::cw(i))->point(), o) ==
+                  CGAL::LEFT_TURN;
+      if (!inside) continue;  // a rounded origin outside a very thin face: try another
+      Walk out;
+      Fh g = f;
+      bool degenerate = false;
+      for (std::size_t steps = 0; steps <= cdt.number_of_faces() + 1; ++steps) {
+        int exit = -1;
+        bool contains = true;
+        for (int i = 0; i < 3; ++i) {
+          const K::Point_2& a = g->vertex(Cdt::ccw(i))->point();
+          const K::Point_2& b = g->vertex(Cdt::cw(i))->point();
+          if (orientation(a, b, p) != CGAL::RIGHT_TURN) continue;
+          contains = false;
+          const CGAL::Orientation sa = orientation(o, p, a), sb = orientation(o, p, b);
+          if (sa == CGAL::COLLINEAR || sb == CGAL::COLLINEAR) {
+            degenerate = true;  // the line passes through a vertex
+            break;
+          }
+          if (sa != sb) exit = i;
+        }
+        if (degenerate) break;
+        if (contains) {
+          out.result = Walk::kReached;
+          out.face = g;
+          return out;
+        }
+        if (exit < 0) {
+          degenerate = true;
+          break;
+        }
+        if (g->is_constrained(exit) || cdt.is_infinite(g->neighbor(exit))) {
+          out.result = Walk::kBlocked;
+          out.face = g;
+          out.edge = exit;
+          return out;
+        }
+        g = g->neighbor(exit);
+      }
+      if (!degenerate) break;
+    }
+    return {};
+  }
+
+  // Splits the constrained edge (f, i) at its midpoint, unless it is
+  // shorter than the guard allows. Returns whether it did.
+  bool split(Fh f, int i) {
+    const Vh a = f->vertex(Cdt::ccw(i)), b = f->vertex(Cdt::cw(i));  // f is left of a -> b
+    const Vec2 pa = position(a), pb = position(b);
+    if (length(pb - pa) < 2 * in.min_edge_length) return false;
+    Label l;
+    if (auto it = labels.find(edge_key(a->info().id, b->info().id)); it != labels.end())
+      l = it->second;
+    const bool left_in = f->info().in_domain, right_in = f->neighbor(i)->info().in_domain;
+    // The midpoint, rounded, must leave both faces of the edge split into
+    // faces of their orientation: next to a face flat to rounding it may
+    // fall on the wrong side of one of them (an inverted element).
+    const K::Point_2 mid = point((pa + pb) * 0.5);
+    const K::Orientation_2 orientation = cdt.geom_traits().orientation_2_object();
+    for (const Fh g : {f, f->neighbor(i)}) {
+      if (cdt.is_infinite(g)) continue;
+      const Vh c = g->vertex(g == f ? i : cdt.mirror_index(f, i));
+      const CGAL::Orientation o = orientation(a->point(), b->point(), c->point());
+      if (orientation(a->point(), mid, c->point()) != o ||
+          orientation(mid, b->point(), c->point()) != o)
+        return false;
+    }
+    const Vh m = cdt.insert(mid, Cdt::EDGE, f, i);
+    number(m);
+    m->info().outer_edge = l.outer_edge;
+    labels.erase(edge_key(a->info().id, b->info().id));
+    labels[edge_key(a->info().id, m->info().id)] = l;
+    labels[edge_key(m->info().id, b->info().id)] = l;
+    // New faces are those around m, each on one side of a -> b (flips
+    // never cross the constraint).
+    Cdt::Face_circulator fc = cdt.incident_faces(m), done = fc;
+    do {
+      if (cdt.is_infinite(fc)) {
+        fc->info().in_domain = false;
+        continue;
+      }
+      Vh u = fc->vertex(0);
+      for (int k = 0; k < 3; ++k)
+        if (fc->vertex(k) != m && fc->vertex(k) != a && fc->vertex(k) != b) u = fc->vertex(k);
+      fc->info().in_domain =
+          orientation(a->point(), b->point(), u->point()) == CGAL::LEFT_TURN ? left_in : right_in;
+    } while (++fc != done);
+    ++stats.segment_splits;
+    push_star(m);
+    return true;
+  }
+
+  // Whether x lies strictly inside the diametral circle of the edge a-b.
+  static bool encroaches(const Vec2& x, Vh a, Vh b) {
+    return dot(position(a) - x, position(b) - x) < 0;
+  }
+
+  // One bad face: insert its refinement point, or split the constrained
+  // edges that point encroaches or is hidden behind. Returns false when the
+  // face is left as it is (refused).
+  bool refine_face(const Queued& q, Bad bad) {
+    const Fh t = q.f;
+    const K::Point_2 p = cdt.circumcenter(t);
+    const Vec2 pp(p.x(), p.y());
+    const Walk w = walk(t, p);
+    if (w.result == Walk::kDegenerate) return false;
+    if (w.result == Walk::kBlocked) {
+      // Hidden behind the constrained edge s: then s is encroached by p or
+      // by a vertex of the face (Shewchuk 2002, lemma 1), and is split. A
+      // face flat to rounding can have its circumcentre far beyond its own
+      // constrained edges without either (its third vertex lies beyond the
+      // edge's ends, not beside it); splitting s would not change the face,
+      // and the same face would split the same place again without end.
+      const Vh a = w.face->vertex(Cdt::ccw(w.edge)), b = w.face->vertex(Cdt::cw(w.edge));
+      bool split_it = encroaches(pp, a, b);
+      for (int k = 0; k < 3; ++k)
+        if (t->vertex(k) != a && t->vertex(k) != b)
+          split_it |= encroaches(position(t->vertex(k)), a, b);
+      if (split_it) return split(w.face, w.edge);
+      if (bad == Bad::kSize) {
+        // The size bound must hold: split the face's longest constrained
+        // edge (a face of three points of nearly straight constraints).
+        int longest = -1;
+        double best = 0;
+        for (int i = 0; i < 3; ++i)
+          if (t->is_constrained(i)) {
+            const double l =
+                length(position(t->vertex(Cdt::cw(i))) - position(t->vertex(Cdt::ccw(i))));
+            if (l > best) {
+              best = l;
+              longest = i;
+            }
+          }
+        if (longest >= 0) return split(t, longest);
+      }
+      return false;
+    }
+    // Constrained edges around the cavity that p encroaches, in a fixed order.
+    zone.clear();
+    boundary.clear();
+    cdt.get_conflicts_and_boundary(p, std::back_inserter(zone), std::back_inserter(boundary),
+                                   w.face);
+    std::vector<std::pair<std::uint64_t, std::pair<Vh, Vh>>> encroached;
+    auto consider = [&](Fh f, int i) {
+      if (!f->is_constrained(i)) return;
+      const Vh a = f->vertex(Cdt::ccw(i)), b = f->vertex(Cdt::cw(i));
+      if (encroaches(pp, a, b))
+        encroached.push_back({edge_key(a->info().id, b->info().id), {a, b}});
+    };
+    for (const Cdt::Edge& e : boundary) consider(e.first, e.second);
+    for (int i = 0; i < 3; ++i) consider(w.face, i);  // p on an edge of its face
+    if (!encroached.empty()) {
+      std::sort(encroached.begin(), encroached.end(),
+                [](const auto& x, const auto& y) { return x.first < y.first; });
+      bool any = false;
+      for (std::size_t j = 0; j < encroached.size(); ++j) {
+        if (j > 0 && encroached[j].first == encroached[j - 1].first) continue;
+        // Each split changes the triangulation: find the edge again.
+        Fh f;
+        int i;
+        if (cdt.is_edge(encroached[j].second.first, encroached[j].second.second, f, i))
+          any |= split(f, i);
+      }
+      return any;
+    }
+    // Insert p, unless it comes too near a vertex of the cavity (the guard).
+    const double min_length_squared = in.min_edge_length * in.min_edge_length;
+    for (const Fh& f : zone)
+      for (int k = 0; k < 3; ++k) {
+        const Vec2 d = position(f->vertex(k)) - pp;
+        if (dot(d, d) < min_length_squared) return false;
+      }
+    Cdt::Locate_type lt;
+    int li;
+    const Fh located = cdt.locate(p, lt, li, w.face);
+    if (lt == Cdt::VERTEX) return false;
+    const Vh v = cdt.insert(p, lt, located, li);
+    number(v);
+    // The cavity lies in the face's region (it crosses no constraint), so
+    // every new face is inside.
+    Cdt::Face_circulator fc = cdt.incident_faces(v), done = fc;
+    do fc->info().in_domain = true;
+    while (++fc != done);
+    ++stats.refinement_points;
+    push_star(v);
+    return true;
+  }
+
+  std::vector<Fh> zone;
+  std::vector<Cdt::Edge> boundary;
+
+  void refine() {
+    for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) push_if_bad(f);
+    const std::size_t limit =
+        in.max_steiner_points == 0 ? SIZE_MAX : input_vertices + in.max_steiner_points;
+    while (!queue.empty()) {
+      if (cdt.number_of_vertices() >= limit) {
+        stopped = true;
+        return;
+      }
+      Queued q = queue.top();
+      queue.pop();
+      if (!alive(q) || !q.f->info().in_domain) continue;
+      const Bad bad = badness(q.f);
+      if (bad == Bad::kNo) continue;
+      if (refine_face(q, bad))
+        queue.push({q.f, q.v, q.kind, q.value, sequence++});  // still bad, if it survived
+      else
+        ++stats.refused;
+    }
+    PENUMBRA_DCHECK(cdt.is_valid());  // CGAL's own consistency check, debug builds only
+  }
+
+  bool stopped = false;
+
+  CdtMesh output() {
+    CdtMesh out;
+    for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
+      if (f->info().in_domain)
+        for (int i = 0; i < 3; ++i) f->vertex(i)->info().out = 0;  // used
+    auto add_vertex = [&](Vh v) {
+      VertexInfo& info = v->info();
+      if (info.out != 0) return;
+      info.out = int(out.vertices.size()) + 1;
+      out.vertices.push_back({position(v), info.input, info.outer_edge});
+    };
+    for (const Vh& v : vh) add_vertex(v);
+    for (auto v = cdt.finite_vertices_begin(); v != cdt.finite_vertices_end(); ++v) add_vertex(v);
+    auto out_index = [](Vh v) { return v->info().out - 1; };
+    out.input_vertex.resize(vh.size());
+    for (std::size_t i = 0; i < vh.size(); ++i) out.input_vertex[i] = out_index(vh[i]);
+
+    out.min_angle_degrees = 180;
+    stats.min_angle_outside_thin_parts = 180;
+    for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
+      if (!f->info().in_domain) continue;
+      CdtTriangle t;
+      for (int i = 0; i < 3; ++i) t.v[std::size_t(i)] = out_index(f->vertex(i));
+      for (int k = 0; k < 3; ++k) {
+        // Edge k of CdtTriangle is v[k] -> v[k+1], opposite vertex k+2.
+        const int i = (k + 2) % 3;
+        if (const Label* l = label(f, i)) {
+          t.outer_edge[std::size_t(k)] = l->outer_edge;
+          t.segment[std::size_t(k)] = l->segment;
+        }
+        const Vec2 e = out.vertices[std::size_t(t.v[std::size_t((k + 1) % 3)])].p -
+                       out.vertices[std::size_t(t.v[std::size_t(k)])].p;
+        if (dot(e, e) > max_edge_squared) out.size_bound_met = false;
+      }
+      const Vec2 a = out.vertices[std::size_t(t.v[0])].p, b = out.vertices[std::size_t(t.v[1])].p,
+                 c = out.vertices[std::size_t(t.v[2])].p;
+      const double angle = min_triangle_angle(a, b, c);
+      out.min_angle_degrees = std::min(out.min_angle_degrees, angle);
+      const double twice_area = cross(b - a, c - a);
+      const double longest2 = std::max({dot(b - a, b - a), dot(c - b, c - b), dot(a - c, a - c)});
+      if (twice_area * twice_area < flat_squared * longest2) {
+        ++stats.flat_triangles;
+      } else {
+        // Under the bound by the test refinement used (not by the angle in
+        // degrees, which rounds differently).
+        const Vec2 p[3] = {a, b, c};
+        const bool skinny = smallest_sine_squared(p) < sine_squared;
+        if (thin.contains((a + b + c) * (1.0 / 3))) {
+          ++stats.thin_triangles;
+          stats.skinny_thin_triangles += skinny;
+        } else {
+          stats.min_angle_outside_thin_parts = std::min(stats.min_angle_outside_thin_parts, angle);
+          stats.skinny_elsewhere += skinny;
+        }
+      }
+      out.triangles.push_back(t);
+    }
+    PENUMBRA_CHECK(!out.triangles.empty());
+    out.refinement_stopped = stopped;
+    stats.steiner_points = cdt.number_of_vertices() - input_vertices;
+    // Refinement for size always succeeds when it finishes.
+    if (!stopped && stats.refused == 0) PENUMBRA_CHECK(out.size_bound_met);
+    return out;
+  }
+};
+
+}  // namespace
+
+CdtMesh refine_outside_thin_parts(const CdtInput& input, RefinementStats* stats) {
+  RefinementStats local;
+  RefinementStats& s = stats ? *stats : local;
+  s = {};
+  Refiner refiner(input, input.max_edge * kThinFraction, s);
+  return refiner.run();
+}
+
+}  // namespace penumbra::mesh
