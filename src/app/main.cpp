@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
   solve_cmd->add_option("--mesh", mesh_kind, "uniform|discontinuity")->check(CLI::IsMember({"uniform", "discontinuity"}));
   solve_cmd->add_option("--significance", significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(0.0, 1.0));
   solve_cmd->add_flag("--no-contact", no_contact, "no contact curves where faces touch or cross (docs/contact-curves.md)");
-  solve_cmd->add_option("--basis", basis_name, "constant|gouraud|linear")->check(CLI::IsMember({"constant", "gouraud", "linear"}));
+  solve_cmd->add_option("--basis", basis_name, "constant|gouraud|linear|quadratic")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
   solve_cmd->add_option("--max-edge", max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
   solve_cmd->add_flag("--direct-only", direct_only, "first bounce only: B = E + rho H_direct");
   solve_cmd->add_option("--direct", direct_mode, "direct light: sampled|exact")->check(CLI::IsMember({"sampled", "exact"}));

@@ -11,15 +11,22 @@ Kind parse_kind(const std::string& name) {
   if (name == "constant") return Kind::kConstant;
   if (name == "gouraud") return Kind::kGouraud;
   if (name == "linear") return Kind::kLinear;
-  throw InputError("--basis", "unknown basis '" + name + "' (expected constant, gouraud or linear)");
+  if (name == "quadratic") return Kind::kQuadratic;
+  throw InputError(
+      "--basis", "unknown basis '" + name + "' (expected constant, gouraud, linear or quadratic)");
 }
 
 std::string kind_name(Kind kind) {
   switch (kind) {
     case Kind::kConstant: return "constant";
     case Kind::kGouraud: return "gouraud";
+    case Kind::kQuadratic: return "quadratic";
     default: return "linear";
   }
+}
+
+Dofs dofs_for(Kind kind, const mesh::Mesh& mesh, double min_inset) {
+  return kind == Kind::kQuadratic ? quadratic_dofs(mesh, min_inset) : linear_dofs(mesh, min_inset);
 }
 
 namespace {
@@ -109,6 +116,13 @@ Rgb evaluate(Kind kind, const Dofs& dofs,
              const Location& at) {
   if (at.element < 0) return Rgb{};
   if (kind == Kind::kConstant) return element_values[at.element];
+  if (kind == Kind::kQuadratic) {
+    const auto& node = dofs.node[at.element];
+    const std::array<double, 6> phi = quadratic_shape(at.barycentric);
+    Rgb v;
+    for (int k = 0; k < 6; ++k) v += dof_values[node[k]] * phi[k];
+    return v;
+  }
   const auto& corner = dofs.corner[at.element];
   Rgb v;
   for (int k = 0; k < 3; ++k) v += dof_values[corner[k]] * at.barycentric[k];

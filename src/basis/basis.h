@@ -8,7 +8,11 @@
 //  - linear (P1) elements: hat functions on the DOFs of dofs.h, solved for
 //    with collocation at the DOFs; b is the barycentric blend of the three
 //    DOF values of the element, so it is continuous except across degree-0
-//    curves, where it may jump.
+//    curves, where it may jump;
+//  - quadratic (P2) elements: the six Lagrange functions of each element on
+//    the P2 DOFs of dofs.h (corners and edge midpoints), solved for the same
+//    way; b is a quadratic in each element, continuous except across
+//    degree-0 curves.
 #pragma once
 
 #include <array>
@@ -21,13 +25,28 @@
 
 namespace penumbra::basis {
 
-enum class Kind { kConstant, kGouraud, kLinear };
+enum class Kind { kConstant, kGouraud, kLinear, kQuadratic };
 
 Kind parse_kind(const std::string& name);  // throws InputError
 std::string kind_name(Kind kind);
 
-// Whether the solve has one unknown per DOF (linear) or per element.
-inline bool solves_on_dofs(Kind kind) { return kind == Kind::kLinear; }
+// Whether the solve has one unknown per DOF (linear, quadratic) or per
+// element.
+inline bool solves_on_dofs(Kind kind) { return kind == Kind::kLinear || kind == Kind::kQuadratic; }
+
+// The DOFs a kind of basis works on: quadratic_dofs for quadratic,
+// linear_dofs otherwise (Gouraud displays through them).
+Dofs dofs_for(Kind kind, const mesh::Mesh& mesh, double min_inset = 0);
+
+// The P2 shape functions of a triangle at barycentric coordinates lambda, in
+// the node order of Dofs::node: lambda_k (2 lambda_k - 1) at corner k, then
+// 4 lambda_k lambda_(k+1) at the midpoint of edge k. They sum to 1; the
+// corner ones are negative near the opposite edge's midpoint and integrate
+// to zero over the triangle, the midpoint ones to a third of its area.
+inline std::array<double, 6> quadratic_shape(const std::array<double, 3>& l) {
+  return {l[0] * (2 * l[0] - 1), l[1] * (2 * l[1] - 1), l[2] * (2 * l[2] - 1),
+          4 * l[0] * l[1],       4 * l[1] * l[2],       4 * l[2] * l[0]};
+}
 
 struct Location {
   int element = -1;
@@ -52,9 +71,10 @@ class Locator {
   std::vector<Grid> grids;
 };
 
-// b(x) at a location: the element value (constant: `element_values`) or the
+// b(x) at a location: the element value (constant: `element_values`), the
 // barycentric blend of the element's three DOF values (Gouraud, linear:
-// `dof_values`).
+// `dof_values`) or the blend of its six by quadratic_shape (quadratic:
+// `dof_values`, `dofs` from quadratic_dofs).
 Rgb evaluate(Kind kind, const Dofs& dofs,
              const std::vector<Rgb>& element_values, const std::vector<Rgb>& dof_values,
              const Location& at);

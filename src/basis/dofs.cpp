@@ -43,43 +43,66 @@ double corner_angle(const mesh::Mesh& m, const mesh::Element& el, int k) {
   return std::atan2(std::abs(cross(a, b)), dot(a, b));
 }
 
+// Per element edge slot 3 e + k (edge k = v[k] -> v[k+1] of element e): the
+// slot of the same edge in the other element of its face, or -1 if no other
+// element has it (the edge is on the face boundary).
+std::vector<int> edge_partners(const mesh::Mesh& m) {
+  std::vector<int> partner(3 * m.elements.size(), -1);
+  for (const auto& els : m.face_elements) {
+    std::unordered_map<std::uint64_t, int> edges;  // key -> first slot, -2 once matched
+    edges.reserve(els.size() * 2);
+    for (int e : els) {
+      const auto& el = m.elements[e];
+      for (int k = 0; k < 3; ++k) {
+        auto key = edge_key(el.v[k], el.v[(k + 1) % 3]);
+        auto [it, fresh] = edges.try_emplace(key, 3 * e + k);
+        if (fresh) continue;
+        if (it->second < 0)
+          throw std::logic_error("dofs: an edge shared by more than two elements");
+        partner[3 * e + k] = it->second;
+        partner[it->second] = 3 * e + k;
+        it->second = -2;
+      }
+    }
+  }
+  return partner;
+}
+
+// Whether the shared edge of slots s and t lies on a degree-0 curve (either
+// side's mark counts).
+bool jump_between(const mesh::Mesh& m, int s, int t) {
+  return m.elements[s / 3].edge_degree[s % 3] == 0 || m.elements[t / 3].edge_degree[t % 3] == 0;
+}
+
 }  // namespace
 
-Dofs linear_dofs(const mesh::Mesh& m) {
+Dofs linear_dofs(const mesh::Mesh& m, double min_inset) {
   const std::size_t ne = m.elements.size();
   Groups groups(3 * ne);
   // Corners on a degree-0 curve or the face boundary: their DOF's point is
   // inset. An edge seen by one element is on the face boundary.
   std::vector<std::uint8_t> on_jump(3 * ne, 0);
-  for (const auto& els : m.face_elements) {
-    std::unordered_map<std::uint64_t, std::pair<int, int>> edges;  // key -> (element, edge)
-    edges.reserve(els.size() * 2);
-    std::vector<int> seen_once;
-    for (int e : els) {
-      const auto& el = m.elements[e];
-      for (int k = 0; k < 3; ++k) {
-        auto key = edge_key(el.v[k], el.v[(k + 1) % 3]);
-        auto [it, fresh] = edges.try_emplace(key, e, k);
-        if (fresh) continue;
-        auto [e2, k2] = it->second;
-        it->second = {-1, -1};  // matched
-        if (e2 < 0) throw std::logic_error("linear_dofs: an edge shared by more than two elements");
-        const auto& other = m.elements[e2];
-        bool jump = el.edge_degree[k] == 0 || other.edge_degree[k2] == 0;
-        for (int v : {el.v[k], el.v[(k + 1) % 3]}) {
-          int c1 = 3 * e + corner_of(el, v), c2 = 3 * e2 + corner_of(other, v);
-          if (jump) {
-            on_jump[c1] = on_jump[c2] = 1;
-          } else {
-            groups.unite(c1, c2);
-          }
+  const std::vector<int> partner = edge_partners(m);
+  for (std::size_t e = 0; e < ne; ++e) {
+    const auto& el = m.elements[e];
+    for (int k = 0; k < 3; ++k) {
+      const int slot = int(3 * e + k), other_slot = partner[slot];
+      if (other_slot < 0) {
+        on_jump[3 * e + k] = 1;
+        on_jump[3 * e + (k + 1) % 3] = 1;
+        continue;
+      }
+      if (other_slot < slot) continue;  // each shared edge once
+      const auto& other = m.elements[other_slot / 3];
+      const bool jump = jump_between(m, slot, other_slot);
+      for (int v : {el.v[k], el.v[(k + 1) % 3]}) {
+        int c1 = int(3 * e) + corner_of(el, v), c2 = other_slot / 3 * 3 + corner_of(other, v);
+        if (jump) {
+          on_jump[c1] = on_jump[c2] = 1;
+        } else {
+          groups.unite(c1, c2);
         }
       }
-    }
-    for (const auto& [key, ek] : edges) {
-      if (ek.first < 0) continue;  // interior edge
-      on_jump[3 * ek.first + ek.second] = 1;
-      on_jump[3 * ek.first + (ek.second + 1) % 3] = 1;
     }
   }
 
@@ -102,6 +125,7 @@ Dofs linear_dofs(const mesh::Mesh& m) {
         d.vertex.push_back(int(v));
         d.face.push_back(m.vertices[v].face);
         d.element.push_back(-1);
+        d.position.push_back(m.vertices[v].position);
         d.point.push_back(m.vertices[v].position);
         d.local.push_back(m.vertices[v].local);
         d.support_area.push_back(0);
@@ -141,9 +165,60 @@ Dofs linear_dofs(const mesh::Mesh& m) {
       Vec2 dir2 = c2 - m.vertices[v].local;
       double len = length(dir), len2 = length(dir2);
       if (len <= 0 || len2 <= 0) continue;
-      double step = kInset * shortest;
+      double step = inset_distance(shortest, min_inset);
       d.point[j] = m.vertices[v].position + dir * (step / len);
       d.local[j] = m.vertices[v].local + dir2 * (step / len2);
+    }
+  }
+  return d;
+}
+
+Dofs quadratic_dofs(const mesh::Mesh& m, double min_inset) {
+  Dofs d = linear_dofs(m, min_inset);
+  // Corner functions lambda (2 lambda - 1) integrate to zero over their
+  // element; the midpoint functions 4 lambda_i lambda_j to a third of it.
+  std::fill(d.support_area.begin(), d.support_area.end(), 0.0);
+  const std::size_t ne = m.elements.size();
+  d.node.resize(ne);
+  for (std::size_t e = 0; e < ne; ++e) {
+    d.node[e].fill(-1);
+    for (int k = 0; k < 3; ++k) d.node[e][k] = d.corner[e][k];
+  }
+  const std::vector<int> partner = edge_partners(m);
+  for (std::size_t e = 0; e < ne; ++e) {
+    const auto& el = m.elements[e];
+    for (int k = 0; k < 3; ++k) {
+      if (d.node[e][3 + k] >= 0) continue;  // given by the other element of the edge
+      const int slot = int(3 * e + k), other_slot = partner[slot];
+      const bool own = other_slot < 0 || jump_between(m, slot, other_slot);
+      const int j = d.count();
+      d.node[e][3 + k] = j;
+      if (!own) d.node[other_slot / 3][3 + other_slot % 3] = j;
+      const auto& a = m.vertices[el.v[k]];
+      const auto& b = m.vertices[el.v[(k + 1) % 3]];
+      const Vec3 mid = (a.position + b.position) * 0.5;
+      const Vec2 mid2 = (a.local + b.local) * 0.5;
+      d.vertex.push_back(-1);
+      d.face.push_back(el.face);
+      d.element.push_back(int(e));
+      d.position.push_back(mid);
+      d.point.push_back(mid);
+      d.local.push_back(mid2);
+      d.support_area.push_back(own ? el.area / 3 : (el.area + m.elements[other_slot / 3].area) / 3);
+      d.split.push_back(other_slot >= 0 && own);
+      if (!own) continue;
+      // On the face boundary or a degree-0 curve: inset towards the centroid
+      // of its own element, by kInset of the edge (at least min_inset).
+      Vec2 c2 =
+          (m.vertices[el.v[0]].local + m.vertices[el.v[1]].local + m.vertices[el.v[2]].local) *
+          (1.0 / 3);
+      Vec3 dir = el.centroid - mid;
+      Vec2 dir2 = c2 - mid2;
+      double len = length(dir), len2 = length(dir2);
+      if (len <= 0 || len2 <= 0) continue;
+      double step = inset_distance(length(b.position - a.position), min_inset);
+      d.point[j] = mid + dir * (step / len);
+      d.local[j] = mid2 + dir2 * (step / len2);
     }
   }
   return d;

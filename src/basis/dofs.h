@@ -1,26 +1,41 @@
-// Degrees of freedom of linear (P1, hat-function) elements on a triangle mesh,
-// continuous where the radiosity function is and discontinuous where it
-// jumps (Heckbert 1992, section 2.3: a basis C^(d-1) across a curve of
-// degree d, as far as P1 allows).
+// Degrees of freedom of linear (P1, hat-function) and quadratic (P2) elements
+// on a triangle mesh, continuous where the radiosity function is and
+// discontinuous where it jumps (Heckbert 1992, section 2.3: a basis C^(d-1)
+// across a curve of degree d, as far as P1 and P2 allow: both are C^0 across
+// every element edge, so across curves of degree 1 they meet the rule and
+// across curves of degree 2 they stay continuous without being C^1).
 //
-// A DOF is a mesh vertex seen from one side: the elements around a vertex
-// are grouped by walking across their shared edges, except across an edge on
-// a degree-0 critical curve; each group is one DOF, with its own value. So an
-// interior vertex away from degree-0 curves has one DOF shared by all its
-// elements (the function is continuous there), and a vertex on a degree-0
-// curve has one DOF per side (the function may jump). Curves of degree 1 and
-// 2 do not split: the approximation stays continuous across them. Vertices
-// belong to one face (mesh.h), so faces never share DOFs.
+// A vertex DOF is a mesh vertex seen from one side: the elements around a
+// vertex are grouped by walking across their shared edges, except across an
+// edge on a degree-0 critical curve; each group is one DOF, with its own
+// value. So an interior vertex away from degree-0 curves has one DOF shared
+// by all its elements (the function is continuous there), and a vertex on a
+// degree-0 curve has one DOF per side (the function may jump). Curves of
+// degree 1 and 2 do not split: the approximation stays continuous across
+// them. Vertices belong to one face (mesh.h), so faces never share DOFs.
 //
-// The collocation point of a DOF is its vertex, except for a DOF on the face
-// boundary or on a degree-0 curve: its point is moved just inside its own
-// side, by kInset times the shortest edge at the vertex, towards the centroid
-// of the group's element with the widest corner there (so it lies inside that
-// element whatever the shape of the group). That keeps the point off the
+// P2 adds one DOF per element edge, at its midpoint: shared by the two
+// elements of an interior edge, except on a degree-0 curve, where each side
+// has its own; the midpoint of a face boundary edge belongs to its one
+// element.
+//
+// The collocation point of a DOF is its node (vertex or edge midpoint),
+// except for a DOF on the face boundary or on a degree-0 curve: its point is
+// moved just inside its own side. A vertex DOF moves by kInset times the
+// shortest edge at the vertex, towards the centroid of the group's element
+// with the widest corner there (so it lies inside that element whatever the
+// shape of the group); a midpoint DOF moves by kInset times its edge's
+// length towards the centroid of its element. That keeps the point off the
 // curve where the function jumps, and off the line where the face meets a
-// neighbour (there the point-to-area kernel degenerates). The DOF value is
-// still read as the value at the vertex: the basis is nodal (M = I), which
-// the inset perturbs by at most kInset relative.
+// neighbour (there the point-to-area kernel degenerates). The inset is at
+// least `min_inset` (absolute, metres), so that shadow rays leaving the point
+// cannot start beyond a face that touches the node (a box standing on the
+// floor: the ray tracer skips the first stretch of every segment, and float
+// ray origins round at about 1e-7 of the coordinates); the pipeline passes
+// ten times the ray tracer's skip (inset_for_rays). It is never more than a
+// tenth of the edge, so the point stays inside its element. The DOF value is
+// still read as the value at the node: the basis is nodal (M = I), which the
+// inset perturbs by the function's change over the inset distance.
 #pragma once
 
 #include <array>
@@ -36,23 +51,47 @@ constexpr double kInset = 1e-6;
 
 struct Dofs {
   std::vector<std::array<int, 3>> corner;  // per element: the DOF of corner k (vertex v[k])
-  std::vector<int> vertex;                 // per DOF: its mesh vertex
-  std::vector<int> face;                   // per DOF: its face
-  std::vector<int> element;                // per DOF: the element its point lies in
-  std::vector<Vec3> point;                 // per DOF: collocation point (world)
-  std::vector<Vec2> local;                 // per DOF: collocation point (face frame)
-  std::vector<double> support_area;        // per DOF: integral of its hat function (area / 3 summed)
-  std::vector<std::uint8_t> split;         // per DOF: 1 if its vertex has more than one DOF
+  // Per element, P2 only (empty for P1): the DOFs of its six nodes, corners
+  // 0, 1, 2 (as `corner`) then the midpoints of edges k = v[k] -> v[k+1].
+  std::vector<std::array<int, 6>> node;
+  std::vector<int> vertex;     // per DOF: its mesh vertex (-1: an edge midpoint)
+  std::vector<int> face;       // per DOF: its face
+  std::vector<int> element;    // per DOF: the element its point lies in
+  std::vector<Vec3> position;  // per DOF: its node, vertex or edge midpoint (world)
+  std::vector<Vec3> point;     // per DOF: collocation point (world)
+  std::vector<Vec2> local;     // per DOF: collocation point (face frame)
+  // Per DOF: the integral of its basis function, summed over its elements
+  // (P1: area / 3 per element; P2: 0 at corners, area / 3 at midpoints).
+  std::vector<double> support_area;
+  std::vector<std::uint8_t> split;  // per DOF: 1 if its node has more than one DOF
   int count() const { return int(vertex.size()); }
+  // Nodes per element: 3 (P1) or 6 (P2).
+  int nodes_per_element() const { return node.empty() ? 3 : 6; }
+  // The DOF of node k of element e (k < nodes_per_element()).
+  int dof_of(std::size_t e, int k) const { return node.empty() ? corner[e][k] : node[e][k]; }
 };
 
 // Builds the DOFs of P1 elements on a finished mesh (mesh::finish_mesh).
 // Deterministic: DOFs are numbered by vertex, then by the lowest element
 // index of their group.
-Dofs linear_dofs(const mesh::Mesh& mesh);
+Dofs linear_dofs(const mesh::Mesh& mesh, double min_inset = 0);
 
-// Values per DOF from values per element: the area-weighted mean of the
-// elements of each DOF's group (the Gouraud display step, which therefore
+// Builds the DOFs of P2 elements: the vertex DOFs of linear_dofs, numbered
+// as there (so `corner` is the same), then one DOF per edge midpoint and
+// side, numbered by the lowest element index that has it and that element's
+// edge order.
+Dofs quadratic_dofs(const mesh::Mesh& mesh, double min_inset = 0);
+
+// The inset distance for a node whose nearest edge has length `edge`.
+inline double inset_distance(double edge, double min_inset) {
+  double d = kInset * edge;
+  if (d < min_inset) d = min_inset;
+  if (d > 0.1 * edge) d = 0.1 * edge;
+  return d;
+}
+
+// Values per vertex DOF from values per element (P1 DOFs): the area-weighted
+// mean of the elements of each DOF's group (the Gouraud display step, which therefore
 // keeps the jumps across degree-0 curves).
 std::vector<Rgb> dof_averages(const mesh::Mesh& mesh, const Dofs& dofs,
                               const std::vector<Rgb>& element_values);

@@ -126,24 +126,23 @@ std::vector<ProbeResult> probe(const scene::Scene& scene, const solve::Solution&
     std::vector<Vec3> tri(3);
     const auto& m = s.mesh;
     if (basis::solves_on_dofs(s.options.basis)) {
-      // Linear elements: the row of K at x (linear_transport.h), applied to R.
+      // Linear and quadratic elements: the row of K at x (linear_transport.h),
+      // applied to R.
+      const int nodes = s.dofs.nodes_per_element();
       for (std::size_t j = 0; j < m.elements.size(); ++j) {
         const auto& el = m.elements[j];
-        const auto& dof = s.dofs.corner[j];
         if (el.face == r.face) continue;
-        if (s.reflected[dof[0]].is_zero() && s.reflected[dof[1]].is_zero() &&
-            s.reflected[dof[2]].is_zero())
-          continue;
+        bool dark = true;
+        for (int k = 0; k < nodes; ++k) dark = dark && s.reflected[s.dofs.dof_of(j, k)].is_zero();
+        if (dark) continue;
         for (int i = 0; i < 3; ++i) tri[i] = m.vertices[el.v[i]].position;
         double f = point_polygon_form_factor(x, face.normal, tri);
         if (f <= 0) continue;
-        const Vec3& tn = scene.faces[el.face].normal;
-        auto moments = transport::triangle_kernel_moments(x, face.normal, tri[0], tri[1], tri[2],
-                                                          tn, f, nullptr);
-        auto visible = transport::corner_visible_fractions(
-            rays, x, face.normal, r.face, tri[0], tri[1], tri[2], tn, el.face,
-            transport::adaptive_strata(f), rng);
-        for (int k = 0; k < 3; ++k) r.irradiance += s.reflected[dof[k]] * (moments[k] * visible[k]);
+        auto moments = transport::node_moments(
+            rays, x, face.normal, r.face, {tri[0], tri[1], tri[2]}, scene.faces[el.face].normal,
+            el.face, f, nodes, transport::adaptive_strata(f), rng);
+        for (int k = 0; k < nodes; ++k)
+          r.irradiance += s.reflected[s.dofs.dof_of(j, k)] * moments[k];
       }
       return;
     }

@@ -57,7 +57,8 @@ json options_json(const solve::Solution& s) {
           {"tolerance", o.solver.tolerance},
           {"threads", o.threads},
           {"significance", o.critical.significance},
-          {"contact", o.critical.contact}};
+          {"contact", o.critical.contact},
+          {"collocation_inset", s.collocation_inset}};
 }
 }  // namespace
 
@@ -120,6 +121,7 @@ solve::Solution read_solution(const std::filesystem::path& path) {
     s.options.transport.direct_samples = o["direct_samples"].get<int>();
     s.options.transport.visibility_samples = o["visibility_samples"].get<int>();
     s.options.transport.seed = o["seed"].get<std::uint64_t>();
+    s.collocation_inset = o.value("collocation_inset", 0.0);
     s.options.solver.method =
         o["solver"].get<std::string>() == "sor" ? solve::Method::kSor : solve::Method::kProgressive;
     for (const auto& v : j["mesh"]["vertices"]) {
@@ -159,7 +161,7 @@ solve::Solution read_solution(const std::filesystem::path& path) {
   } catch (const json::exception& e) {
     throw InputError(path.string(), std::string("malformed solution file: ") + e.what());
   }
-  s.dofs = basis::linear_dofs(s.mesh);
+  s.dofs = basis::dofs_for(s.options.basis, s.mesh, s.collocation_inset);
   const std::size_t unknowns = std::size_t(solve::unknown_count(s));
   if (s.reflected.size() != unknowns || s.radiosity.size() != unknowns ||
       s.irradiance.size() != unknowns)

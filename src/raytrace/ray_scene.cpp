@@ -34,8 +34,10 @@ void set_ray_thread_flags() {
   _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
 }
 
+double RayScene::epsilon_for(const scene::Scene& s) { return 1e-6 * std::max(s.diameter(), 1e-30); }
+
 RayScene::RayScene(const scene::Scene& s) : impl(std::make_unique<Impl>()) {
-  eps = 1e-6 * std::max(s.diameter(), 1e-30);
+  eps = epsilon_for(s);
   impl->device = rtcNewDevice(nullptr);
   if (!impl->device) throw std::runtime_error("Embree: cannot create device");
   impl->scene = rtcNewScene(impl->device);

@@ -49,6 +49,8 @@ class RayScene {
   Hit intersect(const Vec3& origin, const Vec3& direction, double t_max = INFINITY) const;
 
   double epsilon() const { return eps; }
+  // The epsilon a RayScene of this scene uses: 1e-6 of the scene's size.
+  static double epsilon_for(const scene::Scene& scene);
 
  private:
   struct Impl;

@@ -8,6 +8,10 @@
 
 namespace penumbra::solve {
 
+double collocation_inset_for(const scene::Scene& scene) {
+  return 10 * raytrace::RayScene::epsilon_for(scene);
+}
+
 int unknown_count(const Solution& s) {
   return basis::solves_on_dofs(s.options.basis) ? s.dofs.count() : int(s.mesh.elements.size());
 }
@@ -41,6 +45,14 @@ void finish_solution(const scene::Scene& scene, const transport::Transport& t, S
 Solution run(const scene::Scene& scene, const RunOptions& o) {
   using clock = std::chrono::steady_clock;
   auto start = clock::now();
+  if (o.basis == basis::Kind::kQuadratic && o.solver.method == Method::kProgressive)
+    // Progressive refinement shoots the DOF of largest unshot value times its
+    // column sum of K (solve.cpp); a P2 corner function integrates to about
+    // zero, so its column sums are near zero or negative and the corners are
+    // shot last, after millions of tiny shots elsewhere.
+    throw InputError("--solver",
+                     "progressive refinement needs basis functions of positive "
+                     "integral; use --solver sor with --basis quadratic");
   Solution s;
   s.scene_path = scene.path;
   s.options = o;
@@ -56,15 +68,19 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   } else {
     throw InputError("--mesh", "unknown mesh kind '" + o.mesh + "' (uniform or discontinuity)");
   }
-  s.dofs = basis::linear_dofs(s.mesh);
+  s.collocation_inset = collocation_inset_for(scene);
+  s.dofs = basis::dofs_for(o.basis, s.mesh, s.collocation_inset);
   s.seconds.mesh = std::chrono::duration<double>(clock::now() - t0).count();
 
   t0 = clock::now();
   raytrace::RayScene rays(scene);
-  const bool on_dofs = basis::solves_on_dofs(o.basis);
-  transport::Transport t =
-      on_dofs ? transport::compute_linear_transport(scene, s.mesh, s.dofs, rays, o.transport)
-              : transport::compute_transport(scene, s.mesh, rays, o.transport);
+  transport::Transport t;
+  if (o.basis == basis::Kind::kQuadratic)
+    t = transport::compute_quadratic_transport(scene, s.mesh, s.dofs, rays, o.transport);
+  else if (basis::solves_on_dofs(o.basis))
+    t = transport::compute_linear_transport(scene, s.mesh, s.dofs, rays, o.transport);
+  else
+    t = transport::compute_transport(scene, s.mesh, rays, o.transport);
   s.seconds.transport = std::chrono::duration<double>(clock::now() - t0).count();
   s.matrix_rays = t.matrix_rays;
   s.direct_rays = t.direct_rays;

@@ -43,12 +43,15 @@ struct Solution {
   mesh::Mesh mesh;
   std::vector<discontinuity::CriticalSegment> critical;  // empty for a uniform mesh
   DiscontinuityStats discontinuity;
-  basis::Dofs dofs;  // of linear elements (basis/dofs.h); Gouraud displays through them
-  // Per unknown: per element (constant, Gouraud) or per DOF (linear).
+  // The DOFs of the basis (basis::dofs_for): P1's for constant, Gouraud
+  // (which displays through them) and linear; P2's for quadratic.
+  basis::Dofs dofs;
+  double collocation_inset = 0;  // the DOFs' min_inset (collocation_inset_for)
+  // Per unknown: per element (constant, Gouraud) or per DOF (linear, quadratic).
   std::vector<Rgb> reflected;   // R
   std::vector<Rgb> radiosity;   // B = E + R
   std::vector<Rgb> irradiance;  // H at each collocation point (direct + interreflected)
-  std::vector<Rgb> nodal_radiosity;  // B per DOF: Gouraud display values, or linear's B
+  std::vector<Rgb> nodal_radiosity;  // B per DOF: Gouraud display values, or the solved B
   int iterations = 0;
   double residual = 0;
   bool converged = true;
@@ -59,16 +62,24 @@ struct Solution {
 
 Solution run(const scene::Scene& scene, const RunOptions& options);
 
+// The smallest inset of DOF collocation points off face boundaries and
+// degree-0 curves (basis/dofs.h): ten times the ray tracer's skipped first
+// stretch of a segment, so that no shadow ray starts past a face touching
+// the node.
+double collocation_inset_for(const scene::Scene& scene);
+
 // The unknowns of a solution: their count, face and the area their basis
-// function integrates to (element area, or a DOF's support_area), for totals
-// such as absorbed power.
+// function integrates to (element area, or a DOF's support_area: 0 for a P2
+// corner, whose function integrates to zero), for totals such as absorbed
+// power: sum_i w_i g_i is the exact integral of the function with values g_i
+// at the unknowns, in the solution's basis.
 int unknown_count(const Solution& s);
 int unknown_face(const Solution& s, int i);
 double unknown_weight(const Solution& s, int i);
 
 // Fills B, H and the DOF values from R and the transport (used by run, by
 // reading a solution back and by tests that drive the stages themselves);
-// s.dofs must be built (basis::linear_dofs).
+// s.dofs must be built (basis::dofs_for).
 void finish_solution(const scene::Scene& scene, const transport::Transport& t, Solution& s);
 
 }  // namespace penumbra::solve

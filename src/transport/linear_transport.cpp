@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "basis/basis.h"
 #include "geometry/lambert.h"
 #include "geometry/polygon.h"
 #include "geometry/sampling.h"
@@ -17,6 +18,7 @@ namespace penumbra::transport {
 namespace {
 
 using Bary = std::array<double, 3>;
+using NodeValues = std::array<double, kMaxNodes>;
 
 // Dunavant's degree-5 rule on the triangle, 7 points (D. A. Dunavant, "High
 // degree efficient symmetrical Gaussian quadrature rules for the triangle",
@@ -76,43 +78,53 @@ bool small_node(const Vec3& x, const std::array<Vec3, 3>& p) {
   return radius <= kMomentSizeRatio * distance;
 }
 
-// Adds the node's factor f split among the corners by the kernel-weighted
-// mean of the barycentrics over the node (7-point rule).
+// Values of the element's shape functions at barycentric coordinates l (in
+// the whole triangle): the three lambda_k (P1) or basis::quadratic_shape (P2).
+void shape_values(int nodes, const Bary& l, NodeValues& phi) {
+  if (nodes == 3) {
+    for (int k = 0; k < 3; ++k) phi[k] = l[k];
+    return;
+  }
+  phi = basis::quadratic_shape(l);
+}
+
+// Adds the node's factor f split among the element's shape functions by
+// their kernel-weighted means over the node (7-point rule). The shares sum
+// to 1 (the shape functions do); P2 shares may be negative.
 void split_factor(const Vec3& x, const Vec3& n, const Vec3& tn, const std::array<Vec3, 3>& p,
-                  const std::array<Bary, 3>& lambda, double f, std::array<double, 3>& out) {
+                  const std::array<Bary, 3>& lambda, double f, int nodes, NodeValues& out) {
   double weight_sum = 0;
-  Bary mean{0, 0, 0};
+  NodeValues mean{};
+  NodeValues phi{};
   for (const RulePoint& q : kDunavant7) {
     Vec3 y = p[0] * q.b[0] + p[1] * q.b[1] + p[2] * q.b[2];
     double w = q.w * detail::kernel_weight(x, n, y, tn);
     if (w == 0) continue;
     weight_sum += w;
+    Bary l;
     for (int k = 0; k < 3; ++k)
-      mean[k] += w * (q.b[0] * lambda[0][k] + q.b[1] * lambda[1][k] + q.b[2] * lambda[2][k]);
+      l[k] = q.b[0] * lambda[0][k] + q.b[1] * lambda[1][k] + q.b[2] * lambda[2][k];
+    shape_values(nodes, l, phi);
+    for (int k = 0; k < nodes; ++k) mean[k] += w * phi[k];
   }
-  for (int k = 0; k < 3; ++k) {
-    // No rule point weighs (a sliver along x's tangent plane): its centroid.
-    double share =
-        weight_sum > 0 ? mean[k] / weight_sum : (lambda[0][k] + lambda[1][k] + lambda[2][k]) / 3;
+  // No rule point weighs (a sliver along x's tangent plane): its centroid.
+  Bary centre;
+  for (int k = 0; k < 3; ++k) centre[k] = (lambda[0][k] + lambda[1][k] + lambda[2][k]) / 3;
+  NodeValues at_centre{};
+  shape_values(nodes, centre, at_centre);
+  for (int k = 0; k < nodes; ++k) {
+    double share = weight_sum > 0 ? mean[k] / weight_sum : at_centre[k];
     out[k] += f * share;
   }
 }
 
 const std::array<Bary, 3> kCorners{Bary{1, 0, 0}, Bary{0, 1, 0}, Bary{0, 0, 1}};
 
-}  // namespace
-
-std::array<double, 3> triangle_kernel_moments(const Vec3& x, const Vec3& n, const Vec3& a,
-                                              const Vec3& b, const Vec3& c, const Vec3& tn,
-                                              MomentStats* stats) {
-  return triangle_kernel_moments(x, n, a, b, c, tn, point_polygon_form_factor(x, n, {a, b, c}),
-                                 stats);
-}
-
-std::array<double, 3> triangle_kernel_moments(const Vec3& x, const Vec3& n, const Vec3& a,
-                                              const Vec3& b, const Vec3& c, const Vec3& tn,
-                                              double factor, MomentStats* stats) {
-  std::array<double, 3> out{0, 0, 0};
+// The moments of the `nodes` shape functions (3: P1, 6: P2) of (a, b, c):
+// triangle_kernel_moments and triangle_quadratic_kernel_moments.
+NodeValues kernel_moments(const Vec3& x, const Vec3& n, const Vec3& a, const Vec3& b, const Vec3& c,
+                          const Vec3& tn, double factor, int nodes, MomentStats* stats) {
+  NodeValues out{};
   MomentStats local;
   MomentStats& st = stats ? *stats : local;
   st = MomentStats{};
@@ -124,7 +136,7 @@ std::array<double, 3> triangle_kernel_moments(const Vec3& x, const Vec3& n, cons
   bool above = dot(a - x, n) >= 0 && dot(b - x, n) >= 0 && dot(c - x, n) >= 0;
   if (above && small_node(x, whole)) {
     st.nodes = st.leaves = 1;
-    split_factor(x, n, tn, whole, kCorners, factor, out);
+    split_factor(x, n, tn, whole, kCorners, factor, nodes, out);
     return out;
   }
 
@@ -181,25 +193,36 @@ std::array<double, 3> triangle_kernel_moments(const Vec3& x, const Vec3& n, cons
     for (int k = 0; k < 3; ++k) tri[k] = node.p[k];
     double f = point_polygon_form_factor(x, n, tri);
     if (!(f > 0)) continue;
-    split_factor(x, n, tn, node.p, node.lambda, f, out);
+    split_factor(x, n, tn, node.p, node.lambda, f, nodes, out);
     total += f;
   }
   // The leaves' closed forms add up to the triangle's factor up to rounding;
   // scale so that the moments sum to the very value the caller has.
   if (total > 0) {
     double scale = factor / total;
-    for (double& m : out) m *= scale;
-  } else {
+    for (int k = 0; k < nodes; ++k) out[k] *= scale;
+  } else if (nodes == 3) {
     out = {factor / 3, factor / 3, factor / 3};
+  } else {
+    // The means of the P2 shape functions over a triangle.
+    out = {0, 0, 0, factor / 3, factor / 3, factor / 3};
   }
   return out;
 }
 
-std::array<double, 3> corner_visible_fractions(const raytrace::RayScene& rays, const Vec3& x,
-                                               const Vec3& n, int face_x, const Vec3& a,
-                                               const Vec3& b, const Vec3& c, const Vec3& tn,
-                                               int face_t, int strata, Rng& rng) {
-  Bary weight{0, 0, 0}, visible{0, 0, 0};
+// Kernel-weighted sums over one set of stratified shadow rays on a triangle:
+// per shape function (3: P1, 6: P2), sum(w phi_k) and sum(w phi_k V), and
+// in all, sum(w) and sum(w V), w the point-to-point kernel.
+struct VisibilitySums {
+  NodeValues weight{}, visible{};
+  double weight_all = 0, visible_all = 0;
+};
+
+VisibilitySums sample_visibility(const raytrace::RayScene& rays, const Vec3& x, const Vec3& n,
+                                 int face_x, const Vec3& a, const Vec3& b, const Vec3& c,
+                                 const Vec3& tn, int face_t, int strata, int nodes, Rng& rng) {
+  VisibilitySums sums;
+  NodeValues phi{};
   for (int i = 0; i < strata; ++i)
     for (int j = 0; j < strata; ++j) {
       double u = (i + rng.uniform()) / strata, v = (j + rng.uniform()) / strata;
@@ -209,25 +232,26 @@ std::array<double, 3> corner_visible_fractions(const raytrace::RayScene& rays, c
       // The barycentrics of the warped sample (square_to_triangle).
       double s = std::sqrt(u);
       Bary lambda{1 - s, s * (1 - v), s * v};
+      shape_values(nodes, lambda, phi);
       bool seen = !rays.occluded(x, y, face_x, face_t);
-      for (int k = 0; k < 3; ++k) {
-        weight[k] += w * lambda[k];
-        if (seen) visible[k] += w * lambda[k];
+      sums.weight_all += w;
+      if (seen) sums.visible_all += w;
+      for (int k = 0; k < nodes; ++k) {
+        sums.weight[k] += w * phi[k];
+        if (seen) sums.visible[k] += w * phi[k];
       }
     }
-  double weight_all = weight[0] + weight[1] + weight[2];
-  double visible_all = visible[0] + visible[1] + visible[2];
-  double overall = weight_all > 0 ? visible_all / weight_all : 0.0;
-  Bary out;
-  for (int k = 0; k < 3; ++k) out[k] = weight[k] > 0 ? visible[k] / weight[k] : overall;
-  return out;
+  return sums;
 }
 
-Transport compute_linear_transport(const scene::Scene& s, const mesh::Mesh& mesh,
-                                   const basis::Dofs& dofs, const raytrace::RayScene& rays,
-                                   const TransportOptions& o) {
+// The matrix of linear_dofs or quadratic_dofs DOFs: one row per DOF, each
+// element adding its node moments to the columns of its nodes' DOFs.
+Transport compute_nodal_transport(const scene::Scene& s, const mesh::Mesh& mesh,
+                                  const basis::Dofs& dofs, const raytrace::RayScene& rays,
+                                  const TransportOptions& o) {
   using clock = std::chrono::steady_clock;
   PENUMBRA_CHECK_EQ(dofs.corner.size(), mesh.elements.size());
+  const int nodes = dofs.nodes_per_element();
   Transport t;
   t.n = dofs.count();
   const int n = t.n;
@@ -251,7 +275,7 @@ Transport compute_linear_transport(const scene::Scene& s, const mesh::Mesh& mesh
     const Vec3& x = dofs.point[i];
     const Vec3& nx = s.faces[face_i].normal;
     Rng rng(detail::matrix_row_seed(o.seed, i));
-    // A row accumulates up to six elements per DOF: in double, stored as float.
+    // A row accumulates several elements per DOF: in double, stored as float.
     std::vector<double> row(n, 0.0);
     std::vector<Vec3> tri(3);
     const std::uint8_t* face_row = &faces_facing[std::size_t(face_i) * m];
@@ -261,17 +285,15 @@ Transport compute_linear_transport(const scene::Scene& s, const mesh::Mesh& mesh
       for (int k = 0; k < 3; ++k) tri[k] = mesh.vertices[ej.v[k]].position;
       double f = point_polygon_form_factor(x, nx, tri);
       if (f <= 0) continue;
-      const Vec3& tn = s.faces[ej.face].normal;
-      std::array<double, 3> moment =
-          triangle_kernel_moments(x, nx, tri[0], tri[1], tri[2], tn, f, nullptr);
+      int strata = 0;
       if (maybe_occluded[std::size_t(face_i) * m + ej.face]) {
-        int k = fixed_strata ? fixed_strata : adaptive_strata(f);
-        std::array<double, 3> seen = corner_visible_fractions(rays, x, nx, face_i, tri[0], tri[1],
-                                                              tri[2], tn, ej.face, k, rng);
-        for (int c = 0; c < 3; ++c) moment[c] *= seen[c];
-        used[i] += std::uint64_t(k) * k;
+        strata = fixed_strata ? fixed_strata : adaptive_strata(f);
+        used[i] += std::uint64_t(strata) * strata;
       }
-      for (int c = 0; c < 3; ++c) row[dofs.corner[j][c]] += moment[c];
+      std::array<double, 6> moment =
+          node_moments(rays, x, nx, face_i, {tri[0], tri[1], tri[2]}, s.faces[ej.face].normal,
+                       ej.face, f, nodes, strata, rng);
+      for (int c = 0; c < nodes; ++c) row[dofs.dof_of(j, c)] += moment[c];
     }
     float* out = &t.form_factors[std::size_t(i) * n];
     for (int j = 0; j < n; ++j) out[j] = float(row[j]);
@@ -280,6 +302,104 @@ Transport compute_linear_transport(const scene::Scene& s, const mesh::Mesh& mesh
   for (auto u : used) t.matrix_rays += u;
   t.seconds_matrix = std::chrono::duration<double>(clock::now() - t0).count();
   return t;
+}
+
+}  // namespace
+
+std::array<double, 3> triangle_kernel_moments(const Vec3& x, const Vec3& n, const Vec3& a,
+                                              const Vec3& b, const Vec3& c, const Vec3& tn,
+                                              MomentStats* stats) {
+  return triangle_kernel_moments(x, n, a, b, c, tn, point_polygon_form_factor(x, n, {a, b, c}),
+                                 stats);
+}
+
+std::array<double, 3> triangle_kernel_moments(const Vec3& x, const Vec3& n, const Vec3& a,
+                                              const Vec3& b, const Vec3& c, const Vec3& tn,
+                                              double factor, MomentStats* stats) {
+  NodeValues m = kernel_moments(x, n, a, b, c, tn, factor, 3, stats);
+  return {m[0], m[1], m[2]};
+}
+
+std::array<double, 6> triangle_quadratic_kernel_moments(const Vec3& x, const Vec3& n, const Vec3& a,
+                                                        const Vec3& b, const Vec3& c,
+                                                        const Vec3& tn, MomentStats* stats) {
+  return triangle_quadratic_kernel_moments(x, n, a, b, c, tn,
+                                           point_polygon_form_factor(x, n, {a, b, c}), stats);
+}
+
+std::array<double, 6> triangle_quadratic_kernel_moments(const Vec3& x, const Vec3& n, const Vec3& a,
+                                                        const Vec3& b, const Vec3& c,
+                                                        const Vec3& tn, double factor,
+                                                        MomentStats* stats) {
+  return kernel_moments(x, n, a, b, c, tn, factor, 6, stats);
+}
+
+std::array<double, 3> corner_visible_fractions(const raytrace::RayScene& rays, const Vec3& x,
+                                               const Vec3& n, int face_x, const Vec3& a,
+                                               const Vec3& b, const Vec3& c, const Vec3& tn,
+                                               int face_t, int strata, Rng& rng) {
+  VisibilitySums sums = sample_visibility(rays, x, n, face_x, a, b, c, tn, face_t, strata, 3, rng);
+  const NodeValues &weight = sums.weight, &visible = sums.visible;
+  double weight_all = weight[0] + weight[1] + weight[2];
+  double visible_all = visible[0] + visible[1] + visible[2];
+  double overall = weight_all > 0 ? visible_all / weight_all : 0.0;
+  Bary out;
+  for (int k = 0; k < 3; ++k) out[k] = weight[k] > 0 ? visible[k] / weight[k] : overall;
+  return out;
+}
+
+std::array<double, 6> occluded_quadratic_moments(const raytrace::RayScene& rays, const Vec3& x,
+                                                 const Vec3& n, int face_x, const Vec3& a,
+                                                 const Vec3& b, const Vec3& c, const Vec3& tn,
+                                                 int face_t, const std::array<double, 6>& moments,
+                                                 int strata, Rng& rng) {
+  VisibilitySums sums = sample_visibility(rays, x, n, face_x, a, b, c, tn, face_t, strata, 6, rng);
+  std::array<double, 6> out{};
+  if (!(sums.weight_all > 0)) return out;
+  double factor = 0;
+  for (double m : moments) factor += m;
+  const double seen = sums.visible_all / sums.weight_all;
+  for (int k = 0; k < 6; ++k)
+    out[k] =
+        seen * moments[k] + factor * (sums.visible[k] - seen * sums.weight[k]) / sums.weight_all;
+  return out;
+}
+
+std::array<double, 6> node_moments(const raytrace::RayScene& rays, const Vec3& x, const Vec3& n,
+                                   int face_x, const std::array<Vec3, 3>& tri, const Vec3& tn,
+                                   int face_t, double factor, int nodes, int strata, Rng& rng) {
+  PENUMBRA_CHECK(nodes == 3 || nodes == 6);
+  std::array<double, 6> moment{};
+  if (nodes == 3) {
+    std::array<double, 3> m =
+        triangle_kernel_moments(x, n, tri[0], tri[1], tri[2], tn, factor, nullptr);
+    if (strata > 0) {
+      std::array<double, 3> seen = corner_visible_fractions(rays, x, n, face_x, tri[0], tri[1],
+                                                            tri[2], tn, face_t, strata, rng);
+      for (int c = 0; c < 3; ++c) m[c] *= seen[c];
+    }
+    for (int c = 0; c < 3; ++c) moment[c] = m[c];
+    return moment;
+  }
+  moment = triangle_quadratic_kernel_moments(x, n, tri[0], tri[1], tri[2], tn, factor, nullptr);
+  if (strata > 0)
+    moment = occluded_quadratic_moments(rays, x, n, face_x, tri[0], tri[1], tri[2], tn, face_t,
+                                        moment, strata, rng);
+  return moment;
+}
+
+Transport compute_linear_transport(const scene::Scene& s, const mesh::Mesh& mesh,
+                                   const basis::Dofs& dofs, const raytrace::RayScene& rays,
+                                   const TransportOptions& o) {
+  PENUMBRA_CHECK(dofs.node.empty());
+  return compute_nodal_transport(s, mesh, dofs, rays, o);
+}
+
+Transport compute_quadratic_transport(const scene::Scene& s, const mesh::Mesh& mesh,
+                                      const basis::Dofs& dofs, const raytrace::RayScene& rays,
+                                      const TransportOptions& o) {
+  PENUMBRA_CHECK_EQ(dofs.node.size(), mesh.elements.size());
+  return compute_nodal_transport(s, mesh, dofs, rays, o);
 }
 
 }  // namespace penumbra::transport
