@@ -4,15 +4,15 @@
     python3 bench/accuracy/run.py [--penumbra build/release/src/app/penumbra]
                                   [--out docs/results/accuracy] [--scenes a,b,c,d] [--quick]
 
-Six methods, {uniform, discontinuity} mesh x {constant, Gouraud, linear}
-elements, over a range of --max-edge, on
+Eight methods, {uniform, discontinuity} mesh x {constant, Gouraud, linear,
+quadratic} elements, over a range of --max-edge, on
   (a) a triangle under a nearby square light   (scenes/paper_a_square_light.json)
   (b) a triangle under a distant small light   (scenes/paper_b_distant_light.json)
   (c) a nearly touching occluder               (scenes/paper_c_touching.json)
 all direct light only (`--direct-only`) against the exact back-projection
 (`penumbra error OUT --reference exact`), and
   (d) the Cornell box with interreflection against a fine discontinuity +
-      linear solution, whose own convergence is measured too.
+      quadratic solution, whose own convergence is measured too.
 The error is the L2 norm of the difference of the reflected radiosity B - E
 over all faces, relative to the reference's (docs/usage.md, `error`).
 
@@ -43,7 +43,7 @@ SCENES = {
     "d": ("cornell_box", "Cornell box, interreflection"),
 }
 METHODS = [(mesh, basis) for mesh in ("uniform", "discontinuity")
-           for basis in ("constant", "gouraud", "linear")]
+           for basis in ("constant", "gouraud", "linear", "quadratic")]
 # --max-edge ranges (metres), halving. Scenes (a)-(c) have a 4 m floor; the
 # Cornell box is 0.56 m across.
 EDGES = {
@@ -54,9 +54,10 @@ EDGES = {
 }
 QUICK_EDGES = {"a": [0.5, 0.25, 0.125], "b": [0.5, 0.25, 0.125], "c": [0.5, 0.25, 0.125],
                "d": [0.16, 0.08]}
-# The Cornell reference: discontinuity mesh + linear elements at this size,
-# and at twice it to show how far the reference itself has converged.
-CORNELL_REFERENCE_EDGE = 0.02
+# The Cornell reference: discontinuity mesh + quadratic elements at this
+# size, and at twice it to show how far the reference itself has converged.
+CORNELL_REFERENCE_EDGE = 0.03
+CORNELL_REFERENCE_BASIS = "quadratic"
 TARGET_ERROR = 0.01  # the headline is read at 1% relative L2 error
 
 
@@ -138,8 +139,9 @@ def plot(rows, key, label, out_dir):
     except ImportError:
         print("matplotlib missing: no plots (apt-get install python3-matplotlib)", file=sys.stderr)
         return
-    styles = {"constant": ":", "gouraud": "--", "linear": "-"}
+    styles = {"constant": ":", "gouraud": "--", "linear": "-", "quadratic": "-."}
     colours = {"uniform": "tab:blue", "discontinuity": "tab:red"}
+    markers = {"constant": "o", "gouraud": "s", "linear": "^", "quadratic": "D"}
     for x_key, x_label, name in (("elements", "elements", "error_vs_elements"),
                                  ("seconds_total", "total time, s", "error_vs_time")):
         fig, ax = plt.subplots(figsize=(5.2, 4.2), dpi=110)
@@ -149,7 +151,7 @@ def plot(rows, key, label, out_dir):
                          and r["relative_l2"])
             if not pts:
                 continue
-            ax.loglog([p[0] for p in pts], [p[1] for p in pts], styles[basis], marker="o",
+            ax.loglog([p[0] for p in pts], [p[1] for p in pts], styles[basis], marker=markers[basis],
                       markersize=3.5, color=colours[mesh], label=f"{mesh} + {basis}")
         ax.set_xlabel(x_label)
         ax.set_ylabel("relative L2 error of B - E")
@@ -177,21 +179,28 @@ def headline_of(rows, scenes):
     for key in scenes:
         uc = [r for r in rows if r["scene"] == key and r["mesh"] == "uniform" and r["basis"] == "constant"]
         dl = [r for r in rows if r["scene"] == key and r["mesh"] == "discontinuity" and r["basis"] == "linear"]
+        dq = [r for r in rows if r["scene"] == key and r["mesh"] == "discontinuity" and r["basis"] == "quadratic"]
         if not uc or not dl:
             continue
         h = {"target_relative_l2": TARGET_ERROR}
         for x_key in ("elements", "dofs", "seconds_total"):
             xu, hu = at_error(uc, x_key, TARGET_ERROR)
             xd, hd = at_error(dl, x_key, TARGET_ERROR)
+            xq, hq = at_error(dq, x_key, TARGET_ERROR)
             h[x_key] = {"uniform_constant": xu, "uniform_constant_how": hu,
                         "discontinuity_linear": xd, "discontinuity_linear_how": hd,
-                        "ratio": (xu / xd) if xu and xd else None}
+                        "ratio": (xu / xd) if xu and xd else None,
+                        "discontinuity_quadratic": xq, "discontinuity_quadratic_how": hq,
+                        "ratio_quadratic": (xu / xq) if xu and xq else None}
         finest = min(r["max_edge"] for r in uc)
         eu = [r["relative_l2"] for r in uc if r["max_edge"] == finest]
         ed = [r["relative_l2"] for r in dl if r["max_edge"] == finest]
+        eq = [r["relative_l2"] for r in dq if r["max_edge"] == finest]
         if eu and ed and ed[0]:
             h["finest_max_edge"] = finest
             h["error_ratio_at_finest_max_edge"] = eu[0] / ed[0]
+        if eu and eq and eq[0]:
+            h["error_ratio_quadratic_at_finest_max_edge"] = eu[0] / eq[0]
         headline[key] = h
     return headline
 
@@ -242,11 +251,12 @@ def main():
             ref = os.path.join(work, "d_reference")
             ref2 = os.path.join(work, "d_reference_coarser")
             for out, edge in ((ref, CORNELL_REFERENCE_EDGE), (ref2, 2 * CORNELL_REFERENCE_EDGE)):
-                stats, wall = solve(args, scene, out, "discontinuity", "linear", edge, False)
+                stats, wall = solve(args, scene, out, "discontinuity", CORNELL_REFERENCE_BASIS, edge,
+                                    False)
                 print(f"reference {edge}: {stats['dofs']} DOFs, {wall:.1f} s", flush=True)
             err = error(args, ref2, ref)
-            reference_rows.append(row_of(key, "discontinuity", "linear", 2 * CORNELL_REFERENCE_EDGE,
-                                         stats, wall, err, "reference"))
+            reference_rows.append(row_of(key, "discontinuity", CORNELL_REFERENCE_BASIS,
+                                         2 * CORNELL_REFERENCE_EDGE, stats, wall, err, "reference"))
             print(f"reference self-convergence: {err['summary']['relative']:.4%}", flush=True)
             reference = ref
         for mesh, basis in METHODS:
@@ -255,7 +265,7 @@ def main():
                 stats, wall = solve(args, scene, out, mesh, basis, edge, direct_only)
                 err = error(args, out, reference)
                 rows.append(row_of(key, mesh, basis, edge, stats, wall, err,
-                                   "exact" if key != "d" else "fine discontinuity + linear"))
+                                   "exact" if key != "d" else "fine discontinuity + quadratic"))
                 r = rows[-1]
                 print(f"({key}) {mesh:13s} {basis:8s} h={edge:<8g} dofs={r['dofs']:<7d} "
                       f"err={r['relative_l2']:.4%} t={r['seconds_total']:.2f}s", flush=True)
