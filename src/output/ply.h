@@ -10,7 +10,9 @@
 namespace penumbra::output {
 
 // Constant elements are written flat (three vertices of their own per
-// element), Gouraud elements with the shared per-face vertex values.
+// element); Gouraud and linear elements with one vertex per DOF (shared,
+// split across degree-0 curves); quadratic elements as four linear
+// triangles through their six nodes.
 void write_ply(const std::filesystem::path& path, const scene::Scene& scene,
                const solve::Solution& s, double exposure);
 

@@ -203,6 +203,10 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
                           {"culled_pairs", dc.culled_pairs},
                           {"segments_by_degree", {by_degree[0], by_degree[1], by_degree[2]}},
                           {"snapped_points", dm.snapped_points},
+                          {"steiner_points", dm.steiner_points},
+                          {"thin_elements", dm.thin_elements},
+                          {"flat_elements", dm.flat_elements},
+                          {"min_angle_outside_thin_parts", dm.min_angle_outside_thin_parts},
                           {"unsnapped_faces", dm.unsnapped_faces}};
   }
   j["min_angle_degrees"] = s.mesh.min_angle_degrees;

@@ -112,3 +112,31 @@ TEST_F(Convergence, DiscontinuityLinearIsTenTimesMoreAccurateThanUniformConstant
 
 }  // namespace
 }  // namespace penumbra::output
+
+namespace penumbra::output {
+namespace {
+
+// The reduced study on the nearby square light (scene a, bench/accuracy):
+// two sizes, and at each discontinuity + linear run's element count its
+// error is below uniform + constant's (log-log interpolated between the two
+// uniform runs, which bracket the counts: 342 and 1,395 elements against 478
+// and 1,467; a count outside the bracket is extrapolated along the same
+// line, which for a converging method only favours uniform + constant).
+TEST(ReducedStudy, DiscontinuityLinearBeatsUniformConstantOnTheNearbyLight) {
+  const scene::Scene scene =
+      scene::load_scene(std::string(PENUMBRA_SOURCE_DIR) + "/scenes/paper_a_square_light.json");
+  std::vector<MethodRun> uc, dl;
+  for (double h : {0.5, 0.25}) {
+    uc.push_back(solve_and_measure(scene, "uniform", basis::Kind::kConstant, h));
+    dl.push_back(solve_and_measure(scene, "discontinuity", basis::Kind::kLinear, h));
+  }
+  for (const MethodRun& r : dl) {
+    const double u = error_at(uc, double(r.elements));
+    std::printf("discontinuity+linear %zu elements: %.3f%%, uniform+constant there: %.3f%%\n",
+                r.elements, 100 * r.error, 100 * u);
+    EXPECT_LT(r.error, u);
+  }
+}
+
+}  // namespace
+}  // namespace penumbra::output
