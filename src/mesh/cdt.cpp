@@ -78,9 +78,14 @@
 #include <vector>
 
 #include "geometry/polygon.h"
+#include "mesh/cdt_internal.h"
 #include "util/check.h"
 
 namespace penumbra::mesh {
+
+using detail::edge_key;
+using detail::min_triangle_angle;
+using detail::walk_constraint;
 
 // ---------------------------------------------------------------------------
 // Thin parts.
@@ -215,60 +220,12 @@ using Fh = Cdt::Face_handle;
 Vec2 position(Vh v) { return Vec2(v->point().x(), v->point().y()); }
 K::Point_2 point(const Vec2& p) { return K::Point_2(p.x, p.y); }
 
-std::uint64_t edge_key(int a, int b) {
-  if (a > b) std::swap(a, b);
-  return (std::uint64_t(std::uint32_t(a)) << 32) | std::uint32_t(b);
-}
-
 // What an edge lies on: an outer edge, an input segment (the lowest-numbered
 // one where several coincide), or both.
 struct Label {
   int outer_edge = -1;
   int segment = -1;
 };
-
-double min_triangle_angle(const Vec2& a, const Vec2& b, const Vec2& c) {
-  const std::array<Vec2, 3> p{a, b, c};
-  double m = 180;
-  for (int k = 0; k < 3; ++k) {
-    const Vec2 e1 = p[(k + 1) % 3] - p[k], e2 = p[(k + 2) % 3] - p[k];
-    m = std::min(m, std::atan2(std::abs(cross(e1, e2)), dot(e1, e2)) * 180 / kPi);
-  }
-  return m;
-}
-
-// Calls visit(a, b) for each constrained edge that makes up the input
-// constraint from `from` to `to`, a before b along it: the constrained edges
-// reachable from `from` going forward through vertices within eps of the
-// segment (where CGAL split it at an input point or a crossing). The same
-// walk as uniform_mesher.cpp's, which explains the choice.
-template <typename Visit>
-void walk_constraint(const Cdt& cdt, Vh from, Vh to, double eps, Visit&& visit) {
-  const Vec2 a = position(from), b = position(to), d = b - a;
-  std::vector<Vh> stack{from};
-  std::set<int> queued{from->info().id};
-  bool reached = false;
-  while (!stack.empty()) {
-    const Vh cur = stack.back();
-    stack.pop_back();
-    if (cur == to) {
-      reached = true;
-      continue;
-    }
-    Cdt::Edge_circulator e = cdt.incident_edges(cur), done = e;
-    do {
-      if (cdt.is_infinite(*e) || !cdt.is_constrained(*e)) continue;
-      const Fh f = e->first;
-      Vh w = f->vertex(Cdt::cw(e->second));
-      if (w == cur) w = f->vertex(Cdt::ccw(e->second));
-      if (dot(position(w) - position(cur), d) <= 0 || distance_to_segment(position(w), a, b) > eps)
-        continue;
-      visit(cur, w);
-      if (queued.insert(w->info().id).second) stack.push_back(w);
-    } while (++e != done);
-  }
-  PENUMBRA_CHECK(reached);  // the pieces of a constraint connect its ends
-}
 
 class Refiner {
  public:

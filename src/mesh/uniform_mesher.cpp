@@ -66,11 +66,16 @@
 #include "geometry/polygon.h"
 #include "mesh/boundary_points.h"
 #include "mesh/cdt.h"
+#include "mesh/cdt_internal.h"
 #include "mesh/mesh.h"
 #include "util/check.h"
 #include "util/error.h"
 
 namespace penumbra::mesh {
+
+using detail::edge_key;
+using detail::min_triangle_angle;
+using detail::walk_constraint;
 
 // ---------------------------------------------------------------------------
 // Constrained Delaunay refinement of one polygon.
@@ -186,66 +191,6 @@ class Guarded {
   V inner;
   RefinementGuard* guard;
 };
-
-Vec2 position(Vh v) { return Vec2(v->point().x(), v->point().y()); }
-
-// Calls visit(a, b) for each constrained edge that makes up the input
-// constraint from `from` to `to`, a before b along it. Its pieces after
-// splitting are the constrained edges reachable from `from` going forward
-// along the segment through vertices on it: Steiner points lie on it up to
-// rounding, far within eps. (Following, from each vertex, the constrained
-// edge that points most nearly along the segment is not enough: two
-// near-coincident constraints of the discontinuity mesher that cross at 1e-8
-// radians leave their crossing along refinement's tiny pieces in directions
-// that rounding cannot tell apart.) Pieces of another constraint that lie
-// within eps of this one, which they then coincide with to eps, are visited
-// too; CGAL merges constraints that overlap exactly.
-template <typename Visit>
-void walk_constraint(const Cdt& cdt, Vh from, Vh to, double eps, Visit&& visit) {
-  const Vec2 a = position(from), b = position(to), d = b - a;
-  std::vector<Vh> stack{from};
-  std::set<Vh> queued{from};
-  bool reached = false;
-  while (!stack.empty()) {
-    const Vh cur = stack.back();
-    stack.pop_back();
-    if (cur == to) {
-      reached = true;
-      continue;
-    }
-    Cdt::Edge_circulator e = cdt.incident_edges(cur), done = e;
-    do {
-      if (cdt.is_infinite(*e) || !cdt.is_constrained(*e)) continue;
-      const Cdt::Face_handle f = e->first;
-      Vh w = f->vertex(Cdt::cw(e->second));
-      if (w == cur) w = f->vertex(Cdt::ccw(e->second));
-      // Forward by the edge's own direction, which rounding gets right
-      // however short the edge, and for one direction of it only (the dot
-      // products of w - cur and cur - w are exact negatives).
-      if (dot(position(w) - position(cur), d) <= 0 || distance_to_segment(position(w), a, b) > eps)
-        continue;
-      visit(cur, w);
-      if (queued.insert(w).second) stack.push_back(w);
-    } while (++e != done);
-  }
-  // The pieces of a constraint connect its ends.
-  PENUMBRA_CHECK(reached);
-}
-
-std::uint64_t edge_key(int a, int b) {
-  if (a > b) std::swap(a, b);
-  return (std::uint64_t(std::uint32_t(a)) << 32) | std::uint32_t(b);
-}
-
-double min_triangle_angle(const Vec2& a, const Vec2& b, const Vec2& c) {
-  const std::array<Vec2, 3> p{a, b, c};
-  double m = 180;
-  for (int k = 0; k < 3; ++k) {
-    const Vec2 e1 = p[(k + 1) % 3] - p[k], e2 = p[(k + 2) % 3] - p[k];
-    m = std::min(m, std::atan2(std::abs(cross(e1, e2)), dot(e1, e2)) * 180 / kPi);
-  }
-  return m;
-}
 
 }  // namespace
 

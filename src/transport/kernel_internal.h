@@ -1,17 +1,27 @@
 // Pieces shared by the constant-element transport (transport.cpp) and the
-// linear-element transport (linear_transport.cpp): the point-to-point kernel
-// weight used by every visibility estimate, the per-row seeds, and the direct
-// term at a set of collocation points. Internal to the transport module.
+// linear- and quadratic-element transport (linear_transport.cpp): the
+// point-to-point kernel weight used by every visibility estimate, the per-row
+// seeds, the direct term at a set of collocation points, and the assembly of
+// the form-factor matrix row by row over the elements a point may see.
+// Internal to the transport module.
 #pragma once
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
+#include "geometry/lambert.h"
 #include "geometry/vec.h"
+#include "mesh/mesh.h"
 #include "raytrace/ray_scene.h"
 #include "scene/scene.h"
 #include "transport/transport.h"
+#include "util/progress.h"
 #include "util/rng.h"
 
 namespace penumbra::transport::detail {
@@ -47,5 +57,74 @@ struct CollocationPoints {
 void compute_direct_term(const scene::Scene& scene, const raytrace::RayScene& rays,
                          const TransportOptions& options, const CollocationPoints& points,
                          Transport& t);
+
+// What every row of the form-factor matrix consults: which face pairs can
+// exchange light at all and which some other face may occlude (m x m tables
+// of face_pairs_facing and face_pairs_maybe_occluded), and the fixed side of
+// the stratified visibility grid when TransportOptions::visibility_samples
+// asks for one (0: adaptive_strata of each pair's factor).
+struct MatrixCulling {
+  std::size_t faces = 0;
+  std::vector<std::uint8_t> facing, maybe_occluded;
+  int fixed_strata = 0;
+
+  MatrixCulling(const scene::Scene& s, const TransportOptions& o)
+      : faces(s.faces.size()),
+        facing(face_pairs_facing(s)),
+        maybe_occluded(face_pairs_maybe_occluded(s)),
+        fixed_strata(o.visibility_samples > 0
+                         ? int(std::ceil(std::sqrt(double(o.visibility_samples))))
+                         : 0) {}
+};
+
+// Calls visit(j, tri, f, strata) for every element j of `mesh` that x (unit
+// normal nx, on face face_x) may see: its face and face_x face each other
+// and its unoccluded factor f from x is positive. tri holds the element's
+// three corners. strata is 0 where nothing can occlude the pair, else the
+// side of the grid of visibility rays to trace, whose strata^2 rays are
+// added to `rays`.
+template <class Visit>
+void for_each_seen_element(const MatrixCulling& culling, const mesh::Mesh& mesh, const Vec3& x,
+                           const Vec3& nx, int face_x, std::uint64_t& rays, Visit&& visit) {
+  std::vector<Vec3> tri(3);
+  const std::uint8_t* face_row = &culling.facing[std::size_t(face_x) * culling.faces];
+  for (std::size_t j = 0; j < mesh.elements.size(); ++j) {
+    const mesh::Element& ej = mesh.elements[j];
+    if (!face_row[ej.face]) continue;  // the faces cannot see each other at all
+    for (int k = 0; k < 3; ++k) tri[k] = mesh.vertices[ej.v[k]].position;
+    double f = point_polygon_form_factor(x, nx, tri);
+    if (f <= 0) continue;
+    int strata = 0;
+    if (culling.maybe_occluded[std::size_t(face_x) * culling.faces + ej.face]) {
+      strata = culling.fixed_strata ? culling.fixed_strata : adaptive_strata(f);
+      rays += std::uint64_t(strata) * strata;
+    }
+    visit(j, tri, f, strata);
+  }
+}
+
+// Fills t.form_factors (t.n x t.n, zero first), t.matrix_rays and
+// t.seconds_matrix: row(i, out, culling, rng, rays) writes the t.n entries
+// `out` of row i, counting the visibility rays it traces in `rays`. Rows run
+// in parallel with a progress line, each with its own seed
+// (matrix_row_seed), so the matrix does not depend on the thread count.
+template <class Row>
+void compute_matrix(const scene::Scene& s, const TransportOptions& o, Transport& t, Row&& row) {
+  using clock = std::chrono::steady_clock;
+  auto t0 = clock::now();
+  const int n = t.n;
+  const MatrixCulling culling(s, o);
+  t.form_factors.assign(std::size_t(n) * n, 0.0f);
+  std::vector<std::uint64_t> used(n, 0);
+  Progress progress("form factors", std::size_t(n));
+  tbb::parallel_for(0, n, [&](int i) {
+    raytrace::set_ray_thread_flags();
+    Rng rng(matrix_row_seed(o.seed, i));
+    row(i, &t.form_factors[std::size_t(i) * n], culling, rng, used[i]);
+    progress.advance();
+  });
+  for (auto u : used) t.matrix_rays += u;
+  t.seconds_matrix = std::chrono::duration<double>(clock::now() - t0).count();
+}
 
 }  // namespace penumbra::transport::detail

@@ -1,8 +1,5 @@
 #include "transport/linear_transport.h"
 
-#include <tbb/parallel_for.h>
-
-#include <chrono>
 #include <cmath>
 
 #include "basis/basis.h"
@@ -11,7 +8,6 @@
 #include "geometry/sampling.h"
 #include "transport/kernel_internal.h"
 #include "util/check.h"
-#include "util/progress.h"
 
 namespace penumbra::transport {
 
@@ -249,7 +245,6 @@ VisibilitySums sample_visibility(const raytrace::RayScene& rays, const Vec3& x, 
 Transport compute_nodal_transport(const scene::Scene& s, const mesh::Mesh& mesh,
                                   const basis::Dofs& dofs, const raytrace::RayScene& rays,
                                   const TransportOptions& o) {
-  using clock = std::chrono::steady_clock;
   PENUMBRA_CHECK_EQ(dofs.corner.size(), mesh.elements.size());
   const int nodes = dofs.nodes_per_element();
   Transport t;
@@ -260,47 +255,25 @@ Transport compute_nodal_transport(const scene::Scene& s, const mesh::Mesh& mesh,
   detail::compute_direct_term(s, rays, o, points, t);
   if (o.direct_only) return t;
 
-  auto t0 = clock::now();
-  const std::size_t m = s.faces.size();
-  std::vector<std::uint8_t> maybe_occluded = face_pairs_maybe_occluded(s);
-  std::vector<std::uint8_t> faces_facing = face_pairs_facing(s);
-  t.form_factors.assign(std::size_t(n) * n, 0.0f);
-  std::vector<std::uint64_t> used(n, 0);
-  Progress progress("form factors", std::size_t(n));
-  int fixed_strata =
-      o.visibility_samples > 0 ? int(std::ceil(std::sqrt(double(o.visibility_samples)))) : 0;
-  tbb::parallel_for(0, n, [&](int i) {
-    raytrace::set_ray_thread_flags();
-    const int face_i = dofs.face[i];
-    const Vec3& x = dofs.point[i];
-    const Vec3& nx = s.faces[face_i].normal;
-    Rng rng(detail::matrix_row_seed(o.seed, i));
-    // A row accumulates several elements per DOF: in double, stored as float.
-    std::vector<double> row(n, 0.0);
-    std::vector<Vec3> tri(3);
-    const std::uint8_t* face_row = &faces_facing[std::size_t(face_i) * m];
-    for (std::size_t j = 0; j < mesh.elements.size(); ++j) {
-      const mesh::Element& ej = mesh.elements[j];
-      if (!face_row[ej.face]) continue;  // the faces cannot see each other at all
-      for (int k = 0; k < 3; ++k) tri[k] = mesh.vertices[ej.v[k]].position;
-      double f = point_polygon_form_factor(x, nx, tri);
-      if (f <= 0) continue;
-      int strata = 0;
-      if (maybe_occluded[std::size_t(face_i) * m + ej.face]) {
-        strata = fixed_strata ? fixed_strata : adaptive_strata(f);
-        used[i] += std::uint64_t(strata) * strata;
-      }
-      std::array<double, 6> moment =
-          node_moments(rays, x, nx, face_i, {tri[0], tri[1], tri[2]}, s.faces[ej.face].normal,
-                       ej.face, f, nodes, strata, rng);
-      for (int c = 0; c < nodes; ++c) row[dofs.dof_of(j, c)] += moment[c];
-    }
-    float* out = &t.form_factors[std::size_t(i) * n];
-    for (int j = 0; j < n; ++j) out[j] = float(row[j]);
-    progress.advance();
-  });
-  for (auto u : used) t.matrix_rays += u;
-  t.seconds_matrix = std::chrono::duration<double>(clock::now() - t0).count();
+  detail::compute_matrix(
+      s, o, t,
+      [&](int i, float* out, const detail::MatrixCulling& culling, Rng& rng, std::uint64_t& used) {
+        const int face_i = dofs.face[i];
+        const Vec3& x = dofs.point[i];
+        const Vec3& nx = s.faces[face_i].normal;
+        // A row accumulates several elements per DOF: in double, stored as float.
+        std::vector<double> row(n, 0.0);
+        detail::for_each_seen_element(
+            culling, mesh, x, nx, face_i, used,
+            [&](std::size_t j, const std::vector<Vec3>& tri, double f, int strata) {
+              const mesh::Element& ej = mesh.elements[j];
+              std::array<double, 6> moment =
+                  node_moments(rays, x, nx, face_i, {tri[0], tri[1], tri[2]},
+                               s.faces[ej.face].normal, ej.face, f, nodes, strata, rng);
+              for (int c = 0; c < nodes; ++c) row[dofs.dof_of(j, c)] += moment[c];
+            });
+        for (int j = 0; j < n; ++j) out[j] = float(row[j]);
+      });
   return t;
 }
 

@@ -232,7 +232,6 @@ void detail::compute_direct_term(const scene::Scene& s, const raytrace::RayScene
 
 Transport compute_transport(const scene::Scene& s, const mesh::Mesh& mesh,
                             const raytrace::RayScene& rays, const TransportOptions& o) {
-  using clock = std::chrono::steady_clock;
   Transport t;
   t.n = int(mesh.elements.size());
   const int n = t.n;
@@ -248,43 +247,24 @@ Transport compute_transport(const scene::Scene& s, const mesh::Mesh& mesh,
   detail::compute_direct_term(s, rays, o, points, t);
   if (o.direct_only) return t;
 
-  // Form factor matrix.
-  auto t0 = clock::now();
-  const std::size_t m = s.faces.size();
-  std::vector<std::uint8_t> maybe_occluded = face_pairs_maybe_occluded(s);
-  std::vector<std::uint8_t> faces_facing = face_pairs_facing(s);
-  t.form_factors.assign(std::size_t(n) * n, 0.0f);
-  std::vector<std::uint64_t> used(n, 0);
-  Progress progress("form factors", std::size_t(n));
-  int fixed_strata =
-      o.visibility_samples > 0 ? int(std::ceil(std::sqrt(double(o.visibility_samples)))) : 0;
-  tbb::parallel_for(0, n, [&](int i) {
-    raytrace::set_ray_thread_flags();
-    const mesh::Element& ei = mesh.elements[i];
-    const Vec3& x = ei.centroid;
-    const Vec3& nx = s.faces[ei.face].normal;
-    Rng rng(detail::matrix_row_seed(o.seed, i));
-    float* row = &t.form_factors[std::size_t(i) * n];
-    std::vector<Vec3> tri(3);
-    const std::uint8_t* face_row = &faces_facing[std::size_t(ei.face) * m];
-    for (int j = 0; j < n; ++j) {
-      const mesh::Element& ej = mesh.elements[j];
-      if (!face_row[ej.face]) continue;  // the faces cannot see each other at all
-      for (int k = 0; k < 3; ++k) tri[k] = mesh.vertices[ej.v[k]].position;
-      double f = point_polygon_form_factor(x, nx, tri);
-      if (f <= 0) continue;
-      if (maybe_occluded[std::size_t(ei.face) * m + ej.face]) {
-        int k = fixed_strata ? fixed_strata : adaptive_strata(f);
-        f *= visible_fraction(rays, x, nx, ei.face, tri[0], tri[1], tri[2],
-                              s.faces[ej.face].normal, ej.face, k, rng);
-        used[i] += std::uint64_t(k) * k;
-      }
-      row[j] = float(f);
-    }
-    progress.advance();
-  });
-  for (auto u : used) t.matrix_rays += u;
-  t.seconds_matrix = std::chrono::duration<double>(clock::now() - t0).count();
+  // Form factor matrix: the element's factor from the centroid, times its
+  // visible fraction where something may occlude the pair.
+  detail::compute_matrix(
+      s, o, t,
+      [&](int i, float* row, const detail::MatrixCulling& culling, Rng& rng, std::uint64_t& used) {
+        const mesh::Element& ei = mesh.elements[i];
+        const Vec3& x = ei.centroid;
+        const Vec3& nx = s.faces[ei.face].normal;
+        detail::for_each_seen_element(
+            culling, mesh, x, nx, ei.face, used,
+            [&](std::size_t j, const std::vector<Vec3>& tri, double f, int strata) {
+              const mesh::Element& ej = mesh.elements[j];
+              if (strata)
+                f *= visible_fraction(rays, x, nx, ei.face, tri[0], tri[1], tri[2],
+                                      s.faces[ej.face].normal, ej.face, strata, rng);
+              row[j] = float(f);
+            });
+      });
   return t;
 }
 

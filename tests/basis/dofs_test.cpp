@@ -15,29 +15,11 @@
 namespace penumbra {
 namespace {
 
-using discontinuity::CriticalSegment;
-
-scene::Scene unit_square() {
-  scene::Scene s;
-  int m = test::add_material(s, "grey", Rgb::all(0.5));
-  test::add_rect_z(s, 0, 1, 0, 1, 0, true, m);
-  return s;
-}
-
-CriticalSegment segment(const scene::Scene& s, Vec3 a, Vec3 b, int degree) {
-  CriticalSegment c;
-  c.face = 0;
-  c.a = s.faces[0].frame.to_local(a);
-  c.b = s.faces[0].frame.to_local(b);
-  c.degree = degree;
-  return c;
-}
-
 // Signed side of a point with respect to the line x = 0.5 (the curve used below).
 double side(const Vec3& p) { return p.x - 0.5; }
 
 TEST(Dofs, UniformMeshHasOneDofPerVertexAndPartitionsTheArea) {
-  auto s = unit_square();
+  auto s = test::unit_square();
   auto m = mesh::uniform_mesh(s, 0.2);
   auto d = basis::linear_dofs(m);
   ASSERT_EQ(d.count(), int(m.vertices.size()));
@@ -70,8 +52,8 @@ TEST(Dofs, UniformMeshHasOneDofPerVertexAndPartitionsTheArea) {
 // A curve across the square at x = 0.5 of the given degree: degree 0 splits
 // every vertex on it into two DOFs, one per side; degree 1 and 2 do not.
 void check_curve(int degree) {
-  auto s = unit_square();
-  auto m = mesh::discontinuity_mesh(s, {segment(s, {0.5, 0, 0}, {0.5, 1, 0}, degree)}, 0.25);
+  auto s = test::unit_square();
+  auto m = mesh::discontinuity_mesh(s, {test::segment(s, {0.5, 0, 0}, {0.5, 1, 0}, degree)}, 0.25);
   auto d = basis::linear_dofs(m);
   std::map<int, int> dofs_per_vertex;
   for (int j = 0; j < d.count(); ++j) ++dofs_per_vertex[d.vertex[j]];
@@ -106,8 +88,8 @@ TEST(Dofs, DegreeTwoCurveKeepsContinuity) { check_curve(2); }
 // A degree-0 curve that ends inside the face: the vertices inside it split,
 // its inner end does not (the function is continuous around the end).
 TEST(Dofs, DanglingDegreeZeroCurveSplitsOnlyAlongIt) {
-  auto s = unit_square();
-  auto m = mesh::discontinuity_mesh(s, {segment(s, {0.5, 0, 0}, {0.5, 0.6, 0}, 0)}, 0.2);
+  auto s = test::unit_square();
+  auto m = mesh::discontinuity_mesh(s, {test::segment(s, {0.5, 0, 0}, {0.5, 0.6, 0}, 0)}, 0.2);
   auto d = basis::linear_dofs(m);
   std::map<int, int> dofs_per_vertex;
   for (int j = 0; j < d.count(); ++j) ++dofs_per_vertex[d.vertex[j]];
@@ -126,8 +108,8 @@ TEST(Dofs, DanglingDegreeZeroCurveSplitsOnlyAlongIt) {
 // Gouraud's display step averages per DOF: a field that is 1 left of a
 // degree-0 curve and 3 right of it is shown exactly on both sides.
 TEST(Dofs, AveragesKeepJumpsAcrossDegreeZeroCurves) {
-  auto s = unit_square();
-  auto m = mesh::discontinuity_mesh(s, {segment(s, {0.5, 0, 0}, {0.5, 1, 0}, 0)}, 0.25);
+  auto s = test::unit_square();
+  auto m = mesh::discontinuity_mesh(s, {test::segment(s, {0.5, 0, 0}, {0.5, 1, 0}, 0)}, 0.25);
   auto d = basis::linear_dofs(m);
   std::vector<Rgb> values;
   for (const auto& el : m.elements) values.push_back(Rgb::all(side(el.centroid) < 0 ? 1.0 : 3.0));

@@ -19,24 +19,6 @@
 namespace penumbra {
 namespace {
 
-using discontinuity::CriticalSegment;
-
-scene::Scene unit_square() {
-  scene::Scene s;
-  int m = test::add_material(s, "grey", Rgb::all(0.5));
-  test::add_rect_z(s, 0, 1, 0, 1, 0, true, m);
-  return s;
-}
-
-CriticalSegment segment(const scene::Scene& s, Vec3 a, Vec3 b, int degree) {
-  CriticalSegment c;
-  c.face = 0;
-  c.a = s.faces[0].frame.to_local(a);
-  c.b = s.faces[0].frame.to_local(b);
-  c.degree = degree;
-  return c;
-}
-
 // Signed side of a point with respect to the line x = 0.5 (the curve used below).
 double side(const Vec3& p) { return p.x - 0.5; }
 
@@ -54,7 +36,7 @@ std::map<std::pair<int, int>, int> edge_uses(const mesh::Mesh& m) {
 }
 
 TEST(QuadraticDofs, UniformMeshHasOneDofPerVertexAndPerEdge) {
-  auto s = unit_square();
+  auto s = test::unit_square();
   auto m = mesh::uniform_mesh(s, 0.2);
   auto d = basis::quadratic_dofs(m);
   auto p1 = basis::linear_dofs(m);
@@ -122,8 +104,8 @@ std::map<std::pair<double, double>, int> midpoint_dofs(const basis::Dofs& d) {
 // every vertex and every edge midpoint on it into two DOFs, one per side;
 // degree 1 and 2 do not.
 void check_curve(int degree) {
-  auto s = unit_square();
-  auto m = mesh::discontinuity_mesh(s, {segment(s, {0.5, 0, 0}, {0.5, 1, 0}, degree)}, 0.25);
+  auto s = test::unit_square();
+  auto m = mesh::discontinuity_mesh(s, {test::segment(s, {0.5, 0, 0}, {0.5, 1, 0}, degree)}, 0.25);
   auto d = basis::quadratic_dofs(m);
   int on_curve = 0;
   for (const auto& [mid, count] : midpoint_dofs(d)) {
@@ -195,8 +177,8 @@ TEST(QuadraticShape, NodalPartitionOfUnityAndIntegrals) {
 // A quadratic given by its values at the DOFs' nodes is reproduced
 // everywhere (P2 interpolation is exact on quadratics).
 TEST(QuadraticShape, EvaluateReproducesQuadratics) {
-  auto s = unit_square();
-  auto m = mesh::discontinuity_mesh(s, {segment(s, {0.5, 0, 0}, {0.5, 1, 0}, 1)}, 0.3);
+  auto s = test::unit_square();
+  auto m = mesh::discontinuity_mesh(s, {test::segment(s, {0.5, 0, 0}, {0.5, 1, 0}, 1)}, 0.3);
   auto d = basis::quadratic_dofs(m);
   auto q = [](const Vec3& p) {
     return 1 + 2 * p.x - p.y + 3 * p.x * p.x - 4 * p.x * p.y + p.y * p.y;
@@ -218,9 +200,11 @@ TEST(QuadraticShape, EvaluateReproducesQuadratics) {
 // are shared (ordinary edges and the degree-1 curve here) and may jump only
 // across degree-0 edges: the two elements of an edge agree at points on it.
 TEST(QuadraticShape, ContinuousExceptAcrossDegreeZeroCurves) {
-  auto s = unit_square();
-  auto m = mesh::discontinuity_mesh(
-      s, {segment(s, {0.5, 0, 0}, {0.5, 1, 0}, 0), segment(s, {0, 0.5, 0}, {1, 0.5, 0}, 1)}, 0.25);
+  auto s = test::unit_square();
+  auto m = mesh::discontinuity_mesh(s,
+                                    {test::segment(s, {0.5, 0, 0}, {0.5, 1, 0}, 0),
+                                     test::segment(s, {0, 0.5, 0}, {1, 0.5, 0}, 1)},
+                                    0.25);
   auto d = basis::quadratic_dofs(m);
   Rng rng(8);
   std::vector<Rgb> values;

@@ -8,16 +8,8 @@
 namespace penumbra::solve {
 namespace {
 
-scene::Scene furnace_cube(bool inner_block) {
-  scene::Scene s;
-  int m = test::add_material(s, "furnace", Rgb::all(0.5), Rgb::all(1));
-  test::add_box(s, {0, 0, 0}, {1, 1, 1}, true, m, 0);
-  if (inner_block) test::add_box(s, {0.3, 0.3, 0.1}, {0.6, 0.7, 0.4}, false, m, 1);  // floating
-  return s;
-}
-
 TEST(Furnace, CubeSorGivesTwoEverywhere) {
-  scene::Scene s = furnace_cube(false);
+  scene::Scene s = test::furnace_cube(false);
   RunOptions o;
   o.max_edge = 1.0 / 6;
   Solution sol = run(s, o);
@@ -32,7 +24,7 @@ TEST(Furnace, CubeSorGivesTwoEverywhere) {
 }
 
 TEST(Furnace, CubeProgressiveAgreesWithSor) {
-  scene::Scene s = furnace_cube(false);
+  scene::Scene s = test::furnace_cube(false);
   RunOptions o;
   o.max_edge = 1.0 / 4;
   o.solver.method = Method::kProgressive;
@@ -48,7 +40,7 @@ TEST(Furnace, CubeWithInnerBlockAndExactDirect) {
   // noise (their row sums are no longer exactly 1). With the default
   // adaptive visibility sampling the worst element measured 0.12% from 2
   // (mean 0.024%); the 0.2% bound is the furnace requirement itself.
-  scene::Scene s = furnace_cube(true);
+  scene::Scene s = test::furnace_cube(true);
   RunOptions o;
   o.max_edge = 1.0 / 5;
   o.transport.direct = transport::DirectMode::kExact;
@@ -60,7 +52,7 @@ TEST(Furnace, CubeWithInnerBlockAndExactDirect) {
 }
 
 TEST(Solve, DirectOnlyIsFirstBounce) {
-  scene::Scene s = furnace_cube(false);
+  scene::Scene s = test::furnace_cube(false);
   RunOptions o;
   o.max_edge = 1.0 / 4;
   o.transport.direct_only = true;

@@ -5,21 +5,20 @@
 // back-projection.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "basis/basis.h"
 #include "basis/dofs.h"
 #include "scene/scene.h"
 #include "solve/pipeline.h"
+#include "support/patch_test.h"
 #include "support/scenes.h"
 #include "transport/exact_direct.h"
 #include "util/error.h"
-#include "util/rng.h"
 
 namespace penumbra::solve {
 namespace {
-
-using discontinuity::CriticalSegment;
 
 // Emission that is quadratic on each side of the line x = 0.55 and jumps
 // across it. Its gradient is below 6.5 in length on the unit square.
@@ -29,69 +28,21 @@ double patch(const Vec3& p) {
                   : 4 - x + y - 2 * x * x + x * y + y * y;
 }
 
-mesh::Mesh patch_mesh(const scene::Scene& s, int variant) {
-  auto local = [&](Vec3 p) { return s.faces[0].frame.to_local(p); };
-  std::vector<CriticalSegment> segs;
-  CriticalSegment jump;
-  jump.face = 0;
-  jump.a = local({0.55, 0, 0});
-  jump.b = local({0.55, 1, 0});
-  jump.degree = 0;
-  segs.push_back(jump);
-  // Further curves of degree 1 and 2 in general position: P2 must not care.
-  Rng rng(7 + variant);
-  for (int k = 0; k < 6; ++k) {
-    CriticalSegment c;
-    c.face = 0;
-    c.a = local({rng.uniform(), rng.uniform(), 0});
-    c.b = local({rng.uniform(), rng.uniform(), 0});
-    c.degree = 1 + k % 2;
-    segs.push_back(c);
-  }
-  return mesh::discontinuity_mesh(s, segs, 0.1 + 0.05 * variant);
-}
-
 TEST(QuadraticElements, PatchTestReproducesPiecewiseQuadraticEmissionExactly) {
-  scene::Scene s;
-  int m = test::add_material(s, "grey", Rgb::all(0.5));
-  test::add_rect_z(s, 0, 1, 0, 1, 0, true, m);
+  scene::Scene s = test::unit_square();
   for (int variant = 0; variant < 4; ++variant) {
-    mesh::Mesh mesh = patch_mesh(s, variant);
+    mesh::Mesh mesh = test::patch_mesh(s, variant);
     basis::Dofs dofs = basis::quadratic_dofs(mesh);
     // K = 0: the system is the identity, so the solve must hand back e.
-    transport::Transport t;
-    t.n = dofs.count();
-    t.form_factors.assign(std::size_t(t.n) * t.n, 0.0f);
-    t.direct.assign(t.n, Rgb());
-    std::vector<Rgb> rho(t.n, Rgb::all(0.5)), e(t.n);
-    for (int j = 0; j < t.n; ++j) e[j] = Rgb::all(patch(dofs.point[j]));
-    SolveResult r = solve(t, rho, e, SolveOptions{});
+    test::PatchResult r = test::patch_test(s, mesh, dofs, basis::Kind::kQuadratic, patch);
     ASSERT_TRUE(r.converged);
-    basis::Locator locate(mesh, 1);
-    Rng rng(99);
-    double worst = 0;
-    for (int k = 0; k < 2000; ++k) {
-      Vec3 p{rng.uniform(), rng.uniform(), 0};
-      if (std::abs(p.x - 0.55) < 1e-9) continue;  // on the jump itself: either side is right
-      auto at = locate.locate(0, s.faces[0].frame.to_local(p));
-      Rgb b = basis::evaluate(basis::Kind::kQuadratic, dofs, {}, r.reflected, at);
-      worst = std::max(worst, std::abs(b[0] - patch(p)));
-    }
     // Exact up to the collocation inset: a DOF's value is read at a point
     // kInset x (an edge <= 0.25) from its node, where f differs by at most
     // |grad f| (< 6.5) times that, 1.6e-6; the six shape functions blend
     // those errors with weights of absolute sum at most 5/3 (P2's Lebesgue
     // constant), so b is off by below 2.7e-6.
-    EXPECT_LT(worst, 2.7e-6) << "variant " << variant << ", " << t.n << " DOFs";
+    EXPECT_LT(r.worst, 2.7e-6) << "variant " << variant << ", " << dofs.count() << " DOFs";
   }
-}
-
-scene::Scene furnace_cube(bool inner_block) {
-  scene::Scene s;
-  int m = test::add_material(s, "furnace", Rgb::all(0.5), Rgb::all(1));
-  test::add_box(s, {0, 0, 0}, {1, 1, 1}, true, m, 0);
-  if (inner_block) test::add_box(s, {0.3, 0.3, 0.1}, {0.6, 0.7, 0.4}, false, m, 1);
-  return s;
 }
 
 // B = E / (1 - rho) = 2 at every DOF and everywhere in between. The 0.2%
@@ -110,7 +61,7 @@ void expect_furnace(const Solution& sol) {
 }
 
 TEST(QuadraticElements, FurnaceOnUniformMesh) {
-  scene::Scene s = furnace_cube(false);
+  scene::Scene s = test::furnace_cube(false);
   RunOptions o;
   o.basis = basis::Kind::kQuadratic;
   o.max_edge = 1.0 / 4;
@@ -118,7 +69,7 @@ TEST(QuadraticElements, FurnaceOnUniformMesh) {
 }
 
 TEST(QuadraticElements, FurnaceOnDiscontinuityMeshWithBlock) {
-  scene::Scene s = furnace_cube(true);
+  scene::Scene s = test::furnace_cube(true);
   RunOptions o;
   o.basis = basis::Kind::kQuadratic;
   o.mesh = "discontinuity";
@@ -132,7 +83,7 @@ TEST(QuadraticElements, FurnaceOnDiscontinuityMeshWithBlock) {
 // which is near zero or negative for P2 corner functions (they integrate to
 // zero): it is refused with an input error rather than left to crawl.
 TEST(QuadraticElements, ProgressiveSolverIsRefused) {
-  scene::Scene s = furnace_cube(false);
+  scene::Scene s = test::furnace_cube(false);
   RunOptions o;
   o.basis = basis::Kind::kQuadratic;
   o.max_edge = 0.5;

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "discontinuity/critical.h"
 #include "scene/scene.h"
 
 namespace penumbra::test {
@@ -66,6 +67,46 @@ inline void add_box(scene::Scene& s, Vec3 lo, Vec3 hi, bool inside, int material
     if (inside) std::reverse(v.begin(), v.end());
     add_face(s, v, material, object);
   }
+}
+
+// A floor and a wall meeting at a right angle along x = 0, one object (so
+// their meshes conform along the shared edge).
+inline scene::Scene floor_and_wall() {
+  scene::Scene s;
+  int grey = add_material(s, "grey", Rgb::all(0.5));
+  add_rect_z(s, 0, 1, 0, 1, 0, true, grey, 0);
+  add_face(s, {{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}}, grey, 0);  // faces +x
+  return s;
+}
+
+// The furnace: the unit cube seen from inside, every face with reflectance
+// 0.5 and exitance 1 (so B = E / (1 - rho) = 2 everywhere), optionally with a
+// floating block of the same material inside.
+inline scene::Scene furnace_cube(bool inner_block) {
+  scene::Scene s;
+  int m = add_material(s, "furnace", Rgb::all(0.5), Rgb::all(1));
+  add_box(s, {0, 0, 0}, {1, 1, 1}, true, m, 0);
+  if (inner_block) add_box(s, {0.3, 0.3, 0.1}, {0.6, 0.7, 0.4}, false, m, 1);  // floating
+  return s;
+}
+
+// A critical segment of the given degree on face 0 of `s`, from a to b
+// (points in world space, on the face).
+inline discontinuity::CriticalSegment segment(const scene::Scene& s, Vec3 a, Vec3 b, int degree) {
+  discontinuity::CriticalSegment c;
+  c.face = 0;
+  c.a = s.faces[0].frame.to_local(a);
+  c.b = s.faces[0].frame.to_local(b);
+  c.degree = degree;
+  return c;
+}
+
+// The unit square in the plane z = 0 facing +z, grey.
+inline scene::Scene unit_square() {
+  scene::Scene s;
+  int m = add_material(s, "grey", Rgb::all(0.5));
+  add_rect_z(s, 0, 1, 0, 1, 0, true, m);
+  return s;
 }
 
 }  // namespace penumbra::test
