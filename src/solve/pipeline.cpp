@@ -45,14 +45,6 @@ void finish_solution(const scene::Scene& scene, const transport::Transport& t, S
 Solution run(const scene::Scene& scene, const RunOptions& o) {
   using clock = std::chrono::steady_clock;
   auto start = clock::now();
-  if (o.basis == basis::Kind::kQuadratic && o.solver.method == Method::kProgressive)
-    // Progressive refinement shoots the DOF of largest unshot value times its
-    // column sum of K (solve.cpp); a P2 corner function integrates to about
-    // zero, so its column sums are near zero or negative and the corners are
-    // shot last, after millions of tiny shots elsewhere.
-    throw InputError("--solver",
-                     "progressive refinement needs basis functions of positive "
-                     "integral; use --solver sor with --basis quadratic");
   Solution s;
   s.scene_path = scene.path;
   s.options = o;

@@ -86,9 +86,12 @@ SolveResult solve(const transport::Transport& t, const std::vector<Rgb>& rho,
   // 1988): R starts at e with all of it unshot; shooting j adds
   // rho_i F_ij dR_j to R_i and to the unshot part of every i, and empties j.
   // The invariant R = e + K (R - unshot) makes the true residual K unshot,
-  // no larger than |unshot| (row sums of K are below 1), so the unshot norm
-  // is a safe stopping test. The element shot next is the one with the
-  // largest unshot value times its column's total influence sum_i F_ij.
+  // no larger than |unshot| where K has no negative entries and row sums
+  // below 1 (constant and P1 elements); P2 has negative entries, so the
+  // converged flag is set from the true residual at the end. The unknown
+  // shot next is the one with the largest unshot value times its column's
+  // total influence sum_i |F_ij| (absolute: a P2 corner function integrates
+  // to zero, and its signed column sum would leave it for last).
   const std::size_t max_shots = std::size_t(o.max_iterations) * std::size_t(n);
   double e_norm2[3] = {0, 0, 0};
   for (int i = 0; i < n; ++i)
@@ -97,7 +100,7 @@ SolveResult solve(const transport::Transport& t, const std::vector<Rgb>& rho,
   std::vector<double> col_weight(n, 0);
   for (int i = 0; i < n; ++i) {
     const float* row = &t.form_factors[std::size_t(i) * n];
-    for (int j = 0; j < n; ++j) col_weight[j] += row[j];
+    for (int j = 0; j < n; ++j) col_weight[j] += std::abs(row[j]);
   }
   auto current_residual = [&] {
     double worst = 0;

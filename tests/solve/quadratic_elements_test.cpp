@@ -82,15 +82,28 @@ TEST(QuadraticElements, FurnaceOnDiscontinuityMeshWithBlock) {
 // Progressive refinement picks the DOF to shoot by its column sum of K,
 // which is near zero or negative for P2 corner functions (they integrate to
 // zero): it is refused with an input error rather than left to crawl.
-TEST(QuadraticElements, ProgressiveSolverIsRefused) {
-  scene::Scene s = test::furnace_cube(false);
+// Progressive refinement ranks DOFs by unshot value times the absolute
+// column sum of K: a P2 corner function integrates to zero, so its signed
+// column sum is near zero and ranking by it left the corners for last.
+TEST(QuadraticElements, ProgressiveSolverAgreesWithSor) {
+  scene::Scene s = test::furnace_cube(true);
   RunOptions o;
   o.basis = basis::Kind::kQuadratic;
-  o.max_edge = 0.5;
+  o.max_edge = 1.0 / 3;
+  Solution sor = run(s, o);
   o.solver.method = Method::kProgressive;
-  EXPECT_THROW(run(s, o), InputError);
-  o.basis = basis::Kind::kLinear;
-  EXPECT_NO_THROW(run(s, o));
+  Solution prog = run(s, o);
+  ASSERT_TRUE(sor.converged);
+  ASSERT_TRUE(prog.converged);
+  // Same system, both stopped at a relative residual of 1e-6: their values
+  // differ by about that times the system's conditioning (1 / (1 - rho) = 2).
+  double worst = 0;
+  for (std::size_t j = 0; j < sor.radiosity.size(); ++j)
+    worst = std::max(worst, std::abs(sor.radiosity[j][0] - prog.radiosity[j][0]) / 2.0);
+  EXPECT_LT(worst, 1e-5);
+  // And it converges in a number of shots of the order of the DOFs, not
+  // millions: measured about 12 per DOF on the Cornell box.
+  EXPECT_LT(prog.iterations, 100 * prog.dofs.count());
 }
 
 // The relative L2 error of a direct-only solution's B - E against rho
