@@ -69,6 +69,7 @@
 #include <cstdint>
 #include <functional>
 #include <iterator>
+#include <map>
 #include <numeric>
 #include <queue>
 #include <set>
@@ -111,6 +112,33 @@ ThinParts::ThinParts(const CdtInput& in, double h) : h(h) {
   for (const auto& s : in.segments)
     if (points[std::size_t(s[0])] != points[std::size_t(s[1])])
       features.push_back({points[std::size_t(s[0])], points[std::size_t(s[1])]});
+  // Ends where a feature goes on straight: one other feature, and nothing
+  // else, leaves the same point in the same direction, within
+  // kStraightOnDegrees (boundary pieces between boundary points, the pieces
+  // of a curve cut where a curve of another face's mesh ends on it).
+  {
+    std::map<std::pair<double, double>, std::vector<int>> at;
+    for (int f = 0; f < int(features.size()); ++f)
+      for (int e = 0; e < 2; ++e)
+        at[{features[std::size_t(f)][e].x, features[std::size_t(f)][e].y}].push_back(2 * f + e);
+    const double sin_limit = std::sin(kStraightOnDegrees * kPi / 180);
+    goes_on.assign(2 * features.size(), false);
+    for (const auto& [point, ends] : at)
+      for (const int i : ends)
+        for (const int j : ends) {
+          // Only where nothing else meets (a curve crossing there makes a
+          // corner of the strip).
+          if (i / 2 == j / 2 || ends.size() != 2) continue;
+          // Directions away from the shared point.
+          const auto away = [&](int end) {
+            const auto& f = features[std::size_t(end / 2)];
+            const Vec2 d = end % 2 == 0 ? f[1] - f[0] : f[0] - f[1];
+            return d * (1 / length(d));
+          };
+          const Vec2 di = away(i), dj = away(j);
+          if (dot(di, dj) < 0 && std::abs(cross(di, dj)) < sin_limit) goes_on[std::size_t(i)] = true;
+        }
+  }
 
   lo = Vec2(INFINITY, INFINITY);
   Vec2 hi(-INFINITY, -INFINITY);
@@ -160,7 +188,7 @@ int ThinParts::row(double y) const {
   return std::clamp(int(std::floor((y - lo.y) / cell)), 0, ny - 1);
 }
 
-bool ThinParts::contains(const Vec2& x) const {
+bool ThinParts::find(const Vec2& x, Strip* strip) const {
   if (features.empty()) return false;
   // The features within h of x (a feature is listed once per cell).
   std::vector<int> near;
@@ -172,6 +200,7 @@ bool ThinParts::contains(const Vec2& x) const {
   // The acute angle between two lines is under kThinAngleDegrees when the
   // cross product of their unit directions is under its sine.
   const double sin_limit = std::sin(kThinAngleDegrees * kPi / 180);
+  bool found = false;
   for (std::size_t i = 0; i < near.size(); ++i)
     for (std::size_t j = i + 1; j < near.size(); ++j) {
       const auto& f = features[std::size_t(near[i])];
@@ -184,9 +213,169 @@ bool ThinParts::contains(const Vec2& x) const {
       // Between the two lines, in their acute angle: on opposite sides of
       // them, with the directions pointing the same way. Two pieces of one
       // straight curve put x on the same side of both.
-      if (cross(df, x - f[0]) * cross(dg, x - g[0]) < 0) return true;
+      const double sf = cross(df, x - f[0]), sg = cross(dg, x - g[0]);
+      if (sf * sg >= 0) continue;
+      if (!strip) return true;
+      // The width: the distances to the two constraints (not their lines:
+      // a short constraint whose line passes near x makes no strip there).
+      const double width = distance_to_segment(x, f[0], f[1]) + distance_to_segment(x, g[0], g[1]);
+      if (!found || width < strip->width) {
+        const Vec2 d = df + dg;  // the mean direction (the two point the same way)
+        strip->width = width;
+        strip->normal = Vec2(-d.y, d.x) * (1 / length(d));
+        // Near an end that does not go on straight, along its feature.
+        const double margin = kEndColumnAspect * width;
+        const int fi = near[i], gi = near[j];
+        const Vec2 uf = f[1] - f[0], ug = g[1] - g[0];
+        const double lf = length(uf), lg = length(ug);
+        const double tf = dot(x - f[0], uf) / lf, tg = dot(x - g[0], ug) / lg;
+        strip->end = (!goes_on[2 * std::size_t(fi)] && tf < margin) ||
+                     (!goes_on[2 * std::size_t(fi) + 1] && lf - tf < margin) ||
+                     (!goes_on[2 * std::size_t(gi)] && tg < margin) ||
+                     (!goes_on[2 * std::size_t(gi) + 1] && lg - tg < margin);
+      }
+      found = true;
+    }
+  return found;
+}
+
+bool ThinParts::crosses(const Vec2& a, const Vec2& b) const {
+  const Vec2 d = b - a;
+  for (int iy = row(std::min(a.y, b.y)); iy <= row(std::max(a.y, b.y)); ++iy)
+    for (int ix = column(std::min(a.x, b.x)); ix <= column(std::max(a.x, b.x)); ++ix) {
+      const std::size_t cell_index = std::size_t(iy) * nx + ix;
+      for (int k = start[cell_index]; k < start[cell_index + 1]; ++k) {
+        const auto& g = features[std::size_t(cells[std::size_t(k)])];
+        const Vec2 dg = g[1] - g[0];
+        // Closed segments meet: each one's ends are not strictly on one side
+        // of the other's line.
+        const double s0 = cross(d, g[0] - a), s1 = cross(d, g[1] - a);
+        const double t0 = cross(dg, a - g[0]), t1 = cross(dg, b - g[0]);
+        if (s0 * s1 <= 0 && t0 * t1 <= 0) return true;
+      }
     }
   return false;
+}
+
+std::vector<ThinParts::Column> ThinParts::layer_columns(
+    double max_edge, double diameter, const std::function<double(const Vec2&)>& light,
+    double* light_scale) const {
+  std::vector<Column> out;
+  if (features.empty() || !(diameter > 0) || !light) return out;
+  // First the columns' places and, with the light, how much it departs
+  // across each from linear (the largest of the deviations at five points);
+  // then their layers, once the light's scale over the face is known.
+  struct Place {
+    Vec2 q, e;         // foot on f, the normal to the reach
+    double best, w;    // fraction of the normal to g, the width
+    double bend = 0;   // the light's largest departure from linear across
+    int hit;
+    bool after = false;  // the place before it in the list is its neighbour along this side of f
+  };
+  std::vector<Place> places;
+  double scale = light_scale ? *light_scale : 0;
+  const double reach = 2 * h;  // a thin part is narrower than about 2h
+  const double spacing = max_edge * kLayerColumnSpacing;
+  const double sin_limit = std::sin(kThinAngleDegrees * kPi / 180);
+  const double tiny = 1e-9 * diameter;
+  for (int fi = 0; fi < int(features.size()); ++fi) {
+    const Vec2 a = features[std::size_t(fi)][0], b = features[std::size_t(fi)][1];
+    const double len = length(b - a);
+    if (len <= tiny) continue;
+    const Vec2 u = (b - a) * (1 / len), n(-u.y, u.x);
+    // Columns at the centres of equal pieces of f, and towards its ends at
+    // half the distance to the end each time: a strip's last column is a
+    // vertex of its side's end, from which the triangulation fans out
+    // across the strip up to the next column (at a corner of the shadow,
+    // where the strip is widest compared with its length).
+    const int columns = int(std::ceil(len / spacing));
+    std::vector<double> along;  // from a
+    for (int c = 0; c < columns; ++c) along.push_back(len * (c + 0.5) / columns);
+    for (double d = len / columns / 4; d > tiny && along.size() < std::size_t(columns) + 128;
+         d /= 2) {
+      if (!goes_on[2 * std::size_t(fi)]) along.push_back(d);
+      if (!goes_on[2 * std::size_t(fi) + 1]) along.push_back(len - d);
+    }
+    std::sort(along.begin(), along.end());
+    for (const double side : {1.0, -1.0}) {
+      const Vec2 e = n * (side * reach);
+      bool previous = false;  // the last column along this side of f is in out
+      for (const double t_along : along) {
+        const double to_end = std::min(goes_on[2 * std::size_t(fi)] ? INFINITY : t_along,
+                                       goes_on[2 * std::size_t(fi) + 1] ? INFINITY : len - t_along);
+        const Vec2 q = a + u * t_along;
+        const Vec2 end = q + e;
+        // The first feature the normal q -> end meets: every feature that
+        // crosses it is listed in a cell the segment passes through, and the
+        // segment spans at most 3 x 3 cells.
+        double best = INFINITY;
+        int hit = -1;
+        for (int iy = row(std::min(q.y, end.y)); iy <= row(std::max(q.y, end.y)); ++iy)
+          for (int ix = column(std::min(q.x, end.x)); ix <= column(std::max(q.x, end.x)); ++ix) {
+            const std::size_t cell_index = std::size_t(iy) * nx + ix;
+            for (int k = start[cell_index]; k < start[cell_index + 1]; ++k) {
+              const int gi = cells[std::size_t(k)];
+              if (gi == fi) continue;
+              const Vec2 g0 = features[std::size_t(gi)][0], dg = features[std::size_t(gi)][1] - g0;
+              const double denom = cross(e, dg);
+              if (denom == 0) continue;
+              const double t = cross(g0 - q, dg) / denom, v = cross(g0 - q, e) / denom;
+              if (v < 0 || v > 1 || t > 1 || t * reach <= tiny) continue;
+              if (t < best || (t == best && gi < hit)) {
+                best = t;
+                hit = gi;
+              }
+            }
+          }
+        const bool was = previous;
+        previous = false;
+        if (hit < fi) continue;  // none, or the strip is filled from the other side
+        const Vec2 dg = features[std::size_t(hit)][1] - features[std::size_t(hit)][0];
+        if (std::abs(cross(u, dg * (1 / length(dg)))) >= sin_limit) continue;
+        const double w = best * reach;
+        // Near an end no column closer to it than the strip is wide: the
+        // triangles there are no longer long along the strip.
+        if (to_end < kEndColumnAspect * w && to_end < 0.5 * len / columns) continue;
+        Place place{q, e, best, w, 0, hit, was};
+        {
+          // Just inside the feet (a degree-0 curve has a value on each side).
+          constexpr double kAt[5] = {1e-3, 0.25, 0.5, 0.75, 1 - 1e-3};
+          double value[5];
+          for (int k = 0; k < 5; ++k) {
+            value[k] = light(q + e * (best * kAt[k]));
+            scale = std::max(scale, value[k]);
+          }
+          for (int k = 1; k < 4; ++k) {
+            const double t = (kAt[k] - kAt[0]) / (kAt[4] - kAt[0]);
+            place.bend = std::max(place.bend, std::abs(value[k] - (value[0] + (value[4] - value[0]) * t)));
+          }
+        }
+        places.push_back(place);
+        previous = true;
+      }
+    }
+  }
+  if (light_scale) *light_scale = scale;
+  bool made = false;  // the place before made a column
+  for (const Place& p : places) {
+    const bool previous_made = made;
+    made = false;
+    // (w / D)^(1/4) D / max_edge sqrt(4 bend / scale) layers (kStripLayerExponent).
+    const double layers_wanted = std::pow(p.w / diameter, 1 - kStripLayerExponent) * diameter /
+                                 max_edge * (scale > 0 ? std::sqrt(4 * p.bend / scale) : 0);
+    const int layers = int(std::min(double(kMaxLayers), std::ceil(layers_wanted)));
+    if (layers < 2) continue;
+    Column col;
+    col.feet = {p.q, p.q + p.e * p.best};
+    for (int j = 1; j < layers; ++j) col.inner.push_back(p.q + p.e * (p.best * j / layers));
+    col.strip = p.hit;
+    col.gap = p.w / layers;
+    col.continues = p.after && previous_made && out.back().strip == p.hit &&
+                    out.back().inner.size() == col.inner.size();
+    out.push_back(std::move(col));
+    made = true;
+  }
+  return out;
 }
 
 namespace {
@@ -201,6 +390,8 @@ struct VertexInfo {
   int input = -1;       // input point number, -1 for Steiner points
   int outer_edge = -1;  // outer edge the vertex lies on, -1 inside
   int out = -1;         // index in CdtMesh::vertices (+1; 0: used, not numbered yet)
+  bool layer = false;   // a layer point of a thin strip (Refiner::add_layers)
+  double light = -1;    // CdtInput::light there, once asked (Refiner::light_at)
 };
 struct FaceInfo {
   int parity = -1;  // boundary edges crossed from the infinite face, mod 2; -1 not reached
@@ -234,6 +425,7 @@ class Refiner {
 
   CdtMesh run() {
     build();
+    add_layers();
     refine();
     return output();
   }
@@ -251,6 +443,12 @@ class Refiner {
   double eps = 0;
   double max_edge_squared = 0, sine_squared = 0;
   double flat_squared = 0;  // squared altitude under which a face is flat to rounding
+  double diameter = 0;      // of the input points' bounding box (D in cdt.h)
+  double light_scale = 0;   // the largest value of CdtInput::light seen before refinement
+  double light_at(Vh v) const {
+    if (v->info().light < 0) v->info().light = in.light(position(v));
+    return v->info().light;
+  }
 
   // Bad faces, worst first (as CGAL's Delaunay_mesher_2 takes them): too
   // large before too skinny, larger before smaller, skinnier before less
@@ -258,8 +456,10 @@ class Refiner {
   struct Queued {
     Fh f;
     std::array<Vh, 3> v;
-    int kind;      // 0: too large, 1: too skinny
-    double value;  // kind 0: minus the longest squared edge; 1: sin^2 of the smallest angle
+    int kind;      // 0: too large, 1: too skinny, 2: too large for the end of a thin part
+    // kind 0: minus the longest squared edge; 1: sin^2 of the smallest
+    // angle; 2: minus the longest squared edge over the squared size there
+    double value;
     std::uint64_t sequence;
     bool operator>(const Queued& o) const {
       return std::tie(kind, value, sequence) > std::tie(o.kind, o.value, o.sequence);
@@ -299,6 +499,14 @@ class Refiner {
     // Flat: an altitude under 1e-9 of the coordinates' size, 1e7 times
     // rounding and ten times the discontinuity mesher's snap tolerance.
     flat_squared = (1e-9 * extent) * (1e-9 * extent);
+    {
+      Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+      for (const Vec2& p : points) {
+        lo = Vec2(std::min(lo.x, p.x), std::min(lo.y, p.y));
+        hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
+      }
+      diameter = length(hi - lo);
+    }
 
     vh.resize(points.size());
     for (std::size_t i = 0; i < points.size(); ++i) {
@@ -370,8 +578,13 @@ class Refiner {
         });
     }
 
-    // The domain: faces reached from the infinite face across an odd number
-    // of boundary edges (as mesh_polygon marks it).
+    mark_domain();
+  }
+
+  // The domain: faces reached from the infinite face across an odd number
+  // of boundary edges (as mesh_polygon marks it).
+  void mark_domain() {
+    for (auto f = cdt.all_faces_begin(); f != cdt.all_faces_end(); ++f) f->info().parity = -1;
     std::queue<Fh> fifo;
     cdt.infinite_face()->info().parity = 0;
     fifo.push(cdt.infinite_face());
@@ -414,7 +627,7 @@ class Refiner {
     return twice_area * twice_area / (len2[(s + 1) % 3] * len2[(s + 2) % 3]);
   }
 
-  enum class Bad { kNo, kSize, kShape };
+  enum class Bad { kNo, kSize, kShape, kThinSize };
   Bad badness(Fh f) const {
     double value;
     return badness(f, value);
@@ -431,8 +644,6 @@ class Refiner {
       value = -std::max({len2[0], len2[1], len2[2]});
       return Bad::kSize;
     }
-    const double sine2 = smallest_sine_squared(p);
-    if (sine2 >= sine_squared) return Bad::kNo;
     const double twice_area = cross(p[1] - p[0], p[2] - p[0]);
     // Flat to rounding: three points of nearly straight constraints whose
     // middle one lies off the line by rounding or by a snap (a face of the
@@ -440,9 +651,173 @@ class Refiner {
     // inserted near it makes it better; it is thinner than any thin part.
     const double longest2 = std::max({len2[0], len2[1], len2[2]});
     if (twice_area * twice_area < flat_squared * longest2) return Bad::kNo;
-    if (thin.contains((p[0] + p[1] + p[2]) * (1.0 / 3))) return Bad::kNo;
+    // In a thin part: never refined for angle. Along a strip its layers
+    // (add_layers) refine it across; where it ends (a corner of a shadow,
+    // curves crossing, the tip of a small angle: ThinParts::Strip::end) it
+    // is refined by the light in every direction (kCornerMiss).
+    ThinParts::Strip strip;
+    if (thin.find((p[0] + p[1] + p[2]) * (1.0 / 3), &strip)) {
+      if (!strip.end || !in.light) return Bad::kNo;
+      {
+        // With the light: while linear interpolation of it misses its value
+        // at the centroid by more than kCornerMiss allows, down to the
+        // layer size.
+        const double floor = in.max_edge * std::pow(strip.width / diameter, kStripLayerExponent);
+        if (longest2 <= floor * floor) return Bad::kNo;
+        const double miss =
+            std::abs(in.light((p[0] + p[1] + p[2]) * (1.0 / 3)) -
+                     (light_at(f->vertex(0)) + light_at(f->vertex(1)) + light_at(f->vertex(2))) / 3);
+        const double allowed =
+            kCornerMiss * light_scale * in.max_edge * in.max_edge / (diameter * strip.width);
+        if (!(miss > allowed)) return Bad::kNo;
+        value = -miss / allowed;
+        return Bad::kThinSize;
+      }
+    }
+    // Next to a layer point (where a layered strip ends, or beside it) not
+    // refined for angle either, or the layers' short edges would grade the
+    // mesh around the strip down to their size.
+    if (has_layer_point(f)) return Bad::kNo;
+    const double sine2 = smallest_sine_squared(p);
+    if (sine2 >= sine_squared) return Bad::kNo;
     value = sine2;
     return Bad::kShape;
+  }
+
+  // Layer points and rows keep this fraction of the gap between a column's
+  // points away from other vertices and constraints.
+  static constexpr double kLayerClearance = 0.25;
+  static bool has_layer_point(Fh f) {
+    return f->vertex(0)->info().layer || f->vertex(1)->info().layer || f->vertex(2)->info().layer;
+  }
+
+  // Layer points of thin strips (ThinParts::layer_columns), before
+  // refinement: each column's feet split the constrained edges they lie on
+  // (so that the column is a line of vertices from side to side, and the
+  // Delaunay triangulation between two columns is layered instead of fanned
+  // out from the sides' own vertices), then its inner points, those strictly
+  // inside the domain and off every vertex and constraint.
+  void add_layers() {
+    const double on_constraint = 1e-9 * diameter;
+    // Feet closer than this to a vertex of their side use that vertex.
+    const double foot_gap = 0.125 * kLayerColumnSpacing * in.max_edge;
+    if (in.light)
+      for (const Vh& v : vh) light_scale = std::max(light_scale, light_at(v));
+    const std::vector<ThinParts::Column> columns =
+        thin.layer_columns(in.max_edge, diameter, in.light, &light_scale);
+    std::vector<std::vector<Vh>> inner(columns.size());  // Vh() where a point was left out
+    Fh hint;
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      const ThinParts::Column& col = columns[c];
+      for (const Vec2& x : col.feet) {
+        Cdt::Locate_type lt;
+        int li;
+        const Fh f = cdt.locate(point(x), lt, li, hint);
+        if (lt != Cdt::FACE && lt != Cdt::EDGE) continue;
+        // The constrained edge of f that x lies on, to rounding; not on the
+        // boundary (its points are shared with the neighbouring faces).
+        int edge = -1;
+        for (int i = 0; i < 3 && edge < 0; ++i) {
+          if (!f->is_constrained(i) || on_boundary(f, i)) continue;
+          const Vec2 a = position(f->vertex(Cdt::ccw(i))), b = position(f->vertex(Cdt::cw(i)));
+          if (distance_to_segment(x, a, b) <= on_constraint &&
+              std::min(length(x - a), length(x - b)) >= foot_gap)
+            edge = i;
+        }
+        if (edge < 0) continue;
+        // Not where a face of the split would be flat to rounding (a third
+        // point of a nearly straight curve opposite the edge).
+        bool flat = false;
+        for (const Fh g : {f, f->neighbor(edge)}) {
+          if (cdt.is_infinite(g)) continue;
+          const int i = g == f ? edge : cdt.mirror_index(f, edge);
+          const Vec2 a = position(g->vertex(Cdt::ccw(i))), b = position(g->vertex(Cdt::cw(i)));
+          const Vec2 c = position(g->vertex(i));
+          for (const auto& [p, q] : {std::pair{a, x}, std::pair{x, b}}) {
+            const double twice_area = cross(q - p, c - p);
+            const double longest2 = std::max({dot(q - p, q - p), dot(c - q, c - q), dot(p - c, p - c)});
+            flat |= twice_area * twice_area < flat_squared * longest2;
+          }
+        }
+        if (flat) continue;
+        if (const Vh v = split_at(f, edge, x); v != Vh()) {
+          v->info().layer = true;
+          ++stats.layer_points;
+          hint = v->face();
+        }
+      }
+      for (const Vec2& x : col.inner) {
+        inner[c].push_back(Vh());
+        const K::Point_2 p = point(x);
+        Cdt::Locate_type lt;
+        int li;
+        const Fh f = cdt.locate(p, lt, li, hint);
+        if (lt != Cdt::FACE && lt != Cdt::EDGE) continue;
+        if (!f->info().in_domain || (lt == Cdt::EDGE && f->is_constrained(li))) continue;
+        // Not next to a vertex or a constraint (a curve ending in the strip,
+        // a row or a point of a column from another strip): that would make
+        // a face flat to rounding.
+        const double clearance = std::max(in.min_edge_length, kLayerClearance * col.gap);
+        bool near = false;
+        for (const Fh g : {f, f->neighbor(0), f->neighbor(1), f->neighbor(2)}) {
+          if (cdt.is_infinite(g)) continue;
+          for (int k = 0; k < 3; ++k) {
+            const Vec2 a = position(g->vertex(Cdt::ccw(k))), b = position(g->vertex(Cdt::cw(k)));
+            near |= length(position(g->vertex(k)) - x) < clearance ||
+                    (g->is_constrained(k) && distance_to_segment(x, a, b) < clearance);
+          }
+        }
+        if (near) continue;
+        const Vh v = cdt.insert(p, lt, f, li);
+        number(v);
+        v->info().layer = true;
+        // Inside the domain and on no constraint: so is every face around it.
+        Cdt::Face_circulator fc = cdt.incident_faces(v), done = fc;
+        do fc->info().in_domain = true;
+        while (++fc != done);
+        hint = v->face();
+        inner[c].back() = v;
+        ++stats.layer_points;
+      }
+    }
+    // Rows between consecutive columns of a strip, where no feature crosses
+    // them (a curve crossing the strip between two columns, at a corner).
+    bool any = false;
+    for (std::size_t c = 1; c < columns.size(); ++c) {
+      if (!columns[c].continues) continue;
+      for (std::size_t j = 0; j < inner[c].size(); ++j) {
+        const Vh a = inner[c - 1][j], b = inner[c][j];
+        if (a == Vh() || b == Vh() || a == b || thin.crosses(position(a), position(b))) continue;
+        // No vertex but its ends next to the row: it would make a face flat
+        // to rounding, or split the row.
+        const double clearance =
+            std::max(in.min_edge_length, kLayerClearance * std::min(columns[c - 1].gap, columns[c].gap));
+        bool near = false;
+        Cdt::Line_face_circulator lf = cdt.line_walk(a->point(), b->point(), a->face()), first = lf;
+        if (lf != nullptr) do {
+            if (cdt.is_infinite(lf)) {
+              near = true;
+              break;
+            }
+            for (int k = 0; k < 3; ++k) {
+              const Vh v = lf->vertex(k);
+              if (v != a && v != b && distance_to_segment(position(v), position(a), position(b)) < clearance)
+                near = true;
+            }
+            if (lf->has_vertex(b)) break;
+          } while (!near && ++lf != first);
+        if (near) continue;
+        cdt.insert_constraint(a, b);
+        ++stats.layer_rows;
+        any = true;
+      }
+    }
+    if (any) {
+      // A row crossing another row (never two of one strip) made a vertex;
+      // faces the rows cut were made again, unmarked.
+      for (auto v = cdt.finite_vertices_begin(); v != cdt.finite_vertices_end(); ++v) number(v);
+      mark_domain();
+    }
   }
 
   void push_if_bad(Fh f) {
@@ -452,7 +827,7 @@ class Refiner {
     if (bad != Bad::kNo)
       queue.push({f,
                   {f->vertex(0), f->vertex(1), f->vertex(2)},
-                  bad == Bad::kSize ? 0 : 1,
+                  bad == Bad::kSize ? 0 : bad == Bad::kShape ? 1 : 2,
                   value,
                   sequence++});
   }
@@ -532,9 +907,18 @@ class Refiner {
   // Splits the constrained edge (f, i) at its midpoint, unless it is
   // shorter than the guard allows. Returns whether it did.
   bool split(Fh f, int i) {
+    const Vec2 pa = position(f->vertex(Cdt::ccw(i))), pb = position(f->vertex(Cdt::cw(i)));
+    if (split_at(f, i, (pa + pb) * 0.5) == Vh()) return false;
+    ++stats.segment_splits;
+    return true;
+  }
+  // Splits the constrained edge (f, i) at x (on it, to rounding), unless a
+  // piece would be shorter than the guard allows. Returns the new vertex, or
+  // Vh() when it refused.
+  Vh split_at(Fh f, int i, const Vec2& x) {
     const Vh a = f->vertex(Cdt::ccw(i)), b = f->vertex(Cdt::cw(i));  // f is left of a -> b
     const Vec2 pa = position(a), pb = position(b);
-    if (length(pb - pa) < 2 * in.min_edge_length) return false;
+    if (std::min(length(x - pa), length(pb - x)) < in.min_edge_length) return Vh();
     Label l;
     if (auto it = labels.find(edge_key(a->info().id, b->info().id)); it != labels.end())
       l = it->second;
@@ -542,7 +926,7 @@ class Refiner {
     // The midpoint, rounded, must leave both faces of the edge split into
     // faces of their orientation: next to a face flat to rounding it may
     // fall on the wrong side of one of them (an inverted element).
-    const K::Point_2 mid = point((pa + pb) * 0.5);
+    const K::Point_2 mid = point(x);
     const K::Orientation_2 orientation = cdt.geom_traits().orientation_2_object();
     for (const Fh g : {f, f->neighbor(i)}) {
       if (cdt.is_infinite(g)) continue;
@@ -550,7 +934,7 @@ class Refiner {
       const CGAL::Orientation o = orientation(a->point(), b->point(), c->point());
       if (orientation(a->point(), mid, c->point()) != o ||
           orientation(mid, b->point(), c->point()) != o)
-        return false;
+        return Vh();
     }
     const Vh m = cdt.insert(mid, Cdt::EDGE, f, i);
     number(m);
@@ -572,9 +956,8 @@ class Refiner {
       fc->info().in_domain =
           orientation(a->point(), b->point(), u->point()) == CGAL::LEFT_TURN ? left_in : right_in;
     } while (++fc != done);
-    ++stats.segment_splits;
     push_star(m);
-    return true;
+    return m;
   }
 
   // Whether x lies strictly inside the diametral circle of the edge a-b.
@@ -604,7 +987,7 @@ class Refiner {
         if (t->vertex(k) != a && t->vertex(k) != b)
           split_it |= encroaches(position(t->vertex(k)), a, b);
       if (split_it) return split(w.face, w.edge);
-      if (bad == Bad::kSize) {
+      if (bad == Bad::kSize || bad == Bad::kThinSize) {
         // The size bound must hold: split the face's longest constrained
         // edge (a face of three points of nearly straight constraints).
         int longest = -1;
@@ -747,7 +1130,7 @@ class Refiner {
         // degrees, which rounds differently).
         const Vec2 p[3] = {a, b, c};
         const bool skinny = smallest_sine_squared(p) < sine_squared;
-        if (thin.contains((a + b + c) * (1.0 / 3))) {
+        if (thin.contains((a + b + c) * (1.0 / 3)) || has_layer_point(f)) {
           ++stats.thin_triangles;
           stats.skinny_thin_triangles += skinny;
         } else {

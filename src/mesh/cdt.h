@@ -16,6 +16,7 @@
 
 #include <array>
 #include <cstddef>
+#include <functional>
 #include <vector>
 
 #include "geometry/vec.h"
@@ -43,6 +44,11 @@ struct CdtInput {
   // are split at their (exactly computed, then rounded) intersection.
   std::vector<std::array<int, 2>> segments;
   double max_edge = 0;            // every element edge is at most this long; > 0
+  // refine_outside_thin_parts only, optional: the direct light at a point of
+  // the domain (thread-safe, >= 0). Sizes the layers across thin strips and
+  // the refinement where they end by how much it varies there
+  // (kStripLayerExponent, kCornerMiss).
+  std::function<double(const Vec2&)> light;
   double min_angle_degrees = 20;  // in (0, 20.7]: Ruppert's termination bound
   // True: Ruppert's refinement (CGAL Delaunay_mesher_2), which splits
   // constrained edges that refinement points encroach; the size and angle
@@ -125,14 +131,106 @@ constexpr double kThinFraction = 1.0 / 16;
 // least 60 degrees.
 constexpr double kThinAngleDegrees = 60;
 
+// Layers across thin strips, sized by the light (CdtInput::light; without
+// it there are none). Refinement leaves a thin strip (a penumbra between two
+// shadow boundaries, w wide) one triangle across however small max_edge
+// gets, so the error of linear elements there would stay where the strip's
+// own width puts it. Layer points (ThinParts::layer_columns) fill it with
+// rows parallel to its sides, in columns kLayerColumnSpacing * max_edge
+// apart, the rows constrained between consecutive columns.
+//
+// How many. Across a column the light departs from linear by at most `bend`
+// (measured at five points: what one linear element across would miss),
+// and varies by up to V over the face (CdtInput::light's largest value). k
+// layers miss about bend / k^2, so the squared L2 error of a strip L long
+// is about L w (bend / k^2)^2; the rest of the face, meshed max_edge, misses
+// a light of that scale by about V max_edge^2 / (4 D^2) (D: the face's
+// diameter), D^2 of it. With L about D the two balance at
+//   k = (w / D)^(1 - kStripLayerExponent) * (D / max_edge) * sqrt(4 bend / V),
+// so the size across, w / k, halves with max_edge and is
+// max_edge (w / D)^kStripLayerExponent for the parabola from 0 to V (bend
+// V / 4). A 3 mm penumbra on a 4 m floor lit by a distant light, made of
+// three such strips, gets about 2 layers at max_edge 0.25 and 6 at 0.0625,
+// for about (w / D)^(1/4) of a uniform mesh of the face each; a strip that
+// is a small part of a wide smooth penumbra (the nearby light of
+// scenes/paper_a_square_light.json) or across which the light is linear
+// gets none.
+constexpr double kStripLayerExponent = 0.75;
+// Where a strip ends (a corner of a shadow, curves crossing: the end
+// regions of ThinParts::Strip) there is no direction across; the light
+// varies over a region about w wide. Where linear interpolation misses it by
+// m, that region's squared error is about w^2 m^2, which balances the rest's
+// (above) at m = V max_edge^2 / (4 D w): a triangle at the end of a thin
+// part is refined (in every direction, by its circumcentre, down to the
+// layer size max_edge (w / D)^kStripLayerExponent) while its miss at the
+// centroid exceeds kCornerMiss V max_edge^2 / (D w). 1/16, not the
+// balance's 1/4, because the miss at the centroid understates the
+// triangle's largest (measured on the distant-light scene at max_edge
+// 0.0625: error 0.0096% with 1/4, 0.0045% with 1/16, for 0.5% more
+// elements).
+constexpr double kCornerMiss = 1.0 / 16;
+constexpr double kLayerColumnSpacing = 0.5;
+// Columns graded towards a feature's ends stop this many strip widths from
+// the end.
+constexpr double kEndColumnAspect = 2;
+// A feature end from which another goes on within this angle is no end of a
+// strip (ThinParts::Strip::end; no columns graded towards it).
+constexpr double kStraightOnDegrees = 1;
+// At most this many layers across a strip (kStripLayerExponent gives fewer
+// for any max_edge above 1e-4 of the face's diameter).
+constexpr int kMaxLayers = 64;
+
 class ThinParts {
  public:
   ThinParts(const CdtInput& input, double h);
-  bool contains(const Vec2& x) const;
+  bool contains(const Vec2& x) const { return find(x, nullptr); }
+  // The narrowest thin part at x: its width there (the distances from x to
+  // its two constraints, added) and the unit normal across it.
+  struct Strip {
+    double width = 0;
+    Vec2 normal;
+    // x is nearer than kEndColumnAspect widths (along them) to an end of one
+    // of the two constraints: where a strip begins or ends, at a corner of
+    // a shadow or where curves cross, no longer a strip.
+    bool end = false;
+  };
+  bool find(const Vec2& x, Strip* strip) const;
+  // Columns of layer points across thin strips (kStripLayerExponent above).
+  // From each feature f, columns kLayerColumnSpacing * max_edge apart along
+  // it (and graded towards an end no feature goes on from): the normal from
+  // a column's foot on f, on each side, to the first feature g it meets
+  // within 2h; when f and g meet at under kThinAngleDegrees, that normal
+  // divided into k equal parts, w its length (only from the lower-numbered
+  // feature of the two, so that a strip is filled once). Not all are inside
+  // the domain: the caller keeps those that are.
+  // A column that continues the one before it in the list (along the same
+  // side of f, to the same g, with as many layers) is joined to it by rows:
+  // the caller constrains the segments between their inner points, j-th to
+  // j-th. Without them the Delaunay triangulation of two columns a long way
+  // apart compared with their length fans out from one point of each
+  // instead of following the layers.
+  struct Column {
+    std::array<Vec2, 2> feet;  // on f and on g
+    std::vector<Vec2> inner;   // between them, from f to g
+    int strip = -1;            // g
+    double gap = 0;            // between consecutive points of the column
+    bool continues = false;
+  };
+  // V, the light's scale, is the largest of *light_scale and the light at
+  // the columns' points, returned in *light_scale. No light: no columns.
+  std::vector<Column> layer_columns(double max_edge, double diameter,
+                                    const std::function<double(const Vec2&)>& light,
+                                    double* light_scale) const;
+  // Whether the closed segment a-b meets a feature (any within h of it is
+  // listed in the cells it passes through).
+  bool crosses(const Vec2& a, const Vec2& b) const;
 
  private:
   double h;
   std::vector<std::array<Vec2, 2>> features;
+  // Per feature end (2 f: its first point, 2 f + 1: its second): another
+  // feature goes on straight from it, so no strip ends there.
+  std::vector<bool> goes_on;
   // A uniform grid listing, per cell, the features within h of it (CSR).
   Vec2 lo;
   double cell = 1;
@@ -146,6 +244,8 @@ struct RefinementStats {
   std::size_t steiner_points = 0;     // vertices refinement added
   std::size_t refinement_points = 0;  // of those, circumcentres
   std::size_t segment_splits = 0;     // of those, midpoints of constrained edges
+  std::size_t layer_points = 0;       // of those, layer points of thin strips (cdt.h)
+  std::size_t layer_rows = 0;         // constrained segments joining them along strips
   // Refinements the guard refused: a constrained edge or a new edge that
   // would be shorter than min_edge_length, a split that would invert a face
   // flat to rounding next to the edge, a circumcentre hidden behind a
@@ -165,11 +265,14 @@ struct RefinementStats {
 
 // Triangulates and refines as mesh_polygon with split_constraints (which it
 // ignores: constrained edges are split where refinement needs it), except
-// that triangles in thin parts (ThinParts, by centroid) and triangles flat to
-// rounding are refined for size only. Every edge is at most max_edge (unless
-// refinement stopped, or a split for size was refused); every other triangle
-// has angles of at least min_angle_degrees unless the guard refused its
-// refinement (stats). max_steiner_points stops refinement and sets
+// that, with CdtInput::light, thin strips get layers (kStripLayerExponent)
+// and the ends of thin parts are refined by the light (kCornerMiss), and
+// triangles in thin parts
+// (ThinParts, by centroid), triangles with a layer point for a corner and
+// triangles flat to rounding are not refined for angle. Every edge is at
+// most max_edge (unless refinement stopped, or a split for size was
+// refused); every other triangle has angles of at least min_angle_degrees
+// unless the guard refused its refinement (stats). max_steiner_points stops refinement and sets
 // CdtMesh::refinement_stopped; min_edge_length is the guard's bound.
 // Deterministic: the same input gives the same mesh.
 CdtMesh refine_outside_thin_parts(const CdtInput& input, RefinementStats* stats = nullptr);

@@ -320,9 +320,11 @@ struct FaceResult {
 class FaceMesher {
  public:
   FaceMesher(const scene::Face& face, int face_index, const std::vector<std::vector<Vec3>>& splits,
-             const std::vector<const CriticalSegment*>& segments, double max_edge)
+             const std::vector<const CriticalSegment*>& segments, double max_edge,
+             const LightFunction& light)
       : face(face),
         face_index(face_index),
+        light(light),
         splits(splits),
         segments(segments),
         max_edge(max_edge),
@@ -356,6 +358,7 @@ class FaceMesher {
  private:
   const scene::Face& face;
   const int face_index;
+  const LightFunction& light;
   const std::vector<std::vector<Vec3>>& splits;
   const std::vector<const CriticalSegment*>& segments;
   const double max_edge;
@@ -736,6 +739,8 @@ class FaceMesher {
     in.split_constraints = true;
     in.max_steiner_points = steiner_budget(in);
     in.min_edge_length = kRunawayEdge * tol;
+    if (light)
+      in.light = [this](const Vec2& p) { return light(face_index, face.frame.to_world(p)); };
     RefinementStats refinement;
     CdtMesh cdt = refine_outside_thin_parts(in, &refinement);
     std::vector<int> degree = curve_degree;  // per segment of the input meshed
@@ -834,7 +839,8 @@ class FaceMesher {
 }  // namespace
 
 Mesh discontinuity_mesh(const scene::Scene& scene, const std::vector<CriticalSegment>& segments,
-                        double max_edge, DiscontinuityMeshStats* stats) {
+                        double max_edge, DiscontinuityMeshStats* stats,
+                        const LightFunction& light) {
   const auto start = std::chrono::steady_clock::now();
   if (!(max_edge > 0) || !std::isfinite(max_edge))
     throw InputError("--max-edge",
@@ -876,7 +882,7 @@ Mesh discontinuity_mesh(const scene::Scene& scene, const std::vector<CriticalSeg
       shared_boundary_points(scene, max_edge);
   std::vector<FaceResult> results(face_count);
   tbb::parallel_for(std::size_t(0), face_count, [&](std::size_t f) {
-    FaceMesher mesher(scene.faces[f], int(f), splits[f], by_face[f], max_edge);
+    FaceMesher mesher(scene.faces[f], int(f), splits[f], by_face[f], max_edge, light);
     results[f] = mesher.run();
   });
 

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "discontinuity/critical.h"
@@ -129,8 +130,17 @@ struct DiscontinuityMeshStats {
 // Segments of faces that do not exist are a bug (checked). Deterministic,
 // whatever the thread count. Throws InputError unless max_edge is positive and
 // finite.
+//
+// `light`, if given, is the direct light on a face at a point of it (any
+// scalar proportional to the irradiance, such as the sum of its channels; it
+// must be thread-safe): thin strips get as many layers, and the ends of thin
+// parts as much refinement, as the light varies there (mesh/cdt.h,
+// CdtInput::light). Without it they are sized as if the light varied across
+// each strip as much as anywhere on the face.
+using LightFunction = std::function<double(int face, const Vec3& x)>;
 Mesh discontinuity_mesh(const scene::Scene& scene,
                         const std::vector<discontinuity::CriticalSegment>& segments,
-                        double max_edge, DiscontinuityMeshStats* stats = nullptr);
+                        double max_edge, DiscontinuityMeshStats* stats = nullptr,
+                        const LightFunction& light = {});
 
 }  // namespace penumbra::mesh

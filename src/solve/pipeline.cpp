@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "raytrace/ray_scene.h"
+#include "transport/exact_direct.h"
 #include "transport/linear_transport.h"
 #include "util/error.h"
 
@@ -56,7 +57,15 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
     s.critical = discontinuity::critical_segments(scene, o.critical, &s.discontinuity.curves);
     s.seconds.critical = std::chrono::duration<double>(clock::now() - t0).count();
     t0 = clock::now();
-    s.mesh = mesh::discontinuity_mesh(scene, s.critical, s.max_edge, &s.discontinuity.mesh);
+    // The mesher sizes the layers across thin strips (penumbrae) by the
+    // exact direct light (mesh/cdt.h, CdtInput::light).
+    const transport::ExactDirect exact(scene);
+    const mesh::LightFunction light = [&](int face, const Vec3& x) {
+      const Rgb h = exact.irradiance(x, scene.faces[std::size_t(face)].normal, face);
+      return h[0] + h[1] + h[2];
+    };
+    s.mesh =
+        mesh::discontinuity_mesh(scene, s.critical, s.max_edge, &s.discontinuity.mesh, light);
   } else {
     throw InputError("--mesh", "unknown mesh kind '" + o.mesh + "' (uniform or discontinuity)");
   }

@@ -122,6 +122,10 @@ Solution solve_direct(const Scene& s, bool contact) {
   o.transport.direct = transport::DirectMode::kExact;
   o.transport.direct_only = true;
   o.critical.contact = contact;
+  // Shorter than every footprint side (0.43 and 0.47), so that no single
+  // Delaunay edge can join two footprint corners and lie along a whole
+  // contact line by chance.
+  o.max_edge = 0.2;
   return run(s, o);
 }
 
