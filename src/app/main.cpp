@@ -224,7 +224,7 @@ int main(int argc, char** argv) {
       co.contact = !no_contact;
       discontinuity::CriticalStats cs;
       auto segments = discontinuity::critical_segments(scene, co, &cs);
-      mesh::Mesh m = mesh::discontinuity_mesh(
+      mesh::Mesh m = solve::lit_discontinuity_mesh(
           scene, segments, max_edge > 0 ? max_edge : mesh::default_max_edge(scene));
       output::write_lines(out_dir, scene, segments, m);
       std::fprintf(stderr, "penumbra: %zu critical segments from %llu wedges; wrote %s\n",

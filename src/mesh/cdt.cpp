@@ -421,7 +421,7 @@ struct Label {
 class Refiner {
  public:
   Refiner(const CdtInput& in, double thin_size, RefinementStats& stats)
-      : in(in), thin(in, thin_size), stats(stats) {}
+      : in(in), thin(in, thin_size), strips(in, in.max_edge * kStripFraction), stats(stats) {}
 
   CdtMesh run() {
     build();
@@ -433,6 +433,9 @@ class Refiner {
  private:
   const CdtInput& in;
   const ThinParts thin;
+  // Strips that get layers, and their ends (kStripFraction): with the light
+  // only.
+  const ThinParts strips;
   RefinementStats& stats;
   Cdt cdt;
   std::vector<Vh> vh;                               // per input point
@@ -651,29 +654,29 @@ class Refiner {
     // inserted near it makes it better; it is thinner than any thin part.
     const double longest2 = std::max({len2[0], len2[1], len2[2]});
     if (twice_area * twice_area < flat_squared * longest2) return Bad::kNo;
-    // In a thin part: never refined for angle. Along a strip its layers
-    // (add_layers) refine it across; where it ends (a corner of a shadow,
-    // curves crossing, the tip of a small angle: ThinParts::Strip::end) it
-    // is refined by the light in every direction (kCornerMiss).
+    // Where a strip that gets layers (add_layers) ends (a corner of a
+    // shadow, curves crossing, the tip of a small angle:
+    // ThinParts::Strip::end), refined by the light in every direction
+    // (kCornerMiss).
     ThinParts::Strip strip;
-    if (thin.find((p[0] + p[1] + p[2]) * (1.0 / 3), &strip)) {
-      if (!strip.end || !in.light) return Bad::kNo;
-      {
-        // With the light: while linear interpolation of it misses its value
-        // at the centroid by more than kCornerMiss allows, down to the
-        // layer size.
-        const double floor = in.max_edge * std::pow(strip.width / diameter, kStripLayerExponent);
-        if (longest2 <= floor * floor) return Bad::kNo;
-        const double miss =
-            std::abs(in.light((p[0] + p[1] + p[2]) * (1.0 / 3)) -
-                     (light_at(f->vertex(0)) + light_at(f->vertex(1)) + light_at(f->vertex(2))) / 3);
+    if (in.light && strips.find((p[0] + p[1] + p[2]) * (1.0 / 3), &strip) && strip.end) {
+      // While linear interpolation of the light misses its value at the
+      // centroid by more than kCornerMiss allows, down to the layer size.
+      const double floor = in.max_edge * std::pow(strip.width / diameter, kStripLayerExponent);
+      if (longest2 > floor * floor) {
+        const double miss = std::abs(
+            in.light((p[0] + p[1] + p[2]) * (1.0 / 3)) -
+            (light_at(f->vertex(0)) + light_at(f->vertex(1)) + light_at(f->vertex(2))) / 3);
         const double allowed =
             kCornerMiss * light_scale * in.max_edge * in.max_edge / (diameter * strip.width);
-        if (!(miss > allowed)) return Bad::kNo;
-        value = -miss / allowed;
-        return Bad::kThinSize;
+        if (miss > allowed) {
+          value = -miss / allowed;
+          return Bad::kThinSize;
+        }
       }
     }
+    // In a thin part: never refined for angle.
+    if (thin.contains((p[0] + p[1] + p[2]) * (1.0 / 3))) return Bad::kNo;
     // Next to a layer point (where a layered strip ends, or beside it) not
     // refined for angle either, or the layers' short edges would grade the
     // mesh around the strip down to their size.
@@ -704,7 +707,7 @@ class Refiner {
     if (in.light)
       for (const Vh& v : vh) light_scale = std::max(light_scale, light_at(v));
     const std::vector<ThinParts::Column> columns =
-        thin.layer_columns(in.max_edge, diameter, in.light, &light_scale);
+        strips.layer_columns(in.max_edge, diameter, in.light, &light_scale);
     std::vector<std::vector<Vh>> inner(columns.size());  // Vh() where a point was left out
     Fh hint;
     for (std::size_t c = 0; c < columns.size(); ++c) {
@@ -787,7 +790,7 @@ class Refiner {
       if (!columns[c].continues) continue;
       for (std::size_t j = 0; j < inner[c].size(); ++j) {
         const Vh a = inner[c - 1][j], b = inner[c][j];
-        if (a == Vh() || b == Vh() || a == b || thin.crosses(position(a), position(b))) continue;
+        if (a == Vh() || b == Vh() || a == b || strips.crosses(position(a), position(b))) continue;
         // No vertex but its ends next to the row: it would make a face flat
         // to rounding, or split the row.
         const double clearance =

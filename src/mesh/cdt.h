@@ -156,6 +156,12 @@ constexpr double kThinAngleDegrees = 60;
 // scenes/paper_a_square_light.json) or across which the light is linear
 // gets none.
 constexpr double kStripLayerExponent = 0.75;
+// Strips that get layers: between constraints meeting at under
+// kThinAngleDegrees, narrower than about 2 kStripFraction max_edge (a
+// ThinParts at h = kStripFraction max_edge), wider than thin parts: a strip
+// just wider than a thin part would otherwise get Ruppert's one or two
+// elements across where a slightly narrower one gets layers.
+constexpr double kStripFraction = 0.25;
 // Where a strip ends (a corner of a shadow, curves crossing: the end
 // regions of ThinParts::Strip) there is no direction across; the light
 // varies over a region about w wide. Where linear interpolation misses it by

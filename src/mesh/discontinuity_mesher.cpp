@@ -767,6 +767,8 @@ class FaceMesher {
     const bool fall_back = cdt.refinement_stopped || !cdt.size_bound_met;
     if (!fall_back) {
       result.stats.steiner_points += refinement.steiner_points;
+      result.stats.layer_points += refinement.layer_points;
+      result.stats.layer_rows += refinement.layer_rows;
       result.stats.refused_refinements += refinement.refused;
       result.stats.thin_elements += refinement.thin_triangles;
       result.stats.flat_elements += refinement.flat_triangles;
@@ -905,6 +907,8 @@ Mesh discontinuity_mesh(const scene::Scene& scene, const std::vector<CriticalSeg
     total.unsnapped_faces += r.stats.unsnapped_faces;
     total.faces_without_constraint_splitting += r.stats.faces_without_constraint_splitting;
     total.steiner_points += r.stats.steiner_points;
+    total.layer_points += r.stats.layer_points;
+    total.layer_rows += r.stats.layer_rows;
     total.refused_refinements += r.stats.refused_refinements;
     total.thin_elements += r.stats.thin_elements;
     total.flat_elements += r.stats.flat_elements;

@@ -103,6 +103,10 @@ struct DiscontinuityMeshStats {
   // tests and benchmarks); and the smallest angle outside thin parts and flat
   // elements (180: none).
   std::size_t steiner_points = 0;
+  // Of the Steiner points, layer points across thin strips, and the
+  // constrained rows joining them (mesh/cdt.h, kStripLayerExponent).
+  std::size_t layer_points = 0;
+  std::size_t layer_rows = 0;
   std::size_t thin_elements = 0;
   std::size_t flat_elements = 0;
   std::size_t refused_refinements = 0;

@@ -43,6 +43,17 @@ void finish_solution(const scene::Scene& scene, const transport::Transport& t, S
                           : basis::dof_averages(s.mesh, s.dofs, s.radiosity);
 }
 
+mesh::Mesh lit_discontinuity_mesh(const scene::Scene& scene,
+                                  const std::vector<discontinuity::CriticalSegment>& segments,
+                                  double max_edge, mesh::DiscontinuityMeshStats* stats) {
+  const transport::ExactDirect exact(scene);
+  const mesh::LightFunction light = [&](int face, const Vec3& x) {
+    const Rgb h = exact.irradiance(x, scene.faces[std::size_t(face)].normal, face);
+    return h[0] + h[1] + h[2];
+  };
+  return mesh::discontinuity_mesh(scene, segments, max_edge, stats, light);
+}
+
 Solution run(const scene::Scene& scene, const RunOptions& o) {
   using clock = std::chrono::steady_clock;
   auto start = clock::now();
@@ -57,15 +68,7 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
     s.critical = discontinuity::critical_segments(scene, o.critical, &s.discontinuity.curves);
     s.seconds.critical = std::chrono::duration<double>(clock::now() - t0).count();
     t0 = clock::now();
-    // The mesher sizes the layers across thin strips (penumbrae) by the
-    // exact direct light (mesh/cdt.h, CdtInput::light).
-    const transport::ExactDirect exact(scene);
-    const mesh::LightFunction light = [&](int face, const Vec3& x) {
-      const Rgb h = exact.irradiance(x, scene.faces[std::size_t(face)].normal, face);
-      return h[0] + h[1] + h[2];
-    };
-    s.mesh =
-        mesh::discontinuity_mesh(scene, s.critical, s.max_edge, &s.discontinuity.mesh, light);
+    s.mesh = lit_discontinuity_mesh(scene, s.critical, s.max_edge, &s.discontinuity.mesh);
   } else {
     throw InputError("--mesh", "unknown mesh kind '" + o.mesh + "' (uniform or discontinuity)");
   }

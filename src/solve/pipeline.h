@@ -62,6 +62,14 @@ struct Solution {
 
 Solution run(const scene::Scene& scene, const RunOptions& options);
 
+// The discontinuity mesh as run() makes it: its layers across thin strips
+// and its refinement where they end sized by the exact direct light
+// (transport::ExactDirect, the sum of the channels; mesh/cdt.h,
+// CdtInput::light).
+mesh::Mesh lit_discontinuity_mesh(const scene::Scene& scene,
+                                  const std::vector<discontinuity::CriticalSegment>& segments,
+                                  double max_edge, mesh::DiscontinuityMeshStats* stats = nullptr);
+
 // The smallest inset of DOF collocation points off face boundaries and
 // degree-0 curves (basis/dofs.h): ten times the ray tracer's skipped first
 // stretch of a segment, so that no shadow ray starts past a face touching

@@ -313,6 +313,107 @@ TEST(RefineOutsideThinParts, BoundaryPointsOffTheLineByAnUlp) {
   EXPECT_LT(m.triangles.size(), 800u);
 }
 
+// Layers across a strip (cdt.h, kStripLayerExponent). A penumbra-like light
+// on a unit square: 0 below a strip 3 mm wide, V above it, and across it the
+// parabola V (2 t - t^2) (t from 0 to 1 across; a kink at the lower side,
+// C1 at the upper), the light of a distant source past a straight edge. The
+// strip's sides are segments, so every element lies on one piece of it and
+// the light is a polynomial of degree at most 2 there: the L2 error of its
+// linear interpolant on the mesh is computed exactly by a degree-5 rule
+// (Dunavant's 7 points; the squared error has degree 4). The oracle is the
+// closed form, not the mesher.
+namespace layers {
+
+constexpr double kW = 0.003, kV = 1;
+double light(const Vec2& p) {
+  const double t = std::clamp((p.y - 0.5) / kW, 0.0, 1.0);
+  return kV * (2 * t - t * t);
+}
+
+double interpolation_error(const CdtMesh& m) {
+  // Dunavant's degree-5 rule: barycentric points and weights (summing to 1).
+  const double a1 = 0.059715871789770, b1 = 0.470142064105115;
+  const double a2 = 0.797426985353087, b2 = 0.101286507323456;
+  const double w0 = 0.225, w1 = 0.132394152788506, w2 = 0.125939180544827;
+  const std::vector<std::array<double, 4>> rule = {
+      {1.0 / 3, 1.0 / 3, 1.0 / 3, w0}, {a1, b1, b1, w1}, {b1, a1, b1, w1}, {b1, b1, a1, w1},
+      {a2, b2, b2, w2},                {b2, a2, b2, w2}, {b2, b2, a2, w2}};
+  double sum = 0;
+  for (const CdtTriangle& t : m.triangles) {
+    const Vec2 p[3] = {m.vertices[t.v[0]].p, m.vertices[t.v[1]].p, m.vertices[t.v[2]].p};
+    const double f[3] = {light(p[0]), light(p[1]), light(p[2])};
+    const double area = 0.5 * cross(p[1] - p[0], p[2] - p[0]);
+    for (const auto& r : rule) {
+      const Vec2 x = p[0] * r[0] + p[1] * r[1] + p[2] * r[2];
+      const double e = light(x) - (f[0] * r[0] + f[1] * r[1] + f[2] * r[2]);
+      sum += r[3] * area * e * e;
+    }
+  }
+  return std::sqrt(sum);
+}
+
+CdtInput strip_input(double max_edge, bool with_light) {
+  CdtInput in;
+  in.outer = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  // The strip's sides reach the boundary, so that it ends nowhere inside.
+  in.edge_points = {{}, {{1, 0.5}, {1, 0.5 + kW}}, {}, {{0, 0.5 + kW}, {0, 0.5}}};
+  in.segments = {{4, 7}, {5, 6}};
+  in.max_edge = max_edge;
+  if (with_light) in.light = light;
+  return in;
+}
+
+}  // namespace layers
+
+TEST(RefineOutsideThinParts, LayersAcrossAStripMakeLinearInterpolationConverge) {
+  std::vector<double> with, without;
+  std::vector<std::size_t> count;
+  for (const double h : {0.1, 0.05, 0.025}) {
+    RefinementStats stats;
+    const CdtMesh lit = refine_outside_thin_parts(layers::strip_input(h, true), &stats);
+    const CdtMesh dark = refine_outside_thin_parts(layers::strip_input(h, false));
+    const Summary sum = summarize(layers::strip_input(h, true), lit);
+    EXPECT_NEAR(sum.area, 1, 1e-12);  // sums of unit-size areas
+    EXPECT_LE(sum.longest, h);
+    EXPECT_EQ(stats.refused, 0u);
+    EXPECT_EQ(stats.skinny_elsewhere, 0u);
+    EXPECT_FALSE(lit.refinement_stopped);
+    EXPECT_GT(stats.layer_rows, 0u);
+    with.push_back(layers::interpolation_error(lit));
+    without.push_back(layers::interpolation_error(dark));
+    count.push_back(lit.triangles.size());
+    std::printf("max_edge %g: %zu triangles (%zu layer points, %zu rows), error %.3g; without "
+                "layers %zu triangles, error %.3g\n",
+                h, lit.triangles.size(), stats.layer_points, stats.layer_rows, with.back(),
+                dark.triangles.size(), without.back());
+  }
+  for (std::size_t k = 1; k < with.size(); ++k) {
+    // k layers miss bend / k^2 and k doubles with each halving (1.5, 3.0,
+    // 6.1 wanted, rounded up to 2, 4, 7): the error falls about 4x, 3x.
+    // 2.5x: well clear of no convergence, below what the rounding allows.
+    EXPECT_GT(with[k - 1] / with[k], 2.5) << "halving " << k;
+    // Without layers the strip stays one triangle across: its error does
+    // not move (to 5%: the triangles along it change).
+    EXPECT_NEAR(without[k] / without[k - 1], 1, 0.05) << "halving " << k;
+    // The cost: the face's elements grow 4x per halving, the strip's 2x
+    // along times 2x across; within 5x.
+    EXPECT_LT(double(count[k]) / double(count[k - 1]), 5.0);
+  }
+  EXPECT_LT(with.back(), without.back() / 20);
+}
+
+TEST(RefineOutsideThinParts, NoLayersWhereTheLightIsLinearAcrossTheStrip) {
+  // The same strip under a light linear in y everywhere: no column bends,
+  // so no layer, and linear elements are exact.
+  CdtInput in = layers::strip_input(0.05, true);
+  in.light = [](const Vec2& p) { return 0.2 + p.y; };
+  RefinementStats stats;
+  const CdtMesh m = refine_outside_thin_parts(in, &stats);
+  EXPECT_EQ(stats.layer_points, 0u);
+  const CdtMesh dark = refine_outside_thin_parts(layers::strip_input(0.05, false));
+  EXPECT_EQ(m.triangles.size(), dark.triangles.size());
+}
+
 TEST(RefineOutsideThinParts, Deterministic) {
   CdtInput in;
   in.outer = {{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}};

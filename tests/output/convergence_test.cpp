@@ -2,14 +2,11 @@
 // (scenes/paper_b_distant_light.json), direct light only, against the exact
 // back-projection: the reduced form of bench/accuracy (docs/RESULTS.md).
 // Heckbert 1992, figure 2: discontinuity meshing with linear elements is
-// over ten times more accurate than uniform meshing with constant elements.
-//
-// What is not asserted: a steeper log-log slope. Here discontinuity + linear
-// reaches 0.13% at the coarsest size and stays there, because --max-edge does
-// not refine across the 3 mm wide penumbra strips (they are far narrower
-// than any max-edge used); on the nearby square light (scene a) the shadow
-// boundaries are all of degree 2, where P1 gains little from alignment, and
-// uniform + linear converges as fast. docs/RESULTS.md shows both.
+// over ten times more accurate than uniform meshing with constant elements,
+// and converges faster as the mesh is refined. The penumbrae here are 3 mm
+// strips; the mesher's layers across them (mesh/cdt.h, kStripLayerExponent)
+// are what make discontinuity + linear converge as --max-edge halves
+// (measured 3.5x and 2.9x per halving; without layers it stayed at 0.129%).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -69,7 +66,7 @@ scene::Scene* Convergence::scene = nullptr;
 
 const std::vector<double> kEdges = {0.5, 0.25, 0.125};
 
-TEST_F(Convergence, DiscontinuityLinearIsTenTimesMoreAccurateThanUniformConstant) {
+TEST_F(Convergence, DiscontinuityLinearConvergesFasterAndIsTenTimesMoreAccurate) {
   std::map<std::string, std::vector<MethodRun>> runs;
   const std::pair<const char*, basis::Kind> bases[] = {{"constant", basis::Kind::kConstant},
                                                        {"gouraud", basis::Kind::kGouraud},
@@ -97,6 +94,17 @@ TEST_F(Convergence, DiscontinuityLinearIsTenTimesMoreAccurateThanUniformConstant
   std::printf("error ratio uniform+constant / discontinuity+linear at %.0f elements: %.1f\n", n,
               ratio);
   EXPECT_GE(ratio, 10.0);
+  // Faster convergence as --max-edge halves: at each halving its error
+  // falls by more than every uniform method's (those fall 1.25x to 1.45x
+  // here: the penumbra is a near-jump to them, an O(h^(1/2)) error in L2).
+  for (std::size_t k = 1; k < kEdges.size(); ++k) {
+    const double own = dl[k - 1].error / dl[k].error;
+    std::printf("halving %zu: discontinuity+linear error falls %.2fx\n", k, own);
+    for (const auto& [name, rs] : runs) {
+      if (name == "discontinuity+linear") continue;
+      EXPECT_GT(own, rs[k - 1].error / rs[k].error) << name << ", halving " << k;
+    }
+  }
   // And the ordering at every size (the reduced study's assertion): lower
   // error than every uniform method at the same element count.
   for (const auto& [name, rs] : runs) {
