@@ -205,6 +205,41 @@ def headline_of(rows, scenes):
     return headline
 
 
+def tables(rows):
+    """The markdown tables of docs/RESULTS.md: per scene, error (DOFs) per
+    method and max-edge, and the factor by which each method's error falls
+    per halving of max-edge."""
+    methods = [(m, b) for m in ("uniform", "discontinuity")
+               for b in ("constant", "gouraud", "linear", "quadratic")]
+    out = []
+    for key in sorted({r["scene"] for r in rows}):
+        edges = sorted({r["max_edge"] for r in rows if r["scene"] == key}, reverse=True)
+        out.append(f"**({key})** relative L2 error of B - E (DOFs):\n")
+        out.append("| method | " + " | ".join(f"h = {e:g}" for e in edges) + " |")
+        out.append("|---" * (len(edges) + 1) + "|")
+        for m, b in methods:
+            cells = []
+            for e in edges:
+                r = [x for x in rows if x["scene"] == key and x["mesh"] == m and x["basis"] == b
+                     and x["max_edge"] == e]
+                cells.append(f"{100 * r[0]['relative_l2']:.3g}% ({r[0]['dofs']:,})" if r else "")
+            out.append(f"| {m} + {b} | " + " | ".join(cells) + " |")
+        out.append("")
+        out.append(f"**({key})** error falls per halving of max-edge (x):\n")
+        out.append("| method | " + " | ".join(f"{a:g} to {b:g}" for a, b in zip(edges, edges[1:])) + " |")
+        out.append("|---" * len(edges) + "|")
+        for m, b in methods:
+            err = {}
+            for x in rows:
+                if x["scene"] == key and x["mesh"] == m and x["basis"] == b:
+                    err[x["max_edge"]] = x["relative_l2"]
+            cells = [f"{err[a] / err[c]:.2f}" if a in err and c in err and err[c] > 0 else ""
+                     for a, c in zip(edges, edges[1:])]
+            out.append(f"| {m} + {b} | " + " | ".join(cells) + " |")
+        out.append("")
+    return "\n".join(out)
+
+
 def replot(args):
     with open(os.path.join(args.out, "study.csv")) as f:
         rows = [numeric(r) for r in csv.DictReader(f) if r["reference"] != "reference"]
@@ -229,10 +264,16 @@ def main():
     ap.add_argument("--level", type=int, default=1)
     ap.add_argument("--quick", action="store_true", help="three sizes per scene, for a smoke run")
     ap.add_argument("--keep", help="keep the solutions in this folder")
+    ap.add_argument("--tables", action="store_true",
+                    help="print the markdown tables of OUT/study.csv (docs/RESULTS.md) and stop")
     ap.add_argument("--plot-only", action="store_true",
                     help="only redraw the plots and the headline from OUT/study.csv")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
+    if args.tables:
+        with open(os.path.join(args.out, "study.csv")) as f:
+            print(tables([numeric(r) for r in csv.DictReader(f) if r["reference"] != "reference"]))
+        return
     if args.plot_only:
         replot(args)
         return

@@ -270,10 +270,14 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
     double best, w;    // fraction of the normal to g, the width
     double bend = 0;   // the light's largest departure from linear across
     int hit;
-    bool after = false;  // the place before it in the list is its neighbour along this side of f
+    bool after = false;   // the place before it in the list is its neighbour along this side of f
+    bool graded = false;  // one of the columns graded towards an end of f
+    int chain = 0;        // places along one side of one feature share it
+    int layers = 0;
   };
   std::vector<Place> places;
   double scale = light_scale ? *light_scale : 0;
+  int chain = 0;
   const double reach = 2 * h;  // a thin part is narrower than about 2h
   const double spacing = max_edge * kLayerColumnSpacing;
   const double sin_limit = std::sin(kThinAngleDegrees * kPi / 180);
@@ -297,7 +301,11 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
       if (!goes_on[2 * std::size_t(fi) + 1]) along.push_back(len - d);
     }
     std::sort(along.begin(), along.end());
+    const auto graded = [&](double t) {
+      return std::abs(std::fmod(t * columns / len, 1.0) - 0.5) > 1e-6;
+    };
     for (const double side : {1.0, -1.0}) {
+      ++chain;
       const Vec2 e = n * (side * reach);
       bool previous = false;  // the last column along this side of f is in out
       for (const double t_along : along) {
@@ -337,33 +345,65 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
         // triangles there are no longer long along the strip.
         if (to_end < kEndColumnAspect * w && to_end < 0.5 * len / columns) continue;
         Place place{q, e, best, w, 0, hit, was};
-        {
-          // Just inside the feet (a degree-0 curve has a value on each side).
-          constexpr double kAt[5] = {1e-3, 0.25, 0.5, 0.75, 1 - 1e-3};
-          double value[5];
-          for (int k = 0; k < 5; ++k) {
-            value[k] = light(q + e * (best * kAt[k]));
-            scale = std::max(scale, value[k]);
-          }
-          for (int k = 1; k < 4; ++k) {
-            const double t = (kAt[k] - kAt[0]) / (kAt[4] - kAt[0]);
-            place.bend = std::max(place.bend, std::abs(value[k] - (value[0] + (value[4] - value[0]) * t)));
-          }
-        }
+        place.graded = graded(t_along);
+        place.chain = chain;
         places.push_back(place);
         previous = true;
       }
     }
   }
+  // The light across a place: the bend, at five points just inside the feet
+  // (a degree-0 curve has a value on each side), and the scale.
+  const auto sample = [&](Place& p) {
+    constexpr double kAt[5] = {1e-3, 0.25, 0.5, 0.75, 1 - 1e-3};
+    double value[5];
+    for (int k = 0; k < 5; ++k) {
+      value[k] = light(p.q + p.e * (p.best * kAt[k]));
+      scale = std::max(scale, value[k]);
+    }
+    for (int k = 1; k < 4; ++k) {
+      const double t = (kAt[k] - kAt[0]) / (kAt[4] - kAt[0]);
+      p.bend = std::max(p.bend, std::abs(value[k] - (value[0] + (value[4] - value[0]) * t)));
+    }
+  };
+  // (w / D)^(1/4) D / max_edge sqrt(4 bend / scale) layers (kStripLayerExponent).
+  const auto layers_of = [&](const Place& p) {
+    const double wanted = std::pow(p.w / diameter, 1 - kStripLayerExponent) * diameter /
+                          max_edge * (scale > 0 ? std::sqrt(4 * p.bend / scale) : 0);
+    return int(std::min(double(kMaxLayers), std::ceil(wanted)));
+  };
+  // The columns at the centres first. Those graded towards an end only
+  // where the strip gets layers next to it (they are there against the fans
+  // at a layered strip's end; the light costs an exact back-projection per
+  // point): the nearest centre place along the same side of f, if any.
+  for (Place& p : places)
+    if (!p.graded) sample(p);
+  for (Place& p : places)
+    if (!p.graded) p.layers = layers_of(p);
+  for (std::size_t i = 0; i < places.size(); ++i) {
+    Place& p = places[i];
+    if (!p.graded) continue;
+    int neighbour = -1;
+    for (std::size_t j = i + 1; j < places.size() && places[j].chain == p.chain; ++j)
+      if (!places[j].graded) {
+        neighbour = int(j);
+        break;
+      }
+    for (std::size_t j = i; j-- > 0 && places[j].chain == p.chain;)
+      if (!places[j].graded) {
+        if (neighbour < 0 || i - j < std::size_t(neighbour) - i) neighbour = int(j);
+        break;
+      }
+    if (neighbour >= 0 && places[std::size_t(neighbour)].layers < 2) continue;
+    sample(p);
+  }
+  for (Place& p : places) p.layers = layers_of(p);  // all with the final scale
   if (light_scale) *light_scale = scale;
   bool made = false;  // the place before made a column
   for (const Place& p : places) {
     const bool previous_made = made;
     made = false;
-    // (w / D)^(1/4) D / max_edge sqrt(4 bend / scale) layers (kStripLayerExponent).
-    const double layers_wanted = std::pow(p.w / diameter, 1 - kStripLayerExponent) * diameter /
-                                 max_edge * (scale > 0 ? std::sqrt(4 * p.bend / scale) : 0);
-    const int layers = int(std::min(double(kMaxLayers), std::ceil(layers_wanted)));
+    const int layers = p.layers;
     if (layers < 2) continue;
     Column col;
     col.feet = {p.q, p.q + p.e * p.best};
@@ -396,6 +436,10 @@ struct VertexInfo {
 struct FaceInfo {
   int parity = -1;  // boundary edges crossed from the infinite face, mod 2; -1 not reached
   bool in_domain = false;
+  // CdtInput::light at the centroid, for the face of these three vertex ids
+  // (a flip gives a face object new vertices).
+  double light = -1;
+  std::array<int, 3> light_of{-1, -1, -1};
 };
 using Vb = CGAL::Triangulation_vertex_base_with_info_2<VertexInfo, K>;
 using Fb = CGAL::Constrained_triangulation_face_base_2<
@@ -664,8 +708,14 @@ class Refiner {
       // centroid by more than kCornerMiss allows, down to the layer size.
       const double floor = in.max_edge * std::pow(strip.width / diameter, kStripLayerExponent);
       if (longest2 > floor * floor) {
+        const std::array<int, 3> ids{f->vertex(0)->info().id, f->vertex(1)->info().id,
+                                     f->vertex(2)->info().id};
+        if (f->info().light_of != ids) {
+          f->info().light = in.light((p[0] + p[1] + p[2]) * (1.0 / 3));
+          f->info().light_of = ids;
+        }
         const double miss = std::abs(
-            in.light((p[0] + p[1] + p[2]) * (1.0 / 3)) -
+            f->info().light -
             (light_at(f->vertex(0)) + light_at(f->vertex(1)) + light_at(f->vertex(2))) / 3);
         const double allowed =
             kCornerMiss * light_scale * in.max_edge * in.max_edge / (diameter * strip.width);
