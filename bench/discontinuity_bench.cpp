@@ -48,6 +48,7 @@
 #include "discontinuity/critical.h"
 #include "mesh/mesh.h"
 #include "scene/scene.h"
+#include "solve/pipeline.h"
 #include "util/check.h"
 #include "util/rng.h"
 
@@ -251,6 +252,31 @@ void BM_DiscontinuityMesh(benchmark::State& state) {
   counters.set(state);
 }
 
+// The mesh as `penumbra solve` makes it (solve::lit_discontinuity_mesh):
+// layers across penumbra strips, sized by the exact direct light, against
+// the same mesher without them in the same run (layers:0; the same as
+// BM_DiscontinuityMesh). The extra time is mostly the exact back-projections
+// of the light at the layer columns and where strips end.
+void BM_LitDiscontinuityMesh(benchmark::State& state) {
+  const scene::Scene& s = scene_with(key_of(state));
+  const Curves& c = curves_of(key_of(state));
+  const bool layers = state.range(2) != 0;
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+  mesh::DiscontinuityMeshStats stats;
+  std::size_t elements = 0;
+  for (auto _ : state) {
+    mesh::Mesh m = solve::lit_discontinuity_mesh(s, c.segments, kMaxEdge, &stats, layers);
+    benchmark::DoNotOptimize(m.elements.data());
+    state.PauseTiming();
+    elements = m.elements.size();
+    m = {};
+    state.ResumeTiming();
+  }
+  state.counters["elements"] = double(elements);
+  state.counters["layer_points"] = double(stats.layer_points);
+  state.counters["steiner"] = double(stats.steiner_points);
+}
+
 }  // namespace
 
 // The curves are cheap at every size: a short warm-up (at least one
@@ -266,6 +292,13 @@ BENCHMARK(BM_CriticalCurves)
 BENCHMARK(BM_DiscontinuityMesh)
     ->ArgNames({"faces", "turned"})
     ->ArgsProduct({{107, 987, 9907}, {0, 1}})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+BENCHMARK(BM_LitDiscontinuityMesh)
+    ->ArgNames({"faces", "turned", "layers"})
+    ->ArgsProduct({{107, 987}, {0, 1}, {0, 1}})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

@@ -80,9 +80,11 @@ int main(int argc, char** argv) {
   solve_cmd->add_option("-o,--out", out_dir, "output folder")->required();
   double significance = 0;
   bool no_contact = false;
+  bool no_layers = false;
   solve_cmd->add_option("--mesh", mesh_kind, "uniform|discontinuity")->check(CLI::IsMember({"uniform", "discontinuity"}));
   solve_cmd->add_option("--significance", significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(0.0, 1.0));
   solve_cmd->add_flag("--no-contact", no_contact, "no contact curves where faces touch or cross (docs/contact-curves.md)");
+  solve_cmd->add_flag("--no-layers", no_layers, "no layers across penumbra strips (docs/architecture.md, the discontinuity mesh)");
   solve_cmd->add_option("--basis", basis_name, "constant|gouraud|linear|quadratic")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
   solve_cmd->add_option("--max-edge", max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
   solve_cmd->add_flag("--direct-only", direct_only, "first bounce only: B = E + rho H_direct");
@@ -131,6 +133,7 @@ int main(int argc, char** argv) {
   lines_cmd->add_option("--max-edge", max_edge, "element size of the pictured mesh")->check(CLI::PositiveNumber);
   lines_cmd->add_option("--significance", significance, "significance threshold")->check(CLI::Range(0.0, 1.0));
   lines_cmd->add_flag("--no-contact", no_contact, "no contact curves");
+  lines_cmd->add_flag("--no-layers", no_layers, "no layers across penumbra strips");
   lines_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
 
   // error
@@ -167,6 +170,7 @@ int main(int argc, char** argv) {
       o.max_edge = max_edge;
       o.critical.significance = significance;
       o.critical.contact = !no_contact;
+      o.layers = !no_layers;
       o.threads = threads;
       o.transport.direct = direct_mode == "exact" ? transport::DirectMode::kExact
                                                   : transport::DirectMode::kSampled;
@@ -225,7 +229,8 @@ int main(int argc, char** argv) {
       discontinuity::CriticalStats cs;
       auto segments = discontinuity::critical_segments(scene, co, &cs);
       mesh::Mesh m = solve::lit_discontinuity_mesh(
-          scene, segments, max_edge > 0 ? max_edge : mesh::default_max_edge(scene));
+          scene, segments, max_edge > 0 ? max_edge : mesh::default_max_edge(scene), nullptr,
+          !no_layers);
       output::write_lines(out_dir, scene, segments, m);
       std::fprintf(stderr, "penumbra: %zu critical segments from %llu wedges; wrote %s\n",
                    segments.size(), (unsigned long long)cs.wedges, out_dir.c_str());

@@ -54,6 +54,8 @@
 // would invert a face flat to rounding next to the edge split.
 #include "mesh/cdt.h"
 
+#include <tbb/parallel_for.h>
+
 #ifndef CGAL_NO_CDT_2_WARNING
 #define CGAL_NO_CDT_2_WARNING  // debug builds: no message per constraint intersection
 #endif
@@ -353,18 +355,26 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
     }
   }
   // The light across a place: the bend, at five points just inside the feet
-  // (a degree-0 curve has a value on each side), and the scale.
-  const auto sample = [&](Place& p) {
+  // (a degree-0 curve has a value on each side), and its largest value.
+  // In parallel over places (an exact back-projection per point; the light
+  // is thread-safe); the results do not depend on the order.
+  std::vector<double> largest(places.size(), 0);
+  const auto sample = [&](std::size_t i) {
+    Place& p = places[i];
     constexpr double kAt[5] = {1e-3, 0.25, 0.5, 0.75, 1 - 1e-3};
     double value[5];
     for (int k = 0; k < 5; ++k) {
       value[k] = light(p.q + p.e * (p.best * kAt[k]));
-      scale = std::max(scale, value[k]);
+      largest[i] = std::max(largest[i], value[k]);
     }
     for (int k = 1; k < 4; ++k) {
       const double t = (kAt[k] - kAt[0]) / (kAt[4] - kAt[0]);
       p.bend = std::max(p.bend, std::abs(value[k] - (value[0] + (value[4] - value[0]) * t)));
     }
+  };
+  const auto sample_all = [&](const std::vector<std::size_t>& which) {
+    tbb::parallel_for(std::size_t(0), which.size(), [&](std::size_t k) { sample(which[k]); });
+    for (const std::size_t i : which) scale = std::max(scale, largest[i]);
   };
   // (w / D)^(1/4) D / max_edge sqrt(4 bend / scale) layers (kStripLayerExponent).
   const auto layers_of = [&](const Place& p) {
@@ -376,8 +386,10 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
   // where the strip gets layers next to it (they are there against the fans
   // at a layered strip's end; the light costs an exact back-projection per
   // point): the nearest centre place along the same side of f, if any.
-  for (Place& p : places)
-    if (!p.graded) sample(p);
+  std::vector<std::size_t> centres, ends;
+  for (std::size_t i = 0; i < places.size(); ++i)
+    if (!places[i].graded) centres.push_back(i);
+  sample_all(centres);
   for (Place& p : places)
     if (!p.graded) p.layers = layers_of(p);
   for (std::size_t i = 0; i < places.size(); ++i) {
@@ -395,8 +407,9 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
         break;
       }
     if (neighbour >= 0 && places[std::size_t(neighbour)].layers < 2) continue;
-    sample(p);
+    ends.push_back(i);
   }
+  sample_all(ends);
   for (Place& p : places) p.layers = layers_of(p);  // all with the final scale
   if (light_scale) *light_scale = scale;
   bool made = false;  // the place before made a column

@@ -58,6 +58,7 @@ json options_json(const solve::Solution& s) {
           {"threads", o.threads},
           {"significance", o.critical.significance},
           {"contact", o.critical.contact},
+          {"layers", o.layers},
           {"collocation_inset", s.collocation_inset}};
 }
 }  // namespace

@@ -45,7 +45,9 @@ void finish_solution(const scene::Scene& scene, const transport::Transport& t, S
 
 mesh::Mesh lit_discontinuity_mesh(const scene::Scene& scene,
                                   const std::vector<discontinuity::CriticalSegment>& segments,
-                                  double max_edge, mesh::DiscontinuityMeshStats* stats) {
+                                  double max_edge, mesh::DiscontinuityMeshStats* stats,
+                                  bool layers) {
+  if (!layers) return mesh::discontinuity_mesh(scene, segments, max_edge, stats);
   const transport::ExactDirect exact(scene);
   const mesh::LightFunction light = [&](int face, const Vec3& x) {
     const Rgb h = exact.irradiance(x, scene.faces[std::size_t(face)].normal, face);
@@ -68,7 +70,7 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
     s.critical = discontinuity::critical_segments(scene, o.critical, &s.discontinuity.curves);
     s.seconds.critical = std::chrono::duration<double>(clock::now() - t0).count();
     t0 = clock::now();
-    s.mesh = lit_discontinuity_mesh(scene, s.critical, s.max_edge, &s.discontinuity.mesh);
+    s.mesh = lit_discontinuity_mesh(scene, s.critical, s.max_edge, &s.discontinuity.mesh, o.layers);
   } else {
     throw InputError("--mesh", "unknown mesh kind '" + o.mesh + "' (uniform or discontinuity)");
   }

@@ -20,6 +20,9 @@ struct RunOptions {
   basis::Kind basis = basis::Kind::kConstant;
   double max_edge = 0;  // 0: mesh::default_max_edge
   discontinuity::CriticalOptions critical;  // --mesh discontinuity only
+  // --mesh discontinuity only: layers across thin strips and refinement
+  // where they end, sized by the exact direct light (lit_discontinuity_mesh).
+  bool layers = true;
   transport::TransportOptions transport;
   SolveOptions solver;
   int threads = 0;  // 0: all cores
@@ -66,9 +69,12 @@ Solution run(const scene::Scene& scene, const RunOptions& options);
 // and its refinement where they end sized by the exact direct light
 // (transport::ExactDirect, the sum of the channels; mesh/cdt.h,
 // CdtInput::light).
+// layers false: the mesh without them (as mesh::discontinuity_mesh without
+// a light).
 mesh::Mesh lit_discontinuity_mesh(const scene::Scene& scene,
                                   const std::vector<discontinuity::CriticalSegment>& segments,
-                                  double max_edge, mesh::DiscontinuityMeshStats* stats = nullptr);
+                                  double max_edge, mesh::DiscontinuityMeshStats* stats = nullptr,
+                                  bool layers = true);
 
 // The smallest inset of DOF collocation points off face boundaries and
 // degree-0 curves (basis/dofs.h): ten times the ray tracer's skipped first

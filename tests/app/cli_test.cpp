@@ -66,6 +66,29 @@ TEST(Cli, MissingSceneFileExitsTwo) {
   EXPECT_FALSE(fs::exists(dir / "out"));
 }
 
+// --no-layers: the discontinuity mesh without layers across its penumbra
+// strips (the distant light's 3 mm penumbrae get them by default), recorded
+// in solution.json's options; stats.json counts the layer points.
+TEST(Cli, NoLayersLeavesThePenumbraStripsUnlayered) {
+  fs::path dir = scratch("layers");
+  const std::string scene = std::string(PENUMBRA_SOURCE_DIR) + "/scenes/paper_b_distant_light.json";
+  std::size_t points[2] = {0, 0};
+  for (int with = 0; with < 2; ++with) {
+    const fs::path out = dir / (with ? "with" : "without");
+    RunResult r = run_cli("solve " + scene + " -o " + out.string() +
+                              " --mesh discontinuity --basis linear --direct-only --max-edge 0.25" +
+                              (with ? "" : " --no-layers") + " --no-image",
+                          dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto stats = nlohmann::json::parse(test::slurp(out / "stats.json"));
+    const auto solution = nlohmann::json::parse(test::slurp(out / "solution.json"));
+    points[with] = stats["discontinuity"]["layer_points"].get<std::size_t>();
+    EXPECT_EQ(solution["options"]["layers"].get<bool>(), bool(with));
+  }
+  EXPECT_EQ(points[0], 0u);
+  EXPECT_GT(points[1], 0u);
+}
+
 TEST(Cli, ProbeIsIdenticalForOneAndTwoThreads) {
   fs::path dir = scratch("threads");
   std::string scene = (kSource / "scenes/cornell_box.json").string();
