@@ -58,7 +58,7 @@ json options_json(const solve::Solution& s) {
           {"threads", o.threads},
           {"significance", o.critical.significance},
           {"contact", o.critical.contact},
-          {"layers", o.layers},
+          {"layers", o.layers && o.mesh == "discontinuity" && o.basis == basis::Kind::kLinear},
           {"collocation_inset", s.collocation_inset}};
 }
 }  // namespace

@@ -70,7 +70,12 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
     s.critical = discontinuity::critical_segments(scene, o.critical, &s.discontinuity.curves);
     s.seconds.critical = std::chrono::duration<double>(clock::now() - t0).count();
     t0 = clock::now();
-    s.mesh = lit_discontinuity_mesh(scene, s.critical, s.max_edge, &s.discontinuity.mesh, o.layers);
+    // Layers are sized for linear elements (mesh/cdt.h, kStripLayerExponent):
+    // constant and Gouraud elements would keep their error across a strip
+    // where the light is linear, and quadratic ones follow a penumbra's
+    // parabola without them.
+    s.mesh = lit_discontinuity_mesh(scene, s.critical, s.max_edge, &s.discontinuity.mesh,
+                                    o.layers && o.basis == basis::Kind::kLinear);
   } else {
     throw InputError("--mesh", "unknown mesh kind '" + o.mesh + "' (uniform or discontinuity)");
   }

@@ -20,8 +20,9 @@ struct RunOptions {
   basis::Kind basis = basis::Kind::kConstant;
   double max_edge = 0;  // 0: mesh::default_max_edge
   discontinuity::CriticalOptions critical;  // --mesh discontinuity only
-  // --mesh discontinuity only: layers across thin strips and refinement
-  // where they end, sized by the exact direct light (lit_discontinuity_mesh).
+  // --mesh discontinuity with linear elements only: layers across thin
+  // strips and refinement where they end, sized by the exact direct light
+  // (lit_discontinuity_mesh).
   bool layers = true;
   transport::TransportOptions transport;
   SolveOptions solver;

@@ -122,10 +122,6 @@ Solution solve_direct(const Scene& s, bool contact) {
   o.transport.direct = transport::DirectMode::kExact;
   o.transport.direct_only = true;
   o.critical.contact = contact;
-  // Shorter than every footprint side (0.43 and 0.47), so that no single
-  // Delaunay edge can join two footprint corners and lie along a whole
-  // contact line by chance.
-  o.max_edge = 0.2;
   return run(s, o);
 }
 
@@ -279,12 +275,9 @@ TEST(ContactLeak, ContactCurvesDoNotDegradeTheMesh) {
               << fo << " without; smallest angle " << with.mesh.min_angle_degrees << " and "
               << without.mesh.min_angle_degrees << " degrees\n";
     // A few lines more on the floor add some elements along them (measured:
-    // -1% for the walls), and, for the box, the strips between its lit
-    // footprint sides and the penumbrae of its top edges across them, which
-    // get layers (mesh/cdt.h, kStripLayerExponent; measured 37% more).
-    // Half more is still far below the twofold to threefold growth of the
-    // bug.
-    EXPECT_LE(double(fw), 1.5 * double(fo)) << l.name;
+    // 1% here); a quarter more is far below the twofold to threefold growth
+    // of the bug.
+    EXPECT_LE(double(fw), 1.25 * double(fo)) << l.name;
     // The contact lines meet the shadow edges at angles no smaller than the
     // shadow edges make with each other here; half the angle of the mesh
     // without them leaves room for refinement's variations, and is four

@@ -501,10 +501,6 @@ TEST(DiscontinuityPipeline, FurnaceWithFloatingBlock) {
   // (1224 here), and the form-factor matrix grows as their square.
   o.max_edge = 1.0 / 3;
   o.transport.direct = transport::DirectMode::kExact;
-  // At least 16 shadow rays per element pair (the adaptive default gives the
-  // many small pairs 1 to 4): the deviation is visibility noise, and with
-  // the default one element under the block came out at 0.21%.
-  o.transport.visibility_samples = 16;
   const Solution sol = run(s, o);
   ASSERT_TRUE(sol.converged);
   EXPECT_GT(sol.critical.size(), 0u);
