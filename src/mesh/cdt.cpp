@@ -559,14 +559,12 @@ class Refiner {
     // Flat: an altitude under 1e-9 of the coordinates' size, 1e7 times
     // rounding and ten times the discontinuity mesher's snap tolerance.
     flat_squared = (1e-9 * extent) * (1e-9 * extent);
-    {
-      Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
-      for (const Vec2& p : points) {
-        lo = Vec2(std::min(lo.x, p.x), std::min(lo.y, p.y));
-        hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
-      }
-      diameter = length(hi - lo);
+    Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);  // the input's bounding box
+    for (const Vec2& p : points) {
+      lo = Vec2(std::min(lo.x, p.x), std::min(lo.y, p.y));
+      hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
     }
+    diameter = length(hi - lo);
 
     vh.resize(points.size());
     for (std::size_t i = 0; i < points.size(); ++i) {
@@ -585,11 +583,6 @@ class Refiner {
     // rounding (boundary points off the line by an ulp), and splitting a
     // boundary edge next to one can invert it (split()).
     {
-      Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
-      for (const Vec2& p : points) {
-        lo = Vec2(std::min(lo.x, p.x), std::min(lo.y, p.y));
-        hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
-      }
       const double margin = std::max(hi.x - lo.x, hi.y - lo.y);
       for (const Vec2& corner :
            {Vec2(lo.x - margin, lo.y - margin), Vec2(hi.x + margin, lo.y - margin),
