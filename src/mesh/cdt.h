@@ -149,9 +149,9 @@ constexpr double kThinAngleDegrees = 60;
 //   k = (w / D)^(1 - kStripLayerExponent) * (D / max_edge) * sqrt(4 bend / V),
 // so the size across, w / k, halves with max_edge and is
 // max_edge (w / D)^kStripLayerExponent for the parabola from 0 to V (bend
-// V / 4). A 3 mm penumbra on a 4 m floor lit by a distant light, made of
-// three such strips, gets about 2 layers at max_edge 0.25 and 6 at 0.0625,
-// for about (w / D)^(1/4) of a uniform mesh of the face each; a strip that
+// V / 4), at a cost of about (w / D)^(1/4) of a uniform mesh of the face
+// per strip. The 3 mm penumbra of a distant light on a 4 m floor (three such
+// strips) gets its first layers at max_edge 0.25 (docs/RESULTS.md); a strip that
 // is a small part of a wide smooth penumbra (the nearby light of
 // scenes/paper_a_square_light.json) or across which the light is linear
 // gets none.
@@ -182,8 +182,10 @@ constexpr double kEndColumnAspect = 2;
 // A feature end from which another goes on within this angle is no end of a
 // strip (ThinParts::Strip::end; no columns graded towards it).
 constexpr double kStraightOnDegrees = 1;
-// At most this many layers across a strip (kStripLayerExponent gives fewer
-// for any max_edge above 1e-4 of the face's diameter).
+// At most this many layers across a strip: a guard against a runaway where
+// a wide strip meets a very fine max_edge, not a size the balance reaches
+// on the study's scenes (at most 3, 8, 6 layers on the paper scenes at
+// max_edge 0.0625, 5 on the Cornell box at 0.04).
 constexpr int kMaxLayers = 64;
 
 class ThinParts {
