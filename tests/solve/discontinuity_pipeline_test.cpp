@@ -1145,8 +1145,9 @@ TEST(DiscontinuityPipeline, RegressionScenesFromData) {
   guard.begin("");
 }
 
-TEST(DiscontinuityPipeline, RandomSmallScenesMeshValidly) {
-  constexpr int kScenes = 1000;
+// The random scenes, meshed as the mesher alone does (lit false) or as a
+// linear solve does, with layers sized by the exact direct light (lit true).
+void random_scenes_mesh_validly(int kScenes, bool lit) {
   // The failures of the first few failing scenes are reported in full, the
   // rest only counted, so that every scene runs and the summary is complete.
   constexpr std::size_t kReported = 5;
@@ -1168,7 +1169,8 @@ TEST(DiscontinuityPipeline, RandomSmallScenesMeshValidly) {
     mesh::Mesh m;
     ASSERT_NO_THROW({
       segs = discontinuity::critical_segments(s, {});
-      m = mesh::discontinuity_mesh(s, segs, kRandomMaxEdge);
+      m = lit ? lit_discontinuity_mesh(s, segs, kRandomMaxEdge)
+              : mesh::discontinuity_mesh(s, segs, kRandomMaxEdge);
     }) << what;
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     mesh_seconds += dt;
@@ -1187,7 +1189,8 @@ TEST(DiscontinuityPipeline, RandomSmallScenesMeshValidly) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::ostringstream seeds;
   for (int seed : failing) seeds << " " << seed;
-  std::cout << "[ pipeline ] " << kScenes << " random scenes: " << segments << " segments, "
+  std::cout << "[ pipeline ] " << kScenes << " random scenes" << (lit ? " (layers)" : "") << ": "
+            << segments << " segments, "
             << elements << " elements, " << samples << " segment samples, smallest angle "
             << min_angle << " degrees; " << seconds << " s, " << mesh_seconds
             << " s of it in critical_segments and discontinuity_mesh (slowest: scene "
@@ -1196,14 +1199,24 @@ TEST(DiscontinuityPipeline, RandomSmallScenesMeshValidly) {
             << " scenes failed:" << seeds.str() << "\n";
   std::ostringstream angle;
   angle << min_angle;
-  RecordProperty("random_scenes_min_angle_degrees", angle.str());
-  RecordProperty("random_scenes_failed", int(failing.size()));
+  const std::string suffix = lit ? "_layers" : "";
+  ::testing::Test::RecordProperty("random_scenes_min_angle_degrees" + suffix, angle.str());
+  ::testing::Test::RecordProperty("random_scenes_failed" + suffix, int(failing.size()));
   EXPECT_TRUE(failing.empty()) << failing.size() << " of " << kScenes
                                << " random scenes failed a check (the first " << kReported
                                << " reported above):" << seeds.str();
   // Most scenes cast a shadow on the floor (a scene whose occluder misses
   // the lamp's cone casts none).
   EXPECT_GT(with_segments, std::size_t(kScenes * 3 / 4));
+}
+
+TEST(DiscontinuityPipeline, RandomSmallScenesMeshValidly) { random_scenes_mesh_validly(1000, false); }
+
+// The same checks with layers across penumbra strips (the mesh of a linear
+// solve): every back-projection of the light costs, so the first 200 scenes
+// (about 7 s; the 1,000 take 33 s, and passed when measured).
+TEST(DiscontinuityPipeline, RandomSmallScenesMeshValidlyWithLayers) {
+  random_scenes_mesh_validly(200, true);
 }
 
 }  // namespace
