@@ -165,7 +165,7 @@ Dofs linear_dofs(const mesh::Mesh& m, double min_inset) {
       Vec2 dir2 = c2 - m.vertices[v].local;
       double len = length(dir), len2 = length(dir2);
       if (len <= 0 || len2 <= 0) continue;
-      double step = inset_distance(shortest, min_inset);
+      double step = inset_distance(shortest, min_inset, len);
       d.point[j] = m.vertices[v].position + dir * (step / len);
       d.local[j] = m.vertices[v].local + dir2 * (step / len2);
     }
@@ -216,7 +216,7 @@ Dofs quadratic_dofs(const mesh::Mesh& m, double min_inset) {
       Vec2 dir2 = c2 - mid2;
       double len = length(dir), len2 = length(dir2);
       if (len <= 0 || len2 <= 0) continue;
-      double step = inset_distance(length(b.position - a.position), min_inset);
+      double step = inset_distance(length(b.position - a.position), min_inset, len);
       d.point[j] = mid + dir * (step / len);
       d.local[j] = mid2 + dir2 * (step / len2);
     }

@@ -32,8 +32,13 @@
 // cannot start beyond a face that touches the node (a box standing on the
 // floor: the ray tracer skips the first stretch of every segment, and float
 // ray origins round at about 1e-7 of the coordinates); the pipeline passes
-// ten times the ray tracer's skip (inset_for_rays). It is never more than a
-// tenth of the edge, so the point stays inside its element. The DOF value is
+// ten times the ray tracer's skip (inset_for_rays). It is never more than
+// half the way to the centroid it moves towards, so the point stays inside
+// that element (on the segment from a point of its boundary to its centroid)
+// however short the node's edges: a cap at a tenth of the shortest edge, as
+// before, left nodes next to edges under ten insets closer to the curve than
+// min_inset (a vertex on a contact curve next to a 0.44 mm edge came out
+// 44 um off it, under the 62 um the ray tracer needs). The DOF value is
 // still read as the value at the node: the basis is nodal (M = I), which the
 // inset perturbs by the function's change over the inset distance.
 #pragma once
@@ -82,11 +87,12 @@ Dofs linear_dofs(const mesh::Mesh& mesh, double min_inset = 0);
 // edge order.
 Dofs quadratic_dofs(const mesh::Mesh& mesh, double min_inset = 0);
 
-// The inset distance for a node whose nearest edge has length `edge`.
-inline double inset_distance(double edge, double min_inset) {
+// The inset distance for a node whose nearest edge has length `edge`,
+// moving towards a point `reach` away (its element's centroid).
+inline double inset_distance(double edge, double min_inset, double reach) {
   double d = kInset * edge;
   if (d < min_inset) d = min_inset;
-  if (d > 0.1 * edge) d = 0.1 * edge;
+  if (d > 0.5 * reach) d = 0.5 * reach;
   return d;
 }
 
