@@ -165,7 +165,22 @@ Dofs linear_dofs(const mesh::Mesh& m, double min_inset) {
       Vec2 dir2 = c2 - m.vertices[v].local;
       double len = length(dir), len2 = length(dir2);
       if (len <= 0 || len2 <= 0) continue;
-      double step = inset_distance(shortest, min_inset, len);
+      // min_inset off every boundary or degree-0 edge of the DOF's elements
+      // at the vertex, not just off the vertex: moving at an angle to an
+      // edge, the point gets that much farther from the vertex.
+      double need = min_inset;
+      for (int c : cs) {
+        if (std::size_t(d.corner[c / 3][c % 3]) != j) continue;
+        const auto& g = m.elements[c / 3];
+        for (const int edge : {c % 3, (c % 3 + 2) % 3}) {  // the two edges at the vertex
+          const int slot = c / 3 * 3 + edge, other = partner[slot];
+          if (other >= 0 && !jump_between(m, slot, other)) continue;
+          const Vec2 along = m.vertices[g.v[(edge + 1) % 3]].local - m.vertices[g.v[edge]].local;
+          const double sine = std::abs(cross(along, dir2)) / (length(along) * len2);
+          if (sine > 1e-9) need = std::max(need, min_inset / sine);
+        }
+      }
+      double step = inset_distance(shortest, need, len);
       d.point[j] = m.vertices[v].position + dir * (step / len);
       d.local[j] = m.vertices[v].local + dir2 * (step / len2);
     }
@@ -216,7 +231,11 @@ Dofs quadratic_dofs(const mesh::Mesh& m, double min_inset) {
       Vec2 dir2 = c2 - mid2;
       double len = length(dir), len2 = length(dir2);
       if (len <= 0 || len2 <= 0) continue;
-      double step = inset_distance(length(b.position - a.position), min_inset, len);
+      // min_inset off the edge, at the angle the point moves away from it.
+      const Vec2 along = b.local - a.local;
+      const double sine = std::abs(cross(along, dir2)) / (length(along) * len2);
+      double step = inset_distance(length(b.position - a.position),
+                                   sine > 1e-9 ? min_inset / sine : min_inset, len);
       d.point[j] = mid + dir * (step / len);
       d.local[j] = mid2 + dir2 * (step / len2);
     }

@@ -28,7 +28,8 @@
 // length towards the centroid of its element. That keeps the point off the
 // curve where the function jumps, and off the line where the face meets a
 // neighbour (there the point-to-area kernel degenerates). The inset is at
-// least `min_inset` (absolute, metres), so that shadow rays leaving the point
+// least `min_inset` (absolute, metres) off the curve or boundary edges at the
+// node (more along the move where it leaves them at an angle), so that shadow rays leaving the point
 // cannot start beyond a face that touches the node (a box standing on the
 // floor: the ray tracer skips the first stretch of every segment, and float
 // ray origins round at about 1e-7 of the coordinates); the pipeline passes

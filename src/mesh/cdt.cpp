@@ -261,7 +261,7 @@ bool ThinParts::crosses(const Vec2& a, const Vec2& b) const {
 
 std::vector<ThinParts::Column> ThinParts::layer_columns(
     double max_edge, double diameter, const std::function<double(const Vec2&)>& light,
-    double* light_scale) const {
+    double* light_scale, double background_miss) const {
   std::vector<Column> out;
   if (features.empty() || !(diameter > 0) || !light) return out;
   // First the columns' places and, with the light, how much it departs
@@ -378,8 +378,12 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
   };
   // (w / D)^(1/4) D / max_edge sqrt(4 bend / scale) layers (kStripLayerExponent).
   const auto layers_of = [&](const Place& p) {
-    const double wanted = std::pow(p.w / diameter, 1 - kStripLayerExponent) * diameter /
-                          max_edge * (scale > 0 ? std::sqrt(4 * p.bend / scale) : 0);
+    // The rest's miss: measured, or that of a light of the scale over D.
+    const double miss = background_miss > 0 ? background_miss
+                                            : scale * max_edge * max_edge / (4 * diameter * diameter);
+    const double wanted = miss > 0 ? std::pow(p.w / diameter, 1 - kStripLayerExponent) *
+                                         std::sqrt(p.bend / miss)
+                                   : 0;
     return int(std::min(double(kMaxLayers), std::ceil(wanted)));
   };
   // The columns at the centres first. Those graded towards an end only
@@ -505,6 +509,36 @@ class Refiner {
   double flat_squared = 0;  // squared altitude under which a face is flat to rounding
   double diameter = 0;      // of the input points' bounding box (D in cdt.h)
   double light_scale = 0;   // the largest value of CdtInput::light seen before refinement
+  // The light's miss at the centroid of linear interpolation on triangles of
+  // side max_edge over the face (kStripLayerExponent's background): the
+  // median over a 5 x 5 grid of them, of those wholly inside the polygon (a
+  // few may straddle a penumbra; the median keeps them out), and at least
+  // 1/16 of that of a light of the scale's, V max_edge^2 / (4 D^2). 0 (use
+  // the latter) if fewer than 5 fit.
+  double background_miss = 0;
+  double measure_background_miss() const {
+    Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+    for (const Vec2& p : in.outer) {
+      lo = Vec2(std::min(lo.x, p.x), std::min(lo.y, p.y));
+      hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
+    }
+    const double h = in.max_edge, r = h / std::sqrt(3.0);  // circumradius
+    std::vector<double> misses;
+    for (int i = 0; i < 5; ++i)
+      for (int j = 0; j < 5; ++j) {
+        const Vec2 c(lo.x + (hi.x - lo.x) * (i + 0.5) / 5, lo.y + (hi.y - lo.y) * (j + 0.5) / 5);
+        const Vec2 v[3] = {c + Vec2(0, r), c + Vec2(-h / 2, -r / 2), c + Vec2(h / 2, -r / 2)};
+        bool inside = point_in_polygon(in.outer, c);
+        for (const Vec2& p : v) inside = inside && point_in_polygon(in.outer, p);
+        if (!inside) continue;
+        misses.push_back(
+            std::abs(in.light(c) - (in.light(v[0]) + in.light(v[1]) + in.light(v[2])) / 3));
+      }
+    if (misses.size() < 5) return 0;
+    std::nth_element(misses.begin(), misses.begin() + misses.size() / 2, misses.end());
+    const double least = light_scale * h * h / (4 * diameter * diameter) / 16;
+    return std::max(misses[misses.size() / 2], least);
+  }
   double light_at(Vh v) const {
     if (v->info().light < 0) v->info().light = in.light(position(v));
     return v->info().light;
@@ -724,7 +758,9 @@ class Refiner {
             f->info().light -
             (light_at(f->vertex(0)) + light_at(f->vertex(1)) + light_at(f->vertex(2))) / 3);
         const double allowed =
-            kCornerMiss * light_scale * in.max_edge * in.max_edge / (diameter * strip.width);
+            background_miss > 0
+                ? 4 * kCornerMiss * background_miss * diameter / strip.width
+                : kCornerMiss * light_scale * in.max_edge * in.max_edge / (diameter * strip.width);
         if (miss > allowed) {
           value = -miss / allowed;
           return Bad::kThinSize;
@@ -760,10 +796,12 @@ class Refiner {
     const double on_constraint = 1e-9 * diameter;
     // Feet closer than this to a vertex of their side use that vertex.
     const double foot_gap = 0.125 * kLayerColumnSpacing * in.max_edge;
-    if (in.light)
+    if (in.light) {
       for (const Vh& v : vh) light_scale = std::max(light_scale, light_at(v));
+      background_miss = measure_background_miss();
+    }
     const std::vector<ThinParts::Column> columns =
-        strips.layer_columns(in.max_edge, diameter, in.light, &light_scale);
+        strips.layer_columns(in.max_edge, diameter, in.light, &light_scale, background_miss);
     std::vector<std::vector<Vh>> inner(columns.size());  // Vh() where a point was left out
     Fh hint;
     for (std::size_t c = 0; c < columns.size(); ++c) {

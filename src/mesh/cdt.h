@@ -226,9 +226,11 @@ class ThinParts {
   };
   // V, the light's scale, is the largest of *light_scale and the light at
   // the columns' points, returned in *light_scale. No light: no columns.
+  // background_miss > 0: the rest of the face's miss, measured, in place of
+  // V max_edge^2 / (4 D^2).
   std::vector<Column> layer_columns(double max_edge, double diameter,
                                     const std::function<double(const Vec2&)>& light,
-                                    double* light_scale) const;
+                                    double* light_scale, double background_miss = 0) const;
   // Whether the closed segment a-b meets a feature (any within h of it is
   // listed in the cells it passes through).
   bool crosses(const Vec2& a, const Vec2& b) const;
