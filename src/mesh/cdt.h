@@ -140,17 +140,22 @@ constexpr double kThinAngleDegrees = 60;
 // apart, the rows constrained between consecutive columns.
 //
 // How many. Across a column the light departs from linear by at most `bend`
-// (measured at five points: what one linear element across would miss),
-// and varies by up to V over the face (CdtInput::light's largest value). k
+// (measured at five points: what one linear element across would miss). k
 // layers miss about bend / k^2, so the squared L2 error of a strip L long
-// is about L w (bend / k^2)^2; the rest of the face, meshed max_edge, misses
-// a light of that scale by about V max_edge^2 / (4 D^2) (D: the face's
-// diameter), D^2 of it. With L about D the two balance at
-//   k = (w / D)^(1 - kStripLayerExponent) * (D / max_edge) * sqrt(4 bend / V),
-// so the size across, w / k, halves with max_edge and is
-// max_edge (w / D)^kStripLayerExponent for the parabola from 0 to V (bend
-// V / 4), at a cost of about (w / D)^(1/4) of a uniform mesh of the face
-// per strip. The 3 mm penumbra of a distant light on a 4 m floor (three such
+// is about L w (bend / k^2)^2; the rest of the face, meshed max_edge,
+// misses the light by some M, D^2 of it (D: the face's diameter). With L
+// about D the two balance at
+//   k = (w / D)^(1 - kStripLayerExponent) * sqrt(bend / M).
+// M is measured (Refiner::measure_background_miss: the median miss at the
+// centroid of max_edge triangles on a 5 x 5 grid over the face), at least
+// 1/16 of V max_edge^2 / (4 D^2), the miss on a light that varies by its
+// largest value V over D (V: CdtInput::light's largest value seen). M goes
+// as max_edge^2, so k doubles as max_edge halves and the size across, w / k,
+// halves with it; for M = V max_edge^2 / (4 D^2) and the parabola from 0 to
+// V (bend V / 4) it is max_edge (w / D)^kStripLayerExponent, at a cost of
+// about (w / D)^(1/4) of a uniform mesh of the face per strip. Under a
+// distant light the rest of a floor is far smoother than that, M smaller,
+// and the strips get layers sooner. The 3 mm penumbra of a distant light on a 4 m floor (three such
 // strips) gets its first layers at max_edge 0.25 (docs/RESULTS.md); a strip that
 // is a small part of a wide smooth penumbra (the nearby light of
 // scenes/paper_a_square_light.json) or across which the light is linear
@@ -166,14 +171,13 @@ constexpr double kStripFraction = 0.25;
 // regions of ThinParts::Strip) there is no direction across; the light
 // varies over a region about w wide. Where linear interpolation misses it by
 // m, that region's squared error is about w^2 m^2, which balances the rest's
-// (above) at m = V max_edge^2 / (4 D w): a triangle at the end of a thin
-// part is refined (in every direction, by its circumcentre, down to the
-// layer size max_edge (w / D)^kStripLayerExponent) while its miss at the
-// centroid exceeds kCornerMiss V max_edge^2 / (D w). 1/16, not the
-// balance's 1/4, because the miss at the centroid understates the
-// triangle's largest (measured on the distant-light scene at max_edge
-// 0.0625: error 0.0096% with 1/4, 0.0045% with 1/16, for 0.5% more
-// elements).
+// (above) at m = M D / w: a triangle at the end of a thin part is refined
+// (in every direction, by its circumcentre, down to the layer size
+// max_edge (w / D)^kStripLayerExponent) while its miss at the centroid
+// exceeds 4 kCornerMiss M D / w. kCornerMiss 1/16, not 1/4, because the
+// miss at the centroid understates the triangle's largest (measured on the
+// distant-light scene at max_edge 0.0625, with M = V max_edge^2 / (4 D^2):
+// error 0.0096% with 1/4, 0.0045% with 1/16, for 0.5% more elements).
 constexpr double kCornerMiss = 1.0 / 16;
 constexpr double kLayerColumnSpacing = 0.5;
 // Columns graded towards a feature's ends stop this many strip widths from

@@ -6,7 +6,7 @@
 // and converges faster as the mesh is refined. The penumbrae here are 3 mm
 // strips; the mesher's layers across them (mesh/cdt.h, kStripLayerExponent)
 // are what make discontinuity + linear converge as --max-edge halves
-// (measured 3.5x and 2.9x per halving; without layers it stayed at 0.129%).
+// (measured 2.3x and 3.2x per halving; without layers it stayed at 0.129%).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -127,8 +127,8 @@ namespace {
 // The reduced study on the nearby square light (scene a, bench/accuracy):
 // two sizes, and at each discontinuity + linear run's element count its
 // error is below uniform + constant's (log-log interpolated between the two
-// uniform runs, which bracket the counts: 342 and 1,395 elements against 478
-// and 1,467; a count outside the bracket is extrapolated along the same
+// uniform runs, which bracket the counts: 342 and 1,395 elements against 572
+// and 1,675; a count outside the bracket is extrapolated along the same
 // line, which for a converging method only favours uniform + constant).
 TEST(ReducedStudy, DiscontinuityLinearBeatsUniformConstantOnTheNearbyLight) {
   const scene::Scene scene =
