@@ -188,8 +188,8 @@ constexpr double kEndColumnAspect = 2;
 constexpr double kStraightOnDegrees = 1;
 // At most this many layers across a strip: a guard against a runaway where
 // a wide strip meets a very fine max_edge, not a size the balance reaches
-// on the study's scenes (at most 3, 8, 6 layers on the paper scenes at
-// max_edge 0.0625, 5 on the Cornell box at 0.04).
+// on the study's scenes (at most 3, 17, 6 layers on the paper scenes at
+// max_edge 0.0625, 3 on the Cornell box at 0.04).
 constexpr int kMaxLayers = 64;
 
 class ThinParts {
