@@ -241,22 +241,30 @@ bool ThinParts::find(const Vec2& x, Strip* strip) const {
   return found;
 }
 
-bool ThinParts::crosses(const Vec2& a, const Vec2& b) const {
-  const Vec2 d = b - a;
+template <class Visit>
+void ThinParts::for_each_listed_near(const Vec2& a, const Vec2& b, Visit&& visit) const {
   for (int iy = row(std::min(a.y, b.y)); iy <= row(std::max(a.y, b.y)); ++iy)
     for (int ix = column(std::min(a.x, b.x)); ix <= column(std::max(a.x, b.x)); ++ix) {
       const std::size_t cell_index = std::size_t(iy) * nx + ix;
-      for (int k = start[cell_index]; k < start[cell_index + 1]; ++k) {
-        const auto& g = features[std::size_t(cells[std::size_t(k)])];
-        const Vec2 dg = g[1] - g[0];
-        // Closed segments meet: each one's ends are not strictly on one side
-        // of the other's line.
-        const double s0 = cross(d, g[0] - a), s1 = cross(d, g[1] - a);
-        const double t0 = cross(dg, a - g[0]), t1 = cross(dg, b - g[0]);
-        if (s0 * s1 <= 0 && t0 * t1 <= 0) return true;
-      }
+      for (int k = start[cell_index]; k < start[cell_index + 1]; ++k)
+        if (!visit(cells[std::size_t(k)])) return;
     }
-  return false;
+}
+
+bool ThinParts::crosses(const Vec2& a, const Vec2& b) const {
+  const Vec2 d = b - a;
+  bool meets = false;
+  for_each_listed_near(a, b, [&](int gi) {
+    const auto& g = features[std::size_t(gi)];
+    const Vec2 dg = g[1] - g[0];
+    // Closed segments meet: each one's ends are not strictly on one side
+    // of the other's line.
+    const double s0 = cross(d, g[0] - a), s1 = cross(d, g[1] - a);
+    const double t0 = cross(dg, a - g[0]), t1 = cross(dg, b - g[0]);
+    meets = s0 * s1 <= 0 && t0 * t1 <= 0;
+    return !meets;
+  });
+  return meets;
 }
 
 std::vector<ThinParts::Column> ThinParts::layer_columns(
@@ -295,22 +303,19 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
     // across the strip up to the next column (at a corner of the shadow,
     // where the strip is widest compared with its length).
     const int columns = int(std::ceil(len / spacing));
-    std::vector<double> along;  // from a
-    for (int c = 0; c < columns; ++c) along.push_back(len * (c + 0.5) / columns);
+    std::vector<std::pair<double, bool>> along;  // distance from a, graded towards an end
+    for (int c = 0; c < columns; ++c) along.push_back({len * (c + 0.5) / columns, false});
     for (double d = len / columns / 4; d > tiny && along.size() < std::size_t(columns) + 128;
          d /= 2) {
-      if (!goes_on[2 * std::size_t(fi)]) along.push_back(d);
-      if (!goes_on[2 * std::size_t(fi) + 1]) along.push_back(len - d);
+      if (!goes_on[2 * std::size_t(fi)]) along.push_back({d, true});
+      if (!goes_on[2 * std::size_t(fi) + 1]) along.push_back({len - d, true});
     }
     std::sort(along.begin(), along.end());
-    const auto graded = [&](double t) {
-      return std::abs(std::fmod(t * columns / len, 1.0) - 0.5) > 1e-6;
-    };
     for (const double side : {1.0, -1.0}) {
       ++chain;
       const Vec2 e = n * (side * reach);
-      bool previous = false;  // the last column along this side of f is in out
-      for (const double t_along : along) {
+      bool previous = false;  // the place before along this side of f was kept
+      for (const auto& [t_along, graded] : along) {
         const double to_end = std::min(goes_on[2 * std::size_t(fi)] ? INFINITY : t_along,
                                        goes_on[2 * std::size_t(fi) + 1] ? INFINITY : len - t_along);
         const Vec2 q = a + u * t_along;
@@ -320,23 +325,19 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
         // segment spans at most 3 x 3 cells.
         double best = INFINITY;
         int hit = -1;
-        for (int iy = row(std::min(q.y, end.y)); iy <= row(std::max(q.y, end.y)); ++iy)
-          for (int ix = column(std::min(q.x, end.x)); ix <= column(std::max(q.x, end.x)); ++ix) {
-            const std::size_t cell_index = std::size_t(iy) * nx + ix;
-            for (int k = start[cell_index]; k < start[cell_index + 1]; ++k) {
-              const int gi = cells[std::size_t(k)];
-              if (gi == fi) continue;
-              const Vec2 g0 = features[std::size_t(gi)][0], dg = features[std::size_t(gi)][1] - g0;
-              const double denom = cross(e, dg);
-              if (denom == 0) continue;
-              const double t = cross(g0 - q, dg) / denom, v = cross(g0 - q, e) / denom;
-              if (v < 0 || v > 1 || t > 1 || t * reach <= tiny) continue;
-              if (t < best || (t == best && gi < hit)) {
-                best = t;
-                hit = gi;
-              }
-            }
+        for_each_listed_near(q, end, [&](int gi) {
+          if (gi == fi) return true;
+          const Vec2 g0 = features[std::size_t(gi)][0], dg = features[std::size_t(gi)][1] - g0;
+          const double denom = cross(e, dg);
+          if (denom == 0) return true;
+          const double t = cross(g0 - q, dg) / denom, v = cross(g0 - q, e) / denom;
+          if (v < 0 || v > 1 || t > 1 || t * reach <= tiny) return true;
+          if (t < best || (t == best && gi < hit)) {
+            best = t;
+            hit = gi;
           }
+          return true;
+        });
         const bool was = previous;
         previous = false;
         if (hit < fi) continue;  // none, or the strip is filled from the other side
@@ -347,7 +348,7 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
         // triangles there are no longer long along the strip.
         if (to_end < kEndColumnAspect * w && to_end < 0.5 * len / columns) continue;
         Place place{q, e, best, w, 0, hit, was};
-        place.graded = graded(t_along);
+        place.graded = graded;
         place.chain = chain;
         places.push_back(place);
         previous = true;
@@ -376,11 +377,11 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
     tbb::parallel_for(std::size_t(0), which.size(), [&](std::size_t k) { sample(which[k]); });
     for (const std::size_t i : which) scale = std::max(scale, largest[i]);
   };
-  // (w / D)^(1/4) D / max_edge sqrt(4 bend / scale) layers (kStripLayerExponent).
+  // (w / D)^(1/4) sqrt(bend / M) layers (kStripLayerExponent).
   const auto layers_of = [&](const Place& p) {
-    // The rest's miss: measured, or that of a light of the scale over D.
+    // M: measured, or that of a light of the scale over D.
     const double miss = background_miss > 0 ? background_miss
-                                            : scale * max_edge * max_edge / (4 * diameter * diameter);
+                                            : assumed_background_miss(scale, max_edge, diameter);
     const double wanted = miss > 0 ? std::pow(p.w / diameter, 1 - kStripLayerExponent) *
                                          std::sqrt(p.bend / miss)
                                    : 0;
@@ -507,7 +508,8 @@ class Refiner {
   double eps = 0;
   double max_edge_squared = 0, sine_squared = 0;
   double flat_squared = 0;  // squared altitude under which a face is flat to rounding
-  double diameter = 0;      // of the input points' bounding box (D in cdt.h)
+  Vec2 lo, hi;              // the input points' bounding box
+  double diameter = 0;      // its diagonal (D in cdt.h)
   double light_scale = 0;   // the largest value of CdtInput::light seen before refinement
   // The light's miss at the centroid of linear interpolation on triangles of
   // side max_edge over the face (kStripLayerExponent's background): the
@@ -517,11 +519,6 @@ class Refiner {
   // the latter) if fewer than 5 fit.
   double background_miss = 0;
   double measure_background_miss() const {
-    Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
-    for (const Vec2& p : in.outer) {
-      lo = Vec2(std::min(lo.x, p.x), std::min(lo.y, p.y));
-      hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
-    }
     const double h = in.max_edge, r = h / std::sqrt(3.0);  // circumradius
     std::vector<double> misses;
     for (int i = 0; i < 5; ++i)
@@ -536,8 +533,14 @@ class Refiner {
       }
     if (misses.size() < 5) return 0;
     std::nth_element(misses.begin(), misses.begin() + misses.size() / 2, misses.end());
-    const double least = light_scale * h * h / (4 * diameter * diameter) / 16;
+    const double least = assumed_background_miss(light_scale, h, diameter) / 16;
     return std::max(misses[misses.size() / 2], least);
+  }
+  // Flat to rounding: an altitude under 1e-9 of the coordinates' size.
+  bool flat(const Vec2& a, const Vec2& b, const Vec2& c) const {
+    const double twice_area = cross(b - a, c - a);
+    const double longest2 = std::max({dot(b - a, b - a), dot(c - b, c - b), dot(a - c, a - c)});
+    return twice_area * twice_area < flat_squared * longest2;
   }
   double light_at(Vh v) const {
     if (v->info().light < 0) v->info().light = in.light(position(v));
@@ -550,9 +553,9 @@ class Refiner {
   struct Queued {
     Fh f;
     std::array<Vh, 3> v;
-    int kind;      // 0: too large, 1: too skinny, 2: too large for the end of a thin part
+    int kind;      // 0: too large, 1: too skinny, 2: missing the light where a strip ends
     // kind 0: minus the longest squared edge; 1: sin^2 of the smallest
-    // angle; 2: minus the longest squared edge over the squared size there
+    // angle; 2: minus the light's miss at the centroid over the miss allowed
     double value;
     std::uint64_t sequence;
     bool operator>(const Queued& o) const {
@@ -593,7 +596,8 @@ class Refiner {
     // Flat: an altitude under 1e-9 of the coordinates' size, 1e7 times
     // rounding and ten times the discontinuity mesher's snap tolerance.
     flat_squared = (1e-9 * extent) * (1e-9 * extent);
-    Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);  // the input's bounding box
+    lo = Vec2(INFINITY, INFINITY);
+    hi = Vec2(-INFINITY, -INFINITY);
     for (const Vec2& p : points) {
       lo = Vec2(std::min(lo.x, p.x), std::min(lo.y, p.y));
       hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
@@ -714,7 +718,7 @@ class Refiner {
     return twice_area * twice_area / (len2[(s + 1) % 3] * len2[(s + 2) % 3]);
   }
 
-  enum class Bad { kNo, kSize, kShape, kThinSize };
+  enum class Bad { kNo, kSize, kShape, kStripEnd };
   Bad badness(Fh f) const {
     double value;
     return badness(f, value);
@@ -731,19 +735,19 @@ class Refiner {
       value = -std::max({len2[0], len2[1], len2[2]});
       return Bad::kSize;
     }
-    const double twice_area = cross(p[1] - p[0], p[2] - p[0]);
     // Flat to rounding: three points of nearly straight constraints whose
     // middle one lies off the line by rounding or by a snap (a face of the
     // convex hull of the points of a boundary edge, for instance). No point
     // inserted near it makes it better; it is thinner than any thin part.
+    if (flat(p[0], p[1], p[2])) return Bad::kNo;
     const double longest2 = std::max({len2[0], len2[1], len2[2]});
-    if (twice_area * twice_area < flat_squared * longest2) return Bad::kNo;
     // Where a strip that gets layers (add_layers) ends (a corner of a
     // shadow, curves crossing, the tip of a small angle:
     // ThinParts::Strip::end), refined by the light in every direction
     // (kCornerMiss).
+    const Vec2 centroid = (p[0] + p[1] + p[2]) * (1.0 / 3);
     ThinParts::Strip strip;
-    if (in.light && strips.find((p[0] + p[1] + p[2]) * (1.0 / 3), &strip) && strip.end) {
+    if (in.light && strips.find(centroid, &strip) && strip.end) {
       // While linear interpolation of the light misses its value at the
       // centroid by more than kCornerMiss allows, down to the layer size.
       const double floor = in.max_edge * std::pow(strip.width / diameter, kStripLayerExponent);
@@ -751,24 +755,24 @@ class Refiner {
         const std::array<int, 3> ids{f->vertex(0)->info().id, f->vertex(1)->info().id,
                                      f->vertex(2)->info().id};
         if (f->info().light_of != ids) {
-          f->info().light = in.light((p[0] + p[1] + p[2]) * (1.0 / 3));
+          f->info().light = in.light(centroid);
           f->info().light_of = ids;
         }
         const double miss = std::abs(
             f->info().light -
             (light_at(f->vertex(0)) + light_at(f->vertex(1)) + light_at(f->vertex(2))) / 3);
-        const double allowed =
-            background_miss > 0
-                ? 4 * kCornerMiss * background_miss * diameter / strip.width
-                : kCornerMiss * light_scale * in.max_edge * in.max_edge / (diameter * strip.width);
+        const double miss_elsewhere =
+            background_miss > 0 ? background_miss
+                                : assumed_background_miss(light_scale, in.max_edge, diameter);
+        const double allowed = 4 * kCornerMiss * miss_elsewhere * diameter / strip.width;
         if (miss > allowed) {
           value = -miss / allowed;
-          return Bad::kThinSize;
+          return Bad::kStripEnd;
         }
       }
     }
     // In a thin part: never refined for angle.
-    if (thin.contains((p[0] + p[1] + p[2]) * (1.0 / 3))) return Bad::kNo;
+    if (thin.contains(centroid)) return Bad::kNo;
     // Next to a layer point (where a layered strip ends, or beside it) not
     // refined for angle either, or the layers' short edges would grade the
     // mesh around the strip down to their size.
@@ -824,19 +828,15 @@ class Refiner {
         if (edge < 0) continue;
         // Not where a face of the split would be flat to rounding (a third
         // point of a nearly straight curve opposite the edge).
-        bool flat = false;
+        bool flat_split = false;
         for (const Fh g : {f, f->neighbor(edge)}) {
           if (cdt.is_infinite(g)) continue;
           const int i = g == f ? edge : cdt.mirror_index(f, edge);
           const Vec2 a = position(g->vertex(Cdt::ccw(i))), b = position(g->vertex(Cdt::cw(i)));
           const Vec2 c = position(g->vertex(i));
-          for (const auto& [p, q] : {std::pair{a, x}, std::pair{x, b}}) {
-            const double twice_area = cross(q - p, c - p);
-            const double longest2 = std::max({dot(q - p, q - p), dot(c - q, c - q), dot(p - c, p - c)});
-            flat |= twice_area * twice_area < flat_squared * longest2;
-          }
+          flat_split |= flat(a, x, c) || flat(x, b, c);
         }
-        if (flat) continue;
+        if (flat_split) continue;
         if (const Vh v = split_at(f, edge, x); v != Vh()) {
           v->info().layer = true;
           ++stats.layer_points;
@@ -1084,7 +1084,7 @@ class Refiner {
         if (t->vertex(k) != a && t->vertex(k) != b)
           split_it |= encroaches(position(t->vertex(k)), a, b);
       if (split_it) return split(w.face, w.edge);
-      if (bad == Bad::kSize || bad == Bad::kThinSize) {
+      if (bad == Bad::kSize || bad == Bad::kStripEnd) {
         // The size bound must hold: split the face's longest constrained
         // edge (a face of three points of nearly straight constraints).
         int longest = -1;
@@ -1218,9 +1218,7 @@ class Refiner {
                  c = out.vertices[std::size_t(t.v[2])].p;
       const double angle = min_triangle_angle(a, b, c);
       out.min_angle_degrees = std::min(out.min_angle_degrees, angle);
-      const double twice_area = cross(b - a, c - a);
-      const double longest2 = std::max({dot(b - a, b - a), dot(c - b, c - b), dot(a - c, a - c)});
-      if (twice_area * twice_area < flat_squared * longest2) {
+      if (flat(a, b, c)) {
         ++stats.flat_triangles;
       } else {
         // Under the bound by the test refinement used (not by the angle in

@@ -179,6 +179,11 @@ constexpr double kStripFraction = 0.25;
 // distant-light scene at max_edge 0.0625, with M = V max_edge^2 / (4 D^2):
 // error 0.0096% with 1/4, 0.0045% with 1/16, for 0.5% more elements).
 constexpr double kCornerMiss = 1.0 / 16;
+// M for a light that varies by V over D: linear elements max_edge long miss
+// the parabola V (1 - (2 x / D)^2) by V max_edge^2 / (4 D^2) at a centroid.
+inline double assumed_background_miss(double v, double max_edge, double d) {
+  return v * max_edge * max_edge / (4 * d * d);
+}
 constexpr double kLayerColumnSpacing = 0.5;
 // Columns graded towards a feature's ends stop this many strip widths from
 // the end.
@@ -252,6 +257,11 @@ class ThinParts {
   std::vector<int> start, cells;
   int column(double x) const;
   int row(double y) const;
+  // Calls visit(feature) for the features listed in the cells the bounding
+  // box of a-b overlaps (a feature may come more than once), until it
+  // returns false.
+  template <class Visit>
+  void for_each_listed_near(const Vec2& a, const Vec2& b, Visit&& visit) const;
 };
 
 struct RefinementStats {
