@@ -82,6 +82,8 @@ Dofs linear_dofs(const mesh::Mesh& m, double min_inset) {
   // Corners on a degree-0 curve or the face boundary: their DOF's point is
   // inset. An edge seen by one element is on the face boundary.
   std::vector<std::uint8_t> on_jump(3 * ne, 0);
+  // Per edge slot: on the face boundary or a degree-0 curve.
+  std::vector<std::uint8_t> jump_edge(3 * ne, 0);
   const std::vector<int> partner = edge_partners(m);
   for (std::size_t e = 0; e < ne; ++e) {
     const auto& el = m.elements[e];
@@ -90,11 +92,13 @@ Dofs linear_dofs(const mesh::Mesh& m, double min_inset) {
       if (other_slot < 0) {
         on_jump[3 * e + k] = 1;
         on_jump[3 * e + (k + 1) % 3] = 1;
+        jump_edge[slot] = 1;
         continue;
       }
       if (other_slot < slot) continue;  // each shared edge once
       const auto& other = m.elements[other_slot / 3];
       const bool jump = jump_between(m, slot, other_slot);
+      jump_edge[slot] = jump_edge[other_slot] = jump;
       for (int v : {el.v[k], el.v[(k + 1) % 3]}) {
         int c1 = int(3 * e) + corner_of(el, v), c2 = other_slot / 3 * 3 + corner_of(other, v);
         if (jump) {
@@ -173,8 +177,7 @@ Dofs linear_dofs(const mesh::Mesh& m, double min_inset) {
         if (std::size_t(d.corner[c / 3][c % 3]) != j) continue;
         const auto& g = m.elements[c / 3];
         for (const int edge : {c % 3, (c % 3 + 2) % 3}) {  // the two edges at the vertex
-          const int slot = c / 3 * 3 + edge, other = partner[slot];
-          if (other >= 0 && !jump_between(m, slot, other)) continue;
+          if (!jump_edge[c / 3 * 3 + edge]) continue;
           const Vec2 along = m.vertices[g.v[(edge + 1) % 3]].local - m.vertices[g.v[edge]].local;
           const double sine = std::abs(cross(along, dir2)) / (length(along) * len2);
           if (sine > 1e-9) need = std::max(need, min_inset / sine);
