@@ -12,9 +12,11 @@
 #include "output/error.h"
 #include "output/image.h"
 #include "output/lines.h"
+#include "output/path_reference.h"
 #include "output/ply.h"
 #include "output/probe.h"
 #include "output/solution_io.h"
+#include "scene/generate.h"
 #include "scene/scene.h"
 #include "solve/pipeline.h"
 #include "util/error.h"
@@ -91,6 +93,11 @@ int main(int argc, char** argv) {
   solve_cmd->add_option("--direct", direct_mode, "direct light: sampled|exact")->check(CLI::IsMember({"sampled", "exact"}));
   solve_cmd->add_option("--direct-samples", direct_samples, "shadow rays per emitter triangle (sampled direct)")->check(CLI::PositiveNumber);
   solve_cmd->add_option("--visibility-samples", visibility_samples, "shadow rays per element pair (0: adaptive)")->check(CLI::NonNegativeNumber);
+  std::string transport_kind = "hierarchical";
+  double link_tolerance = 0.15, memory_limit_gb = 0;
+  solve_cmd->add_option("--transport", transport_kind, "interreflection: hierarchical (default) or dense (the n x n matrix)")->check(CLI::IsMember({"hierarchical", "dense"}));
+  solve_cmd->add_option("--link-tolerance", link_tolerance, "hierarchical: largest node radius / distance for a link (smaller: more accurate, ~1/t^2 more links)")->check(CLI::Range(1e-3, 0.999));
+  solve_cmd->add_option("--memory-limit", memory_limit_gb, "refuse a transport estimated above this many GB (default: 3/4 of physical memory)")->check(CLI::PositiveNumber);
   solve_cmd->add_option("--solver", solver_name, "sor|progressive")->check(CLI::IsMember({"sor", "progressive"}));
   solve_cmd->add_option("--relaxation", relaxation, "SOR relaxation factor")->check(CLI::Range(0.01, 1.99));
   solve_cmd->add_option("--tolerance", tolerance, "relative residual to stop at")->check(CLI::PositiveNumber);
@@ -105,11 +112,19 @@ int main(int argc, char** argv) {
   probe_cmd->add_option("points", points_path, "CSV with header x,y,z,nx,ny,nz")->required();
   probe_cmd->add_option("-o,--output", csv_out, "write the CSV here (default: stdout)");
   probe_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
-  auto* ref_cmd = app.add_subcommand("reference", "exact direct light at points (back-projection)");
+  auto* ref_cmd = app.add_subcommand(
+      "reference", "exact direct light at points (back-projection); --total: path-traced total light");
   ref_cmd->add_option("scene", scene_path, "scene file")->required();
   ref_cmd->add_option("points", points_path, "CSV with header x,y,z,nx,ny,nz")->required();
   ref_cmd->add_option("-o,--output", csv_out, "write the CSV here (default: stdout)");
   ref_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
+  bool ref_total = false;
+  output::PathReferenceOptions path_options;
+  auto* total_flag = ref_cmd->add_flag(
+      "--total", ref_total, "total light: exact direct plus path-traced interreflection, with standard errors");
+  ref_cmd->add_option("--paths", path_options.paths, "paths per point (--total)")
+      ->check(CLI::Range(2, 1 << 30))->needs(total_flag);
+  ref_cmd->add_option("--seed", path_options.seed, "random seed of the paths (--total)")->needs(total_flag);
 
   // render
   std::string image_path, overlay;
@@ -150,6 +165,21 @@ int main(int argc, char** argv) {
   error_cmd->add_option("-o,--output", error_json, "JSON to write (default: OUT/error.json)");
   error_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
 
+  // generate
+  std::string generate_out, generate_format = "obj";
+  std::size_t generate_faces = 0;
+  std::uint64_t generate_seed = 1;
+  auto* generate_cmd = app.add_subcommand(
+      "generate", "write a furnished office interior of about N faces (docs/scene-format.md)");
+  generate_cmd->add_option("out", generate_out, "scene file to write (.json)")->required();
+  generate_cmd->add_option("--faces", generate_faces, "face count of the loaded scene, within a few faces")
+      ->required()
+      ->check(CLI::Range(scene::kMinGeneratedFaces, scene::kMaxGeneratedFaces));
+  generate_cmd->add_option("--seed", generate_seed, "random seed (same faces and seed: same bytes)");
+  generate_cmd->add_option("--format", generate_format,
+                           "obj: polygons in OUT.obj (+ OUT.mtl) beside OUT.json; inline: in OUT.json")
+      ->check(CLI::IsMember({"obj", "inline"}));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -178,6 +208,10 @@ int main(int argc, char** argv) {
       o.transport.direct_samples = direct_samples;
       o.transport.visibility_samples = visibility_samples;
       o.transport.seed = seed;
+      o.transport.kind = transport_kind == "dense" ? transport::TransportKind::kDense
+                                                   : transport::TransportKind::kHierarchical;
+      o.transport.link_tolerance = link_tolerance;
+      o.transport.memory_limit_bytes = memory_limit_gb * 1e9;
       o.solver.method = solver_name == "sor" ? solve::Method::kSor : solve::Method::kProgressive;
       o.solver.relaxation = relaxation;
       o.solver.tolerance = tolerance;
@@ -199,6 +233,40 @@ int main(int argc, char** argv) {
       if (!s.converged) {
         std::fprintf(stderr, "penumbra: warning: the solver did not reach the tolerance\n");
       }
+    } else if (*ref_cmd && ref_total) {
+      auto start = std::chrono::steady_clock::now();
+      scene::Scene scene = load(scene_path);
+      auto points = output::read_probe_points(points_path);
+      double cap = output::depth_cap_bias_factor(scene);
+      if (cap > 1e-6)
+        std::fprintf(stderr,
+                     "penumbra: warning: reflectances near 1: the depth cap of %d vertices may "
+                     "leave out up to %.2g times the largest direct irradiance "
+                     "(docs/architecture.md, path-traced reference)\n",
+                     output::kMaxPathHits, cap);
+      auto rows = output::path_reference(scene, points, path_options);
+      std::size_t on_faces = 0;
+      std::uint64_t hits = 0;
+      for (const auto& r : rows) {
+        if (r.total.face < 0)
+          std::fprintf(stderr, "penumbra: warning: %s:%d: point is on no face\n",
+                       points_path.c_str(), r.total.point.line);
+        else
+          ++on_faces;
+        hits += r.hits;
+      }
+      if (csv_out.empty())
+        std::cout << output::path_reference_csv(rows);
+      else
+        output::write_path_reference_csv(csv_out, rows);
+      double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      double total_paths = double(on_faces) * path_options.paths;
+      std::fprintf(stderr,
+                   "penumbra: total light at %zu points, %d paths each, %.2f vertices per path, "
+                   "RMS relative standard error of H %.3g%%, %.2f s\n",
+                   on_faces, path_options.paths, total_paths > 0 ? double(hits) / total_paths : 0.0,
+                   100 * output::rms_relative_se(rows), seconds);
     } else if (*probe_cmd || *ref_cmd) {
       std::vector<output::ProbeResult> rows;
       if (*probe_cmd) {
@@ -294,6 +362,24 @@ int main(int argc, char** argv) {
       }
       ro.camera = cam.camera(scene);
       write_render(image_path, scene, s, ro);
+    } else if (*generate_cmd) {
+      auto start = std::chrono::steady_clock::now();
+      if (fs::path(generate_out).extension() != ".json")
+        throw InputError(generate_out, "the generated scene is a JSON file: name it OUT.json");
+      scene::GenerateOptions go;
+      go.faces = generate_faces;
+      go.seed = generate_seed;
+      go.format = generate_format == "inline" ? scene::GeneratedFormat::kInline
+                                              : scene::GeneratedFormat::kObj;
+      scene::GenerateStats gs = scene::write_generated_interior(generate_out, go);
+      std::fprintf(stderr,
+                   "penumbra: %zu faces: %d x %d rooms, %zu doors, %zu windows, %zu luminaires, "
+                   "%zu desks, %zu chairs, %zu laptops, %zu bookcases, %zu books, %zu boards, "
+                   "a sun; %.2f s; wrote %s\n",
+                   gs.faces, gs.rooms_x, gs.rooms_z, gs.doors, gs.windows, gs.luminaires, gs.desks,
+                   gs.chairs, gs.laptops, gs.bookcases, gs.books, gs.boards,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
+                   generate_out.c_str());
     }
   } catch (const InputError& e) {
     std::fprintf(stderr, "penumbra: error: %s\n", e.what());

@@ -4,20 +4,22 @@
 
 namespace penumbra {
 
+double lambert_edge_term(const Vec3& x, const Vec3& n, const Vec3& p, const Vec3& q) {
+  Vec3 a = p - x, b = q - x;
+  Vec3 c = cross(a, b);
+  double cl = length(c);
+  if (cl == 0) return 0;  // degenerate (collinear with x) edge adds nothing
+  double angle = std::atan2(cl, dot(a, b));
+  // With counter-clockwise order seen from the front, a polygon facing x
+  // yields a negative raw sum; flip so the factor is positive.
+  return -angle * dot(n, c) / (cl * 2.0 * kPi);
+}
+
 namespace {
 double contour_sum(const Vec3& x, const Vec3& n, const Vec3* contour, std::size_t k) {
   double sum = 0;
-  for (std::size_t i = 0; i < k; ++i) {
-    Vec3 a = contour[i] - x, b = contour[(i + 1) % k] - x;
-    Vec3 c = cross(a, b);
-    double cl = length(c);
-    if (cl == 0) continue;  // degenerate (collinear with x) edge adds nothing
-    double angle = std::atan2(cl, dot(a, b));
-    sum += angle * dot(n, c) / cl;
-  }
-  // With counter-clockwise order seen from the front, a polygon facing x
-  // yields a negative raw sum; flip so the factor is positive.
-  return -sum / (2.0 * kPi);
+  for (std::size_t i = 0; i < k; ++i) sum += lambert_edge_term(x, n, contour[i], contour[(i + 1) % k]);
+  return sum;
 }
 }  // namespace
 

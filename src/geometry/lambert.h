@@ -22,4 +22,10 @@ double point_polygon_form_factor(const Vec3& x, const Vec3& n, const std::vector
 // the factor of a polygon with holes is the outer contour's minus the holes'.
 double lambert_contour_sum(const Vec3& x, const Vec3& n, const std::vector<Vec3>& contour);
 
+// The term of the directed edge a -> b in that sum: the factor of a polygon
+// wholly in front of x's tangent plane is the sum of the terms of its
+// counter-clockwise boundary edges, so that of a union of such polygons
+// sharing edges is the sum over the edges that are not shared.
+double lambert_edge_term(const Vec3& x, const Vec3& n, const Vec3& a, const Vec3& b);
+
 }  // namespace penumbra

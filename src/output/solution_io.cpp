@@ -52,6 +52,8 @@ json options_json(const solve::Solution& s) {
           {"direct_samples", o.transport.direct_samples},
           {"visibility_samples", o.transport.visibility_samples},
           {"seed", o.transport.seed},
+          {"transport", o.transport.kind == transport::TransportKind::kDense ? "dense" : "hierarchical"},
+          {"link_tolerance", o.transport.link_tolerance},
           {"solver", solver_name(o.solver.method)},
           {"relaxation", o.solver.relaxation},
           {"tolerance", o.solver.tolerance},
@@ -123,6 +125,10 @@ solve::Solution read_solution(const std::filesystem::path& path) {
     s.options.transport.visibility_samples = o["visibility_samples"].get<int>();
     s.options.transport.seed = o["seed"].get<std::uint64_t>();
     s.collocation_inset = o.value("collocation_inset", 0.0);
+    s.options.transport.kind = o.value("transport", std::string("dense")) == "dense"
+                                   ? transport::TransportKind::kDense
+                                   : transport::TransportKind::kHierarchical;
+    s.options.transport.link_tolerance = o.value("link_tolerance", 0.15);
     s.options.solver.method =
         o["solver"].get<std::string>() == "sor" ? solve::Method::kSor : solve::Method::kProgressive;
     for (const auto& v : j["mesh"]["vertices"]) {
@@ -219,6 +225,18 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
                  {"converged", s.converged},
                  {"residual_history", s.residual_history}};
   j["rays"] = {{"matrix", s.matrix_rays}, {"direct", s.direct_rays}};
+  if (s.options.transport.kind == transport::TransportKind::kHierarchical) {
+    const auto& h = s.hierarchy;
+    j["hierarchy"] = {{"nodes", h.nodes},
+                      {"face_nodes", h.face_nodes},
+                      {"links", h.links},
+                      {"near_entries", h.near_entries},
+                      {"bytes", h.bytes},
+                      {"estimated_bytes", h.estimated_bytes},
+                      {"links_per_unknown", solve::unknown_count(s) > 0
+                                                ? double(h.links) / solve::unknown_count(s)
+                                                : 0.0}};
+  }
   j["seconds"] = {{"critical", s.seconds.critical},
                   {"mesh", s.seconds.mesh},
                   {"transport", s.seconds.transport},

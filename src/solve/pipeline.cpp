@@ -1,9 +1,11 @@
 #include "solve/pipeline.h"
 
 #include <chrono>
+#include <cstdio>
 
 #include "raytrace/ray_scene.h"
 #include "transport/exact_direct.h"
+#include "transport/hierarchical.h"
 #include "transport/linear_transport.h"
 #include "util/error.h"
 
@@ -25,18 +27,14 @@ double unknown_weight(const Solution& s, int i) {
 
 void finish_solution(const scene::Scene& scene, const transport::Transport& t, Solution& s) {
   const int n = unknown_count(s);
+  std::vector<Rgb> gathered;
+  transport::gather(t, s.reflected, gathered);
   s.radiosity.resize(n);
   s.irradiance.resize(n);
   for (int i = 0; i < n; ++i) {
     const auto& mat = scene.material_of(unknown_face(s, i));
     s.radiosity[i] = mat.exitance + s.reflected[i];
-    Rgb h = t.direct[i];
-    if (!t.form_factors.empty()) {
-      const float* row = &t.form_factors[std::size_t(i) * n];
-      for (int j = 0; j < n; ++j)
-        if (row[j] != 0) h += s.reflected[j] * double(row[j]);
-    }
-    s.irradiance[i] = h;
+    s.irradiance[i] = t.direct[i] + gathered[std::size_t(i)];
   }
   s.nodal_radiosity = basis::solves_on_dofs(s.options.basis)
                           ? s.radiosity
@@ -86,7 +84,27 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   t0 = clock::now();
   raytrace::RayScene rays(scene);
   transport::Transport t;
-  if (o.basis == basis::Kind::kQuadratic)
+  const bool hierarchical = o.transport.kind == transport::TransportKind::kHierarchical;
+  if (!o.transport.direct_only && hierarchical && o.solver.method == Method::kProgressive)
+    throw InputError("--solver", "progressive refinement needs --transport dense (the "
+                                 "hierarchical operator gathers whole sweeps)");
+  if (!o.transport.direct_only && !hierarchical) {
+    const int n = unknown_count(s);
+    const double bytes = transport::dense_transport_bytes(n);
+    const double limit = transport::memory_limit(o.transport);
+    if (bytes > limit) {
+      char msg[400];
+      std::snprintf(msg, sizeof msg,
+                    "the dense transport of %d unknowns would take %.2f GB, over the limit of "
+                    "%.2f GB; --transport hierarchical stores O(n log n)",
+                    n, bytes / 1e9, limit / 1e9);
+      throw InputError("--memory-limit", msg);
+    }
+  }
+  if (hierarchical && !o.transport.direct_only)
+    t = transport::compute_hierarchical_transport(
+        scene, s.mesh, basis::solves_on_dofs(o.basis) ? &s.dofs : nullptr, rays, o.transport);
+  else if (o.basis == basis::Kind::kQuadratic)
     t = transport::compute_quadratic_transport(scene, s.mesh, s.dofs, rays, o.transport);
   else if (basis::solves_on_dofs(o.basis))
     t = transport::compute_linear_transport(scene, s.mesh, s.dofs, rays, o.transport);
@@ -95,6 +113,7 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   s.seconds.transport = std::chrono::duration<double>(clock::now() - t0).count();
   s.matrix_rays = t.matrix_rays;
   s.direct_rays = t.direct_rays;
+  s.hierarchy = t.hierarchy_stats;
 
   t0 = clock::now();
   const int n = t.n;

@@ -61,6 +61,7 @@ struct Solution {
   bool converged = true;
   std::vector<double> residual_history;
   std::uint64_t matrix_rays = 0, direct_rays = 0;
+  transport::HierarchyStats hierarchy;  // --transport hierarchical
   Timings seconds;
 };
 

@@ -13,16 +13,9 @@ namespace {
 std::vector<Rgb> residual_vector(const transport::Transport& t, const std::vector<Rgb>& rho,
                                  const std::vector<Rgb>& e, const std::vector<Rgb>& r) {
   const int n = t.n;
-  std::vector<Rgb> res(n);
-  tbb::parallel_for(0, n, [&](int i) {
-    Rgb g;
-    if (!t.form_factors.empty()) {
-      const float* row = &t.form_factors[std::size_t(i) * n];
-      for (int j = 0; j < n; ++j)
-        if (row[j] != 0) g += r[j] * double(row[j]);
-    }
-    res[i] = e[i] + rho[i] * g - r[i];
-  });
+  std::vector<Rgb> res;
+  transport::gather(t, r, res);
+  tbb::parallel_for(0, n, [&](int i) { res[i] = e[i] + rho[i] * res[i] - r[i]; });
   return res;
 }
 
@@ -54,11 +47,43 @@ SolveResult solve(const transport::Transport& t, const std::vector<Rgb>& rho,
   PENUMBRA_CHECK_EQ(e.size(), std::size_t(n));
   SolveResult result;
   result.reflected = e;  // first bounce as the starting point
-  if (t.form_factors.empty() || n == 0) {  // direct only: R = e exactly
+  if (!t.has_interreflection() || n == 0) {  // direct only: R = e exactly
     result.converged = true;
     return result;
   }
   std::vector<Rgb>& r = result.reflected;
+  if (t.hierarchy) {
+    // The hierarchical operator gathers all rows at once (links read the
+    // nodes' powers, pulled from the whole of R), so the sweep is Jacobi's
+    // with relaxation: R <- (1 - omega) R + omega (e + rho K R), rows in
+    // parallel. It converges for omega in (0, 1] since rho K has spectral
+    // radius below max rho < 1 (every row of K sums to at most 1).
+    PENUMBRA_CHECK(o.method == Method::kSor);
+    std::vector<Rgb> g;
+    for (int it = 1; it <= o.max_iterations; ++it) {
+      transport::gather(t, r, g);
+      double num[3] = {0, 0, 0}, den[3] = {0, 0, 0};
+      for (int i = 0; i < n; ++i) {
+        const Rgb target = e[i] + rho[i] * g[i];
+        const Rgb next = r[i] * (1.0 - o.relaxation) + target * o.relaxation;
+        for (int c = 0; c < 3; ++c) {
+          const double res = target[c] - r[i][c];  // the residual of the iterate before
+          num[c] += res * res;
+          den[c] += e[i][c] * e[i][c];
+        }
+        r[i] = next;
+      }
+      double worst = 0;
+      for (int c = 0; c < 3; ++c)
+        if (den[c] > 0) worst = std::max(worst, std::sqrt(num[c] / den[c]));
+      result.iterations = it;
+      result.residual_history.push_back(worst);
+      if (worst <= o.tolerance) break;
+    }
+    result.residual = relative_residual(t, rho, e, r);
+    result.converged = result.residual <= o.tolerance;
+    return result;
+  }
   if (o.method == Method::kSor) {
     // Successive over-relaxation (Golub and Van Loan, "Matrix Computations",
     // 1989, section 10.1): M - K has unit diagonal (F_ii = 0).

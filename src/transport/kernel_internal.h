@@ -45,6 +45,15 @@ inline std::uint64_t direct_row_seed(std::uint64_t seed, int i) {
   return Rng::mix(seed * 0x100000001b3ULL + std::uint64_t(i));
 }
 
+// Seed of the visibility rays of matrix row i towards element j: a function
+// of the pair only, so that the dense and the hierarchical transports trace
+// the very same rays for the elements they both integrate exactly (their
+// near-field entries agree to the bit) and neither depends on the order in
+// which a row visits its elements.
+inline std::uint64_t pair_seed(std::uint64_t seed, int i, std::size_t j) {
+  return Rng::mix(matrix_row_seed(seed, i) ^ Rng::mix(0xA24BAED4963EE407ULL + std::uint64_t(j)));
+}
+
 // Collocation points: position and the face each lies on (its normal is the
 // face's).
 struct CollocationPoints {

@@ -12,7 +12,9 @@
 // H_direct, their reflected part R only through K.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "geometry/vec.h"
@@ -24,6 +26,23 @@
 namespace penumbra::transport {
 
 enum class DirectMode { kSampled, kExact };
+
+// How interreflection is computed: the hierarchical operator
+// (hierarchical.h, the default) or the dense n x n matrix (the reference the
+// tests compare against).
+enum class TransportKind { kHierarchical, kDense };
+
+// What a hierarchical operator holds.
+struct HierarchyStats {
+  std::size_t nodes = 0;         // hierarchy nodes (2 per element, less one)
+  std::size_t face_nodes = 0;    // nodes whose elements lie on one face
+  std::size_t links = 0;         // point-to-node links
+  std::size_t near_entries = 0;  // exact sparse entries of the near field
+  std::size_t bytes = 0;         // memory of nodes, links and entries
+  std::size_t estimated_bytes = 0;  // the estimate made before building
+  double seconds_links = 0;
+};
+
 
 struct TransportOptions {
   // Shadow rays per element pair: 0 = adaptive to the pair's form factor
@@ -38,16 +57,39 @@ struct TransportOptions {
   DirectMode direct = DirectMode::kExact;
   bool direct_only = false;  // skip the matrix: first bounce only
   std::uint64_t seed = 1;
+  TransportKind kind = TransportKind::kHierarchical;
+  // Hierarchical only: the largest ratio of a node's radius to its distance
+  // from a collocation point for a link (hierarchical.h); smaller is more
+  // accurate and costs about 1/tolerance^2 more links.
+  double link_tolerance = 0.15;
+  // Refuse (InputError) a transport whose estimated memory exceeds this many
+  // bytes; 0: three quarters of the machine's physical memory.
+  double memory_limit_bytes = 0;
 };
+
+class Hierarchy;
 
 struct Transport {
   int n = 0;
-  std::vector<float> form_factors;  // n*n row-major F_ij (visibility included)
+  std::vector<float> form_factors;  // dense: n*n row-major F_ij (visibility included)
+  std::shared_ptr<const Hierarchy> hierarchy;  // hierarchical: the operator
+  HierarchyStats hierarchy_stats;
   std::vector<Rgb> direct;          // H_direct at each collocation point
   std::uint64_t matrix_rays = 0, direct_rays = 0;
   double seconds_matrix = 0, seconds_direct = 0;
   float factor(int i, int j) const { return form_factors[std::size_t(i) * n + j]; }
+  bool has_interreflection() const { return !form_factors.empty() || hierarchy != nullptr; }
 };
+
+// g_i = sum_j K_ij r_j for every row (dense or hierarchical); zeros if the
+// transport is direct only.
+void gather(const Transport& t, const std::vector<Rgb>& r, std::vector<Rgb>& g);
+
+// The memory limit in bytes that options.memory_limit_bytes stands for.
+double memory_limit(const TransportOptions& options);
+
+// Bytes a dense transport of n unknowns takes (the float matrix).
+double dense_transport_bytes(int n);
 
 // Number of stratified visibility samples per side for a pair of the given
 // unoccluded factor (adaptive mode).

@@ -28,6 +28,7 @@ TEST(Furnace, CubeProgressiveAgreesWithSor) {
   RunOptions o;
   o.max_edge = 1.0 / 4;
   o.solver.method = Method::kProgressive;
+  o.transport.kind = transport::TransportKind::kDense;  // progressive shoots columns of K
   Solution sol = run(s, o);
   EXPECT_TRUE(sol.converged);
   for (const Rgb& b : sol.radiosity) EXPECT_NEAR(b[0], 2.0, 0.002 * 2.0);

@@ -74,9 +74,18 @@ TEST(QuadraticElements, FurnaceOnDiscontinuityMeshWithBlock) {
   o.basis = basis::Kind::kQuadratic;
   o.mesh = "discontinuity";
   o.max_edge = 1.0 / 3;
-  Solution sol = run(s, o);
-  EXPECT_GT(sol.critical.size(), 0u);  // every face emits: the block casts curves
-  expect_furnace(sol);
+  // 64 rays per element pair or link: at the default adaptive rate (4 rays
+  // for the smallest factors) the worst of the 1,838 DOFs is ray noise of
+  // 0.24% (hierarchical) and 0.27% (dense, whose rays per pair are the
+  // same), above the 0.2% furnace bound; with 64 both measured 0.034%.
+  o.transport.visibility_samples = 64;
+  for (auto kind : {transport::TransportKind::kHierarchical, transport::TransportKind::kDense}) {
+    SCOPED_TRACE(kind == transport::TransportKind::kDense ? "dense" : "hierarchical");
+    o.transport.kind = kind;
+    Solution sol = run(s, o);
+    EXPECT_GT(sol.critical.size(), 0u);  // every face emits: the block casts curves
+    expect_furnace(sol);
+  }
 }
 
 // Progressive refinement picks the DOF to shoot by its column sum of K,
@@ -90,6 +99,7 @@ TEST(QuadraticElements, ProgressiveSolverAgreesWithSor) {
   RunOptions o;
   o.basis = basis::Kind::kQuadratic;
   o.max_edge = 1.0 / 3;
+  o.transport.kind = transport::TransportKind::kDense;  // progressive shoots columns of K
   Solution sor = run(s, o);
   o.solver.method = Method::kProgressive;
   Solution prog = run(s, o);

@@ -1,0 +1,658 @@
+#include "transport/hierarchical.h"
+
+#include <tbb/parallel_for.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "geometry/lambert.h"
+#include "geometry/sampling.h"
+#include "transport/kernel_internal.h"
+#include "transport/linear_transport.h"
+#include "util/check.h"
+#include "util/error.h"
+#include "util/progress.h"
+
+namespace penumbra::transport {
+
+double memory_limit(const TransportOptions& o) {
+  if (o.memory_limit_bytes > 0) return o.memory_limit_bytes;
+  const double pages = double(sysconf(_SC_PHYS_PAGES)), page = double(sysconf(_SC_PAGE_SIZE));
+  return 0.75 * pages * page;
+}
+
+double dense_transport_bytes(int n) { return double(n) * double(n) * sizeof(float); }
+
+void gather(const Transport& t, const std::vector<Rgb>& r, std::vector<Rgb>& g) {
+  const int n = t.n;
+  g.assign(std::size_t(n), Rgb{});
+  if (t.hierarchy) {
+    t.hierarchy->gather(r, g);
+    return;
+  }
+  if (t.form_factors.empty()) return;
+  tbb::parallel_for(0, n, [&](int i) {
+    const float* row = &t.form_factors[std::size_t(i) * n];
+    Rgb s;
+    for (int j = 0; j < n; ++j)
+      if (row[j] != 0) s += r[j] * double(row[j]);
+    g[i] = s;
+  });
+}
+
+void Hierarchy::gather(const std::vector<Rgb>& r, std::vector<Rgb>& g) const {
+  const std::size_t elements = order.size();
+  // Element means of R in the basis, then every node's sums from the leaves
+  // up (nodes are numbered parents before children): per channel, the power
+  // S_b = sum A_e Rbar_e, its first moment Q_b = sum A_e Rbar_e c_e and the
+  // vector power P_b = sum A_e Rbar_e n_e.
+  struct Sums {
+    Rgb s;
+    std::array<Vec3, 3> q, p;
+  };
+  std::vector<Sums> sums(nodes.size());
+  std::vector<Rgb> mean(elements);
+  tbb::parallel_for(std::size_t(0), elements, [&](std::size_t e) {
+    Rgb m;
+    for (int k = 0; k < per_element; ++k) {
+      const double w = element_weights[std::size_t(k)];
+      if (w != 0) m += r[std::size_t(element_unknowns[e * std::size_t(per_element) + k])] * w;
+    }
+    mean[e] = m * element_area[e];
+  });
+  for (std::size_t b = nodes.size(); b-- > 0;) {
+    const Node& node = nodes[b];
+    Sums& out = sums[b];
+    if (node.child[0] < 0) {
+      const std::size_t e = std::size_t(order[std::size_t(node.begin)]);
+      out.s = mean[e];
+      for (int c = 0; c < 3; ++c) {
+        out.q[std::size_t(c)] = element_centroid[e] * mean[e][c];
+        out.p[std::size_t(c)] = element_normal[e] * mean[e][c];
+      }
+    } else {
+      const Sums& a = sums[std::size_t(node.child[0])];
+      const Sums& z = sums[std::size_t(node.child[1])];
+      out.s = a.s + z.s;
+      for (std::size_t c = 0; c < 3; ++c) {
+        out.q[c] = a.q[c] + z.q[c];
+        out.p[c] = a.p[c] + z.p[c];
+      }
+    }
+  }
+  const int n = int(links.size());
+  tbb::parallel_for(0, n, [&](int i) {
+    Rgb total;
+    for (const Entry& en : entries[std::size_t(i)]) total += r[en.column] * double(en.k);
+    for (const Link& l : links[std::size_t(i)]) {
+      const Node& node = nodes[l.node];
+      const Sums& sb = sums[l.node];
+      const Vec3 w{l.w[1], l.w[2], l.w[3]};
+      for (std::size_t c = 0; c < 3; ++c) {
+        if (node.face >= 0) {
+          // g(c_b) S_b + grad g(c_b) . (Q_b - S_b c_b)
+          const Vec3 moment = sb.q[c] - node.centroid * sb.s[int(c)];
+          total[int(c)] += double(l.w[0]) * sb.s[int(c)] + dot(w, moment);
+        } else {
+          total[int(c)] += dot(w, sb.p[c]);
+        }
+      }
+    }
+    g[std::size_t(i)] = total;
+  });
+}
+
+namespace {
+
+double angle_between(const Vec3& a, const Vec3& b) {
+  // Unit vectors; atan2 of |a x b| and a . b is accurate at every angle.
+  return std::atan2(length(cross(a, b)), dot(a, b));
+}
+
+// Builds the hierarchy's nodes over h.order[begin, end): faces split into
+// two groups by their centroids' median along the widest axis while the
+// range holds several faces, elements by their centroids' median after that,
+// down to one element per leaf.
+class TreeBuilder {
+ public:
+  TreeBuilder(const scene::Scene& s, const mesh::Mesh& m, Hierarchy& h)
+      : scene(s), mesh(m), h(h), mark(s.faces.size(), 0) {}
+
+  int build(int begin, int end) {
+    const int index = int(h.nodes.size());
+    h.nodes.emplace_back();
+    {
+      Hierarchy::Node& node = h.nodes.back();
+      node.begin = begin;
+      node.end = end;
+      Vec3 weighted;
+      for (int k = begin; k < end; ++k) {
+        const mesh::Element& el = mesh.elements[std::size_t(h.order[std::size_t(k)])];
+        for (int v = 0; v < 3; ++v) node.box.extend(mesh.vertices[std::size_t(el.v[std::size_t(v)])].position);
+        weighted += el.centroid * el.area;
+        node.area += el.area;
+        node.vector_area += scene.faces[std::size_t(el.face)].normal * el.area;
+      }
+      node.centroid = node.area > 0 ? weighted / node.area : (node.box.lo + node.box.hi) * 0.5;
+    }
+    if (end - begin == 1) {
+      Hierarchy::Node& node = h.nodes[std::size_t(index)];
+      const mesh::Element& el = mesh.elements[std::size_t(h.order[std::size_t(begin)])];
+      node.face = el.face;
+      node.axis = scene.faces[std::size_t(el.face)].normal;
+      node.half_angle = 0;
+      for (int v = 0; v < 3; ++v)
+        node.radius = std::max(
+            node.radius, length(mesh.vertices[std::size_t(el.v[std::size_t(v)])].position - node.centroid));
+      return index;
+    }
+    const int mid = split(begin, end);
+    const int left = build(begin, mid);
+    const int right = build(mid, end);
+    Hierarchy::Node& node = h.nodes[std::size_t(index)];
+    node.child[0] = left;
+    node.child[1] = right;
+    const Hierarchy::Node& a = h.nodes[std::size_t(left)];
+    const Hierarchy::Node& b = h.nodes[std::size_t(right)];
+    node.radius = 0;
+    for (const Hierarchy::Node* c : {&a, &b})
+      node.radius = std::max(node.radius, length(c->centroid - node.centroid) + c->radius);
+    if (a.face >= 0 && a.face == b.face) {
+      node.face = a.face;
+      node.axis = a.axis;
+      node.half_angle = 0;
+    } else {
+      Vec3 sum = a.axis * a.area + b.axis * b.area;
+      double len = length(sum);
+      if (len <= 1e-9 * (a.area + b.area)) {
+        node.axis = a.axis;
+        node.half_angle = kPi;
+      } else {
+        node.axis = sum / len;
+        node.half_angle = std::min(kPi, std::max(angle_between(node.axis, a.axis) + a.half_angle,
+                                                 angle_between(node.axis, b.axis) + b.half_angle));
+      }
+    }
+    return index;
+  }
+
+ private:
+  static int widest_axis(const Bounds3& b) {
+    Vec3 d = b.diagonal();
+    return d.x >= d.y && d.x >= d.z ? 0 : (d.y >= d.z ? 1 : 2);
+  }
+  static double coordinate(const Vec3& p, int axis) { return axis == 0 ? p.x : (axis == 1 ? p.y : p.z); }
+
+  int split(int begin, int end) {
+    auto first = h.order.begin() + begin, last = h.order.begin() + end;
+    std::vector<int> faces;
+    for (auto it = first; it != last; ++it) {
+      const int f = mesh.elements[std::size_t(*it)].face;
+      if (!mark[std::size_t(f)]) {
+        mark[std::size_t(f)] = 1;
+        faces.push_back(f);
+      }
+    }
+    for (int f : faces) mark[std::size_t(f)] = 0;
+    if (faces.size() > 1) {
+      // Group whole faces: the face centroids' median along the widest axis.
+      std::vector<Vec3> centre(faces.size());
+      std::vector<double> area(faces.size(), 0);
+      for (std::size_t k = 0; k < faces.size(); ++k) mark[std::size_t(faces[k])] = std::uint32_t(k + 1);
+      for (auto it = first; it != last; ++it) {
+        const mesh::Element& el = mesh.elements[std::size_t(*it)];
+        const std::size_t k = mark[std::size_t(el.face)] - 1;
+        centre[k] += el.centroid * el.area;
+        area[k] += el.area;
+      }
+      Bounds3 bounds;
+      for (std::size_t k = 0; k < faces.size(); ++k) {
+        centre[k] = area[k] > 0 ? centre[k] / area[k] : centre[k];
+        bounds.extend(centre[k]);
+      }
+      const int axis = widest_axis(bounds);
+      std::vector<std::size_t> rank(faces.size());
+      for (std::size_t k = 0; k < rank.size(); ++k) rank[k] = k;
+      const std::size_t half = faces.size() / 2;
+      std::nth_element(rank.begin(), rank.begin() + std::ptrdiff_t(half), rank.end(),
+                       [&](std::size_t a, std::size_t b) {
+                         double ca = coordinate(centre[a], axis), cb = coordinate(centre[b], axis);
+                         return ca < cb || (ca == cb && faces[a] < faces[b]);
+                       });
+      std::vector<std::uint8_t> left(faces.size(), 0);
+      for (std::size_t k = 0; k < half; ++k) left[rank[k]] = 1;
+      auto mid = std::stable_partition(first, last, [&](int e) {
+        return left[mark[std::size_t(mesh.elements[std::size_t(e)].face)] - 1] != 0;
+      });
+      for (int f : faces) mark[std::size_t(f)] = 0;
+      return int(mid - h.order.begin());
+    }
+    Bounds3 bounds;
+    for (auto it = first; it != last; ++it) bounds.extend(mesh.elements[std::size_t(*it)].centroid);
+    const int axis = widest_axis(bounds);
+    auto mid = first + (end - begin) / 2;
+    std::nth_element(first, mid, last, [&](int a, int b) {
+      double ca = coordinate(mesh.elements[std::size_t(a)].centroid, axis);
+      double cb = coordinate(mesh.elements[std::size_t(b)].centroid, axis);
+      return ca < cb || (ca == cb && a < b);
+    });
+    return int(mid - h.order.begin());
+  }
+
+  const scene::Scene& scene;
+  const mesh::Mesh& mesh;
+  Hierarchy& h;
+  std::vector<std::uint32_t> mark;  // per face: scratch
+};
+
+// Fills the boundary edges of every planar inner node: its children's,
+// less the edges they share (an edge (a, b) of one meets (b, a) of the
+// other). Edges that do not cancel (T-junctions) stay: the contour sum is
+// linear, so the factor is exact either way; cancelling only keeps the
+// lists short (about four times the square root of a node's elements).
+void build_boundaries(const mesh::Mesh& mesh, Hierarchy& h) {
+  std::vector<std::vector<std::array<int, 2>>> own(h.nodes.size());
+  for (std::size_t b = h.nodes.size(); b-- > 0;) {
+    Hierarchy::Node& node = h.nodes[b];
+    std::vector<std::array<int, 2>>& list = own[b];
+    if (node.child[0] < 0) {
+      const mesh::Element& el = mesh.elements[std::size_t(h.order[std::size_t(node.begin)])];
+      for (int k = 0; k < 3; ++k) list.push_back({el.v[std::size_t(k)], el.v[std::size_t((k + 1) % 3)]});
+      continue;
+    }
+    for (int c : node.child) {
+      auto& child = own[std::size_t(c)];
+      list.insert(list.end(), child.begin(), child.end());
+      std::vector<std::array<int, 2>>().swap(child);
+    }
+    auto key = [](const std::array<int, 2>& e) {
+      return std::pair<int, int>(std::min(e[0], e[1]), std::max(e[0], e[1]));
+    };
+    std::sort(list.begin(), list.end(), [&](const auto& a, const auto& z) {
+      return key(a) < key(z) || (key(a) == key(z) && a < z);
+    });
+    std::vector<std::array<int, 2>> kept;
+    for (std::size_t k = 0; k < list.size();) {
+      if (k + 1 < list.size() && key(list[k]) == key(list[k + 1]) && list[k][0] == list[k + 1][1]) {
+        k += 2;
+        continue;
+      }
+      kept.push_back(list[k]);
+      ++k;
+    }
+    list.swap(kept);
+    node.edge_begin = std::uint32_t(h.edges.size());
+    h.edges.insert(h.edges.end(), list.begin(), list.end());
+    node.edge_end = std::uint32_t(h.edges.size());
+  }
+}
+
+// One collocation point's walk of the hierarchy.
+struct Receiver {
+  Vec3 x, n;
+  int face = -1;
+};
+
+// What the walk decides for a node.
+enum class Visit { kSkip, kLink, kNear, kOpen };
+
+class Walker {
+ public:
+  Walker(const scene::Scene& s, const Hierarchy& h, double tolerance)
+      : scene(s), h(h), tolerance(tolerance), slack(1e-9 * s.diameter()) {}
+
+  // Calls link(b) for the nodes kept as links and near(e) for the elements
+  // integrated exactly, in a fixed order.
+  template <class OnLink, class OnNear>
+  void walk(const Receiver& r, OnLink&& link, OnNear&& near) const {
+    std::vector<int> stack{0};
+    while (!stack.empty()) {
+      const int b = stack.back();
+      stack.pop_back();
+      const Hierarchy::Node& node = h.nodes[std::size_t(b)];
+      switch (classify(r, node)) {
+        case Visit::kSkip:
+          break;
+        case Visit::kLink:
+          if (!link(b)) {  // refused: partly visible and still large
+            stack.push_back(node.child[1]);
+            stack.push_back(node.child[0]);
+          }
+          break;
+        case Visit::kNear:
+          near(h.order[std::size_t(node.begin)]);
+          break;
+        case Visit::kOpen:
+          stack.push_back(node.child[1]);
+          stack.push_back(node.child[0]);
+          break;
+      }
+    }
+  }
+
+ private:
+  Visit classify(const Receiver& r, const Hierarchy::Node& node) const {
+    if (node.face == r.face) return Visit::kSkip;  // coplanar: no exchange
+    // The box's extent along the receiver's normal, relative to its plane.
+    const Vec3 centre = (node.box.lo + node.box.hi) * 0.5, half = node.box.diagonal() * 0.5;
+    const double mid = dot(r.n, centre - r.x);
+    const double spread = std::abs(r.n.x) * half.x + std::abs(r.n.y) * half.y + std::abs(r.n.z) * half.z;
+    if (mid + spread <= slack) return Visit::kSkip;  // all behind the receiver's plane
+    // Is the receiver in front of every element of the node?
+    const Vec3 to_x = r.x - node.centroid;
+    const double distance = length(to_x);
+    bool facing;
+    if (node.face >= 0) {
+      const scene::Face& f = scene.faces[std::size_t(node.face)];
+      const double side = dot(f.normal, r.x - f.vertices[0]);
+      if (side <= slack) return Visit::kSkip;  // behind the node's plane
+      facing = true;
+    } else if (distance > node.radius) {
+      const double spread_angle = std::asin(std::min(1.0, node.radius / distance));
+      const double a = angle_between(node.axis, to_x / distance);
+      if (a - node.half_angle - spread_angle >= kPi / 2) return Visit::kSkip;
+      facing = a + node.half_angle + spread_angle < kPi / 2;
+    } else {
+      facing = false;
+    }
+    if (node.child[0] < 0) return Visit::kNear;
+    if (facing && mid - spread >= -slack && node.radius <= tolerance * distance) return Visit::kLink;
+    return Visit::kOpen;
+  }
+
+  const scene::Scene& scene;
+  const Hierarchy& h;
+  double tolerance, slack;
+};
+
+// A link whose shadow rays are neither all blocked nor all free is refused
+// (its node opened) while the node's radius exceeds this fraction of the
+// link tolerance times its distance: one visible fraction for a partly
+// hidden node ignores how the hidden part's radiosity differs from the rest.
+// (Measured on the Cornell box at link tolerance 0.25 against the dense
+// transport: 0.43% L2 without the refusal, 0.21% at 0.5, 0.24% at 0.25 for
+// 11% more rays.)
+constexpr double kPartialRatio = 0.5;
+
+// A link found partly visible traces this many times its rays again
+// (measured on the furnace with a block, linear and quadratic elements:
+// the worst DOF 0.20% and 0.23% from B = 2 without, ... with).
+constexpr int kPartialRays = 4;
+
+// Up to this many faces the near field skips rays between face pairs that
+// nothing can occlude (face_pairs_maybe_occluded, cubic in the faces).
+constexpr std::size_t kOcclusionTableFaces = 512;
+
+}  // namespace
+
+Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh& mesh,
+                                         const basis::Dofs* dofs, const raytrace::RayScene& rays,
+                                         const TransportOptions& o) {
+  using clock = std::chrono::steady_clock;
+  Transport t;
+  const std::size_t elements = mesh.elements.size();
+  detail::CollocationPoints points;
+  if (dofs) {
+    points = {dofs->point, dofs->face};
+  } else {
+    for (const mesh::Element& el : mesh.elements) {
+      points.point.push_back(el.centroid);
+      points.face.push_back(el.face);
+    }
+  }
+  t.n = int(points.point.size());
+  const int n = t.n;
+  if (!(o.link_tolerance > 0) || !(o.link_tolerance < 1))
+    throw InputError("--link-tolerance", "must lie strictly between 0 and 1");
+
+  auto h = std::make_shared<Hierarchy>();
+  if (!dofs) {
+    h->per_element = 1;
+    h->element_weights = {1.0};
+    h->element_unknowns.resize(elements);
+    for (std::size_t e = 0; e < elements; ++e) h->element_unknowns[e] = int(e);
+  } else {
+    h->per_element = dofs->nodes_per_element();
+    h->element_weights = h->per_element == 3 ? std::vector<double>{1.0 / 3, 1.0 / 3, 1.0 / 3}
+                                             : std::vector<double>{0, 0, 0, 1.0 / 3, 1.0 / 3, 1.0 / 3};
+    h->element_unknowns.resize(elements * std::size_t(h->per_element));
+    for (std::size_t e = 0; e < elements; ++e)
+      for (int k = 0; k < h->per_element; ++k)
+        h->element_unknowns[e * std::size_t(h->per_element) + std::size_t(k)] = dofs->dof_of(e, k);
+  }
+  h->element_normal.resize(elements);
+  h->element_area.resize(elements);
+  h->element_centroid.resize(elements);
+  for (std::size_t e = 0; e < elements; ++e) {
+    h->element_centroid[e] = mesh.elements[e].centroid;
+    h->element_normal[e] = s.faces[std::size_t(mesh.elements[e].face)].normal;
+    h->element_area[e] = mesh.elements[e].area;
+  }
+
+  // Memory of the tree is known before it is built; that of the links is
+  // estimated from a sample of rows walked without rays.
+  const double node_bytes = double(2 * elements) * (sizeof(Hierarchy::Node) + 3 * sizeof(Vec3));
+  const double per_row_bytes = 2 * sizeof(std::vector<int>) + sizeof(Rgb) * 4;
+
+  if (elements > 0 && !o.direct_only) {
+    h->order.resize(elements);
+    for (std::size_t e = 0; e < elements; ++e) h->order[e] = int(e);
+    h->nodes.reserve(2 * elements);
+    TreeBuilder(s, mesh, *h).build(0, int(elements));
+    build_boundaries(mesh, *h);
+    h->area_prefix.assign(elements + 1, 0.0);
+    for (std::size_t k = 0; k < elements; ++k)
+      h->area_prefix[k + 1] = h->area_prefix[k] + mesh.elements[std::size_t(h->order[k])].area;
+  }
+
+  const Walker walker(s, *h, o.link_tolerance);
+  auto receiver = [&](int i) {
+    const int face = points.face[std::size_t(i)];
+    return Receiver{points.point[std::size_t(i)], s.faces[std::size_t(face)].normal, face};
+  };
+  const int nodes_per = h->per_element == 1 ? 1 : h->per_element;
+
+  if (!o.direct_only && elements > 0 && n > 0) {
+    const int samples = std::min(n, 256);
+    double links = 0, entries = 0;
+    for (int k = 0; k < samples; ++k) {
+      const int i = int((long long)(k) * n / samples);
+      std::vector<std::uint32_t> columns;
+      walker.walk(
+          receiver(i), [&](int) { links += 1; return true; },
+          [&](int e) {
+            for (int c = 0; c < nodes_per; ++c)
+              columns.push_back(std::uint32_t(
+                  h->element_unknowns[std::size_t(e) * std::size_t(h->per_element) + std::size_t(c)]));
+          });
+      std::sort(columns.begin(), columns.end());
+      entries += double(std::unique(columns.begin(), columns.end()) - columns.begin());
+    }
+    const double estimate = node_bytes + double(n) * per_row_bytes +
+                            double(n) / samples *
+                                (links * sizeof(Hierarchy::Link) + entries * sizeof(Hierarchy::Entry));
+    t.hierarchy_stats.estimated_bytes = std::size_t(estimate);
+    const double limit = memory_limit(o);
+    if (estimate > limit) {
+      char msg[512];
+      std::snprintf(msg, sizeof msg,
+                    "the hierarchical transport of %d unknowns would take about %.2f GB, over the "
+                    "limit of %.2f GB; a coarser mesh (--max-edge) or a larger --link-tolerance "
+                    "(now %g) would take less",
+                    n, estimate / 1e9, limit / 1e9, o.link_tolerance);
+      throw InputError("--memory-limit", msg);
+    }
+  }
+
+  detail::compute_direct_term(s, rays, o, points, t);
+  if (o.direct_only || elements == 0) return t;
+
+  auto t0 = clock::now();
+  const int fixed_strata =
+      o.visibility_samples > 0 ? int(std::ceil(std::sqrt(double(o.visibility_samples)))) : 0;
+  // Scenes of few faces: the dense transport's table of face pairs that
+  // nothing can come between (no rays for those), so that both integrate
+  // the near field identically; it costs faces^3, so larger scenes trace.
+  const std::vector<std::uint8_t> maybe_occluded =
+      s.faces.size() <= kOcclusionTableFaces ? face_pairs_maybe_occluded(s)
+                                             : std::vector<std::uint8_t>{};
+  h->links.resize(std::size_t(n));
+  h->entries.resize(std::size_t(n));
+  std::vector<std::uint64_t> used(std::size_t(n), 0);
+  {
+    Progress progress("links", std::size_t(n));
+    tbb::parallel_for(0, n, [&](int i) {
+      raytrace::set_ray_thread_flags();
+      Rng rng(detail::matrix_row_seed(o.seed, i));
+      const Receiver r = receiver(i);
+      std::vector<Hierarchy::Link>& row_links = h->links[std::size_t(i)];
+      std::vector<std::pair<std::uint32_t, double>> near;
+      std::uint64_t rays_used = 0;
+      walker.walk(
+          r,
+          [&](int b) {
+            const Hierarchy::Node& node = h->nodes[std::size_t(b)];
+            Vec3 d = node.centroid - r.x;
+            const double dist2 = length_squared(d);
+            d = d / std::sqrt(dist2);
+            // The node's unoccluded factor: exact (the contour sum over its
+            // boundary, which lies wholly in front of the receiver's plane)
+            // for a planar node, to first order otherwise.
+            double f_est = 0;
+            for (std::uint32_t k = node.edge_begin; k < node.edge_end; ++k)
+              f_est += lambert_edge_term(r.x, r.n, mesh.vertices[std::size_t(h->edges[k][0])].position,
+                                         mesh.vertices[std::size_t(h->edges[k][1])].position);
+            f_est = std::max(0.0, f_est);
+            double weight = 0, visible = 0;
+            const double base = h->area_prefix[std::size_t(node.begin)];
+            // m stratified samples by area over the node's elements.
+            auto sample = [&](int m) {
+              for (int q = 0; q < m; ++q) {
+                const double target = base + (q + rng.uniform()) / m * node.area;
+                auto it = std::upper_bound(h->area_prefix.begin() + node.begin + 1,
+                                           h->area_prefix.begin() + node.end + 1, target);
+                const std::size_t k = std::min<std::size_t>(
+                    std::size_t(it - h->area_prefix.begin()) - 1, std::size_t(node.end - 1));
+                const int e = h->order[k];
+                const mesh::Element& el = mesh.elements[std::size_t(e)];
+                const Vec3 y = square_to_triangle(rng.uniform(), rng.uniform(),
+                                                  mesh.vertices[std::size_t(el.v[0])].position,
+                                                  mesh.vertices[std::size_t(el.v[1])].position,
+                                                  mesh.vertices[std::size_t(el.v[2])].position);
+                const double w =
+                    detail::kernel_weight(r.x, r.n, y, h->element_normal[std::size_t(e)]);
+                ++rays_used;
+                if (w == 0) continue;
+                weight += w;
+                if (!rays.occluded(r.x, y, r.face, el.face)) visible += w;
+              }
+            };
+            const int strata = fixed_strata ? fixed_strata : adaptive_strata(f_est);
+            sample(strata * strata);
+            double v = weight > 0 ? visible / weight : 0.0;
+            if (v > 0 && v < 1 && !fixed_strata) {
+              // Partly hidden: kPartialRays times the rays, so that a link
+              // of few rays does not carry a coarse fraction of a whole node.
+              sample(kPartialRays * strata * strata);
+              v = weight > 0 ? visible / weight : 0.0;
+            }
+            if (v > 0 && v < 1 && node.radius > kPartialRatio * o.link_tolerance * std::sqrt(dist2))
+              return false;
+            if (v == 0) return true;
+            Hierarchy::Link link{std::uint32_t(b), {0, 0, 0, 0}};
+            if (node.face >= 0) {
+              // A planar node (normal m): the kernel g(y) = (n . u)(-m . u) /
+              // (pi |u|^4), u = y - x, and its gradient at the centroid, so
+              // that g S + grad g . M is exact to first order in the node's
+              // size whatever the variation of R over it.
+              const Vec3 u = node.centroid - r.x;
+              const Vec3& m = h->element_normal[std::size_t(h->order[std::size_t(node.begin)])];
+              const double a = dot(r.n, u), bb = -dot(m, u), q = length_squared(u);
+              const Vec3 grad = (r.n * bb - m * a) / (kPi * q * q) - u * (4 * a * bb / (kPi * q * q * q));
+              link.w[0] = float(v * f_est / node.area);
+              link.w[1] = float(v * grad.x);
+              link.w[2] = float(v * grad.y);
+              link.w[3] = float(v * grad.z);
+            } else {
+              // The exact factor F shared among the node's faces as their
+              // projected areas towards x: v F (-d . P) / (-d . A).
+              const double projected = -dot(d, node.vector_area);
+              if (!(projected > 0)) return false;
+              const Vec3 w = d * (-v * f_est / projected);
+              link.w[1] = float(w.x);
+              link.w[2] = float(w.y);
+              link.w[3] = float(w.z);
+            }
+            row_links.push_back(link);
+            return true;
+          },
+          [&](int e) {
+            const mesh::Element& el = mesh.elements[std::size_t(e)];
+            const std::array<Vec3, 3> tri{mesh.vertices[std::size_t(el.v[0])].position,
+                                          mesh.vertices[std::size_t(el.v[1])].position,
+                                          mesh.vertices[std::size_t(el.v[2])].position};
+            const double f = point_polygon_form_factor(r.x, r.n, {tri[0], tri[1], tri[2]});
+            if (f <= 0) return;
+            int strata = 0;
+            if (maybe_occluded.empty() ||
+                maybe_occluded[std::size_t(r.face) * s.faces.size() + std::size_t(el.face)]) {
+              strata = fixed_strata ? fixed_strata : adaptive_strata(f);
+              rays_used += std::uint64_t(strata) * std::uint64_t(strata);
+            }
+            Rng pair_rng(detail::pair_seed(o.seed, i, std::size_t(e)));
+            const Vec3& tn = h->element_normal[std::size_t(e)];
+            if (h->per_element == 1) {
+              const double v = strata ? visible_fraction(rays, r.x, r.n, r.face, tri[0], tri[1],
+                                                         tri[2], tn, el.face, strata, pair_rng)
+                                      : 1.0;
+              near.push_back({std::uint32_t(e), f * v});
+              return;
+            }
+            const std::array<double, 6> m =
+                node_moments(rays, r.x, r.n, r.face, tri, tn, el.face, f, h->per_element, strata,
+                             pair_rng);
+            for (int c = 0; c < h->per_element; ++c)
+              near.push_back({std::uint32_t(h->element_unknowns[std::size_t(e) * std::size_t(h->per_element) +
+                                                                 std::size_t(c)]),
+                              m[std::size_t(c)]});
+          });
+      std::sort(near.begin(), near.end(),
+                [](const auto& a, const auto& b) { return a.first < b.first; });
+      std::vector<Hierarchy::Entry>& row_entries = h->entries[std::size_t(i)];
+      for (std::size_t k = 0; k < near.size();) {
+        double sum = 0;
+        std::size_t j = k;
+        for (; j < near.size() && near[j].first == near[k].first; ++j) sum += near[j].second;
+        if (sum != 0) row_entries.push_back({near[k].first, float(sum)});
+        k = j;
+      }
+      row_entries.shrink_to_fit();
+      row_links.shrink_to_fit();
+      used[std::size_t(i)] = rays_used;
+      progress.advance();
+    });
+  }
+  for (auto u : used) t.matrix_rays += u;
+  HierarchyStats& st = t.hierarchy_stats;
+  st.nodes = h->nodes.size();
+  for (const auto& node : h->nodes) st.face_nodes += node.face >= 0;
+  for (int i = 0; i < n; ++i) {
+    st.links += h->links[std::size_t(i)].size();
+    st.near_entries += h->entries[std::size_t(i)].size();
+  }
+  st.bytes = std::size_t(node_bytes + double(n) * per_row_bytes +
+                         double(st.links) * sizeof(Hierarchy::Link) +
+                         double(st.near_entries) * sizeof(Hierarchy::Entry) +
+                         double(elements) * (sizeof(int) * (1 + h->per_element) + sizeof(double) +
+                                             sizeof(Vec3) + sizeof(double)));
+  st.seconds_links = std::chrono::duration<double>(clock::now() - t0).count();
+  t.seconds_matrix = st.seconds_links;
+  t.hierarchy = std::move(h);
+  return t;
+}
+
+}  // namespace penumbra::transport

@@ -1,0 +1,128 @@
+// The hierarchical transport (transport/hierarchical.h) against the dense
+// matrix it replaces, on the same mesh and basis: the L2 difference of
+// B - E (penumbra error's measure), its fall as the link tolerance shrinks,
+// independence of the thread count, and the memory refusal.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <filesystem>
+#include <string>
+
+#include "output/error.h"
+#include "scene/scene.h"
+#include "solve/pipeline.h"
+#include "support/cli.h"
+
+namespace penumbra {
+namespace {
+
+scene::Scene cornell() {
+  return scene::load_scene(std::string(PENUMBRA_SOURCE_DIR) + "/scenes/cornell_box.json");
+}
+
+solve::Solution solve_with(const scene::Scene& s, basis::Kind basis, transport::TransportKind kind,
+                           double tolerance = 0.15, double max_edge = 0) {
+  solve::RunOptions o;
+  o.basis = basis;
+  o.max_edge = max_edge;
+  o.transport.kind = kind;
+  o.transport.link_tolerance = tolerance;
+  return solve::run(s, o);
+}
+
+double difference(const scene::Scene& s, const solve::Solution& a, const solve::Solution& b) {
+  return output::error_between(s, a, b).summary_relative;
+}
+
+// The bound is 0.2% for every basis. Measured at the default link
+// tolerance 0.15 on the default Cornell mesh: constant 0.080%, linear
+// 0.088%, quadratic 0.113%; two dense solutions with different seeds differ
+// by 0.056% (ray noise), the floor under any comparison.
+TEST(HierarchicalTransport, AgreesWithDenseOnTheCornellBoxWithinTwoTenthsOfAPercent) {
+  const scene::Scene s = cornell();
+  for (basis::Kind basis : {basis::Kind::kConstant, basis::Kind::kLinear, basis::Kind::kQuadratic}) {
+    SCOPED_TRACE(basis::kind_name(basis));
+    // Quadratic on a coarser mesh: its dense matrix at the default size takes
+    // 7 s, more than the suite should spend here.
+    const double max_edge = basis == basis::Kind::kQuadratic ? 0.07 : 0;
+    solve::Solution h = solve_with(s, basis, transport::TransportKind::kHierarchical, 0.15, max_edge);
+    solve::Solution d = solve_with(s, basis, transport::TransportKind::kDense, 0.15, max_edge);
+    ASSERT_TRUE(h.converged);
+    EXPECT_GT(h.hierarchy.links, 0u);
+    EXPECT_GT(h.hierarchy.near_entries, 0u);
+    EXPECT_LT(difference(s, h, d), 0.002);
+  }
+}
+
+// The accuracy knob: halving the tolerance lowers the difference from the
+// dense solution. Measured (constant elements): 0.376%, 0.143%, 0.043% at
+// 0.4, 0.2, 0.1. The coarsest must be well off (so the test would notice a
+// knob that did nothing) and the finest near the 0.056% noise floor.
+TEST(HierarchicalTransport, LinkToleranceHalvedLowersTheError) {
+  const scene::Scene s = cornell();
+  const solve::Solution d = solve_with(s, basis::Kind::kConstant, transport::TransportKind::kDense);
+  double previous = 1;
+  std::size_t previous_links = 0;
+  for (double tolerance : {0.4, 0.2, 0.1}) {
+    solve::Solution h =
+        solve_with(s, basis::Kind::kConstant, transport::TransportKind::kHierarchical, tolerance);
+    const double e = difference(s, h, d);
+    std::printf("link tolerance %.2f: %.4f%% from dense, %zu links, %zu near entries\n", tolerance,
+                100 * e, h.hierarchy.links, h.hierarchy.near_entries);
+    EXPECT_LT(e, 0.8 * previous) << "tolerance " << tolerance;
+    if (tolerance == 0.4) {
+      EXPECT_GT(e, 0.002);
+    }
+    if (tolerance == 0.1) {
+      EXPECT_LT(e, 0.001);
+    }
+    EXPECT_NE(h.hierarchy.links + h.hierarchy.near_entries, previous_links);
+    previous = e;
+    previous_links = h.hierarchy.links + h.hierarchy.near_entries;
+  }
+}
+
+TEST(HierarchicalTransport, IdenticalForAnyThreadCount) {
+  const scene::Scene s = cornell();
+  solve::Solution many = solve_with(s, basis::Kind::kLinear, transport::TransportKind::kHierarchical,
+                                    0.15, 0.1);
+  solve::Solution one;
+  {
+    tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+    one = solve_with(s, basis::Kind::kLinear, transport::TransportKind::kHierarchical, 0.15, 0.1);
+  }
+  ASSERT_EQ(many.radiosity.size(), one.radiosity.size());
+  for (std::size_t i = 0; i < one.radiosity.size(); ++i) EXPECT_EQ(many.radiosity[i], one.radiosity[i]);
+  EXPECT_EQ(many.hierarchy.links, one.hierarchy.links);
+}
+
+// A transport estimated over --memory-limit is refused before anything is
+// built: exit 2, the estimate and a way out in the message, no output folder.
+TEST(HierarchicalTransport, RefusesAJobOverTheMemoryLimitAndWritesNothing) {
+  const std::filesystem::path dir = test::scratch("penumbra_hier_", "memory");
+  const std::string scene_path = std::string(PENUMBRA_SOURCE_DIR) + "/scenes/cornell_box.json";
+  for (std::string kind : {"hierarchical", "dense"}) {
+    SCOPED_TRACE(kind);
+    const std::filesystem::path out = dir / ("out_" + kind);
+    test::RunResult r = test::run_cli(
+        PENUMBRA_BINARY,
+        "solve " + scene_path + " -o " + out.string() + " --transport " + kind +
+            " --memory-limit 0.001",
+        dir);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("--memory-limit"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("GB"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out));
+  }
+  // The same job under a limit it fits in runs.
+  test::RunResult ok = test::run_cli(
+      PENUMBRA_BINARY,
+      "solve " + scene_path + " -o " + (dir / "fits").string() + " --memory-limit 1 --no-image",
+      dir);
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "fits" / "solution.json"));
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace penumbra
