@@ -9,17 +9,37 @@
 // transport/threads:2 case shows the parallel scaling. BM_DefaultMesh compares
 // constant (linear:0) and linear (linear:1) elements on the same mesh, the
 // Cornell box at the default element size: rows are elements or DOFs.
+//
+// BM_ExactDirect: exact direct light (transport::ExactDirect::irradiance) at
+// random points on random faces of generated offices of about 1k, 3k, 10k and
+// 30k faces (`penumbra generate`, seed 1), on one thread (cpu_ms/pt: its CPU
+// time per point), by path (ExactDirectOptions): 0 plain (every face tested,
+// the boolean always run), 1 the BVH cull, 2 and the one-piece umbra test,
+// 3 and the union umbra test (the default). The same points for every path
+// of a size; each path's answers must be the same bits as those of the first
+// path run on that office (the benchmark fails otherwise), and the checksum
+// is their sum. docs/PERFORMANCE.md, "Exact direct light at scale".
+//
+//   build/release/bench/transport_bench --benchmark_filter=BM_ExactDirect
+//       --benchmark_out=exact_direct.csv --benchmark_out_format=csv
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
+#include <bit>
+#include <cstdint>
+#include <ctime>
+#include <filesystem>
 #include <map>
 
 #include "basis/dofs.h"
 #include "mesh/mesh.h"
 #include "raytrace/ray_scene.h"
+#include "scene/generate.h"
 #include "scene/scene.h"
+#include "transport/exact_direct.h"
 #include "transport/linear_transport.h"
 #include "transport/transport.h"
+#include "util/rng.h"
 
 using namespace penumbra;
 
@@ -144,8 +164,118 @@ void BM_DefaultMesh(benchmark::State& state) {
   state.counters["checksum"] = checksum;
 }
 
+// A generated office of about `faces` faces (written once under the system's
+// temporary folder, then loaded).
+const scene::Scene& office(int faces) {
+  static std::map<int, scene::Scene> cache;
+  auto it = cache.find(faces);
+  if (it != cache.end()) return it->second;
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("penumbra_bench_office_" + std::to_string(faces));
+  scene::GenerateOptions o;
+  o.faces = std::size_t(faces);
+  scene::write_generated_interior(dir / "office.json", o);
+  return cache.emplace(faces, scene::load_scene((dir / "office.json").string())).first->second;
+}
+
+struct Receiver {
+  Vec3 x, n;
+  int face = -1;
+};
+
+// `count` points uniform on random triangles of random faces, fixed seed.
+std::vector<Receiver> office_points(const scene::Scene& s, int count) {
+  Rng rng(2024);
+  std::vector<Receiver> pts;
+  while (int(pts.size()) < count) {
+    const int f = int(rng.uniform() * double(s.faces.size()));
+    const scene::Face& face = s.faces[std::size_t(f)];
+    if (face.triangles.empty()) continue;
+    const auto& t = face.triangles[std::size_t(rng.uniform() * double(face.triangles.size()))];
+    double a = rng.uniform(), c = rng.uniform();
+    if (a + c > 1) a = 1 - a, c = 1 - c;
+    const Vec3& p0 = face.vertices[std::size_t(t[0])];
+    pts.push_back({p0 + (face.vertices[std::size_t(t[1])] - p0) * a +
+                       (face.vertices[std::size_t(t[2])] - p0) * c,
+                   face.normal, f});
+  }
+  return pts;
+}
+
+// CPU time of this thread: the machine the figures come from is shared, and
+// this is what other load disturbs least.
+double thread_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// Points per size: the plain path takes about 0.4 s a point at 30k faces,
+// so that each size's plain run takes 2 to 20 s.
+int office_point_count(int faces) {
+  return faces <= 1000 ? 400 : faces <= 3000 ? 200 : faces <= 10000 ? 100 : 50;
+}
+
+void BM_ExactDirect(benchmark::State& state) {
+  const int faces = int(state.range(0));
+  const int path = int(state.range(1));
+  const scene::Scene& s = office(faces);
+  static std::map<int, std::vector<Receiver>> point_cache;
+  if (!point_cache.count(faces)) point_cache[faces] = office_points(s, office_point_count(faces));
+  const std::vector<Receiver>& pts = point_cache.at(faces);
+  transport::ExactDirectOptions o;
+  o.bvh_cull = path >= 1;
+  o.umbra_test = path >= 2;
+  o.union_umbra_test = path >= 3;
+  const transport::ExactDirect exact(s, o);
+  int emitters = 0;
+  for (int f = 0; f < int(s.faces.size()); ++f) emitters += s.material_of(f).emits() ? 1 : 0;
+  transport::ExactDirectCounters counters;
+  double checksum = 0, seconds = 0;
+  std::vector<Rgb> answers(pts.size());
+  for (auto _ : state) {
+    counters = {};
+    const double start = thread_seconds();
+    for (std::size_t i = 0; i < pts.size(); ++i)
+      answers[i] = exact.irradiance(pts[i].x, pts[i].n, pts[i].face, &counters);
+    seconds += thread_seconds() - start;
+    benchmark::DoNotOptimize(answers.data());
+  }
+  // Every path's answers against the first path run on this office: the
+  // same bits, or the benchmark fails.
+  static std::map<int, std::vector<Rgb>> first_answers;
+  const std::vector<Rgb>& first = first_answers.emplace(faces, answers).first->second;
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      checksum += answers[i][c];
+      if (std::bit_cast<std::uint64_t>(answers[i][c]) != std::bit_cast<std::uint64_t>(first[i][c]))
+        state.SkipWithError("the answers differ from the first path's");
+    }
+  const double n = double(pts.size());
+  state.counters["faces"] = double(s.faces.size());
+  state.counters["emitters"] = emitters;
+  state.counters["points"] = n;
+  state.counters["cpu_ms/pt"] = 1e3 * seconds / (n * double(state.iterations()));
+  // Per point, of the last iteration: (point, emitter) pairs that searched,
+  // faces given the whole-face tests, faces passing them (occluders in the
+  // shaft; with the umbra tests, only those met before one ended the
+  // search), pairs ended by the umbra test and by the union umbra test,
+  // pairs that ran the boolean.
+  state.counters["pairs/pt"] = double(counters.pairs) / n;
+  state.counters["tested/pt"] = double(counters.faces_tested) / n;
+  state.counters["shaft/pt"] = double(counters.faces_in_shaft) / n;
+  state.counters["umbrae/pt"] = double(counters.umbrae) / n;
+  state.counters["unions/pt"] = double(counters.union_umbrae) / n;
+  state.counters["booleans/pt"] = double(counters.booleans) / n;
+  state.counters["checksum"] = checksum;  // sum of H over points and channels
+}
+
 }  // namespace
 
+BENCHMARK(BM_ExactDirect)
+    ->ArgNames({"faces", "path"})
+    ->ArgsProduct({{1000, 3000, 10000, 30000}, {0, 1, 2, 3}})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DefaultMesh)
     ->ArgNames({"linear", "threads"})
     ->Args({0, 1})

@@ -122,7 +122,7 @@ int main(int argc, char** argv) {
   output::PathReferenceOptions path_options;
   auto* total_flag = ref_cmd->add_flag(
       "--total", ref_total, "total light: exact direct plus path-traced interreflection, with standard errors");
-  ref_cmd->add_option("--paths", path_options.paths, "paths per point (--total)")
+  ref_cmd->add_option("--paths", path_options.paths, "paths per point (--total; a multiple of 16: 16 stratified batches)")
       ->check(CLI::Range(2, 1 << 30))->needs(total_flag);
   ref_cmd->add_option("--seed", path_options.seed, "random seed of the paths (--total)")->needs(total_flag);
 

@@ -11,24 +11,59 @@
 //
 // over the hemisphere above x, y(x, w) the closest point seen in direction w
 // (nothing if the ray leaves the scene or meets the back of a one-sided face,
-// which reflects nothing). H_direct is exact at every point where it is
-// needed (transport::ExactDirect: back-projection of every emitting face,
-// and the point lights), so emitters enter only through it: an emitter's own
-// exitance E is never added at a path vertex, only its reflected part
-// rho H. H_indirect is estimated by N independent paths (Kajiya, "The
-// rendering equation", SIGGRAPH 1986, with next-event estimation
-// replaced by the exact direct light): a cosine-weighted direction (density
+// which reflects nothing). H_direct(x) is exact (transport::ExactDirect:
+// back-projection of every emitting face, and the point lights), and
+// emitters enter the paths only through the direct light at their vertices:
+// an emitter's own exitance E is never added at a path vertex, only its
+// reflected part rho H. H_indirect is estimated by N paths (Kajiya, "The
+// rendering equation", SIGGRAPH 1986): a cosine-weighted direction (density
 // cos/pi, so the estimator of the integral is R(y) itself) from x to the
 // first hit y1, then from y1 to y2, ...; the path's estimate is
 //
-//   sum_k T_k H_direct(y_k),   T_k = prod_{j<=k} rho(y_j) / prod_{j<k} q_j,
+//   sum_k T_k H^_direct(y_k),   T_k = prod_{j<=k} rho(y_j) / prod_{j<k} q_j,
 //
-// where q_j = max channel of rho(y_j) is the Russian-roulette probability of
-// going on past y_j (Arvo and Kirk, "Particle transport and image
-// synthesis", SIGGRAPH 1990). Dividing by q keeps the estimate unbiased;
-// choosing q as rho's largest channel keeps every channel of T_k at most 1,
-// so no path is worth more than sum_k H_direct(y_k) and the variance stays
-// bounded.
+// where q_j is the Russian-roulette probability of going on past y_j (Arvo
+// and Kirk, "Particle transport and image synthesis", SIGGRAPH 1990): 1 at
+// y1, the largest channel of rho(y_j) after. Dividing by q keeps the
+// estimate unbiased; choosing q as rho's largest channel keeps every channel
+// of T_k at most 1. Going on past y1 always is measured: on the Cornell box
+// the light that comes back through y1's own interreflection is most of the
+// variance, and a roulette at y1 needed 28% more time for a given error.
+//
+// H^_direct(y_k) is an unbiased estimate of the direct light at the vertex
+// (next-event estimation), per emitting face e (other than y_k's own, and
+// with y_k in front of it):
+//  - if e is near (its polygon within sqrt(area of e) of y_k, so that it may
+//    fill much of the hemisphere): exact, E_e times the visible form factor
+//    (transport::ExactDirect::visible_form_factor);
+//  - otherwise one point p uniform on e (by area over its triangulation) and
+//    a shadow ray: E_e A_e cos(theta_y) cos(theta_p) / (pi |p - y_k|^2) if
+//    nothing blocks the segment (raytrace::RayScene::occluded, the faces of
+//    y_k and p ignored), else 0. Far from e that value is at most E_e / pi,
+//    so every vertex's estimate is bounded (sampling a nearby emitter
+//    instead would give 1 / r^2 without bound: an infinite variance next to
+//    an emitter's edge, as in a corner of a room with emitting walls).
+// Point lights: I cos(theta) / r^2 if the segment is unblocked (a shadow
+// ray). Which way an emitter is treated depends on y_k alone, so the
+// estimate is unbiased either way. The back-projection at every vertex
+// (VertexDirect::kExact, the estimator before) costs about 200 rays a
+// vertex in the Cornell box on average (0.1 us behind the light's plane,
+// 370 us at a partly shadowed vertex: CGAL booleans), and the shadow ray
+// adds little variance per path: at equal error the sampled vertices are
+// about 60 times faster.
+//
+// Stratification and batches: the N paths of a point are kBatches
+// independent batches of M = N / kBatches paths. Within a batch, path i
+// takes its first direction from stratum i of an a x b jittered grid on the
+// unit square (a b = M, a the largest divisor of M at most sqrt(M): a k x k
+// grid when M = k^2), mapped to the disc by Shirley and Chiu's concentric
+// map ("A low distortion map between disk and square", 1997) and lifted to
+// the hemisphere (Malley's method): each first direction is still
+// cosine-distributed, so every path is unbiased, and the grid takes out the
+// part of the variance that follows the first direction. The paths of a
+// batch are then not independent, so the standard error comes from the
+// spread of the kBatches batch means (independent, with the same
+// expectation): SE^2 = sum_b (mean_b - mean)^2 / (B (B - 1)).
 //
 // The depth cap: a path ends after kMaxPathHits vertices whatever the
 // roulette says. The estimate is then unbiased for the first kMaxPathHits
@@ -43,13 +78,12 @@
 // depth_cap_bias_factor gives the factor; scene validation keeps rho < 1, and
 // with D = 1024 the factor is below 1e-100 for rho <= 0.79 (every material
 // of the Cornell box) and 3.4e-3 for rho = 0.99. The roulette reaches the cap
-// with probability at most rho_max^D, so the cap costs nothing in time.
+// with probability at most rho_max^(D-2), so the cap costs nothing in time.
 //
-// Per point the random numbers come from (seed, point index) only and the
-// point's paths are traced in order on one thread: the result is the same
-// for any thread count. The standard error is that of the mean of the N path
-// estimates, from their sample variance, per channel; B's is rho times H's
-// (E and H_direct are exact).
+// Per point and batch the random numbers come from (seed, point index,
+// batch) only, and a batch's paths are traced in order on one thread: the
+// result is the same for any thread count. B's standard error is rho times
+// H's (E and H_direct(x) are exact).
 #pragma once
 
 #include <cstdint>
@@ -65,9 +99,25 @@ namespace penumbra::output {
 // Vertices after which a path ends even if the roulette would go on.
 constexpr int kMaxPathHits = 1024;
 
+// Independent batches of paths per point, whose spread gives the standard
+// error: with 16 the standard error scatters by about 18% at one point, and
+// a band of 4 standard errors holds with probability 99.9% (Student's t
+// with 15 degrees of freedom).
+constexpr int kBatches = 16;
+
+// The direct light at a path vertex (at the probe point it is always exact).
+enum class VertexDirect {
+  kSampled,  // exact for near emitters, a shadow ray to far ones (default)
+  kExact,    // transport::ExactDirect at every vertex: the same mean, dearer
+};
+
 struct PathReferenceOptions {
-  int paths = 1024;        // independent paths per point, at least 2
+  int paths = 1024;        // per point: a positive multiple of kBatches
   std::uint64_t seed = 1;  // with the point's index, the point's random numbers
+  // First directions from a jittered grid per batch; false: independent
+  // ones (the same mean; the tests compare the two).
+  bool stratified = true;
+  VertexDirect vertex_direct = VertexDirect::kSampled;
 };
 
 struct PathReferenceRow {
@@ -76,10 +126,10 @@ struct PathReferenceRow {
   Rgb irradiance_se;       // standard error of H per channel
   Rgb radiosity_se;        // rho times irradiance_se
   int paths = 0;           // 0 for a point on no face
-  std::uint64_t hits = 0;  // path vertices, each one exact direct light
+  std::uint64_t hits = 0;  // path vertices, each one estimate of the direct light
 };
 
-// Throws InputError when options.paths < 2 (no sample variance).
+// Throws InputError unless options.paths is a positive multiple of kBatches.
 std::vector<PathReferenceRow> path_reference(const scene::Scene& scene,
                                              const std::vector<ProbePoint>& points,
                                              const PathReferenceOptions& options);

@@ -240,6 +240,8 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
   j["seconds"] = {{"critical", s.seconds.critical},
                   {"mesh", s.seconds.mesh},
                   {"transport", s.seconds.transport},
+                  {"direct", s.seconds.direct},
+                  {"interreflection", s.seconds.interreflection},
                   {"solve", s.seconds.solve},
                   {"total", s.seconds.total}};
   j["peak_rss_bytes"] = peak_rss_bytes();

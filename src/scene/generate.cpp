@@ -52,15 +52,15 @@ namespace {
 // [0, kRowSpread) deep between wall centre lines.
 constexpr double kColumnWidth = 3.6, kColumnSpread = 1.8;
 constexpr double kRowDepth = 4.2, kRowSpread = 1.8;
-constexpr double kCeiling = 2.8;      // floor to ceiling
-constexpr double kPartition = 0.12;   // thickness of interior walls
-constexpr double kOuterWall = 0.30;   // thickness of outer walls
+constexpr double kCeiling = 2.8;     // floor to ceiling
+constexpr double kPartition = 0.12;  // thickness of interior walls
+constexpr double kOuterWall = 0.30;  // thickness of outer walls
 constexpr double kDoorWidth = 0.9, kDoorHeight = 2.1;
 constexpr double kSill = 0.9, kWindowHead = 2.4;
-constexpr double kPanel = 0.6;          // luminaire side
-constexpr double kPanelDrop = 0.06;     // gap between ceiling and luminaire top
-constexpr double kPanelDepth = 0.04;    // luminaire housing height
-constexpr double kPanelSpacing = 2.4;   // about one luminaire per 2.4 m each way
+constexpr double kPanel = 0.6;         // luminaire side
+constexpr double kPanelDrop = 0.06;    // gap between ceiling and luminaire top
+constexpr double kPanelDepth = 0.04;   // luminaire housing height
+constexpr double kPanelSpacing = 2.4;  // about one luminaire per 2.4 m each way
 // Faces per room the grid is sized for: about 45 of shell and 255 of furniture.
 constexpr double kFacesPerRoom = 300;
 
@@ -154,9 +154,8 @@ enum ObjectId : int {
 };
 
 const std::array<const char*, kObjectCount> kObjects = {
-    "floors", "ceilings", "walls",   "doors", "windows", "luminaires",
-    "desks",  "desk_legs", "chairs", "chair_legs", "laptops", "bookcases",
-    "shelves", "books",   "boards",  "sun"};
+    "floors", "ceilings",   "walls",   "doors",     "windows", "luminaires", "desks",  "desk_legs",
+    "chairs", "chair_legs", "laptops", "bookcases", "shelves", "books",      "boards", "sun"};
 
 // ------------------------------------------------------------- randomness
 double uniform(Rng& rng, double lo, double hi) { return lo + (hi - lo) * rng.uniform(); }
@@ -208,7 +207,9 @@ Pose turned(const Vec3& origin, Turn r) {
 
 // Tilted about local x: local y goes to (0, c, -s) (top towards -z) if `r.s`
 // is positive.
-Pose tilted(const Vec3& origin, Turn r) { return {origin, {1, 0, 0}, {0, r.c, -r.s}, {0, r.s, r.c}}; }
+Pose tilted(const Vec3& origin, Turn r) {
+  return {origin, {1, 0, 0}, {0, r.c, -r.s}, {0, r.s, r.c}};
+}
 
 // --------------------------------------------------------------- geometry
 // Integer micrometres: the written coordinates, so that equal points are
@@ -342,7 +343,7 @@ struct Side {
 struct Room {
   int i = 0, j = 0;
   double x0 = 0, x1 = 0, z0 = 0, z1 = 0;  // interior
-  std::array<Side, 4> sides;            // west, east, north (z0), south (z1)
+  std::array<Side, 4> sides;              // west, east, north (z0), south (z1)
 };
 
 struct Layout {
@@ -379,10 +380,14 @@ class UnionFind {
 // n points into the room and local x = u with u x up = n.
 Pose side_frame(const Room& r, int k) {
   switch (k) {
-    case 0: return {{r.x0, 0, r.z1}, {0, 0, -1}, {0, 1, 0}, {1, 0, 0}};   // west
-    case 1: return {{r.x1, 0, r.z0}, {0, 0, 1}, {0, 1, 0}, {-1, 0, 0}};   // east
-    case 2: return {{r.x0, 0, r.z0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};    // north
-    default: return {{r.x1, 0, r.z1}, {-1, 0, 0}, {0, 1, 0}, {0, 0, -1}};  // south
+    case 0:
+      return {{r.x0, 0, r.z1}, {0, 0, -1}, {0, 1, 0}, {1, 0, 0}};  // west
+    case 1:
+      return {{r.x1, 0, r.z0}, {0, 0, 1}, {0, 1, 0}, {-1, 0, 0}};  // east
+    case 2:
+      return {{r.x0, 0, r.z0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};  // north
+    default:
+      return {{r.x1, 0, r.z1}, {-1, 0, 0}, {0, 1, 0}, {0, 0, -1}};  // south
   }
 }
 
@@ -458,7 +463,7 @@ Layout plan_layout(long rooms, std::uint64_t seed) {
     if (!door[p]) continue;
     auto [a, b] = rooms_of(int(p));
     Room &ra = L.rooms[std::size_t(a)], &rb = L.rooms[std::size_t(b)];
-    const bool along_x = int(p) < px;  // partition at x = const: door along z
+    const bool along_x = int(p) < px;      // partition at x = const: door along z
     Side& sa = ra.sides[along_x ? 1 : 3];  // east or south of the first room
     Side& sb = rb.sides[along_x ? 0 : 2];  // west or north of the second
     const double start = round_cm(uniform(door_rng, 0.35, sa.length - kDoorWidth - 0.35));
@@ -493,8 +498,14 @@ Layout plan_layout(long rooms, std::uint64_t seed) {
 // around a window (split at its middle: a polygon may not have a hole).
 std::vector<std::vector<Vec2>> wall_outline(double x0, double x1, double h, const Opening& o) {
   if (o.kind == Opening::kDoor)
-    return {{{x0, 0}, {o.a, 0}, {o.a, kDoorHeight}, {o.b, kDoorHeight}, {o.b, 0}, {x1, 0},
-             {x1, h}, {x0, h}}};
+    return {{{x0, 0},
+             {o.a, 0},
+             {o.a, kDoorHeight},
+             {o.b, kDoorHeight},
+             {o.b, 0},
+             {x1, 0},
+             {x1, h},
+             {x0, h}}};
   if (o.kind == Opening::kWindow) {
     const double m = (o.a + o.b) / 2, s = kSill, t = kWindowHead;
     return {{{x0, 0}, {m, 0}, {m, s}, {o.a, s}, {o.a, t}, {m, t}, {m, h}, {x0, h}},
@@ -507,7 +518,9 @@ void emit_shell(const Room& r, Geometry& g, std::size_t& luminaires) {
   // Floor (up) and ceiling (down).
   g.polygon({{r.x0, 0, r.z0}, {r.x0, 0, r.z1}, {r.x1, 0, r.z1}, {r.x1, 0, r.z0}}, kFloorMaterial,
             kFloors);
-  g.polygon({{r.x0, kCeiling, r.z0}, {r.x1, kCeiling, r.z0}, {r.x1, kCeiling, r.z1},
+  g.polygon({{r.x0, kCeiling, r.z0},
+             {r.x1, kCeiling, r.z0},
+             {r.x1, kCeiling, r.z1},
              {r.x0, kCeiling, r.z1}},
             kCeilingMaterial, kCeilings);
 
@@ -575,8 +588,8 @@ CameraSpec camera_for(const Layout& L) {
   const Side& south = r.sides[3];
   const Vec3& d = L.sun_direction;
   // The floor point whose ray to the sun leaves through the window's middle.
-  const Vec3 window = south.frame.apply({(south.opening.a + south.opening.b) / 2,
-                                         (kSill + kWindowHead) / 2, 0});
+  const Vec3 window =
+      south.frame.apply({(south.opening.a + south.opening.b) / 2, (kSill + kWindowHead) / 2, 0});
   const double t = window.y / d.y;
   CameraSpec c;
   c.sun_spot = {window.x - t * d.x, 0, window.z - t * d.z};
@@ -634,8 +647,9 @@ void emit_desk(const Item& it, Geometry& g) {
     for (int sz : {-1, 1}) {
       const double ax = sx * (w / 2 - in), bx = sx * (w / 2 - in - kDeskLeg);
       const double az = sz * (d / 2 - in), bz = sz * (d / 2 - in - kDeskLeg);
-      g.box(it.pose, {std::min(ax, bx), 0, std::min(az, bz)}, {std::max(ax, bx), under, std::max(az, bz)},
-            kMinusX | kPlusX | kMinusZ | kPlusZ, kMetal, kDeskLegs);
+      g.box(it.pose, {std::min(ax, bx), 0, std::min(az, bz)},
+            {std::max(ax, bx), under, std::max(az, bz)}, kMinusX | kPlusX | kMinusZ | kPlusZ,
+            kMetal, kDeskLegs);
     }
 }
 
@@ -646,16 +660,18 @@ void emit_chair(const Item& it, Geometry& g) {
     for (int sz : {-1, 1}) {
       const double ax = sx * (h - 0.02), bx = sx * (h - 0.02 - kChairLeg);
       const double az = sz * (h - 0.02), bz = sz * (h - 0.02 - kChairLeg);
-      g.box(it.pose, {std::min(ax, bx), 0, std::min(az, bz)}, {std::max(ax, bx), under, std::max(az, bz)},
-            kMinusX | kPlusX | kMinusZ | kPlusZ, kMetal, kChairLegs);
+      g.box(it.pose, {std::min(ax, bx), 0, std::min(az, bz)},
+            {std::max(ax, bx), under, std::max(az, bz)}, kMinusX | kPlusX | kMinusZ | kPlusZ,
+            kMetal, kChairLegs);
     }
   // The back pivots on its rear bottom edge, 10 mm in from the seat's rear
   // (+z) edge, leaning back: its top goes to +z, its bottom face lifts off
   // the seat except along that edge.
   const Turn lean{it.size[0], it.size[1]};
-  const Pose pivot{{0, kSeatHeight, h - 0.01}, {1, 0, 0}, {0, lean.c, lean.s}, {0, -lean.s, lean.c}};
-  g.box(compose(it.pose, pivot), {-kBackWidth / 2, 0, -kBackThickness}, {kBackWidth / 2, kBackHeight, 0},
-        kAllFaces, kChairFabric, kChairs);
+  const Pose pivot{
+      {0, kSeatHeight, h - 0.01}, {1, 0, 0}, {0, lean.c, lean.s}, {0, -lean.s, lean.c}};
+  g.box(compose(it.pose, pivot), {-kBackWidth / 2, 0, -kBackThickness},
+        {kBackWidth / 2, kBackHeight, 0}, kAllFaces, kChairFabric, kChairs);
 }
 
 void emit_laptop(const Item& it, Geometry& g) {
@@ -710,12 +726,24 @@ void emit_board(const Item& it, Geometry& g) {
 
 void emit_item(const Item& it, Geometry& g) {
   switch (it.kind) {
-    case ItemKind::kDesk: emit_desk(it, g); break;
-    case ItemKind::kChair: emit_chair(it, g); break;
-    case ItemKind::kLaptop: emit_laptop(it, g); break;
-    case ItemKind::kBookcase: emit_bookcase(it, g); break;
-    case ItemKind::kBook: emit_book(it, g); break;
-    case ItemKind::kBoard: emit_board(it, g); break;
+    case ItemKind::kDesk:
+      emit_desk(it, g);
+      break;
+    case ItemKind::kChair:
+      emit_chair(it, g);
+      break;
+    case ItemKind::kLaptop:
+      emit_laptop(it, g);
+      break;
+    case ItemKind::kBookcase:
+      emit_bookcase(it, g);
+      break;
+    case ItemKind::kBook:
+      emit_book(it, g);
+      break;
+    case ItemKind::kBoard:
+      emit_board(it, g);
+      break;
   }
 }
 
@@ -865,9 +893,15 @@ class RoomPlanner {
 
   // A place against a wall for an item `width` wide and `depth` deep, `gap`
   // off the wall: the side's frame moved to the item's left end.
+  // In the camera room the first bookcase tries the side wall the camera
+  // faces first (west if the camera is in the east corner), where its books
+  // are in the picture.
   std::optional<Pose> wall_spot(double width, double gap, double depth) {
+    const bool facing_wall = camera && !placed_bookcase;
+    const std::size_t far_side = camera && camera->eye.x > (room.x0 + room.x1) / 2 ? 0 : 1;
     for (int attempt = 0; attempt < 40; ++attempt) {
-      const Side& s = room.sides[std::size_t(rng.next() % 4)];
+      const std::size_t k = rng.next() % 4;
+      const Side& s = room.sides[facing_wall && attempt < 20 ? far_side : k];
       if (s.length < width + 0.1) continue;
       const double x = uniform(rng, 0.05, s.length - width - 0.05);
       const Quad q = footprint(s.frame, x - 0.03, x + width + 0.03, 0.011, gap + depth + 0.03);
@@ -887,6 +921,7 @@ class RoomPlanner {
     const double h = round_cm(uniform(rng, 1.6, 2.1));
     const std::optional<Pose> at = wall_spot(w, kBookcaseGap, d);
     if (!at) return -1;
+    placed_bookcase = true;
     const int boards = std::max(3, int((h - kBoard) / 0.36) + 1);
     Item bc;
     bc.kind = ItemKind::kBookcase;
@@ -903,7 +938,7 @@ class RoomPlanner {
       const double end = kBoard + (w - 2 * kBoard) * uniform(rng, 0.55, 0.95);
       double x = kBoard + 0.004;
       while (true) {
-        if (rng.uniform() < 0.1) x += uniform(rng, 0.03, 0.15);  // an empty stretch
+        if (rng.uniform() < 0.1) x += uniform(rng, 0.03, 0.15);                 // an empty stretch
         const double t = std::round(uniform(rng, 0.018, 0.055) * 1000) / 1000;  // whole mm
         if (x + t > std::min(end, w - kBoard - 0.004)) break;
         const double bh = clear * uniform(rng, 0.62, 0.92);
@@ -942,6 +977,7 @@ class RoomPlanner {
   const Room& room;
   Rng rng;
   const CameraSpec* camera;
+  bool placed_bookcase = false;
   std::vector<Quad> taken;
   std::vector<Zone> keep_out;
 };
@@ -1203,12 +1239,24 @@ GeneratedInterior generate_interior(const GenerateOptions& options, const std::s
       const Item& it = plans[k][p];
       emit_item(it, g);
       switch (it.kind) {
-        case ItemKind::kDesk: ++st.desks; break;
-        case ItemKind::kChair: ++st.chairs; break;
-        case ItemKind::kLaptop: ++st.laptops; break;
-        case ItemKind::kBookcase: ++st.bookcases; break;
-        case ItemKind::kBook: ++st.books; break;
-        case ItemKind::kBoard: ++st.boards; break;
+        case ItemKind::kDesk:
+          ++st.desks;
+          break;
+        case ItemKind::kChair:
+          ++st.chairs;
+          break;
+        case ItemKind::kLaptop:
+          ++st.laptops;
+          break;
+        case ItemKind::kBookcase:
+          ++st.bookcases;
+          break;
+        case ItemKind::kBook:
+          ++st.books;
+          break;
+        case ItemKind::kBoard:
+          ++st.boards;
+          break;
       }
     }
   }

@@ -114,6 +114,8 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   s.matrix_rays = t.matrix_rays;
   s.direct_rays = t.direct_rays;
   s.hierarchy = t.hierarchy_stats;
+  s.seconds.direct = t.seconds_direct;
+  s.seconds.interreflection = t.seconds_matrix;
 
   t0 = clock::now();
   const int n = t.n;

@@ -32,6 +32,9 @@ struct RunOptions {
 struct Timings {
   double critical = 0;  // critical curves (discontinuity mesh only)
   double mesh = 0, transport = 0, solve = 0, total = 0;
+  // Of transport: the direct term at the collocation points, and the
+  // interreflection operator (dense matrix or hierarchy's links).
+  double direct = 0, interreflection = 0;
 };
 
 // What the discontinuity stages did (zero for a uniform mesh).

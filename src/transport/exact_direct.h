@@ -9,6 +9,7 @@
 // visible part gives the exact unoccluded-part form factor.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "geometry/vec.h"
@@ -16,9 +17,43 @@
 
 namespace penumbra::transport {
 
+// Shortcuts to the same bits. None of the options changes any result: the
+// BVH finds the same occluders as the plain search (a superset of their
+// faces, then the same tests on each) and hands them to the same exact
+// computation in the same order; the umbra tests return the 0 that
+// computation would have returned (exact_direct.cpp, "Culling and the umbra
+// tests"). All false is the plain path, kept for the tests and benchmarks
+// that check and measure this (bench/transport_bench.cpp, BM_ExactDirect).
+struct ExactDirectOptions {
+  // Find the candidate occluders of a (point, emitter) pair with a bounding
+  // volume hierarchy over the faces, culled by the shaft (the convex hull of
+  // the point and the emitter); false: test every face in turn.
+  bool bvh_cull = true;
+  // Return 0 as soon as the projection of one convex occluder piece provably
+  // covers the whole emitter (exact predicates), without the boolean.
+  bool umbra_test = true;
+  // When no single piece does, return 0 if the union of the pieces' hulls
+  // provably covers the emitter (exact convex clipping, before the boolean;
+  // convex emitters only).
+  bool union_umbra_test = true;
+};
+
+// What the queries did, summed over the calls given the same counters (for
+// benchmarks; not thread-safe: one per thread).
+struct ExactDirectCounters {
+  std::uint64_t pairs = 0;           // (point, emitter) pairs that searched for occluders
+  std::uint64_t nodes_visited = 0;   // BVH nodes tested against the shaft
+  std::uint64_t faces_tested = 0;    // faces given the whole-face tests
+  std::uint64_t faces_in_shaft = 0;  // faces passing them: the occluders in the shaft
+  std::uint64_t shadows = 0;         // projected pieces overlapping the emitter's bounds
+  std::uint64_t umbrae = 0;          // pairs ended by the umbra test (exactly 0)
+  std::uint64_t union_umbrae = 0;    // pairs ended by the union umbra test (exactly 0)
+  std::uint64_t booleans = 0;        // pairs that ran the CGAL boolean
+};
+
 class ExactDirect {
  public:
-  explicit ExactDirect(const scene::Scene& scene);
+  explicit ExactDirect(const scene::Scene& scene, const ExactDirectOptions& options = {});
   ~ExactDirect();
   ExactDirect(const ExactDirect&) = delete;
   ExactDirect& operator=(const ExactDirect&) = delete;
@@ -27,16 +62,19 @@ class ExactDirect {
   // `receiver`, or -1 if on no face) to the part of emitter face `emitter`
   // visible from x. Every face other than the receiver and the emitter can
   // occlude, from either side (DESIGN.md: one-sided polygons block light from
-  // behind). Thread-safe.
-  double visible_form_factor(const Vec3& x, const Vec3& n, int receiver, int emitter) const;
+  // behind). Thread-safe (each thread its own `counters`, if any).
+  double visible_form_factor(const Vec3& x, const Vec3& n, int receiver, int emitter,
+                             ExactDirectCounters* counters = nullptr) const;
 
   // Direct irradiance H (W/m^2 per channel) at x: sum over emitting faces of
   // exitance * visible form factor, plus point lights I cos(theta) / r^2 where
   // the segment to the light is unobstructed (exact segment-polygon tests).
-  Rgb irradiance(const Vec3& x, const Vec3& n, int receiver) const;
+  Rgb irradiance(const Vec3& x, const Vec3& n, int receiver,
+                 ExactDirectCounters* counters = nullptr) const;
 
  private:
   const scene::Scene& scene;
+  ExactDirectOptions options;
   std::vector<int> emitters;
   struct Impl;
   Impl* impl = nullptr;

@@ -158,9 +158,19 @@ class TreeBuilder {
     node.child[1] = right;
     const Hierarchy::Node& a = h.nodes[std::size_t(left)];
     const Hierarchy::Node& b = h.nodes[std::size_t(right)];
-    node.radius = 0;
+    // The smaller of two bounds: the children's spheres (tight low in the
+    // tree) and the box's farthest corner (the spheres' sum loosens by a
+    // little at every level, which measured about twice the links per
+    // point at 15k elements).
+    double spheres = 0, corners = 0;
     for (const Hierarchy::Node* c : {&a, &b})
-      node.radius = std::max(node.radius, length(c->centroid - node.centroid) + c->radius);
+      spheres = std::max(spheres, length(c->centroid - node.centroid) + c->radius);
+    for (int k = 0; k < 8; ++k) {
+      const Vec3 corner{(k & 1) ? node.box.hi.x : node.box.lo.x, (k & 2) ? node.box.hi.y : node.box.lo.y,
+                        (k & 4) ? node.box.hi.z : node.box.lo.z};
+      corners = std::max(corners, length(corner - node.centroid));
+    }
+    node.radius = std::min(spheres, corners);
     if (a.face >= 0 && a.face == b.face) {
       node.face = a.face;
       node.axis = a.axis;

@@ -55,9 +55,13 @@ TEST(HierarchicalTransport, AgreesWithDenseOnTheCornellBoxWithinTwoTenthsOfAPerc
 }
 
 // The accuracy knob: halving the tolerance lowers the difference from the
-// dense solution. Measured (constant elements): 0.376%, 0.143%, 0.043% at
-// 0.4, 0.2, 0.1. The coarsest must be well off (so the test would notice a
-// knob that did nothing) and the finest near the 0.056% noise floor.
+// dense solution. Measured (constant elements): 0.365%, 0.132%, 0.041% at
+// 0.4, 0.2, 0.1. Pinned with a margin of about 1.6x: below 0.6%, 0.2% and
+// 0.1% (the finest is then near the 0.056% ray-noise floor). The coarsest
+// must also be off by more than 0.2% (so the test notices a knob that does
+// nothing). Deliberate bugs these bounds catch (tried): links without the
+// kernel gradient term (1.40%, 0.32%, 0.047%), links without visibility
+// (2.7%, 0.62%), partly visible links never refined (0.95%, 0.45%, 0.12%).
 TEST(HierarchicalTransport, LinkToleranceHalvedLowersTheError) {
   const scene::Scene s = cornell();
   const solve::Solution d = solve_with(s, basis::Kind::kConstant, transport::TransportKind::kDense);
@@ -72,6 +76,10 @@ TEST(HierarchicalTransport, LinkToleranceHalvedLowersTheError) {
     EXPECT_LT(e, 0.8 * previous) << "tolerance " << tolerance;
     if (tolerance == 0.4) {
       EXPECT_GT(e, 0.002);
+      EXPECT_LT(e, 0.006);
+    }
+    if (tolerance == 0.2) {
+      EXPECT_LT(e, 0.002);
     }
     if (tolerance == 0.1) {
       EXPECT_LT(e, 0.001);

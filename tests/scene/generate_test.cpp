@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <tuple>
 
@@ -80,7 +81,8 @@ std::vector<std::pair<int, int>> overlapping_coplanar_faces(const Scene& s) {
   std::map<std::tuple<long, long, long, long>, std::vector<int>> planes;
   for (std::size_t f = 0; f < s.faces.size(); ++f) {
     Vec3 n = s.faces[f].normal;
-    if (n.x < -1e-9 || (std::abs(n.x) <= 1e-9 && (n.y < -1e-9 || (std::abs(n.y) <= 1e-9 && n.z < 0))))
+    if (n.x < -1e-9 ||
+        (std::abs(n.x) <= 1e-9 && (n.y < -1e-9 || (std::abs(n.y) <= 1e-9 && n.z < 0))))
       n = -n;
     const double d = dot(n, s.faces[f].vertices[0]);
     planes[{std::lround(n.x * 1e4), std::lround(n.y * 1e4), std::lround(n.z * 1e4),
@@ -111,12 +113,12 @@ TEST(GenerateInterior, LoadsWithoutWarningsAtTheAskedFaceCount) {
       const fs::path path = generate_file(n, 1, format, "load_" + std::to_string(n));
       const Scene s = load_scene(path.string());
       for (const std::string& w : s.warnings) ADD_FAILURE() << w;
-      // The brief's band is 15%; the round-robin fill lands within a few
-      // faces below N (its last items are 5-face books).
+      // The promised band is 15%; the round-robin fill lands at most 4
+      // faces below N (its last items are 5-face books; 20 seeds tried).
       EXPECT_GE(double(s.faces.size()), 0.85 * double(n));
       EXPECT_LE(double(s.faces.size()), 1.15 * double(n));
       EXPECT_LE(s.faces.size(), n);
-      EXPECT_GE(s.faces.size() + 30, n);
+      EXPECT_GE(s.faces.size() + 4, n);
       ASSERT_TRUE(s.camera.has_value());
     }
 }
@@ -160,6 +162,53 @@ TEST(GenerateInterior, SameSeedSameBytesOtherSeedOtherScene) {
   EXPECT_EQ(test::slurp(path), a.json);
   EXPECT_EQ(test::slurp(path.parent_path() / "office.obj"), a.obj);
   EXPECT_EQ(test::slurp(path.parent_path() / "office.mtl"), a.mtl);
+}
+
+// The net itself: a box bottom lying on a floor is caught, a tile beside the
+// floor (sharing an edge) and a box side standing on it are not.
+TEST(GenerateInterior, OverlapNetCatchesAFaceLyingOnAnother) {
+  const fs::path dir = test::scratch("penumbra_generate_", "net");
+  std::ofstream(dir / "net.json") << R"({
+    "materials": {"white": {"reflectance": [0.5, 0.5, 0.5]},
+                  "lamp": {"reflectance": [0, 0, 0], "exitance": [1, 1, 1]}},
+    "polygons": [
+      {"vertices": [[0, 0, 0], [0, 0, 1], [1, 0, 1], [1, 0, 0]], "material": "white"},
+      {"vertices": [[1, 0, 0], [1, 0, 1], [2, 0, 1], [2, 0, 0]], "material": "white", "object": "tile"},
+      {"vertices": [[0.2, 0, 0.2], [0.4, 0, 0.2], [0.4, 0, 0.4], [0.2, 0, 0.4]], "material": "white", "object": "box"},
+      {"vertices": [[0.2, 0, 0.2], [0.2, 0.2, 0.2], [0.4, 0.2, 0.2], [0.4, 0, 0.2]], "material": "white", "object": "box"},
+      {"vertices": [[0, 2, 0], [1, 2, 0], [1, 2, 1], [0, 2, 1]], "material": "lamp"}
+    ]})";
+  const Scene s = load_scene((dir / "net.json").string());
+  const auto bad = overlapping_coplanar_faces(s);
+  ASSERT_EQ(bad.size(), 1u);
+  EXPECT_EQ(bad[0], std::make_pair(0, 2));
+}
+
+// FNV-1a, 64 bits: a fingerprint of the generated text.
+std::uint64_t fingerprint(const std::string& text) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : text) h = (h ^ c) * 0x100000001b3ULL;
+  return h;
+}
+
+// The promise is the same bytes on every machine, not only twice in one run:
+// these fingerprints were taken on x86-64 Linux (GCC 12). If this fails
+// after a change to the generator, the change altered the output: update the
+// numbers. If it fails on another machine or compiler with no such change,
+// the output depends on the platform (a libm call, FMA contraction, an
+// unordered container's order): that is the bug.
+TEST(GenerateInterior, SameBytesOnEveryMachine) {
+  GenerateOptions o;
+  o.faces = 1000;
+  o.seed = 1;
+  const GeneratedInterior a = generate_interior(o, "office");
+  EXPECT_EQ(fingerprint(a.json), 15705582522201074336ULL) << "json";
+  EXPECT_EQ(fingerprint(a.obj), 18165991685415682610ULL) << "obj";
+  EXPECT_EQ(fingerprint(a.mtl), 9290959132888655061ULL) << "mtl";
+  o.faces = 10000;
+  o.seed = 3;
+  o.format = GeneratedFormat::kInline;
+  EXPECT_EQ(fingerprint(generate_interior(o).json), 9317814430257296567ULL) << "inline json";
 }
 
 TEST(GenerateInterior, NoCoincidentOverlappingFaces) {
@@ -237,7 +286,11 @@ TEST(GenerateInterior, RejectsAFaceCountOutsideItsRange) {
 }
 
 // The generated scene goes through the whole pipeline: a direct-only solve on
-// a uniform mesh (the default max-edge, about 1,300 elements: a few seconds).
+// a uniform mesh at the default max-edge (about 29,000 elements: the thin
+// faces of books and legs at a 20 degree minimum angle) and its image. With
+// the exact direct light (back-projection, the default) that takes about 90 s
+// on two cores, so the smoke test samples it (4 base rays per emitter
+// triangle): about 3 s.
 TEST(GenerateInterior, DirectOnlySolveRuns) {
   if (!fs::exists(PENUMBRA_BINARY)) GTEST_SKIP() << "penumbra binary not built";
   const fs::path path = generate_file(1000, 1, GeneratedFormat::kObj, "solve");
@@ -246,7 +299,7 @@ TEST(GenerateInterior, DirectOnlySolveRuns) {
   const test::RunResult r =
       test::run_cli(PENUMBRA_BINARY,
                     "solve " + path.string() + " -o " + out.string() +
-                        " --direct-only --mesh uniform --threads 2",
+                        " --direct-only --mesh uniform --direct sampled --direct-samples 4",
                     path.parent_path());
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

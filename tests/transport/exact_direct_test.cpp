@@ -9,12 +9,18 @@
 #include <gtest/gtest.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <filesystem>
+#include <memory>
 #include <vector>
 
 #include "geometry/lambert.h"
+#include "scene/generate.h"
 #include "scene/scene.h"
 #include "util/rng.h"
 
@@ -617,6 +623,227 @@ TEST(ExactDirect, ThroughputOnCornellLikeScene) {
   EXPECT_GT(shadowed, 100);  // the scene really exercises the occluded path
   // The budget for the default direct mode: well under a minute on one core.
   EXPECT_LT(seconds, 60.0);
+}
+
+// ------------------------------------------ culled and plain paths agree
+
+// The plain path (every face tested in turn, the boolean always run) first,
+// then each shortcut added in turn, the default last, and the union test
+// without the others.
+std::vector<ExactDirectOptions> all_paths() {
+  std::vector<ExactDirectOptions> out;
+  for (int k = 0; k < 5; ++k) {
+    ExactDirectOptions o;
+    o.bvh_cull = k >= 1 && k <= 3;
+    o.umbra_test = k == 2 || k == 3;
+    o.union_umbra_test = k >= 3;
+    out.push_back(o);
+  }
+  std::swap(out[3], out[4]);  // the default last
+  return out;
+}
+
+struct Receiver {
+  Vec3 x, n;
+  int face = -1;
+};
+
+// Every (receiver, emitting face) factor and every irradiance, under every
+// path, must be the same bits as the plain path's: the culling only removes
+// faces the plain path rejects, and the umbra test returns the boolean's own
+// exact 0 (exact_direct.cpp, "Culling and the umbra test"). Returns the
+// counters of the default path, so callers can check the case was exercised.
+ExactDirectCounters expect_paths_agree(const scene::Scene& s, const std::vector<Receiver>& pts) {
+  const std::vector<ExactDirectOptions> paths = all_paths();
+  std::vector<std::unique_ptr<ExactDirect>> exact;
+  for (const ExactDirectOptions& o : paths) exact.push_back(std::make_unique<ExactDirect>(s, o));
+  std::vector<int> lights;
+  for (int f = 0; f < int(s.faces.size()); ++f)
+    if (s.material_of(f).emits()) lights.push_back(f);
+  ExactDirectCounters counters;
+  int mismatches = 0;
+  for (const Receiver& r : pts) {
+    for (int e : lights) {
+      const double plain = exact[0]->visible_form_factor(r.x, r.n, r.face, e);
+      for (std::size_t k = 1; k < paths.size(); ++k) {
+        const double f = exact[k]->visible_form_factor(r.x, r.n, r.face, e,
+                                                       k + 1 == paths.size() ? &counters : nullptr);
+        // Bit for bit (EXPECT_EQ would take -0.0 for 0.0).
+        if (std::bit_cast<std::uint64_t>(f) != std::bit_cast<std::uint64_t>(plain) &&
+            ++mismatches <= 10)
+          ADD_FAILURE() << "point " << r.x << " normal " << r.n << " emitter " << e << " path " << k
+                        << ": " << f << " against plain " << plain;
+      }
+    }
+    const Rgb plain = exact[0]->irradiance(r.x, r.n, r.face);
+    for (std::size_t k = 1; k < paths.size(); ++k) {
+      const Rgb h = exact[k]->irradiance(r.x, r.n, r.face);
+      for (int c = 0; c < 3; ++c)
+        if (std::bit_cast<std::uint64_t>(h[c]) != std::bit_cast<std::uint64_t>(plain[c]) &&
+            ++mismatches <= 10)
+          ADD_FAILURE() << "irradiance at " << r.x << " path " << k << " channel " << c << ": "
+                        << h[c] << " against plain " << plain[c];
+    }
+  }
+  EXPECT_EQ(mismatches, 0);
+  return counters;
+}
+
+TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnRandomClutter) {
+  // Three lights (one tilted, one L-shaped) over a floor, with 400 random
+  // occluders between: quads and triangles of every size and orientation,
+  // L-shaped (non-convex, split into triangles) panels, and a few large
+  // walls whose projections cover whole lights (umbrae). A point light adds
+  // the segment tests. Receivers on the floor and in the air, tilted.
+  Builder b;
+  b.s.materials.push_back({"warm", Rgb::all(0), Rgb{3, 2, 1}});
+  const int floor = b.rect_z(-4, -4, 4, 4, 0, false, kGrey);
+  b.rect_z(-0.6, -0.6, 0.6, 0.6, 3, true, kLight);
+  b.add({{1.5, -1, 2.6}, {1.9, 0.2, 2.9}, {2.7, -0.1, 2.5}, {2.3, -1.3, 2.2}}, 2);  // tilted
+  b.add(
+      {{-2, 1, 2.8}, {-2, 2, 2.8}, {-1.5, 2, 2.8}, {-1.5, 1.5, 2.8}, {-1, 1.5, 2.8}, {-1, 1, 2.8}},
+      kLight);  // L-shaped, facing down
+  b.s.point_lights.push_back({{0.3, -0.2, 2.4}, Rgb{5, 6, 7}, "test"});
+  Rng rng(31);
+  for (int k = 0; k < 400; ++k) {
+    Vec3 c{7 * rng.uniform() - 3.5, 7 * rng.uniform() - 3.5, 0.2 + 2.5 * rng.uniform()};
+    Vec3 u = normalize(Vec3{rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5});
+    Vec3 w = normalize(Vec3{rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5});
+    Vec3 v = normalize(cross(w, u));
+    double su = 0.03 + 0.3 * rng.uniform(), sv = 0.03 + 0.3 * rng.uniform();
+    const int kind = k % 10;
+    if (kind < 5) {
+      b.add({c - u * su - v * sv, c + u * su - v * sv, c + u * su + v * sv, c - u * su + v * sv},
+            kGrey);
+    } else if (kind < 8) {
+      b.add({c - u * su - v * sv, c + u * su - v * sv, c + v * sv}, kGrey);
+    } else if (kind == 8) {
+      b.add({c, c + u * su * 2, c + u * su * 2 + v * sv, c + u * su + v * sv,
+             c + u * su + v * sv * 2, c + v * sv * 2},
+            kGrey);
+    } else if (k % 20 == 9) {
+      // A large horizontal panel near the lights: it hides whole lights from
+      // much of the floor. Every other one has a notch cut in one side (so it
+      // is split into triangles, as a wall with a door is), and then often no
+      // one triangle hides all of a light that the panel hides.
+      const double z = 2.2 + 0.3 * rng.uniform(), w = 0.2 + 0.3 * rng.uniform();
+      std::vector<Vec3> panel{{c.x - 1, c.y - 1, z},   {c.x + 1, c.y - 1, z},
+                              {c.x + 1, c.y + 1, z},   {c.x + w, c.y + 1, z},
+                              {c.x + w, c.y + 0.2, z}, {c.x - w, c.y + 0.2, z},
+                              {c.x - w, c.y + 1, z},   {c.x - 1, c.y + 1, z}};
+      if (k % 40 == 9) panel = {panel[0], panel[1], panel[2], panel[7]};
+      if (k % 80 >= 40) std::reverse(panel.begin(), panel.end());  // facing down
+      b.add(panel, kGrey);
+    } else {
+      b.add({c - u * su - v * sv, c + u * su - v * sv, c + u * su + v * sv, c - u * su + v * sv},
+            kGrey);
+    }
+  }
+  std::vector<Receiver> pts;
+  for (int k = 0; k < 80; ++k) {
+    if (k % 3 == 0) {
+      pts.push_back({{8 * rng.uniform() - 4, 8 * rng.uniform() - 4, 0}, kUp, floor});
+    } else {
+      pts.push_back({{7 * rng.uniform() - 3.5, 7 * rng.uniform() - 3.5, 2.5 * rng.uniform()},
+                     normalize(Vec3{rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform()}),
+                     -1});
+    }
+  }
+  const ExactDirectCounters c = expect_paths_agree(b.s, pts);
+  // The scene exercises every branch: umbrae cut short, booleans run, and
+  // the hierarchy leaves far fewer faces than the 404 per pair.
+  EXPECT_GT(c.umbrae, 20u);
+  EXPECT_GT(c.union_umbrae, 0u);
+  EXPECT_GT(c.booleans, 50u);
+  EXPECT_LT(double(c.faces_tested), 0.25 * 404 * double(c.pairs));
+}
+
+TEST(ExactDirect, UnionUmbraTestOnlyWhereTheBooleanFindsNothing) {
+  // Two triangles at z = 1 that tile the square [-1, 1]^2 along its diagonal
+  // hide the light (at z = 2, [-0.5, 0.5]^2) from points below together, not
+  // one alone. The second faces down, so both run along the diagonal in the
+  // same direction and their clipped ends on it are the same doubles: the
+  // boolean finds nothing left, and the union test must return its 0. Moved
+  // off the diagonal by 1e-9 (then 1e-15, a few ulps), the second leaves a
+  // sliver of light through, which the union test must leave to the
+  // boolean, bit for bit. Both facing up, the triangles run along the
+  // diagonal in opposite directions, are clipped to the culling cone at
+  // points that differ by rounding, and leave slivers of about 1e-17 that
+  // the boolean finds (the plain path's answer; the union test must not
+  // hide them either).
+  struct Case {
+    double gap;
+    bool second_faces_down;
+  };
+  for (const Case& k : {Case{0, true}, Case{1e-9, true}, Case{1e-15, true}, Case{0, false}}) {
+    Builder b;
+    const int floor = b.rect_z(-4, -4, 4, 4, 0, false, kGrey);
+    const int light = b.rect_z(-0.5, -0.5, 0.5, 0.5, 2, true, kLight);
+    b.add({{-1, -1, 1}, {1, -1, 1}, {1, 1, 1}}, kGrey);
+    const double g = k.gap;
+    if (k.second_faces_down)
+      b.add({{1, 1 + g, 1}, {-1, -1 + g, 1}, {-1, 1 + g, 1}}, kGrey);
+    else
+      b.add({{-1, -1 + g, 1}, {1, 1 + g, 1}, {-1, 1 + g, 1}}, kGrey);
+    std::vector<Receiver> pts;
+    for (Vec3 x : {Vec3{0, 0, 0}, Vec3{0.1, -0.05, 0}, Vec3{-0.2, 0.25, 0}})
+      pts.push_back({x, kUp, floor});
+    const ExactDirectCounters c = expect_paths_agree(b.s, pts);
+    // Tilted so that the light straddles the receiver's horizon: the union
+    // test clips the light to the front half-plane first, as the boolean
+    // does. (Here the triangles are clipped to the same horizon in doubles,
+    // and the boolean finds a sliver of 1e-17 between the two.)
+    expect_paths_agree(b.s, {{{0.05, 0.02, 0.3}, normalize(Vec3{1, 0, 0.2}), -1}});
+    ExactDirect plain(b.s, {false, false, false});
+    if (!k.second_faces_down) continue;  // agreement is the whole test
+    if (k.gap == 0) {
+      for (const Receiver& r : pts)
+        EXPECT_EQ(plain.visible_form_factor(r.x, r.n, r.face, light), 0.0) << r.x;
+      EXPECT_EQ(c.union_umbrae, pts.size());
+      EXPECT_EQ(c.booleans, 0u);
+    } else {
+      // A sliver: positive and tiny (the light's factor is about 0.2).
+      for (const Receiver& r : pts) {
+        const double f = plain.visible_form_factor(r.x, r.n, r.face, light);
+        EXPECT_GT(f, 0.0) << r.x << " gap " << k.gap;
+        EXPECT_LT(f, 1e-6) << r.x << " gap " << k.gap;
+      }
+      EXPECT_EQ(c.union_umbrae, 0u);
+      EXPECT_EQ(c.booleans, pts.size());
+    }
+  }
+}
+
+TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnGeneratedOffice) {
+  // A generated office of 1,000 faces (16 luminaires and a distant sun; walls
+  // with door notches, which are split into triangles; furniture turned by
+  // arbitrary angles): random points on random faces.
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "penumbra_exact_direct_office";
+  std::filesystem::remove_all(dir);
+  scene::GenerateOptions o;
+  o.faces = 1000;
+  scene::write_generated_interior(dir / "office.json", o);
+  const scene::Scene s = scene::load_scene((dir / "office.json").string());
+  Rng rng(41);
+  std::vector<Receiver> pts;
+  while (pts.size() < 100) {
+    const int f = int(rng.uniform() * double(s.faces.size()));
+    const scene::Face& face = s.faces[std::size_t(f)];
+    if (face.triangles.empty()) continue;
+    const auto& t = face.triangles[std::size_t(rng.uniform() * double(face.triangles.size()))];
+    double a = rng.uniform(), c = rng.uniform();
+    if (a + c > 1) a = 1 - a, c = 1 - c;
+    const Vec3& p0 = face.vertices[std::size_t(t[0])];
+    pts.push_back({p0 + (face.vertices[std::size_t(t[1])] - p0) * a +
+                       (face.vertices[std::size_t(t[2])] - p0) * c,
+                   face.normal, f});
+  }
+  const ExactDirectCounters c = expect_paths_agree(s, pts);
+  EXPECT_GT(c.umbrae, 100u);
+  EXPECT_GT(c.union_umbrae, 10u);
+  EXPECT_GT(c.booleans, 10u);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

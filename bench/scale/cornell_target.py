@@ -1,0 +1,87 @@
+#!/usr/bin/env python3
+"""The stored solution against the path-traced reference on the Cornell box.
+
+For each method (mesh, basis, size, link tolerance) solves the Cornell box
+with all bounces, probes the stored solution (B as the basis interpolates
+it, `penumbra probe`) at the reference's points and prints the RMS over
+points of the relative error |B - B_ref| / |B_ref| (RGB vector norms), the
+CPU seconds of the whole solve (children's user + system time) and its peak
+memory. The reference is `penumbra reference --total` output (CSV with
+B_r.. and B_se_r..); its own RMS relative standard error is printed too: an
+error near it is not resolved.
+
+    /usr/bin/python3 bench/scale/cornell_target.py REFERENCE.csv POINTS.csv
+"""
+import csv
+import json
+import math
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BIN = os.path.join(ROOT, "build", "release", "src", "app", "penumbra")
+SCENE = os.path.join(ROOT, "scenes", "cornell_box.json")
+
+METHODS = [
+    # (label, solve arguments)
+    ("uniform constant (default mesh)", ["--basis", "constant"]),
+    ("discontinuity linear", ["--mesh", "discontinuity", "--basis", "linear"]),
+    ("discontinuity linear, t 0.3", ["--mesh", "discontinuity", "--basis", "linear", "--link-tolerance", "0.3"]),
+    ("discontinuity linear 0.05", ["--mesh", "discontinuity", "--basis", "linear", "--max-edge", "0.05"]),
+    ("discontinuity linear 0.05, t 0.3", ["--mesh", "discontinuity", "--basis", "linear", "--max-edge", "0.05", "--link-tolerance", "0.3"]),
+    ("discontinuity quadratic", ["--mesh", "discontinuity", "--basis", "quadratic"]),
+    ("discontinuity quadratic, t 0.3", ["--mesh", "discontinuity", "--basis", "quadratic", "--link-tolerance", "0.3"]),
+    ("discontinuity quadratic 0.05", ["--mesh", "discontinuity", "--basis", "quadratic", "--max-edge", "0.05"]),
+    ("discontinuity linear, dense", ["--mesh", "discontinuity", "--basis", "linear", "--transport", "dense"]),
+]
+
+
+def read(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def main():
+    ref = read(sys.argv[1])
+    src = [r for r in ref if r["face"] != "-1"]
+    se = []
+    for r in src:
+        b = [float(r[f"B_{c}"]) for c in "rgb"]
+        s = [float(r[f"B_se_{c}"]) for c in "rgb"]
+        se.append(math.sqrt(sum(x * x for x in s)) / math.sqrt(sum(x * x for x in b)))
+    print(f"reference: {len(src)} points, RMS relative SE {100 * math.sqrt(sum(x * x for x in se) / len(se)):.3f}%")
+    normals = sys.argv[2] if len(sys.argv) > 2 else None
+    if normals is None:
+        sys.exit("usage: cornell_target.py REFERENCE.csv POINTS.csv (the points the reference was made at)")
+    print("| method | unknowns | CPU s | peak MB | RMS rel. error of stored B |")
+    print("|---|---|---|---|---|")
+    for label, args in METHODS:
+        out = tempfile.mkdtemp(prefix="penumbra_target_")
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        p = subprocess.run([BIN, "solve", SCENE, "-o", out, "--no-image"] + args, capture_output=True, text=True)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if p.returncode:
+            print(f"| {label} | failed: {p.stderr.strip()[-200:]} |")
+            continue
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        with open(os.path.join(out, "stats.json")) as f:
+            st = json.load(f)
+        probe = os.path.join(out, "probe.csv")
+        subprocess.run([BIN, "probe", out, normals, "-o", probe], check=True, capture_output=True)
+        rows = read(probe)
+        errs = []
+        for r, q in zip(ref, rows):
+            if r["face"] == "-1" or q["face"] == "-1":
+                continue
+            b = [float(r[f"B_{c}"]) for c in "rgb"]
+            a = [float(q[f"B_{c}"]) for c in "rgb"]
+            errs.append(math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b))) / math.sqrt(sum(x * x for x in b)))
+        rms = math.sqrt(sum(e * e for e in errs) / len(errs))
+        print(f"| {label} | {st['dofs']:,} | {cpu:.1f} | {st['peak_rss_bytes'] / 1e6:.0f} | {100 * rms:.2f}% |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
