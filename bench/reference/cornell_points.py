@@ -6,7 +6,12 @@ ceiling, back, left, right), leaving out the floor points under the two
 blocks and the ceiling points above the light (enclosed: the 1 mm gap and
 the blocks' insides, where no light goes). The left (red) wall is not
 planar: it is two triangles split along its diagonal A-C, and a point is
-put on its own triangle's plane. With K = 12: 691 points.
+put on its own triangle's plane; the K points on the diagonal itself are
+left out: the other triangle passes through them, and the exact
+back-projection (which excludes only the receiving face) counts it as an
+occluder touching the point, which darkens them to 0 - 5% of their
+neighbours' direct light (a degenerate point, not a shadow the solution
+should have). With K = 12: 679 points.
 
     python3 bench/reference/cornell_points.py [K] > points.csv
 """
@@ -43,6 +48,8 @@ def points(k):
                 pts.append((x, 0.5488, z, 0, -1, 0))  # ceiling, not above the light
             pts.append((a * 0.5496, b * 0.5488, 0.5592, 0, 0, -1))  # back
             pts.append((0, b * 0.5488, a * 0.5592, 1, 0, 0))  # right (green)
+            if a == b:
+                continue  # on the crease A-C: see the docstring
             if a > b:  # left (red): triangle A B C
                 p = [A[i] + a * (B[i] - A[i]) + b * (C[i] - B[i]) for i in range(3)]
             else:  # triangle A C D

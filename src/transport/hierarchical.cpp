@@ -464,44 +464,12 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
     const int face = points.face[std::size_t(i)];
     return Receiver{points.point[std::size_t(i)], s.faces[std::size_t(face)].normal, face};
   };
-  const int nodes_per = h->per_element == 1 ? 1 : h->per_element;
 
-  if (!o.direct_only && elements > 0 && n > 0) {
-    const int samples = std::min(n, 256);
-    double links = 0, entries = 0;
-    for (int k = 0; k < samples; ++k) {
-      const int i = int((long long)(k) * n / samples);
-      std::vector<std::uint32_t> columns;
-      walker.walk(
-          receiver(i), [&](int) { links += 1; return true; },
-          [&](int e) {
-            for (int c = 0; c < nodes_per; ++c)
-              columns.push_back(std::uint32_t(
-                  h->element_unknowns[std::size_t(e) * std::size_t(h->per_element) + std::size_t(c)]));
-          });
-      std::sort(columns.begin(), columns.end());
-      entries += double(std::unique(columns.begin(), columns.end()) - columns.begin());
-    }
-    const double estimate = node_bytes + double(n) * per_row_bytes +
-                            double(n) / samples *
-                                (links * sizeof(Hierarchy::Link) + entries * sizeof(Hierarchy::Entry));
-    t.hierarchy_stats.estimated_bytes = std::size_t(estimate);
-    const double limit = memory_limit(o);
-    if (estimate > limit) {
-      char msg[512];
-      std::snprintf(msg, sizeof msg,
-                    "the hierarchical transport of %d unknowns would take about %.2f GB, over the "
-                    "limit of %.2f GB; a coarser mesh (--max-edge) or a larger --link-tolerance "
-                    "(now %g) would take less",
-                    n, estimate / 1e9, limit / 1e9, o.link_tolerance);
-      throw InputError("--memory-limit", msg);
-    }
+  if (o.direct_only || elements == 0 || n == 0) {
+    detail::compute_direct_term(s, rays, o, points, t);
+    return t;
   }
 
-  detail::compute_direct_term(s, rays, o, points, t);
-  if (o.direct_only || elements == 0) return t;
-
-  auto t0 = clock::now();
   const int fixed_strata =
       o.visibility_samples > 0 ? int(std::ceil(std::sqrt(double(o.visibility_samples)))) : 0;
   // Scenes of few faces: the dense transport's table of face pairs that
@@ -510,16 +478,14 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
   const std::vector<std::uint8_t> maybe_occluded =
       s.faces.size() <= kOcclusionTableFaces ? face_pairs_maybe_occluded(s)
                                              : std::vector<std::uint8_t>{};
-  h->links.resize(std::size_t(n));
-  h->entries.resize(std::size_t(n));
-  std::vector<std::uint64_t> used(std::size_t(n), 0);
-  {
-    Progress progress("links", std::size_t(n));
-    tbb::parallel_for(0, n, [&](int i) {
+  // Row i's links and near entries; returns the rays it traced. A function
+  // of i alone (its seeds are the row's and the pairs'), so a row built
+  // twice comes out the same.
+  auto build_row = [&](int i, std::vector<Hierarchy::Link>& row_links,
+                       std::vector<Hierarchy::Entry>& row_entries) {
       raytrace::set_ray_thread_flags();
       Rng rng(detail::matrix_row_seed(o.seed, i));
       const Receiver r = receiver(i);
-      std::vector<Hierarchy::Link>& row_links = h->links[std::size_t(i)];
       std::vector<std::pair<std::uint32_t, double>> near;
       std::uint64_t rays_used = 0;
       walker.walk(
@@ -632,7 +598,6 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
           });
       std::sort(near.begin(), near.end(),
                 [](const auto& a, const auto& b) { return a.first < b.first; });
-      std::vector<Hierarchy::Entry>& row_entries = h->entries[std::size_t(i)];
       for (std::size_t k = 0; k < near.size();) {
         double sum = 0;
         std::size_t j = k;
@@ -642,7 +607,54 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
       }
       row_entries.shrink_to_fit();
       row_links.shrink_to_fit();
-      used[std::size_t(i)] = rays_used;
+      return rays_used;
+  };
+
+  // Memory: the tree's is known; that of the links and entries is
+  // extrapolated from 256 rows spread over the unknowns, built for real
+  // (rays and all: counting candidates without rays overestimated the
+  // offices' links sixfold, most of them in other rooms and fully hidden).
+  {
+    const int samples = std::min(n, 256);
+    std::vector<std::size_t> sample_links(static_cast<std::size_t>(samples), 0);
+    std::vector<std::size_t> sample_entries(static_cast<std::size_t>(samples), 0);
+    tbb::parallel_for(0, samples, [&](int k) {
+      std::vector<Hierarchy::Link> l;
+      std::vector<Hierarchy::Entry> e;
+      build_row(int((long long)(k) * n / samples), l, e);
+      sample_links[std::size_t(k)] = l.size();
+      sample_entries[std::size_t(k)] = e.size();
+    });
+    double links = 0, entries = 0;
+    for (int k = 0; k < samples; ++k) {
+      links += double(sample_links[std::size_t(k)]);
+      entries += double(sample_entries[std::size_t(k)]);
+    }
+    const double estimate = node_bytes + double(n) * per_row_bytes +
+                            double(n) / samples *
+                                (links * sizeof(Hierarchy::Link) + entries * sizeof(Hierarchy::Entry));
+    t.hierarchy_stats.estimated_bytes = std::size_t(estimate);
+    const double limit = memory_limit(o);
+    if (estimate > limit) {
+      char msg[512];
+      std::snprintf(msg, sizeof msg,
+                    "the hierarchical transport of %d unknowns would take about %.2f GB, over the "
+                    "limit of %.2f GB; a coarser mesh (--max-edge) or a larger --link-tolerance "
+                    "(now %g) would take less",
+                    n, estimate / 1e9, limit / 1e9, o.link_tolerance);
+      throw InputError("--memory-limit", msg);
+    }
+  }
+
+  detail::compute_direct_term(s, rays, o, points, t);
+  auto t0 = clock::now();
+  h->links.resize(std::size_t(n));
+  h->entries.resize(std::size_t(n));
+  std::vector<std::uint64_t> used(std::size_t(n), 0);
+  {
+    Progress progress("links", std::size_t(n));
+    tbb::parallel_for(0, n, [&](int i) {
+      used[std::size_t(i)] = build_row(i, h->links[std::size_t(i)], h->entries[std::size_t(i)]);
       progress.advance();
     });
   }
