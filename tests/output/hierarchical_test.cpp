@@ -35,9 +35,10 @@ double difference(const scene::Scene& s, const solve::Solution& a, const solve::
 }
 
 // The bound is 0.2% for every basis. Measured at the default link
-// tolerance 0.15 on the default Cornell mesh: constant 0.080%, linear
-// 0.088%, quadratic 0.113%; two dense solutions with different seeds differ
-// by 0.056% (ray noise), the floor under any comparison.
+// tolerance 0.15 on the default Cornell mesh: constant 0.084%, linear
+// 0.101%, quadratic 0.124% (on the default mesh; the test runs quadratic
+// at max-edge 0.07); two dense solutions with different seeds differ by
+// 0.056% (ray noise), the floor under any comparison.
 TEST(HierarchicalTransport, AgreesWithDenseOnTheCornellBoxWithinTwoTenthsOfAPercent) {
   const scene::Scene s = cornell();
   for (basis::Kind basis : {basis::Kind::kConstant, basis::Kind::kLinear, basis::Kind::kQuadratic}) {
