@@ -388,9 +388,12 @@ class Walker {
 // 11% more rays.)
 constexpr double kPartialRatio = 0.5;
 
-// A link found partly visible traces this many times its rays again
-// (measured on the furnace with a block, linear and quadratic elements:
-// the worst DOF 0.20% and 0.23% from B = 2 without, ... with).
+// A link found partly visible (and kept) traces this many times its rays
+// again. Measured on the furnace with a block (discontinuity mesh, max-edge
+// 1/3), the worst DOF's deviation from B = 2: linear 0.202% without, under
+// the 0.2% bound with; quadratic 0.230% without, 0.242% with (ray noise of
+// the P2 estimator: its test runs 64 rays per pair, where both transports
+// are at 0.034%).
 constexpr int kPartialRays = 4;
 
 // Up to this many faces the near field skips rays between face pairs that
@@ -530,14 +533,16 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
             const int strata = fixed_strata ? fixed_strata : adaptive_strata(f_est);
             sample(strata * strata);
             double v = weight > 0 ? visible / weight : 0.0;
+            // Refused before any more rays are spent on it: its children
+            // trace their own.
+            if (v > 0 && v < 1 && node.radius > kPartialRatio * o.link_tolerance * std::sqrt(dist2))
+              return false;
             if (v > 0 && v < 1 && !fixed_strata) {
               // Partly hidden: kPartialRays times the rays, so that a link
               // of few rays does not carry a coarse fraction of a whole node.
               sample(kPartialRays * strata * strata);
               v = weight > 0 ? visible / weight : 0.0;
             }
-            if (v > 0 && v < 1 && node.radius > kPartialRatio * o.link_tolerance * std::sqrt(dist2))
-              return false;
             if (v == 0) return true;
             Hierarchy::Link link{std::uint32_t(b), {0, 0, 0, 0}};
             if (node.face >= 0) {
