@@ -446,8 +446,7 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
     h->element_area[e] = mesh.elements[e].area;
   }
 
-  // Memory of the tree is known before it is built; that of the links is
-  // estimated from a sample of rows walked without rays.
+  // Memory of the tree, known before it is built, and per row.
   const double node_bytes = double(2 * elements) * (sizeof(Hierarchy::Node) + 3 * sizeof(Vec3));
   const double per_row_bytes = 2 * sizeof(std::vector<int>) + sizeof(Rgb) * 4;
 
@@ -473,8 +472,7 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
     return t;
   }
 
-  const int fixed_strata =
-      o.visibility_samples > 0 ? int(std::ceil(std::sqrt(double(o.visibility_samples)))) : 0;
+  const int fixed_strata = detail::fixed_strata(o);
   // Scenes of few faces: the dense transport's table of face pairs that
   // nothing can come between (no rays for those), so that both integrate
   // the near field identically; it costs faces^3, so larger scenes trace.
@@ -584,18 +582,9 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
               strata = fixed_strata ? fixed_strata : adaptive_strata(f);
               rays_used += std::uint64_t(strata) * std::uint64_t(strata);
             }
-            Rng pair_rng(detail::pair_seed(o.seed, i, std::size_t(e)));
-            const Vec3& tn = h->element_normal[std::size_t(e)];
-            if (h->per_element == 1) {
-              const double v = strata ? visible_fraction(rays, r.x, r.n, r.face, tri[0], tri[1],
-                                                         tri[2], tn, el.face, strata, pair_rng)
-                                      : 1.0;
-              near.push_back({std::uint32_t(e), f * v});
-              return;
-            }
-            const std::array<double, 6> m =
-                node_moments(rays, r.x, r.n, r.face, tri, tn, el.face, f, h->per_element, strata,
-                             pair_rng);
+            const std::array<double, 6> m = detail::occluded_element_values(
+                rays, r.x, r.n, r.face, tri, h->element_normal[std::size_t(e)], el.face, f,
+                h->per_element, strata, o.seed, i, std::size_t(e));
             for (int c = 0; c < h->per_element; ++c)
               near.push_back({std::uint32_t(h->element_unknowns[std::size_t(e) * std::size_t(h->per_element) +
                                                                  std::size_t(c)]),

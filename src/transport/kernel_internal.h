@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -20,6 +21,7 @@
 #include "mesh/mesh.h"
 #include "raytrace/ray_scene.h"
 #include "scene/scene.h"
+#include "transport/linear_transport.h"
 #include "transport/transport.h"
 #include "util/progress.h"
 #include "util/rng.h"
@@ -47,11 +49,40 @@ inline std::uint64_t direct_row_seed(std::uint64_t seed, int i) {
 
 // Seed of the visibility rays of matrix row i towards element j: a function
 // of the pair only, so that the dense and the hierarchical transports trace
-// the very same rays for the elements they both integrate exactly (their
-// near-field entries agree to the bit) and neither depends on the order in
-// which a row visits its elements.
+// the very same rays for the elements they both integrate exactly (each
+// such element's values agree to the bit; a row's sums over them may round
+// differently) and neither depends on the order in which a row visits its
+// elements.
 inline std::uint64_t pair_seed(std::uint64_t seed, int i, std::size_t j) {
   return Rng::mix(matrix_row_seed(seed, i) ^ Rng::mix(0xA24BAED4963EE407ULL + std::uint64_t(j)));
+}
+
+// The side of the fixed grid of visibility rays that
+// TransportOptions::visibility_samples asks for; 0: adaptive_strata of each
+// pair's factor.
+inline int fixed_strata(const TransportOptions& o) {
+  return o.visibility_samples > 0 ? int(std::ceil(std::sqrt(double(o.visibility_samples)))) : 0;
+}
+
+// What element j (corners tri, unit normal tn, on face face_t) adds to row
+// i (point x, unit normal nx, on face face_x) of either transport, given its
+// unoccluded factor f: for constant elements (nodes 1) the factor times its
+// visible fraction, for P1 and P2 (nodes 3, 6) its occluded node moments
+// (node_moments); `strata` x `strata` rays seeded by the pair, none for
+// strata 0.
+inline std::array<double, 6> occluded_element_values(const raytrace::RayScene& rays, const Vec3& x,
+                                                     const Vec3& nx, int face_x,
+                                                     const std::array<Vec3, 3>& tri,
+                                                     const Vec3& tn, int face_t, double f,
+                                                     int nodes, int strata, std::uint64_t seed,
+                                                     int i, std::size_t j) {
+  Rng rng(pair_seed(seed, i, j));
+  if (nodes > 1) return node_moments(rays, x, nx, face_x, tri, tn, face_t, f, nodes, strata, rng);
+  std::array<double, 6> out{};
+  out[0] = strata ? f * visible_fraction(rays, x, nx, face_x, tri[0], tri[1], tri[2], tn, face_t,
+                                         strata, rng)
+                  : f;
+  return out;
 }
 
 // Collocation points: position and the face each lies on (its normal is the
@@ -81,9 +112,7 @@ struct MatrixCulling {
       : faces(s.faces.size()),
         facing(face_pairs_facing(s)),
         maybe_occluded(face_pairs_maybe_occluded(s)),
-        fixed_strata(o.visibility_samples > 0
-                         ? int(std::ceil(std::sqrt(double(o.visibility_samples))))
-                         : 0) {}
+        fixed_strata(detail::fixed_strata(o)) {}
 };
 
 // Calls visit(j, tri, f, strata) for every element j of `mesh` that x (unit
@@ -113,10 +142,10 @@ void for_each_seen_element(const MatrixCulling& culling, const mesh::Mesh& mesh,
 }
 
 // Fills t.form_factors (t.n x t.n, zero first), t.matrix_rays and
-// t.seconds_matrix: row(i, out, culling, rng, rays) writes the t.n entries
-// `out` of row i, counting the visibility rays it traces in `rays`. Rows run
-// in parallel with a progress line, each with its own seed
-// (matrix_row_seed), so the matrix does not depend on the thread count.
+// t.seconds_matrix: row(i, out, culling, rays) writes the t.n entries `out`
+// of row i, counting the visibility rays it traces in `rays`. Rows run in
+// parallel with a progress line; their rays are seeded per element pair
+// (pair_seed), so the matrix does not depend on the thread count.
 template <class Row>
 void compute_matrix(const scene::Scene& s, const TransportOptions& o, Transport& t, Row&& row) {
   using clock = std::chrono::steady_clock;
@@ -128,8 +157,7 @@ void compute_matrix(const scene::Scene& s, const TransportOptions& o, Transport&
   Progress progress("form factors", std::size_t(n));
   tbb::parallel_for(0, n, [&](int i) {
     raytrace::set_ray_thread_flags();
-    Rng rng(matrix_row_seed(o.seed, i));
-    row(i, &t.form_factors[std::size_t(i) * n], culling, rng, used[i]);
+    row(i, &t.form_factors[std::size_t(i) * n], culling, used[i]);
     progress.advance();
   });
   for (auto u : used) t.matrix_rays += u;

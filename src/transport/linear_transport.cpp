@@ -257,7 +257,7 @@ Transport compute_nodal_transport(const scene::Scene& s, const mesh::Mesh& mesh,
 
   detail::compute_matrix(
       s, o, t,
-      [&](int i, float* out, const detail::MatrixCulling& culling, Rng&, std::uint64_t& used) {
+      [&](int i, float* out, const detail::MatrixCulling& culling, std::uint64_t& used) {
         const int face_i = dofs.face[i];
         const Vec3& x = dofs.point[i];
         const Vec3& nx = s.faces[face_i].normal;
@@ -267,10 +267,9 @@ Transport compute_nodal_transport(const scene::Scene& s, const mesh::Mesh& mesh,
             culling, mesh, x, nx, face_i, used,
             [&](std::size_t j, const std::vector<Vec3>& tri, double f, int strata) {
               const mesh::Element& ej = mesh.elements[j];
-              Rng rng(detail::pair_seed(o.seed, i, j));
-              std::array<double, 6> moment =
-                  node_moments(rays, x, nx, face_i, {tri[0], tri[1], tri[2]},
-                               s.faces[ej.face].normal, ej.face, f, nodes, strata, rng);
+              const std::array<double, 6> moment = detail::occluded_element_values(
+                  rays, x, nx, face_i, {tri[0], tri[1], tri[2]}, s.faces[ej.face].normal, ej.face,
+                  f, nodes, strata, o.seed, i, j);
               for (int c = 0; c < nodes; ++c) row[dofs.dof_of(j, c)] += moment[c];
             });
         for (int j = 0; j < n; ++j) out[j] = float(row[j]);

@@ -251,7 +251,7 @@ Transport compute_transport(const scene::Scene& s, const mesh::Mesh& mesh,
   // visible fraction where something may occlude the pair.
   detail::compute_matrix(
       s, o, t,
-      [&](int i, float* row, const detail::MatrixCulling& culling, Rng&, std::uint64_t& used) {
+      [&](int i, float* row, const detail::MatrixCulling& culling, std::uint64_t& used) {
         const mesh::Element& ei = mesh.elements[i];
         const Vec3& x = ei.centroid;
         const Vec3& nx = s.faces[ei.face].normal;
@@ -259,12 +259,9 @@ Transport compute_transport(const scene::Scene& s, const mesh::Mesh& mesh,
             culling, mesh, x, nx, ei.face, used,
             [&](std::size_t j, const std::vector<Vec3>& tri, double f, int strata) {
               const mesh::Element& ej = mesh.elements[j];
-              if (strata) {
-                Rng rng(detail::pair_seed(o.seed, i, j));
-                f *= visible_fraction(rays, x, nx, ei.face, tri[0], tri[1], tri[2],
-                                      s.faces[ej.face].normal, ej.face, strata, rng);
-              }
-              row[j] = float(f);
+              row[j] = float(detail::occluded_element_values(
+                  rays, x, nx, ei.face, {tri[0], tri[1], tri[2]}, s.faces[ej.face].normal, ej.face,
+                  f, 1, strata, o.seed, i, j)[0]);
             });
       });
   return t;
