@@ -56,7 +56,7 @@ TEST(HierarchicalTransport, AgreesWithDenseOnTheCornellBoxWithinTwoTenthsOfAPerc
 }
 
 // The accuracy knob: halving the tolerance lowers the difference from the
-// dense solution. Measured (constant elements): 0.445%, 0.145%, 0.044% at
+// dense solution. Measured (constant elements): 0.440%, 0.147%, 0.043% at
 // 0.4, 0.2, 0.1. Pinned with a margin of about 1.6x: below 0.6%, 0.2% and
 // 0.1% (the finest is then near the 0.056% ray-noise floor). The coarsest
 // must also be off by more than 0.2% (so the test notices a knob that does
