@@ -85,6 +85,36 @@ Dofs linear_dofs(const mesh::Mesh& m, double min_inset) {
   // Per edge slot: on the face boundary or a degree-0 curve.
   std::vector<std::uint8_t> jump_edge(3 * ne, 0);
   const std::vector<int> partner = edge_partners(m);
+  // Vertices where a curve of degree 1 or 2 ends on a degree-0 curve: the
+  // foot of an occluder edge standing on the face (a box's vertical edge on
+  // the floor), from which the edge's EV wedges and face planes fan out.
+  // Along each ray from there the light is nearly constant, from ray to ray
+  // it is not: no value at the vertex is right for more than one element,
+  // so every element gets its own DOF there (see dofs.h). A curve that
+  // passes through (crosses the degree-0 curve) does not end there.
+  std::vector<std::uint8_t> has_jump(m.vertices.size(), 0);
+  std::vector<std::vector<std::pair<int, Vec2>>> curves_at(m.vertices.size());  // (other end, unit direction)
+  for (const auto& el : m.elements)
+    for (int k = 0; k < 3; ++k) {
+      const std::int8_t degree = el.edge_degree[k];
+      const int a = el.v[k], b = el.v[(k + 1) % 3];
+      if (degree == 0) has_jump[std::size_t(a)] = has_jump[std::size_t(b)] = 1;
+      if (degree <= 0) continue;
+      const Vec2 d = m.vertices[std::size_t(b)].local - m.vertices[std::size_t(a)].local;
+      const double len = length(d);
+      if (!(len > 0)) continue;
+      curves_at[std::size_t(a)].push_back({b, d * (1 / len)});
+      curves_at[std::size_t(b)].push_back({a, d * (-1 / len)});
+    }
+  std::vector<std::uint8_t> fan(m.vertices.size(), 0);
+  for (std::size_t v = 0; v < m.vertices.size(); ++v) {
+    if (!has_jump[v]) continue;
+    for (const auto& [end, d] : curves_at[v]) {
+      bool through = false;
+      for (const auto& [end2, d2] : curves_at[v]) through = through || dot(d, d2) < -1 + 1e-9;
+      if (!through) fan[v] = 1;
+    }
+  }
   for (std::size_t e = 0; e < ne; ++e) {
     const auto& el = m.elements[e];
     for (int k = 0; k < 3; ++k) {
@@ -101,7 +131,7 @@ Dofs linear_dofs(const mesh::Mesh& m, double min_inset) {
       jump_edge[slot] = jump_edge[other_slot] = jump;
       for (int v : {el.v[k], el.v[(k + 1) % 3]}) {
         int c1 = int(3 * e) + corner_of(el, v), c2 = other_slot / 3 * 3 + corner_of(other, v);
-        if (jump) {
+        if (jump || fan[std::size_t(v)]) {
           on_jump[c1] = on_jump[c2] = 1;
         } else {
           groups.unite(c1, c2);

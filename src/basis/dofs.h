@@ -12,7 +12,18 @@
 // by all its elements (the function is continuous there), and a vertex on a
 // degree-0 curve has one DOF per side (the function may jump). Curves of
 // degree 1 and 2 do not split: the approximation stays continuous across
-// them. Vertices belong to one face (mesh.h), so faces never share DOFs.
+// them. Except at a vertex where a curve of degree 1 or 2 ends on a degree-0
+// curve (rather than crossing it): there every element has its own DOF. That is where an occluder's
+// edge stands on the face (the vertical edge of a box on the floor): its EV
+// wedges and its faces' planes all pass through the foot, so their curves
+// fan out from it, and the light, nearly constant along each ray from the
+// foot, changes from ray to ray; its limit at the foot depends on the
+// direction it is approached from, and one shared value is wrong for all
+// elements but one (on the Cornell box, a floor point 6 mm from the tall
+// block's back corner came out 43 times too bright with linear elements).
+// Where such a meeting is only a shadow edge ending on a contact line, the
+// function is continuous and the split DOFs take the same values.
+// Vertices belong to one face (mesh.h), so faces never share DOFs.
 //
 // P2 adds one DOF per element edge, at its midpoint: shared by the two
 // elements of an interior edge, except on a degree-0 curve, where each side

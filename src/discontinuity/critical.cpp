@@ -10,6 +10,21 @@
 //     edge clipped to the emitter's front); a point light is one vertex;
 //   VE wedges: each occluder vertex in front of the emitter with each emitter
 //     edge (polygon emitters only).
+//   face planes: where an occluder face's plane cuts the emitter, a receiver
+//     point in that plane sees the face edge-on: on either side of the plane
+//     the face's projection is a sliver along the chord (the plane's trace
+//     on the emitter) whose width grows as the distance to the plane, so
+//     the visible part of the emitter changes its bounding edge there (a
+//     face seen from the front shows its far edge, from behind its near one)
+//     and the irradiance has a kink: a degree-1 event (an EV event of the
+//     face's own vertex and edge, missing from the paper's list). Measured on
+//     the Cornell box floor, where the footprint edges of both blocks run on
+//     under the lamp: the slope of H drops by a third across the line. The
+//     points of the plane that see the chord through the face are those on
+//     the rays from the chord's ends through the face's far edges (EV wedges
+//     with the chord's ends as apices) and on the rays from the chord
+//     through the face's vertices where they are tangent to it (VE wedges
+//     with the chord as generator), past the face.
 // Each wedge gathers the faces that may meet it (a BVH query with the wedge's
 // planar regions) and runs the 2-D visible-edge pass of wedge.cpp.
 //
@@ -147,9 +162,10 @@ class UnitRunner {
   // hold most of a scene), then emits their segments in enumeration order.
   void run() {
     collect_generators();
-    if (unit.emitter >= 0)
+    if (unit.emitter >= 0) {
       enumerate_polygon_emitter();
-    else
+      enumerate_face_planes();
+    } else
       enumerate_point_light();
     tbb::parallel_for(std::size_t(0), jobs.size(), [&](std::size_t i) { trace(jobs[i]); });
     for (const Job& job : jobs) {
@@ -311,6 +327,129 @@ class UnitRunner {
     }
   }
 
+  // The face-plane events of the unit's faces (the header's third family):
+  // per chord of the emitter cut by a face's plane, EV wedges from the
+  // chord's two ends through the face's edges that have the end on their
+  // inner side, and VE wedges from the chord through each vertex of the face,
+  // on the lines where the vertex is tangent to the face. All lie in the
+  // face's plane; their segments are degree 1.
+  void enumerate_face_planes() {
+    const scene::Face& e = ctx.scene.faces[std::size_t(unit.emitter)];
+    const std::size_t n = e.vertices.size();
+    const double tol = ctx.plane_tolerance;
+    for (int f : unit.faces) {
+      const scene::Face& face = ctx.scene.faces[std::size_t(f)];
+      // A face reaching behind the emitter's plane is not seen past it.
+      bool behind = false;
+      for (const Vec3& p : face.vertices) behind = behind || e.frame.height(p) < -tol;
+      if (behind) continue;
+      // The emitter's vertices against the face's plane; an emitter edge in
+      // the plane is the coplanar case of figure 6, which the EV and VE
+      // wedges already give as degree 1.
+      std::vector<double> h(n);
+      bool coplanar_edge = false;
+      for (std::size_t j = 0; j < n; ++j) {
+        h[j] = face.frame.height(e.vertices[j]);
+        if (std::abs(h[j]) <= ctx.coplanar_tolerance) h[j] = 0;
+      }
+      for (std::size_t j = 0; j < n; ++j) coplanar_edge = coplanar_edge || (h[j] == 0 && h[(j + 1) % n] == 0);
+      if (coplanar_edge) continue;
+      // The chords: where the emitter's boundary crosses the plane, in order
+      // along the plane's trace, paired even-odd (a convex emitter has one).
+      std::vector<Vec3> cuts;
+      for (std::size_t j = 0; j < n; ++j) {
+        const double ha = h[j], hb = h[(j + 1) % n];
+        if (ha == 0 && ((h[(j + n - 1) % n] > 0) != (hb > 0))) cuts.push_back(e.vertices[j]);
+        if (ha != 0 && hb != 0 && (ha > 0) != (hb > 0))
+          cuts.push_back(e.vertices[j] + (e.vertices[(j + 1) % n] - e.vertices[j]) * (ha / (ha - hb)));
+      }
+      if (cuts.size() < 2) continue;
+      const Vec3 along = normalize(cross(face.normal, e.normal));
+      std::sort(cuts.begin(), cuts.end(),
+                [&](const Vec3& a, const Vec3& b) { return dot(a, along) < dot(b, along); });
+      const std::size_t m = face.vertices.size();
+      for (std::size_t c = 0; c + 1 < cuts.size(); c += 2) {
+        const Vec3 p0 = cuts[c], p1 = cuts[c + 1];
+        if (!(length(p1 - p0) > ctx.length_tolerance)) continue;
+        CriticalSegment proto;
+        proto.degree = 1;
+        proto.emitter = unit.emitter;
+        proto.kind = CurveKind::kPlane;
+        proto.occluder = f;
+        // EV: a chord end as apex, a face edge with the end on its inner side
+        // (the rays through it leave the face: they reach the far side).
+        for (const Vec3& apex : {p0, p1})
+          for (std::size_t k = 0; k < m; ++k) {
+            const Vec3 &a = face.vertices[k], &b = face.vertices[(k + 1) % m];
+            const Vec3 outward = cross(b - a, face.normal);
+            if (!(dot(apex - a, outward) < -tol * length(outward))) continue;
+            const int id = ctx.topology.face_edges[std::size_t(f)][k];
+            Wedge w;
+            w.kind = WedgeKind::kEV;
+            w.c = apex;
+            w.d0 = a;
+            w.d1 = b;
+            if (id >= 0) w.skip_faces = ctx.topology.edges[std::size_t(id)].faces;
+            w.skip_faces.push_back(f);
+            w.skip_faces.push_back(unit.emitter);
+            std::sort(w.skip_faces.begin(), w.skip_faces.end());
+            w.skip_faces.erase(std::unique(w.skip_faces.begin(), w.skip_faces.end()), w.skip_faces.end());
+            Vec3 normal;
+            if (!plane_of(w, normal)) continue;
+            CriticalSegment pr = proto;
+            pr.edge = int(k);
+            jobs.push_back({std::move(w), pr, -1, -1, {}, 0});
+          }
+        // VE: the chord as generator, a face vertex where the lines from the
+        // chord through it touch the face without entering it (its two edges
+        // on one side of the line).
+        for (std::size_t k = 0; k < m; ++k) {
+          const Vec3 &v = face.vertices[k], &prev = face.vertices[(k + m - 1) % m],
+                     &next = face.vertices[(k + 1) % m];
+          // side(s) of edge neighbour q: sign of (v - D(s)) x (q - v) . n,
+          // linear in s.
+          auto side = [&](const Vec3& q, double s_) {
+            return dot(cross(v - (p0 + (p1 - p0) * s_), q - v), face.normal);
+          };
+          std::vector<double> breaks{0.0, 1.0};
+          for (const Vec3* q : {&prev, &next}) {
+            const double s0 = side(*q, 0), s1 = side(*q, 1);
+            if (s0 != s1) {
+              const double t = s0 / (s0 - s1);
+              if (t > 0 && t < 1) breaks.push_back(t);
+            }
+          }
+          std::sort(breaks.begin(), breaks.end());
+          std::vector<std::pair<double, double>> allowed;
+          for (std::size_t i = 0; i + 1 < breaks.size(); ++i) {
+            const double mid = 0.5 * (breaks[i] + breaks[i + 1]);
+            if ((side(prev, mid) > 0) != (side(next, mid) > 0)) continue;  // enters the face
+            if (!allowed.empty() && allowed.back().second == breaks[i])
+              allowed.back().second = breaks[i + 1];
+            else
+              allowed.push_back({breaks[i], breaks[i + 1]});
+          }
+          if (allowed.empty()) continue;
+          if (allowed.size() == 1 && allowed[0].first == 0 && allowed[0].second == 1) allowed.clear();
+          const int id = ctx.topology.face_vertices[std::size_t(f)][k];
+          Wedge w;
+          w.kind = WedgeKind::kVE;
+          w.c = v;
+          w.d0 = p0;
+          w.d1 = p1;
+          w.skip_faces = ctx.topology.vertices[std::size_t(id)].faces;
+          w.skip_faces.push_back(unit.emitter);
+          w.allowed = std::move(allowed);
+          Vec3 normal;
+          if (!plane_of(w, normal)) continue;
+          CriticalSegment pr = proto;
+          pr.vertex = int(k);
+          jobs.push_back({std::move(w), pr, -1, -1, {}, 0});
+        }
+      }
+    }
+  }
+
   void enumerate_point_light() {
     const int light = -1 - unit.emitter;
     const Vec3 apex = ctx.scene.point_lights[std::size_t(light)].position;
@@ -393,6 +532,25 @@ class UnitRunner {
 };
 
 }  // namespace
+
+const char* curve_kind_name(CurveKind kind) {
+  switch (kind) {
+    case CurveKind::kEV: return "EV";
+    case CurveKind::kVE: return "VE";
+    case CurveKind::kContact: return "contact";
+    case CurveKind::kPlane: return "plane";
+  }
+  return "contact";
+}
+
+bool parse_curve_kind(const std::string& name, CurveKind& kind) {
+  for (CurveKind k : {CurveKind::kEV, CurveKind::kVE, CurveKind::kContact, CurveKind::kPlane})
+    if (name == curve_kind_name(k)) {
+      kind = k;
+      return true;
+    }
+  return false;
+}
 
 std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
                                                const CriticalOptions& options,

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "geometry/vec.h"
@@ -16,7 +17,13 @@ enum class CurveKind : std::uint8_t {
   kEV,       // wedge of an emitter vertex and an occluder edge
   kVE,       // wedge of an occluder vertex and an emitter edge
   kContact,  // a face touching or crossing another (degree 0)
+  kPlane,    // the plane of an occluder face, where the face is seen edge-on (degree 1)
 };
+
+// "EV", "VE", "contact", "plane": the names lines.json and solution.json use.
+const char* curve_kind_name(CurveKind kind);
+// The kind of a name curve_kind_name gives; false for any other string.
+bool parse_curve_kind(const std::string& name, CurveKind& kind);
 
 // The `emitter` of a contact segment, which no light made: the most negative
 // int, which no point light index (-1 - k) can reach. lines.json writes it
@@ -37,7 +44,9 @@ struct CriticalSegment {
   int occluder = -1;
   // The wedge's apex vertex and edge: for EV, emitter vertex index and
   // occluder edge index (edge k = vertices k, k+1 of the occluder face); for
-  // VE, occluder vertex index and emitter edge index; -1 for contact.
+  // VE, occluder vertex index and emitter edge index; for a face plane, the
+  // face's vertex or edge whose wedge found it (the other -1); -1 for
+  // contact.
   // A point light is one vertex, index 0. An occluder edge or vertex shared
   // by several faces of one object is named by its first face (in face
   // order). A degree-1 segment is the union of the coincident wedges of one

@@ -8,15 +8,6 @@
 
 namespace penumbra::output {
 
-namespace {
-const char* kind_label(discontinuity::CurveKind k) {
-  switch (k) {
-    case discontinuity::CurveKind::kEV: return "EV";
-    case discontinuity::CurveKind::kVE: return "VE";
-    default: return "contact";
-  }
-}
-}  // namespace
 
 std::string lines_json(const scene::Scene& scene,
                        const std::vector<discontinuity::CriticalSegment>& segments) {
@@ -32,7 +23,7 @@ std::string lines_json(const scene::Scene& scene,
                     {"b", {b.x, b.y, b.z}},
                     {"degree", c.degree},
                     {"emitter", emitter},
-                    {"kind", kind_label(c.kind)}});
+                    {"kind", discontinuity::curve_kind_name(c.kind)}});
   }
   nlohmann::json j;
   j["segments"] = segs;

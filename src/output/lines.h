@@ -14,7 +14,7 @@
 namespace penumbra::output {
 
 // {"segments": [{"face": F, "a": [x,y,z], "b": [x,y,z], "degree": D,
-//   "emitter": E, "kind": "EV"|"VE"|"contact"}]}; face and emitter are indices
+//   "emitter": E, "kind": "EV"|"VE"|"contact"|"plane"}]}; face and emitter are indices
 // in Scene::faces (a point light is emitter -1 - its index; a contact
 // segment, which no light made, has emitter null).
 std::string lines_json(const scene::Scene& scene,

@@ -27,18 +27,6 @@ std::vector<Rgb> read_rgb_array(const json& a) {
 const char* direct_name(transport::DirectMode m) {
   return m == transport::DirectMode::kExact ? "exact" : "sampled";
 }
-const char* kind_name(discontinuity::CurveKind k) {
-  switch (k) {
-    case discontinuity::CurveKind::kEV: return "EV";
-    case discontinuity::CurveKind::kVE: return "VE";
-    default: return "contact";
-  }
-}
-discontinuity::CurveKind parse_curve_kind(const std::string& k) {
-  if (k == "EV") return discontinuity::CurveKind::kEV;
-  if (k == "VE") return discontinuity::CurveKind::kVE;
-  return discontinuity::CurveKind::kContact;
-}
 const char* solver_name(solve::Method m) {
   return m == solve::Method::kSor ? "sor" : "progressive";
 }
@@ -89,7 +77,7 @@ void write_solution(const std::filesystem::path& path, const solve::Solution& s)
                {"min_angle_degrees", s.mesh.min_angle_degrees}};
   json crit = json::array();
   for (const auto& c : s.critical)
-    crit.push_back({c.face, c.a.x, c.a.y, c.b.x, c.b.y, c.degree, c.emitter, kind_name(c.kind),
+    crit.push_back({c.face, c.a.x, c.a.y, c.b.x, c.b.y, c.degree, c.emitter, discontinuity::curve_kind_name(c.kind),
                     c.occluder, c.vertex, c.edge});
   j["critical"] = crit;
   j["reflected"] = rgb_array(s.reflected);
@@ -156,7 +144,9 @@ solve::Solution read_solution(const std::filesystem::path& path) {
       seg.b = {c[3].get<double>(), c[4].get<double>()};
       seg.degree = c[5].get<int>();
       seg.emitter = c[6].get<int>();
-      seg.kind = parse_curve_kind(c[7].get<std::string>());
+      if (!discontinuity::parse_curve_kind(c[7].get<std::string>(), seg.kind))
+        throw InputError(path.string(), "malformed solution file: critical segment of unknown kind \"" +
+                                            c[7].get<std::string>() + "\"");
       seg.occluder = c[8].get<int>();
       seg.vertex = c[9].get<int>();
       seg.edge = c[10].get<int>();

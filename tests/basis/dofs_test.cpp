@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -103,6 +104,45 @@ TEST(Dofs, DanglingDegreeZeroCurveSplitsOnlyAlongIt) {
     EXPECT_EQ(dofs_per_vertex[int(v)], inner ? 2 : 1) << "vertex at " << p.x << "," << p.y;
   }
   EXPECT_TRUE(saw_end);
+}
+
+// The foot of a box's vertical edge on the floor: two degree-0 curves (the
+// footprint's sides) meet at a corner, and degree-2 curves (the edge's EV
+// wedges) fan out from it. The light's limit at the corner depends on the
+// direction it is approached from, so every element there has its own DOF;
+// a degree-1 curve that crosses a degree-0 curve instead keeps one DOF per
+// side at the crossing.
+TEST(Dofs, CurvesFanningOutOfADegreeZeroCornerSplitEveryElement) {
+  auto s = test::unit_square();
+  const Vec3 corner{0.5, 0.5, 0};
+  auto m = mesh::discontinuity_mesh(
+      s,
+      {test::segment(s, corner, {1, 0.5, 0}, 0), test::segment(s, corner, {0.5, 1, 0}, 0),
+       test::segment(s, corner, {0, 0.2, 0}, 2), test::segment(s, corner, {0.2, 0, 0}, 2),
+       test::segment(s, corner, {0, 0.45, 0}, 1),
+       // A degree-1 line crossing the footprint's side x = 0.5 at y = 0.8.
+       test::segment(s, {0.3, 0.8, 0}, {0.7, 0.8, 0}, 1)},
+      0.2);
+  auto d = basis::linear_dofs(m);
+  int at_corner = 0, elements_at_corner = 0, at_crossing = 0;
+  for (int j = 0; j < d.count(); ++j) {
+    const Vec3& p = m.vertices[std::size_t(d.vertex[j])].position;
+    if (length(p - corner) < 1e-12) ++at_corner;
+    if (length(p - Vec3{0.5, 0.8, 0}) < 1e-12) ++at_crossing;
+  }
+  for (const auto& e : m.elements)
+    for (int v : e.v) elements_at_corner += length(m.vertices[std::size_t(v)].position - corner) < 1e-12;
+  EXPECT_GE(elements_at_corner, 5);
+  EXPECT_EQ(at_corner, elements_at_corner);
+  EXPECT_EQ(at_crossing, 2);
+  // Each corner DOF's point lies in its own element, just off the corner.
+  for (int j = 0; j < d.count(); ++j) {
+    if (length(m.vertices[std::size_t(d.vertex[j])].position - corner) > 1e-12) continue;
+    const mesh::Element& e = m.elements[std::size_t(d.element[j])];
+    EXPECT_NE(std::find(e.v.begin(), e.v.end(), d.vertex[j]), e.v.end());
+    EXPECT_GT(length(d.point[j] - corner), 0);
+    EXPECT_LT(length(d.point[j] - corner), 1e-5);
+  }
 }
 
 // Gouraud's display step averages per DOF: a field that is 1 left of a

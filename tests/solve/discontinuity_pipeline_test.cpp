@@ -346,49 +346,194 @@ std::vector<std::array<double, 3>> inner_barycentrics() {
   return out;
 }
 
-// What a receiver point x sees of a convex polygonal emitter past one convex
-// occluder polygon lying strictly between x and the emitter's plane, by
-// back-projection (central projection from x onto the emitter's plane):
-//  bit k       occluder edge k (vertices k, k+1) projects to a segment that
-//              crosses the emitter's interior: it clips the visible part;
-//  bit 16 + j  emitter vertex j is visible from x (the segment from x to it
-//              misses the occluder);
-//  bit 32 + k  occluder vertex k projects strictly inside the emitter (the
-//              VE events, which can leave bits 0..31 unchanged: they make
-//              the oracle stricter).
-class BackProjection {
+// What a receiver point x sees of a convex polygonal emitter past convex
+// occluder polygons, by back-projection (central projection from x onto the
+// emitter's plane of each occluder's part between x and the emitter), as a
+// sorted list of the features of the visible part of the emitter:
+//  (0, f, k)  edge k (vertices k, k+1) of face f projects to a segment part
+//             of which bounds the visible part: it lies inside the emitter
+//             and inside no other face's projection;
+//  (1, j, 0)  emitter edge j has a part that no projection covers;
+//  (2, j, 0)  emitter vertex j is visible (inside no projection);
+//  (3, f, k)  vertex k of face f projects inside the emitter and inside no
+//             other face's projection (the VE events, which can leave the
+//             other features unchanged: they make the oracle stricter).
+// Between the VE and EV critical surfaces these stay the same; they change
+// across every one of them (and at EEE events, which convex faces meeting at
+// shared edges do not produce unless three of their edges are skew). Every
+// face other than the receiver and the emitter occludes, from either side.
+class ViewOracle {
  public:
-  BackProjection(const Face& emitter, const Face& occluder) : emitter(emitter), occluder(occluder) {
-    // Convex and counter-clockwise in their frames (the test's assumption).
-    for (const Face* f : {&emitter, &occluder})
-      for (std::size_t k = 0; k < f->local.size(); ++k) {
-        const std::size_t n = f->local.size();
-        EXPECT_GT(cross(f->local[(k + 1) % n] - f->local[k], f->local[(k + 2) % n] - f->local[k]),
-                  0);
+  ViewOracle(const Scene& s, int emitter, int receiver) : scene(s), emitter(s.faces[std::size_t(emitter)]) {
+    for (std::size_t f = 0; f < s.faces.size(); ++f) {
+      if (int(f) == emitter || int(f) == receiver) continue;
+      occluders.push_back(int(f));
+      // Convex in its frame (the oracle's assumption), either orientation.
+      const Face& face = s.faces[f];
+      const std::size_t n = face.local.size();
+      for (std::size_t k = 0; k < n; ++k)
+        EXPECT_GT(cross(face.local[(k + 1) % n] - face.local[k], face.local[(k + 2) % n] - face.local[k]), 0)
+            << "face " << f << " not convex";
+    }
+    // An edge or vertex shared by several faces (of one object: welded to
+    // the bit) is named by its first face.
+    for (int f : occluders) {
+      const Face& face = s.faces[std::size_t(f)];
+      for (std::size_t k = 0; k < face.vertices.size(); ++k) {
+        const Vec3 &a = face.vertices[k], &b = face.vertices[(k + 1) % face.vertices.size()];
+        first_edge.emplace(std::minmax(key(a), key(b)), Feature{0, f, int(k)});
+        first_vertex.emplace(key(a), Feature{3, f, int(k)});
       }
+    }
+    delta = 1e-5 * std::sqrt(this->emitter.area);
+    const std::size_t n = this->emitter.local.size();
+    for (std::size_t k = 0; k < n; ++k)
+      EXPECT_GT(cross(this->emitter.local[(k + 1) % n] - this->emitter.local[k],
+                      this->emitter.local[(k + 2) % n] - this->emitter.local[k]),
+                0);
   }
 
-  std::uint64_t signature(const Vec3& x) const {
-    std::uint64_t bits = 0;
-    const std::size_t n = occluder.vertices.size();
-    std::vector<Vec2> image(n);
-    for (std::size_t k = 0; k < n; ++k) image[k] = project(x, occluder.vertices[k]);
-    for (std::size_t k = 0; k < n; ++k)
-      if (crosses_interior(image[k], image[(k + 1) % n])) bits |= std::uint64_t(1) << k;
-    for (std::size_t j = 0; j < emitter.vertices.size(); ++j)
-      if (!hits_occluder(x, emitter.vertices[j])) bits |= std::uint64_t(1) << (16 + j);
-    for (std::size_t k = 0; k < n; ++k)
-      if (strictly_inside(emitter.local, image[k])) bits |= std::uint64_t(1) << (32 + k);
-    return bits;
+  using Feature = std::array<int, 3>;
+
+  std::vector<Feature> signature(const Vec3& x) const {
+    const double hx = emitter.frame.height(x);
+    EXPECT_GT(hx, 0) << x << " behind the emitter";
+    // Each occluder's part strictly between the emitter's plane and x's
+    // height, projected; every edge keeps the index of the face edge it is
+    // part of (-1: made by the clipping), every vertex its face vertex (-1).
+    struct Projected {
+      int face;
+      std::vector<Vec2> p;
+      std::vector<int> edge, vertex;
+    };
+    std::vector<Projected> shadows;
+    for (int f : occluders) {
+      const Face& face = scene.faces[std::size_t(f)];
+      std::vector<Vec3> poly = face.vertices;
+      std::vector<int> edge(poly.size()), vertex(poly.size());
+      for (std::size_t k = 0; k < poly.size(); ++k) edge[k] = vertex[k] = int(k);
+      // Keep 0 < height < hx (1 - 1e-6): the rest cannot come between x
+      // and the emitter, but for the part within 1e-6 hx of x's height,
+      // which lands on the emitter only if it passes within 1e-6 of the
+      // emitter's size of x (no sample point is that close to a face). At
+      // x's own height it would project to infinity, and 1e-6 keeps the
+      // projections within 1e6 emitter sizes, where the 2-D predicates
+      // below still resolve the offsets `delta`.
+      clip(poly, edge, vertex, [&](const Vec3& p) { return emitter.frame.height(p); }, 0);
+      clip(poly, edge, vertex, [&](const Vec3& p) { return hx * (1 - 1e-6) - emitter.frame.height(p); }, 0);
+      if (poly.size() < 3) continue;
+      Projected pr{f, {}, edge, vertex};
+      for (const Vec3& p : poly) {
+        const double hp = emitter.frame.height(p);
+        pr.p.push_back(emitter.frame.to_local(x + (p - x) * (hx / (hx - hp))));
+      }
+      if (signed_area(pr.p) < 0) {  // counter-clockwise; edge k runs p[k] -> p[k+1]
+        std::reverse(pr.p.begin(), pr.p.end());
+        std::reverse(pr.vertex.begin(), pr.vertex.end());
+        std::vector<int> e(pr.edge.size());
+        for (std::size_t k = 0; k < e.size(); ++k) e[k] = pr.edge[(2 * e.size() - 2 - k) % e.size()];
+        pr.edge = e;
+      }
+      shadows.push_back(std::move(pr));
+    }
+    std::vector<Feature> out;
+    const std::vector<Vec2>& em = emitter.local;
+    // Has segment a-b a part inside the emitter that no projection covers?
+    auto uncovered = [&](const Vec2& a, const Vec2& b) {
+      double lo = 0, hi = 1;
+      if (!inside_interval(em, a, b, lo, hi)) return false;
+      std::vector<std::pair<double, double>> covered;
+      for (const Projected& pr : shadows) {
+        double l = lo, h = hi;
+        if (inside_interval(pr.p, a, b, l, h)) covered.push_back({l, h});
+      }
+      std::sort(covered.begin(), covered.end());
+      double at = lo;
+      const double gap = 1e-9 * (hi - lo);
+      for (const auto& [l, h] : covered) {
+        if (l > at + gap) return true;
+        at = std::max(at, h);
+      }
+      return hi > at + gap;
+    };
+    // A projected edge bounds the visible part where the side just outside
+    // its face is visible (an edge between two faces of one object that
+    // both project to the same side is inside their union: no feature); a
+    // projected vertex is a corner of it if some point next to it is.
+    for (const Projected& pr : shadows) {
+      const std::size_t n = pr.p.size();
+      for (std::size_t k = 0; k < n; ++k) {
+        const Vec2 a = pr.p[k], b = pr.p[(k + 1) % n], d = b - a;
+        const double len = std::sqrt(dot(d, d));
+        if (pr.edge[k] >= 0 && len > 0) {
+          const Vec2 out_side = Vec2{d.y, -d.x} * (delta / len);  // right of a CCW edge
+          if (uncovered(a + out_side, b + out_side)) out.push_back(edge_name(pr.face, pr.edge[k]));
+        }
+        if (pr.vertex[k] >= 0 && strictly_inside(em, a)) {
+          bool corner = false;
+          for (int j = 0; j < 8 && !corner; ++j) {
+            const Vec2 q = a + Vec2{std::cos(j * kPi / 4), std::sin(j * kPi / 4)} * delta;
+            corner = uncovered(q, q);
+          }
+          if (corner) out.push_back(vertex_name(pr.face, pr.vertex[k]));
+        }
+      }
+    }
+    const Vec2 centre = centroid(em);
+    for (std::size_t j = 0; j < em.size(); ++j) {
+      const Vec2 a = em[j], b = em[(j + 1) % em.size()], d = b - a;
+      const Vec2 in_side = Vec2{-d.y, d.x} * (delta / std::sqrt(dot(d, d)));
+      if (uncovered(a + in_side, b + in_side)) out.push_back({1, int(j), 0});
+      const Vec2 towards = centre - a;
+      const Vec2 q = a + towards * (delta / std::sqrt(dot(towards, towards)));
+      if (uncovered(q, q)) out.push_back({2, int(j), 0});
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
   }
 
  private:
-  // Central projection from x of p onto the emitter's plane, in its frame.
-  Vec2 project(const Vec3& x, const Vec3& p) const {
-    const double hx = emitter.frame.height(x), hp = emitter.frame.height(p);
-    EXPECT_TRUE(hx > hp && hp > 0)
-        << "occluder point " << p << " not between " << x << " and the emitter";
-    return emitter.frame.to_local(x + (p - x) * (hx / (hx - hp)));
+  using Key = std::array<double, 3>;
+  static Key key(const Vec3& p) { return {p.x, p.y, p.z}; }
+  Feature edge_name(int f, int k) const {
+    const Face& face = scene.faces[std::size_t(f)];
+    const Vec3 &a = face.vertices[std::size_t(k)], &b = face.vertices[(std::size_t(k) + 1) % face.vertices.size()];
+    return first_edge.at(std::minmax(key(a), key(b)));
+  }
+  Feature vertex_name(int f, int k) const {
+    return first_vertex.at(key(scene.faces[std::size_t(f)].vertices[std::size_t(k)]));
+  }
+  static Vec2 centroid(const std::vector<Vec2>& p) {
+    Vec2 c{0, 0};
+    for (const Vec2& q : p) c = c + q;
+    return c * (1.0 / double(p.size()));
+  }
+
+  // Sutherland-Hodgman clip to value(p) > at, keeping edge and vertex labels.
+  template <class Value>
+  static void clip(std::vector<Vec3>& poly, std::vector<int>& edge, std::vector<int>& vertex,
+                   const Value& value, double at) {
+    std::vector<Vec3> p;
+    std::vector<int> e, v;
+    const std::size_t n = poly.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      const Vec3 &a = poly[k], &b = poly[(k + 1) % n];
+      const double da = value(a) - at, db = value(b) - at;
+      if (da > 0) {  // a stays, and the part of edge k after it
+        p.push_back(a);
+        v.push_back(vertex[k]);
+        e.push_back(edge[k]);
+      }
+      if ((da > 0) != (db > 0)) {  // a crossing: leaving starts the clip edge
+        p.push_back(a + (b - a) * (da / (da - db)));
+        v.push_back(-1);
+        e.push_back(da > 0 ? -1 : edge[k]);
+      }
+    }
+    poly = p;
+    edge = e;
+    vertex = v;
   }
 
   static bool strictly_inside(const std::vector<Vec2>& poly, const Vec2& q) {
@@ -397,12 +542,11 @@ class BackProjection {
     return true;
   }
 
-  // Does the segment a-b meet the interior of the convex, counter-clockwise
-  // emitter? The part of it on the inner side of every edge line
-  // (Cyrus-Beck) must have positive length.
-  bool crosses_interior(const Vec2& a, const Vec2& b) const {
-    const std::vector<Vec2>& poly = emitter.local;
-    double lo = 0, hi = 1;
+  // Narrows [lo, hi] to the parameters of a + t (b - a) strictly inside the
+  // convex, counter-clockwise polygon (Cyrus-Beck); false if none. A point
+  // (a == b) is inside or not.
+  static bool inside_interval(const std::vector<Vec2>& poly, const Vec2& a, const Vec2& b, double& lo,
+                              double& hi) {
     for (std::size_t k = 0; k < poly.size(); ++k) {
       const Vec2 d = poly[(k + 1) % poly.size()] - poly[k];
       const double fa = cross(d, a - poly[k]), fb = cross(d, b - poly[k]);  // > 0: inner side
@@ -410,44 +554,131 @@ class BackProjection {
       if (fa < 0) lo = std::max(lo, fa / (fa - fb));
       if (fb < 0) hi = std::min(hi, fa / (fa - fb));
     }
-    return lo < hi;
+    return lo < hi || (a.x == b.x && a.y == b.y);
   }
 
-  // Does the segment x-v cross the occluder? Where it crosses the
-  // occluder's plane, the point must be inside the (convex) occluder.
-  bool hits_occluder(const Vec3& x, const Vec3& v) const {
-    const double hx = occluder.frame.height(x), hv = occluder.frame.height(v);
-    if ((hx > 0) == (hv > 0)) return false;
-    const Vec2 q = occluder.frame.to_local(x + (v - x) * (hx / (hx - hv)));
-    return strictly_inside(occluder.local, q);
-  }
-
+  const Scene& scene;
   const Face& emitter;
-  const Face& occluder;
+  std::vector<int> occluders;
+  std::map<std::pair<Key, Key>, Feature> first_edge;
+  std::map<Key, Feature> first_vertex;
+  // Offset to either side of a feature: 1e-5 of the emitter's size (far
+  // above rounding at 1e6 emitter sizes, far below any sample's distance to
+  // an event).
+  double delta = 0;
 };
 
 struct Homogeneity {
-  int elements = 0;  // floor elements checked
+  int elements = 0;  // elements checked
   int mixed = 0;     // of them, where the samples disagree
-  std::set<std::uint64_t> seen;
+  // Of the mixed, those whose views differ in one edge only, visible or not
+  // with every vertex unchanged: an edge piece shrinking to nothing between
+  // two others that cross it, an EEE event (three edges in general
+  // position), which the critical set does not have. An EV or VE event
+  // changes a vertex (an emitter vertex covered, an occluder vertex
+  // crossing the emitter's edge); a face plane swaps two edges of one face.
+  int eee = 0;
+  std::set<std::vector<ViewOracle::Feature>> seen;
+  std::string first_mixed;  // what the first mixed elements' samples disagree on
 };
 
-Homogeneity check_homogeneity(const mesh::Mesh& m, int floor, const BackProjection& oracle) {
+std::string describe(const std::vector<ViewOracle::Feature>& features) {
+  static const char* kind[] = {"edge", "emitter edge", "emitter vertex", "vertex"};
+  std::ostringstream out;
+  for (const auto& f : features) {
+    out << " " << kind[f[0]] << " ";
+    if (f[0] == 0 || f[0] == 3) out << f[2] << " of face ";
+    out << f[1] << ";";
+  }
+  return out.str();
+}
+
+// The footprints on face `receiver` of the objects standing on its plane:
+// the convex hull of each object's vertices in the plane, in the face frame
+// (the elements under a box standing on the floor are in the dark; the
+// oracle, seeing faces edge-on from there, is not asked about them).
+std::vector<std::vector<Vec2>> footprints(const Scene& s, int receiver) {
+  const Face& r = s.faces[std::size_t(receiver)];
+  std::map<int, std::vector<Vec2>> on_plane;
+  for (std::size_t f = 0; f < s.faces.size(); ++f)
+    if (s.faces[f].object != r.object)
+      for (const Vec3& p : s.faces[f].vertices)
+        if (std::abs(r.frame.height(p)) < 1e-9 * s.diameter())
+          on_plane[s.faces[f].object].push_back(r.frame.to_local(p));
+  std::vector<std::vector<Vec2>> out;
+  for (auto& [object, points] : on_plane) {
+    // Andrew's monotone chain.
+    std::sort(points.begin(), points.end(), [](const Vec2& a, const Vec2& b) {
+      return a.x < b.x || (a.x == b.x && a.y < b.y);
+    });
+    points.erase(std::unique(points.begin(), points.end(),
+                             [](const Vec2& a, const Vec2& b) { return a.x == b.x && a.y == b.y; }),
+                 points.end());
+    if (points.size() < 3) continue;
+    std::vector<Vec2> hull(2 * points.size());
+    std::size_t k = 0;
+    for (int pass = 0; pass < 2; ++pass) {
+      const std::size_t start = k;
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        const Vec2& p = pass == 0 ? points[i] : points[points.size() - 1 - i];
+        while (k >= start + 2 && cross(hull[k - 1] - hull[k - 2], p - hull[k - 2]) <= 0) --k;
+        hull[k++] = p;
+      }
+      --k;
+    }
+    hull.resize(k);
+    if (hull.size() >= 3) out.push_back(hull);
+  }
+  return out;
+}
+
+Homogeneity check_homogeneity(const mesh::Mesh& m, int face, const ViewOracle& oracle,
+                              const std::vector<std::vector<Vec2>>& skip = {}) {
   Homogeneity h;
   const auto bary = inner_barycentrics();
-  for (int i : m.face_elements[std::size_t(floor)]) {
+  for (int i : m.face_elements[std::size_t(face)]) {
     const mesh::Element& e = m.elements[std::size_t(i)];
     const Vec3 p0 = m.vertices[std::size_t(e.v[0])].position,
                p1 = m.vertices[std::size_t(e.v[1])].position,
                p2 = m.vertices[std::size_t(e.v[2])].position;
-    std::set<std::uint64_t> here;
+    const Vec2 c = (m.vertices[std::size_t(e.v[0])].local + m.vertices[std::size_t(e.v[1])].local +
+                    m.vertices[std::size_t(e.v[2])].local) *
+                   (1.0 / 3);
+    if (std::any_of(skip.begin(), skip.end(),
+                    [&](const std::vector<Vec2>& hull) { return point_in_polygon(hull, c); }))
+      continue;
+    std::map<std::vector<ViewOracle::Feature>, Vec3> here;
     for (const auto& b : bary) {
-      const std::uint64_t sig = oracle.signature(p0 * b[0] + p1 * b[1] + p2 * b[2]);
-      here.insert(sig);
+      const Vec3 x = p0 * b[0] + p1 * b[1] + p2 * b[2];
+      const auto sig = oracle.signature(x);
+      here.emplace(sig, x);
       h.seen.insert(sig);
     }
     ++h.elements;
-    if (here.size() > 1) ++h.mixed;
+    if (here.size() > 1) {
+      // The features not shared by all the element's views.
+      std::map<ViewOracle::Feature, int> count;
+      for (const auto& [sig, x] : here)
+        for (const auto& f : sig) ++count[f];
+      std::set<ViewOracle::Feature> differing;
+      for (const auto& [f, c] : count)
+        if (c < int(here.size())) differing.insert(f);
+      if (differing.size() == 1 && (*differing.begin())[0] <= 1) {
+        ++h.eee;
+        continue;
+      }
+      if (h.mixed++ >= 12) continue;
+      std::ostringstream out;
+      out << "\nelement " << i << " (" << p0 << ", " << p1 << ", " << p2 << "): " << here.size()
+          << " views, differing in";
+      for (const auto& [sig, x] : here) {
+        std::vector<ViewOracle::Feature> own;
+        for (const auto& f : sig)
+          if (count[f] < int(here.size())) own.push_back(f);
+        out << "\n  at " << x << ":" << describe(own);
+      }
+      h.first_mixed += out.str();
+    }
   }
   return h;
 }
@@ -458,7 +689,7 @@ TEST(DiscontinuityPipeline, VisibilityIsHomogeneousInsideEachElement) {
             lamp = face_of_object(s, "lamp");
   ASSERT_GE(std::min({floor, occluder, lamp}), 0);
   ASSERT_EQ(s.faces.size(), 3u);
-  const BackProjection oracle(s.faces[std::size_t(lamp)], s.faces[std::size_t(occluder)]);
+  const ViewOracle oracle(s, lamp, floor);
   // Coarse: elements 1 m across on the 4 m floor, so that the uniform mesh's
   // elements are much larger than the penumbrae and must straddle them.
   const double max_edge = 1.0;
@@ -474,13 +705,104 @@ TEST(DiscontinuityPipeline, VisibilityIsHomogeneousInsideEachElement) {
   RecordProperty("discontinuity_floor_elements_checked", d.elements);
   RecordProperty("uniform_floor_elements_mixed", u.mixed);
   EXPECT_EQ(d.mixed, 0) << "elements of the discontinuity mesh whose samples see the emitter "
-                           "clipped by different occluder edges or vertices";
+                           "clipped by different occluder edges or vertices; "
+                        << d.first_mixed;
   // Not vacuous: the floor shows the umbra, the fully lit part and the
   // penumbra's regions (each edge, vertex and emitter corner event).
   EXPECT_GE(d.seen.size(), 10u);
   // The same check must be able to fail: on the uniform mesh, elements
   // straddle the shadow's boundaries.
   EXPECT_GT(u.mixed, 0);
+}
+
+// The same property on the shipped Cornell box, where two blocks (ten
+// occluding faces, vertical edges standing on the floor) shadow the floor:
+// the mesh `solve --mesh discontinuity` builds for linear elements (with its
+// layers), every floor element, and every element of the blocks' tops.
+TEST(DiscontinuityPipeline, VisibilityIsHomogeneousInsideEachElementOnTheCornellBox) {
+  const Scene s = load("scenes/cornell_box.json");
+  const int floor = face_of_object(s, "floor"), lamp = face_of_object(s, "light");
+  ASSERT_GE(std::min(floor, lamp), 0);
+  const auto segments = discontinuity::critical_segments(s, {});
+  const mesh::Mesh m = lit_discontinuity_mesh(s, segments, mesh::default_max_edge(s));
+  const auto under_blocks = footprints(s, floor);
+  ASSERT_EQ(under_blocks.size(), 2u);
+  const Homogeneity d = check_homogeneity(m, floor, ViewOracle(s, lamp, floor), under_blocks);
+  std::cout << "[ pipeline ] homogeneous visibility, Cornell box floor: " << d.elements
+            << " elements checked, " << d.mixed << " mixed, " << d.eee
+            << " mixed by an EEE event only, " << d.seen.size() << " distinct views\n";
+  EXPECT_EQ(d.mixed, 0) << d.first_mixed;
+  EXPECT_GE(d.seen.size(), 20u);
+  // Measured: 8 elements of about a millimetre, beside the short block's
+  // back foot, where the lamp's right edge, the tall block's left vertical
+  // edge and the short block's top back edge (three skew edges) meet in
+  // projection. Pinned so that no other kind of event hides among them.
+  EXPECT_LE(d.eee, 8);
+}
+
+// The stored solution next to the blocks' feet on the Cornell box, direct
+// light only, against the exact back-projection (produced by none of the
+// mesh, basis or solve code): rings of points 3, 6 and 12 mm around every
+// corner of both footprints (outside them), and the two floor points where
+// the solution was once far off (43 times too bright 6 mm behind the tall
+// block's back corner: one DOF shared by the fan of elements at the corner;
+// 24% too dark in front of its right corner: a face plane's curve
+// missing). Errors relative to the floor's brightest exact value.
+TEST(DiscontinuityPipeline, CornellBoxDirectLightAtTheBlocksFeet) {
+  const Scene s = load("scenes/cornell_box.json");
+  const int floor = face_of_object(s, "floor");
+  const Face& f = s.faces[std::size_t(floor)];
+  std::vector<Vec3> points = {{0.31786, 0, 0.46134}, {0.45606, 0, 0.23766}};
+  for (const auto& hull : footprints(s, floor))
+    for (const Vec2& c : hull)
+      for (double r : {0.003, 0.006, 0.012})
+        for (int k = 0; k < 24; ++k) {
+          const Vec2 q = c + Vec2{std::cos(k * kPi / 12), std::sin(k * kPi / 12)} * r;
+          if (!point_in_polygon(hull, q)) points.push_back(f.frame.to_world(q));
+        }
+  ASSERT_GT(points.size(), 300u);
+  const transport::ExactDirect exact(s);
+  std::vector<double> truth;
+  double brightest = 0;
+  for (const Vec3& p : points) {
+    truth.push_back(s.material_of(floor).reflectance[1] * exact.irradiance(p, f.normal, floor)[1]);
+    brightest = std::max(brightest, truth.back());
+  }
+  for (const basis::Kind kind : {basis::Kind::kLinear, basis::Kind::kQuadratic}) {
+    RunOptions o;
+    o.basis = kind;
+    o.mesh = "discontinuity";
+    o.transport.direct_only = true;
+    const Solution sol = run(s, o);
+    const basis::Locator locator(sol.mesh, s.faces.size());
+    double sum2 = 0, worst = 0, issue[2] = {0, 0};
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const basis::Location at = locator.locate(floor, f.frame.to_local(points[i]));
+      const double b = basis::evaluate(kind, sol.dofs, {}, sol.radiosity, at)[1];
+      const double err = std::abs(b - truth[i]) / brightest;
+      sum2 += err * err;
+      worst = std::max(worst, err);
+      if (i < 2) issue[i] = err;
+    }
+    const double rms = std::sqrt(sum2 / double(points.size()));
+    std::cout << "[ pipeline ] Cornell box feet, " << basis::kind_name(kind) << ", " << points.size()
+              << " points: RMS " << rms << ", worst " << worst << ", at the two points " << issue[0]
+              << " and " << issue[1] << " of the brightest floor value " << brightest << "\n";
+    // Measured (linear, quadratic): RMS 0.031, 0.023; the point behind the
+    // tall block 0.027, 0.029; the one in front 0.0044, 0.0003. Before the
+    // face planes and the split DOFs at the feet: RMS 0.13, 0.12; 0.28,
+    // 0.18; 0.14, 0.042. The bounds are the measured values with a margin
+    // of about 40% (meshing moves them by rounding only; the margin is for
+    // changes in refinement), far below the old values. What remains is
+    // the fan sectors at the feet: the light changes from ray to ray there,
+    // which a sector a few degrees wide and one element deep resolves only
+    // to the worst point's 0.26 at 3 mm.
+    const bool linear = kind == basis::Kind::kLinear;
+    EXPECT_LT(rms, linear ? 0.045 : 0.033);
+    EXPECT_LT(issue[0], 0.04);
+    EXPECT_LT(issue[1], linear ? 0.0065 : 0.001);
+    EXPECT_LT(worst, 0.4);
+  }
 }
 
 // ---------------------------------------------------------------------------
