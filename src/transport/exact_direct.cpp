@@ -15,6 +15,12 @@
 //      simple polygon even when rounding has disturbed the projection.
 //   3. In E's face-local frame the union of the projections is subtracted from
 //      E with CGAL's Boolean_set_operations_2 on the exact-constructions kernel.
+//      A concave face wholly between x's level and E's plane, in front of x,
+//      enters the boolean as its one projected polygon instead of its pieces'
+//      hulls, when the projected doubles are still a simple polygon: the
+//      pieces share diagonals that rounding pulls apart by ulps, and the
+//      sweep and the union test below paid for every sliver between them (a
+//      20-tooth comb: half the time of its shadow).
 //   4. Lambert's contour formula over the boundaries of what is left (outer
 //      boundaries counter-clockwise, holes clockwise, so the linear contour sum
 //      gives outer minus holes directly) is the visible form factor.
@@ -43,6 +49,9 @@
 //     boolean would get), the boolean would find nothing of E left whatever
 //     the other occluders are, and return exactly 0: it is returned at once,
 //     before the other faces are even found.
+//   - Before it, a corner of E in front of x strictly outside every hull
+//     means light is seen around it: the union test could not succeed and is
+//     skipped (no answer changes).
 //   - `union_umbra_test`: otherwise, when E is convex, E (clipped to x's
 //     front by the same polygon as in step 1) minus the union of the hulls is
 //     computed as convex pieces with exact (lazy) vertices, cutting along the
@@ -68,6 +77,7 @@
 #include <CGAL/Polygon_set_2.h>
 #include <CGAL/Polygon_with_holes_2.h>
 #include <CGAL/convex_hull_2.h>
+#include <CGAL/Polygon_2_algorithms.h>
 
 #include <algorithm>
 #include <array>
@@ -431,11 +441,20 @@ void clip_in_place(std::vector<Vec3>& poly, std::vector<Vec3>& scratch, std::vec
 }
 
 // Buffers of one thread's queries, kept between calls.
+// A concave face's projection as one simple polygon (see project_face):
+// shadow_points[first, first + count), counter-clockwise.
+struct WholeShadow {
+  int face = 0;
+  std::uint32_t first = 0, count = 0;
+};
+
 struct Scratch {
   std::vector<Vec3> side, rel, clipped;
   std::vector<double> dist;
   std::vector<Vec2> projected, shadow_points;
   std::vector<Shadow> shadows;
+  std::vector<WholeShadow> wholes;
+  std::vector<FilteredPoint2> simple_check;
   std::vector<FilteredPoint2> hull_in, hull_out;
   std::vector<HalfSpace> cone;
 };
@@ -719,8 +738,10 @@ double ExactDirect::visible_form_factor(const Vec3& x, const Vec3& n, int receiv
   std::vector<Vec2>& projected = scratch.projected;
   std::vector<FilteredPoint2>& hull_in = scratch.hull_in;
   std::vector<FilteredPoint2>& hull_out = scratch.hull_out;
+  std::vector<WholeShadow>& wholes = scratch.wholes;
   shadows.clear();
   shadow_points.clear();
+  wholes.clear();
   if (counters) ++counters->pairs;
 
   // Everything one face contributes: its pieces' projections, appended to
@@ -755,6 +776,45 @@ double ExactDirect::visible_form_factor(const Vec3& x, const Vec3& n, int receiv
     }
     if (outside) return false;
     if (counters) ++counters->faces_in_shaft;
+
+    // A concave face wholly strictly between x's level and the emitter's
+    // plane, and in front of x, projects to one simple polygon: the boolean
+    // gets that instead of the union of its triangles' hulls (a comb's 81
+    // triangles share diagonals that rounding pulls a few ulps apart, and
+    // the sweep pays for every sliver between them), if the projected
+    // doubles still make a simple polygon (exact predicates). Its pieces are
+    // still projected below for the umbra tests, which need convex hulls
+    // (the union of the hulls covers what the polygon covers, up to those
+    // slivers, so they answer 0 only where the polygon's boolean would).
+    const std::size_t whole_first = shadow_points.size();
+    bool whole = false;
+    if (fd.pieces.size() > 1) {
+      bool inside = true;
+      for (const Vec3& p : verts) {
+        const Vec3 d = p - x;
+        inside = inside && dot(d, ef.n) + hx > 0 && dot(d, ef.n) < 0 && dot(d, n) > 0;
+      }
+      if (inside) {
+        std::vector<FilteredPoint2>& check = scratch.simple_check;
+        check.clear();
+        for (const Vec3& p : verts) {
+          const Vec3 d = p - x;
+          const double s = hx / -dot(d, ef.n);
+          check.emplace_back(xl.x + dot(d, ef.u) * s, xl.y + dot(d, ef.v) * s);
+        }
+        if (CGAL::is_simple_2(check.begin(), check.end(), Filtered())) {
+          const bool ccw = CGAL::orientation_2(check.begin(), check.end(), Filtered()) ==
+                           CGAL::COUNTERCLOCKWISE;
+          for (std::size_t i = 0; i < check.size(); ++i) {
+            const FilteredPoint2& q = check[ccw ? i : check.size() - 1 - i];
+            shadow_points.push_back({q.x(), q.y()});
+          }
+          whole = true;
+        }
+      }
+    }
+    const std::size_t pieces_before = shadows.size();
+    const std::uint32_t whole_count = std::uint32_t(shadow_points.size() - whole_first);
 
     for (std::size_t k = 0; k < fd.pieces.size(); ++k) {
       const auto& tri = fd.piece_planes[k];
@@ -806,6 +866,9 @@ double ExactDirect::visible_form_factor(const Vec3& x, const Vec3& n, int receiv
           hi_y >= ed.hi_y && hull_contains_all(&shadow_points[first], count, e_face.local))
         return true;
     }
+    // The whole polygon, kept if some piece reaches the emitter's bounds.
+    if (whole && shadows.size() > pieces_before)
+      wholes.push_back({f, std::uint32_t(whole_first), whole_count});
     return false;
   };
 
@@ -848,7 +911,35 @@ double ExactDirect::visible_form_factor(const Vec3& x, const Vec3& n, int receiv
   // own horizon clipping), so the unoccluded case is exactly the plain factor.
   if (shadows.empty()) return point_polygon_form_factor(x, n, e_face.vertices);
 
-  if (options.union_umbra_test && !ed.convex_polygon.empty()) {
+  // A corner of the emitter in front of x that lies strictly outside every
+  // hull (exact predicates on the same doubles) has visible light around it:
+  // the union cannot cover the emitter, so the union test would fail; it is
+  // skipped, and the boolean decides (the same answer, much sooner: in a
+  // penumbra the test's piece cutting was half the cost of a comb's shadow).
+  bool corner_lit = false;
+  if (!any_behind)
+    for (const Vec2& q : ed.convex_polygon) {
+      const FilteredPoint2 qp(q.x, q.y);
+      bool covered = false;
+      for (const Shadow& sh : shadows) {
+        bool outside = false;
+        for (std::uint32_t k = 0; k < sh.count && !outside; ++k) {
+          const Vec2& a = shadow_points[sh.first + k];
+          const Vec2& b = shadow_points[sh.first + (k + 1) % sh.count];
+          outside = CGAL::orientation(FilteredPoint2(a.x, a.y), FilteredPoint2(b.x, b.y), qp) ==
+                    CGAL::RIGHT_TURN;
+        }
+        if (!outside) {
+          covered = true;
+          break;
+        }
+      }
+      if (!covered) {
+        corner_lit = true;
+        break;
+      }
+    }
+  if (options.union_umbra_test && !ed.convex_polygon.empty() && !corner_lit) {
     // (With one hull too: it may cover the part of E in front of x, not E.)
     // Larger hulls first: they leave fewer pieces for the rest.
     std::vector<std::size_t> by_area(shadows.size());
@@ -924,11 +1015,24 @@ double ExactDirect::visible_form_factor(const Vec3& x, const Vec3& n, int receiv
   std::vector<ExactPolygon2> shadow_polygons;
   shadow_polygons.reserve(shadows.size());
   std::vector<ExactPoint2> hull;
-  for (const Shadow& sh : shadows) {
+  std::sort(wholes.begin(), wholes.end(),
+            [](const WholeShadow& a, const WholeShadow& b) { return a.face < b.face; });
+  auto polygon_of = [&](std::uint32_t first, std::uint32_t count) {
     hull.clear();
-    for (std::uint32_t i = sh.first; i < sh.first + sh.count; ++i)
+    for (std::uint32_t i = first; i < first + count; ++i)
       hull.emplace_back(shadow_points[i].x, shadow_points[i].y);
     shadow_polygons.emplace_back(hull.begin(), hull.end());
+  };
+  // In face order; a face with a whole polygon gives it once, for its pieces.
+  std::size_t w = 0;
+  for (std::size_t i = 0; i < shadows.size(); ++i) {
+    const Shadow& sh = shadows[i];
+    while (w < wholes.size() && wholes[w].face < sh.face) ++w;
+    if (w < wholes.size() && wholes[w].face == sh.face) {
+      if (i == 0 || shadows[i - 1].face != sh.face) polygon_of(wholes[w].first, wholes[w].count);
+      continue;
+    }
+    polygon_of(sh.first, sh.count);
   }
   ExactPolygonSet2 shadow;
   shadow.join(shadow_polygons.begin(), shadow_polygons.end());

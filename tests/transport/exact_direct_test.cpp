@@ -471,6 +471,62 @@ TEST(ExactDirect, NonConvexLightAndBlockerMatchMonteCarlo) {
   }
 }
 
+// A concave blocker wholly between the receiver and the light is subtracted
+// as one projected polygon; the same blocker given as its triangles, separate
+// faces, goes through the convex-hull path. A comb (20 teeth, 83 vertices)
+// under a triangle light, receivers across its penumbrae and umbrae: the two
+// agree to rounding (1e-12 of the unoccluded factor: the polygons' vertices
+// are the same doubles, only the boolean's input differs), and the polygon
+// path must also match Monte Carlo where the teeth cast their shadows.
+TEST(ExactDirect, ConcaveBlockerAsOnePolygonEqualsItsTriangles) {
+  std::vector<Vec3> comb;
+  const int teeth = 20;
+  for (int k = 0; k < teeth; ++k) {  // along x, teeth pointing to +y
+    const double x0 = -1 + 2.0 * k / teeth, x1 = x0 + 1.0 / teeth;
+    comb.push_back({x0, 0, 1});
+    comb.push_back({x1, 0, 1});
+    comb.push_back({x1, -0.8, 1});
+    comb.push_back({x0 + 2.0 / teeth, -0.8, 1});
+  }
+  comb.back() = {1, -0.8, 1};
+  comb.push_back({1, -1, 1});
+  comb.push_back({-1, -1, 1});
+  Builder whole, pieces;
+  const std::vector<Vec3> tri{{-0.4, -0.9, 2}, {0.5, -0.2, 2}, {0.6, -0.9, 2}};
+  const int light = whole.add(tri, kLight);
+  pieces.add(tri, kLight);
+  const int blocker = whole.add(comb, kGrey);
+  ASSERT_GT(whole.s.faces[std::size_t(blocker)].triangles.size(), 60u);
+  for (const auto& t : whole.s.faces[std::size_t(blocker)].triangles) {
+    const auto& v = whole.s.faces[std::size_t(blocker)].vertices;
+    pieces.add({v[std::size_t(t[0])], v[std::size_t(t[1])], v[std::size_t(t[2])]}, kGrey);
+  }
+  ExactDirect a(whole.s), b(pieces.s);
+  Rng rng(17);
+  int shadowed = 0;
+  const double unoccluded = point_polygon_form_factor({0, -0.5, 0}, kUp, tri);
+  for (int i = 0; i < 300; ++i) {
+    const Vec3 x{-1.5 + 3 * rng.uniform(), -2 + 2.5 * rng.uniform(), 0};
+    const double fa = a.visible_form_factor(x, kUp, -1, light),
+                 fb = b.visible_form_factor(x, kUp, -1, light);
+    EXPECT_NEAR(fa, fb, 1e-12 * unoccluded) << x;
+    if (fa < point_polygon_form_factor(x, kUp, tri) * (1 - 1e-6) && fa > 0) ++shadowed;
+  }
+  EXPECT_GT(shadowed, 100);  // penumbrae, not only umbra and light
+  const auto& lv = whole.s.faces[std::size_t(light)].vertices;
+  auto in_triangle = [](double s, double t) { return s + t <= 1; };
+  auto blockers = faces_except(whole.s, light, -1);
+  int k = 0;
+  for (Vec3 x : {Vec3{0.05, -0.6, 0}, Vec3{0.33, -0.4, 0}, Vec3{-0.2, -0.3, 0}}) {
+    const double f = a.visible_form_factor(x, kUp, -1, light);
+    Estimate mc = monte_carlo(x, kUp, lv[0], lv[1] - lv[0], lv[2] - lv[0], blockers, 200000, 7000 + k++,
+                              in_triangle);
+    // Four standard errors, as in PenumbraMatchesMonteCarlo.
+    EXPECT_LE(std::abs(f - mc.mean), 4 * mc.standard_error + 1e-12)
+        << x << " exact " << f << " mc " << mc.mean << " se " << mc.standard_error;
+  }
+}
+
 TEST(ExactDirect, NonEmittingFaceAsEmitterGivesSameFactor) {
   // visible_form_factor takes any face as the emitter: the factor is geometry
   // only, whether the face emits or not (its candidate occluders are then not
