@@ -192,21 +192,42 @@ int ThinParts::row(double y) const {
 
 bool ThinParts::find(const Vec2& x, Strip* strip) const {
   if (features.empty()) return false;
-  // The features within h of x (a feature is listed once per cell).
-  std::vector<int> near;
+  // The features within h of x (a feature is listed once per cell), with
+  // their distances, nearest first: the narrowest strip is the pair of
+  // smallest summed distance, so the search over pairs stops as soon as no
+  // later pair can be narrower (in a fan of hundreds of curves, after a few
+  // pairs instead of all of them). Ties keep the pair that comes first in
+  // the cell's list, as a scan of all pairs in that order would.
+  struct Near {
+    int feature;
+    int order;  // position in the cell's list
+    double distance;
+  };
+  thread_local std::vector<Near> near;
+  near.clear();
   const std::size_t c = std::size_t(row(x.y)) * nx + column(x.x);
   for (int k = start[c]; k < start[c + 1]; ++k) {
     const auto& f = features[std::size_t(cells[std::size_t(k)])];
-    if (distance_to_segment(x, f[0], f[1]) < h) near.push_back(cells[std::size_t(k)]);
+    const double d = distance_to_segment(x, f[0], f[1]);
+    if (d < h) near.push_back({cells[std::size_t(k)], int(near.size()), d});
   }
+  std::sort(near.begin(), near.end(), [](const Near& a, const Near& b) {
+    return a.distance < b.distance || (a.distance == b.distance && a.order < b.order);
+  });
   // The acute angle between two lines is under kThinAngleDegrees when the
   // cross product of their unit directions is under its sine.
   const double sin_limit = std::sin(kThinAngleDegrees * kPi / 180);
   bool found = false;
-  for (std::size_t i = 0; i < near.size(); ++i)
+  std::pair<int, int> best_order{0, 0};
+  for (std::size_t i = 0; i < near.size(); ++i) {
+    if (found && 2 * near[i].distance > strip->width) break;
     for (std::size_t j = i + 1; j < near.size(); ++j) {
-      const auto& f = features[std::size_t(near[i])];
-      const auto& g = features[std::size_t(near[j])];
+      if (found && near[i].distance + near[j].distance > strip->width) break;
+      // In the cell's order, as the pair is compared for ties.
+      const Near& a = near[i].order < near[j].order ? near[i] : near[j];
+      const Near& b = near[i].order < near[j].order ? near[j] : near[i];
+      const auto& f = features[std::size_t(a.feature)];
+      const auto& g = features[std::size_t(b.feature)];
       Vec2 df = f[1] - f[0], dg = g[1] - g[0];
       df = df * (1 / length(df));
       dg = dg * (1 / length(dg));
@@ -220,14 +241,16 @@ bool ThinParts::find(const Vec2& x, Strip* strip) const {
       if (!strip) return true;
       // The width: the distances to the two constraints (not their lines:
       // a short constraint whose line passes near x makes no strip there).
-      const double width = distance_to_segment(x, f[0], f[1]) + distance_to_segment(x, g[0], g[1]);
-      if (!found || width < strip->width) {
+      const double width = a.distance + b.distance;
+      const std::pair<int, int> order{a.order, b.order};
+      if (!found || width < strip->width || (width == strip->width && order < best_order)) {
+        best_order = order;
         const Vec2 d = df + dg;  // the mean direction (the two point the same way)
         strip->width = width;
         strip->normal = Vec2(-d.y, d.x) * (1 / length(d));
         // Near an end that does not go on straight, along its feature.
         const double margin = kEndColumnAspect * width;
-        const int fi = near[i], gi = near[j];
+        const int fi = a.feature, gi = b.feature;
         const Vec2 uf = f[1] - f[0], ug = g[1] - g[0];
         const double lf = length(uf), lg = length(ug);
         const double tf = dot(x - f[0], uf) / lf, tg = dot(x - g[0], ug) / lg;
@@ -238,6 +261,7 @@ bool ThinParts::find(const Vec2& x, Strip* strip) const {
       }
       found = true;
     }
+  }
   return found;
 }
 

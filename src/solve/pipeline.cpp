@@ -47,8 +47,11 @@ mesh::Mesh lit_discontinuity_mesh(const scene::Scene& scene,
                                   bool layers) {
   if (!layers) return mesh::discontinuity_mesh(scene, segments, max_edge, stats);
   const transport::ExactDirect exact(scene);
+  // The back-projection with its subtraction in doubles: the layers need the
+  // light's shape, and this is most of the meshing time of a scene full of
+  // penumbrae (docs/PERFORMANCE.md, "The lit mesher's light").
   const mesh::LightFunction light = [&](int face, const Vec3& x) {
-    const Rgb h = exact.irradiance(x, scene.faces[std::size_t(face)].normal, face);
+    const Rgb h = exact.irradiance_in_doubles(x, scene.faces[std::size_t(face)].normal, face);
     return h[0] + h[1] + h[2];
   };
   return mesh::discontinuity_mesh(scene, segments, max_edge, stats, light);

@@ -487,6 +487,8 @@ using ConvexPiece = std::vector<ExactPoint2>;  // counter-clockwise, positive ar
 
 // Most pieces the test keeps before it gives up (the boolean then decides).
 constexpr std::size_t kMaxUnionPieces = 64;
+// Most pieces the subtraction in doubles keeps before the exact path decides.
+constexpr std::size_t kMaxDoublePieces = 512;
 
 struct Box2 {
   double lo_x, lo_y, hi_x, hi_y;
@@ -563,6 +565,49 @@ void subtract_hull(const ConvexPiece& p, const std::vector<ExactPoint2>& hull,
     }
   }
   // What is left of `rest` lies in the hull: subtracted.
+}
+
+// The same subtraction in doubles (ExactDirect::irradiance_in_doubles): the
+// convex piece `p` (counter-clockwise) minus the convex hull `hull`, as
+// convex pieces appended to `out`; parts thinner than rounding are dropped
+// with the sign test (a vertex within `eps` of a cutting line is on it).
+void subtract_hull_doubles(const std::vector<Vec2>& p, const Vec2* hull, std::size_t count,
+                           double eps, std::vector<std::vector<Vec2>>& out) {
+  std::vector<Vec2> rest = p, inside, outside;
+  std::vector<double> dist;
+  for (std::size_t e = 0; e < count; ++e) {
+    const Vec2 a = hull[e], d = hull[(e + 1) % count] - a;
+    const double len = length(d);
+    if (!(len > 0)) continue;
+    dist.clear();
+    bool has_left = false, has_right = false;
+    for (const Vec2& q : rest) {
+      dist.push_back(cross(d, q - a) / len);  // > 0: left, inside the hull's side
+      has_left |= dist.back() > eps;
+      has_right |= dist.back() < -eps;
+    }
+    if (!has_right) continue;
+    if (!has_left) {
+      out.push_back(std::move(rest));
+      return;
+    }
+    inside.clear();
+    outside.clear();
+    for (std::size_t i = 0; i < rest.size(); ++i) {
+      const std::size_t j = (i + 1) % rest.size();
+      const double di = dist[i], dj = dist[j];
+      if (di >= -eps) inside.push_back(rest[i]);
+      if (di <= eps) outside.push_back(rest[i]);
+      if ((di > eps && dj < -eps) || (di < -eps && dj > eps)) {
+        const Vec2 q = rest[i] + (rest[j] - rest[i]) * (di / (di - dj));
+        inside.push_back(q);
+        outside.push_back(q);
+      }
+    }
+    if (outside.size() >= 3) out.push_back(outside);
+    rest.swap(inside);
+    if (rest.size() < 3) return;
+  }
 }
 
 // The polygon without consecutive repeated vertices, counter-clockwise, if it
@@ -692,6 +737,11 @@ ExactDirect::~ExactDirect() { delete impl; }
 
 double ExactDirect::visible_form_factor(const Vec3& x, const Vec3& n, int receiver, int emitter,
                                         ExactDirectCounters* counters) const {
+  return factor(x, n, receiver, emitter, counters, false);
+}
+
+double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitter,
+                           ExactDirectCounters* counters, bool in_doubles) const {
   PENUMBRA_CHECK(emitter >= 0 && emitter < int(scene.faces.size()));
   if (emitter == receiver) return 0;  // a planar face does not see itself
   const scene::Face& e_face = scene.faces[emitter];
@@ -911,6 +961,76 @@ double ExactDirect::visible_form_factor(const Vec3& x, const Vec3& n, int receiv
   // own horizon clipping), so the unoccluded case is exactly the plain factor.
   if (shadows.empty()) return point_polygon_form_factor(x, n, e_face.vertices);
 
+  if (in_doubles) {
+    // The emitter (its part in front of x) as convex pieces, minus every
+    // hull in turn, in doubles; Lambert's formula over what is left. Too
+    // many pieces (slivers between pieces of one face that rounding pulled
+    // apart, multiplied): the exact path below decides.
+    std::vector<Vec3> front = e_face.vertices;
+    if (any_behind) front = clip_polygon(front, x, n);
+    std::vector<std::vector<Vec2>> left, next;
+    const double scale = std::max(ed.hi_x - ed.lo_x, ed.hi_y - ed.lo_y);
+    const double eps = 1e-13 * scale;
+    auto add_convex = [&](const std::vector<Vec2>& p) {
+      if (p.size() >= 3 && signed_area(p) > 0) left.push_back(p);
+    };
+    if (!ed.convex_polygon.empty()) {
+      std::vector<Vec2> p;
+      for (const Vec3& q : front) p.push_back(ef.to_local(q));
+      if (signed_area(p) < 0) std::reverse(p.begin(), p.end());
+      add_convex(p);
+    } else {
+      // A concave emitter: its triangles, each clipped to x's front.
+      for (const auto& t : e_face.triangles) {
+        std::vector<Vec3> tri{e_face.vertices[std::size_t(t[0])], e_face.vertices[std::size_t(t[1])],
+                              e_face.vertices[std::size_t(t[2])]};
+        if (any_behind) tri = clip_polygon(tri, x, n);
+        std::vector<Vec2> p;
+        for (const Vec3& q : tri) p.push_back(ef.to_local(q));
+        if (signed_area(p) < 0) std::reverse(p.begin(), p.end());
+        add_convex(p);
+      }
+    }
+    bool gave_up = false;
+    for (const Shadow& sh : shadows) {
+      const Vec2* hull = &shadow_points[sh.first];
+      double lo_x = INFINITY, lo_y = INFINITY, hi_x = -INFINITY, hi_y = -INFINITY;
+      for (std::uint32_t k = 0; k < sh.count; ++k) {
+        lo_x = std::min(lo_x, hull[k].x), hi_x = std::max(hi_x, hull[k].x);
+        lo_y = std::min(lo_y, hull[k].y), hi_y = std::max(hi_y, hull[k].y);
+      }
+      next.clear();
+      for (std::vector<Vec2>& p : left) {
+        double plo_x = INFINITY, plo_y = INFINITY, phi_x = -INFINITY, phi_y = -INFINITY;
+        for (const Vec2& q : p) {
+          plo_x = std::min(plo_x, q.x), phi_x = std::max(phi_x, q.x);
+          plo_y = std::min(plo_y, q.y), phi_y = std::max(phi_y, q.y);
+        }
+        if (phi_x <= lo_x || plo_x >= hi_x || phi_y <= lo_y || plo_y >= hi_y) {
+          next.push_back(std::move(p));
+          continue;
+        }
+        subtract_hull_doubles(p, hull, sh.count, eps, next);
+      }
+      left.swap(next);
+      if (left.size() > kMaxDoublePieces) {
+        gave_up = true;
+        break;
+      }
+      if (left.empty()) break;
+    }
+    if (!gave_up) {
+      double f = 0;
+      std::vector<Vec3> contour;
+      for (const std::vector<Vec2>& p : left) {
+        contour.clear();
+        for (const Vec2& q : p) contour.push_back(ef.to_world(q));
+        f += lambert_contour_sum(x, n, contour);
+      }
+      return std::max(0.0, f);
+    }
+  }
+
   // A corner of the emitter in front of x that lies strictly outside every
   // hull (exact predicates on the same doubles) has visible light around it:
   // the union cannot cover the emitter, so the union test would fail; it is
@@ -1061,10 +1181,19 @@ double ExactDirect::visible_form_factor(const Vec3& x, const Vec3& n, int receiv
 
 Rgb ExactDirect::irradiance(const Vec3& x, const Vec3& n, int receiver,
                             ExactDirectCounters* counters) const {
+  return irradiance_impl(x, n, receiver, counters, false);
+}
+
+Rgb ExactDirect::irradiance_in_doubles(const Vec3& x, const Vec3& n, int receiver) const {
+  return irradiance_impl(x, n, receiver, nullptr, true);
+}
+
+Rgb ExactDirect::irradiance_impl(const Vec3& x, const Vec3& n, int receiver,
+                                 ExactDirectCounters* counters, bool in_doubles) const {
   Rgb h;
   for (int e : emitters) {
     if (e == receiver) continue;
-    double f = visible_form_factor(x, n, receiver, e, counters);
+    double f = factor(x, n, receiver, e, counters, in_doubles);
     if (f > 0) h += scene.material_of(e).exitance * f;
   }
   const FilteredPoint3 xp = filtered(x);

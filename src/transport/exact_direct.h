@@ -72,7 +72,22 @@ class ExactDirect {
   Rgb irradiance(const Vec3& x, const Vec3& n, int receiver,
                  ExactDirectCounters* counters = nullptr) const;
 
+  // The same back-projection, with the occluders' projections subtracted
+  // from the emitter by cutting convex pieces in doubles instead of CGAL's
+  // exact boolean (which it falls back to past 512 pieces): 10 to 50 times
+  // faster in penumbrae, and equal to irradiance() to rounding (1e-12 of
+  // the unoccluded light in the tests), but a sliver that rounding opens
+  // between two occluders' pieces counts as light here and not there. For
+  // decisions that need the light's shape, not its last bits: the
+  // mesher's layers (solve::lit_discontinuity_mesh). Umbrae are exactly 0
+  // as in irradiance(); point lights are tested exactly.
+  Rgb irradiance_in_doubles(const Vec3& x, const Vec3& n, int receiver) const;
+
  private:
+  double factor(const Vec3& x, const Vec3& n, int receiver, int emitter,
+                ExactDirectCounters* counters, bool in_doubles) const;
+  Rgb irradiance_impl(const Vec3& x, const Vec3& n, int receiver, ExactDirectCounters* counters,
+                      bool in_doubles) const;
   const scene::Scene& scene;
   ExactDirectOptions options;
   std::vector<int> emitters;

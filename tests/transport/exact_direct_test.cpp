@@ -745,13 +745,12 @@ ExactDirectCounters expect_paths_agree(const scene::Scene& s, const std::vector<
   return counters;
 }
 
-TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnRandomClutter) {
-  // Three lights (one tilted, one L-shaped) over a floor, with 400 random
-  // occluders between: quads and triangles of every size and orientation,
-  // L-shaped (non-convex, split into triangles) panels, and a few large
-  // walls whose projections cover whole lights (umbrae). A point light adds
-  // the segment tests. Receivers on the floor and in the air, tilted.
-  Builder b;
+// Three lights (one tilted, one L-shaped) over a floor, with 400 random
+// occluders between: quads and triangles of every size and orientation,
+// L-shaped (non-convex, split into triangles) panels, and a few large walls
+// whose projections cover whole lights (umbrae). A point light adds the
+// segment tests. Receivers on the floor and in the air, tilted.
+void random_clutter(Builder& b, std::vector<Receiver>& pts) {
   b.s.materials.push_back({"warm", Rgb::all(0), Rgb{3, 2, 1}});
   const int floor = b.rect_z(-4, -4, 4, 4, 0, false, kGrey);
   b.rect_z(-0.6, -0.6, 0.6, 0.6, 3, true, kLight);
@@ -795,7 +794,6 @@ TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnRandomClutter) {
             kGrey);
     }
   }
-  std::vector<Receiver> pts;
   for (int k = 0; k < 80; ++k) {
     if (k % 3 == 0) {
       pts.push_back({{8 * rng.uniform() - 4, 8 * rng.uniform() - 4, 0}, kUp, floor});
@@ -805,6 +803,12 @@ TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnRandomClutter) {
                      -1});
     }
   }
+}
+
+TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnRandomClutter) {
+  Builder b;
+  std::vector<Receiver> pts;
+  random_clutter(b, pts);
   const ExactDirectCounters c = expect_paths_agree(b.s, pts);
   // The scene exercises every branch: umbrae cut short, booleans run, and
   // the hierarchy leaves far fewer faces than the 404 per pair.
@@ -812,6 +816,50 @@ TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnRandomClutter) {
   EXPECT_GT(c.union_umbrae, 0u);
   EXPECT_GT(c.booleans, 50u);
   EXPECT_LT(double(c.faces_tested), 0.25 * 404 * double(c.pairs));
+}
+
+// The subtraction in doubles (irradiance_in_doubles, the mesher's light)
+// against the exact boolean: the random clutter above (every kind of
+// occluder, umbrae, a concave light, a point light) and the Cornell box's
+// floor. They differ by rounding of the pieces' vertices, and by slivers
+// that rounding opens between pieces of one face: 1e-12 of the point's
+// unoccluded irradiance bounds both with room (measured: at most 6.8e-16).
+TEST(ExactDirect, SubtractionInDoublesAgreesWithTheExactBoolean) {
+  Builder b;
+  std::vector<Receiver> pts;
+  random_clutter(b, pts);
+  const scene::Scene cornell = scene::load_scene(std::string(PENUMBRA_SOURCE_DIR) + "/scenes/cornell_box.json");
+  for (const scene::Scene* s : {static_cast<const scene::Scene*>(&b.s), &cornell}) {
+    ExactDirect exact(*s);
+    std::vector<Receiver> where = pts;
+    if (s == &cornell) {
+      where.clear();
+      Rng rng(5);
+      for (int k = 0; k < 300; ++k)
+        where.push_back({{0.5528 * rng.uniform(), 0, 0.5592 * rng.uniform()}, Vec3{0, 1, 0}, 0});
+    }
+    int partly = 0;
+    double worst = 0;
+    for (const Receiver& r : where) {
+      const Rgb e = exact.irradiance(r.x, r.n, r.face), d = exact.irradiance_in_doubles(r.x, r.n, r.face);
+      // The unoccluded light at the point: every emitter's plain factor.
+      Rgb plain;
+      for (std::size_t f = 0; f < s->faces.size(); ++f)
+        if (s->material_of(int(f)).emits() && int(f) != r.face)
+          plain += s->material_of(int(f)).exitance *
+                   point_polygon_form_factor(r.x, r.n, s->faces[f].vertices);
+      for (const scene::PointLight& l : s->point_lights)
+        plain += l.intensity * (1 / length_squared(l.position - r.x));
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(d[c], e[c], 1e-12 * plain[c]) << r.x;
+        if (plain[c] > 0) worst = std::max(worst, std::abs(d[c] - e[c]) / plain[c]);
+      }
+      partly += e[0] > 0 && e[0] < 0.999 * plain[0];
+    }
+    std::printf("in doubles vs exact: %zu points, %d partly lit, worst %.3g of the unoccluded light\n",
+                where.size(), partly, worst);
+    EXPECT_GT(partly, 20);
+  }
 }
 
 TEST(ExactDirect, UnionUmbraTestOnlyWhereTheBooleanFindsNothing) {
