@@ -316,6 +316,8 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
   const double spacing = max_edge * kLayerColumnSpacing;
   const double sin_limit = std::sin(kThinAngleDegrees * kPi / 180);
   const double tiny = 1e-9 * diameter;
+  std::vector<std::uint32_t> seen(features.size(), 0);
+  std::uint32_t stamp = 0;
   for (int fi = 0; fi < int(features.size()); ++fi) {
     const Vec2 a = features[std::size_t(fi)][0], b = features[std::size_t(fi)][1];
     const double len = length(b - a);
@@ -329,7 +331,14 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
     const int columns = int(std::ceil(len / spacing));
     std::vector<std::pair<double, bool>> along;  // distance from a, graded towards an end
     for (int c = 0; c < columns; ++c) along.push_back({len * (c + 0.5) / columns, false});
-    for (double d = len / columns / 4; d > tiny && along.size() < std::size_t(columns) + 128;
+    // Graded down to kGradedColumnFloor max-edge from the end (not to
+    // rounding): a place nearer is a column at most half as wide as that
+    // (kEndColumnAspect), across which the light is linear to far below any
+    // miss a layer answers, and each place costs a search for the strip
+    // (a fan of hundreds of curves converging at a lamp's corner shadow
+    // made 30 halvings per curve end).
+    const double graded_floor = std::max(tiny, kGradedColumnFloor * max_edge);
+    for (double d = len / columns / 4; d > graded_floor && along.size() < std::size_t(columns) + 128;
          d /= 2) {
       if (!goes_on[2 * std::size_t(fi)]) along.push_back({d, true});
       if (!goes_on[2 * std::size_t(fi) + 1]) along.push_back({len - d, true});
@@ -349,8 +358,11 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
         // segment spans at most 3 x 3 cells.
         double best = INFINITY;
         int hit = -1;
+        // Each feature once (it is listed in every cell within h of it).
+        ++stamp;
         for_each_listed_near(q, end, [&](int gi) {
-          if (gi == fi) return true;
+          if (gi == fi || seen[std::size_t(gi)] == stamp) return true;
+          seen[std::size_t(gi)] = stamp;
           const Vec2 g0 = features[std::size_t(gi)][0], dg = features[std::size_t(gi)][1] - g0;
           const double denom = cross(e, dg);
           if (denom == 0) return true;

@@ -188,6 +188,8 @@ constexpr double kLayerColumnSpacing = 0.5;
 // Columns graded towards a feature's ends stop this many strip widths from
 // the end.
 constexpr double kEndColumnAspect = 2;
+// Columns graded towards an end stop this fraction of max-edge from it.
+constexpr double kGradedColumnFloor = 1e-4;
 // A feature end from which another goes on within this angle is no end of a
 // strip (ThinParts::Strip::end; no columns graded towards it).
 constexpr double kStraightOnDegrees = 1;
