@@ -78,9 +78,10 @@ class ExactDirect {
   // faster in penumbrae, and equal to irradiance() to rounding (1e-12 of
   // the unoccluded light in the tests), but a sliver that rounding opens
   // between two occluders' pieces counts as light here and not there. For
-  // decisions that need the light's shape, not its last bits: the
-  // mesher's layers (solve::lit_discontinuity_mesh). Umbrae are exactly 0
-  // as in irradiance(); point lights are tested exactly.
+  // the solve's direct term (DirectLight, --direct exact) and the mesher's
+  // layers (solve::lit_discontinuity_mesh); the references (penumbra
+  // reference, error) keep irradiance(). Umbrae are exactly 0 as in
+  // irradiance(); point lights are tested exactly.
   Rgb irradiance_in_doubles(const Vec3& x, const Vec3& n, int receiver) const;
 
  private:

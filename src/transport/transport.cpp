@@ -166,7 +166,9 @@ DirectLight::~DirectLight() { delete impl; }
 Rgb DirectLight::irradiance(const Vec3& x, const Vec3& n, int receiver, std::uint64_t seed,
                             std::uint64_t* rays_used) const {
   const scene::Scene& s = impl->scene;
-  if (impl->exact) return impl->exact->irradiance(x, n, receiver);
+  // The subtraction in doubles (50 times faster among many occluders, equal
+  // to rounding); penumbra reference and error keep the exact boolean.
+  if (impl->exact) return impl->exact->irradiance_in_doubles(x, n, receiver);
   Rgb h;
   Rng rng(seed);
   std::uint64_t used = 0;
