@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <optional>
 #include <nlohmann/json.hpp>
@@ -11,6 +12,7 @@
 #include "transport/exact_direct.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
+#include "util/json_depth.h"
 #include "util/progress.h"
 
 namespace penumbra::output {
@@ -192,7 +194,9 @@ L2Difference error_between(const scene::Scene& scene, const solve::Solution& s,
 std::optional<std::size_t> read_stats_dofs(const std::filesystem::path& out_dir) {
   std::ifstream in(out_dir / "stats.json");
   if (!in) return std::nullopt;
-  nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  check_json_depth(text, (out_dir / "stats.json").string());
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
   if (j.is_discarded() || !j.is_object() || !j.contains("dofs") ||
       !j["dofs"].is_number_unsigned())
     return std::nullopt;

@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 
 #include "util/atomic_file.h"
 #include "util/error.h"
+#include "util/json_depth.h"
 
 namespace penumbra::output {
 namespace {
@@ -89,9 +91,11 @@ void write_solution(const std::filesystem::path& path, const solve::Solution& s)
 solve::Solution read_solution(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) throw InputError(path.string(), "cannot open solution (run `penumbra solve` first)");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  check_json_depth(text, path.string());
   json j;
   try {
-    j = json::parse(in);
+    j = json::parse(text);
   } catch (const json::exception& e) {
     throw InputError(path.string(), std::string("not a valid solution file: ") + e.what());
   }

@@ -11,6 +11,7 @@
 
 #include "scene/loaders.h"
 #include "util/error.h"
+#include "util/json_depth.h"
 
 namespace penumbra::scene {
 namespace {
@@ -210,6 +211,7 @@ std::string without_exception_id(const std::string& what) {
 
 void read_json(const std::string& path, Scene& scene) {
   const std::string text = read_text_file(path);
+  check_json_depth(text, path);
   Json root;
   try {
     root = Json::parse(text);

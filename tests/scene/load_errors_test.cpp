@@ -2,6 +2,7 @@
 // the value's path (JSON), and the rule broken. The cases are data: one small
 // file each in tests/data/scenes/ and one line in bad_cases.txt.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -82,6 +83,41 @@ TEST(SceneLoadErrors, EveryBadFileHasACase) {
       EXPECT_TRUE(listed.count(name)) << name << " is missing from bad_cases.txt";
     }
   }
+}
+
+// Nested 200,000 deep (an object in an earlier key) and 1,000,000 deep (an
+// array): the parsed value's copy and destruction recurse once per level, so
+// these overflowed the stack (SIGSEGV). Refused before parsing, naming the
+// file and the line where the limit is passed.
+TEST(SceneLoadErrors, DeeplyNestedJsonIsRefusedNotACrash) {
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) /
+                                    ("penumbra_deep_json_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  auto nested = [](const std::string& open, const std::string& inner, const std::string& close, int d) {
+    std::string t;
+    for (int i = 0; i < d; ++i) t += open;
+    t += inner;
+    for (int i = 0; i < d; ++i) t += close;
+    return t;
+  };
+  const std::pair<std::string, std::string> files[] = {
+      {"deep_object.json", "{\"x\": " + nested("{\"a\":", "1", "}", 200000) + ", \"polygons\": []}"},
+      {"deep_array.json", "{\"materials\":\n " + nested("[", "", "]", 1000000) + ", \"polygons\": []}"}};
+  for (const auto& [name, text] : files) {
+    const std::string path = (dir / name).string();
+    std::ofstream(path) << text;
+    const std::string message = load_error(path);
+    EXPECT_NE(message.find("nested deeper than 64 levels"), std::string::npos) << message.substr(0, 200);
+    // Both open their 65th level on the first or second line.
+    EXPECT_TRUE(message.rfind(path + ":1: ", 0) == 0 || message.rfind(path + ":2: ", 0) == 0)
+        << message.substr(0, 200);
+  }
+  // A bracket inside a string is not nesting: 100 of them load (and fail
+  // later, on the missing polygons, not on depth).
+  const std::string path = (dir / "brackets_in_string.json").string();
+  std::ofstream(path) << "{\"x\": \"" << std::string(100, '[') << "\\\"\"}";
+  EXPECT_EQ(load_error(path).find("nested deeper"), std::string::npos) << load_error(path);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(SceneLoadErrors, MissingSceneFileNamesTheFile) {
