@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -64,9 +65,12 @@ std::vector<ProbePoint> read_probe_points(const std::filesystem::path& path) {
     ProbePoint p;
     p.position = {v[0], v[1], v[2]};
     p.normal = {v[3], v[4], v[5]};
-    if (length(p.normal) == 0)
+    // Scaled by its largest component first: a normal of 1e-200 or 1e200
+    // (finite, checked above) would under- or overflow its squared length.
+    const double largest = std::max({std::abs(p.normal.x), std::abs(p.normal.y), std::abs(p.normal.z)});
+    if (largest == 0)
       throw InputError(path.string() + ":" + std::to_string(number), "zero-length normal");
-    p.normal = normalize(p.normal);
+    p.normal = normalize(p.normal / largest);
     p.line = number;
     pts.push_back(p);
   }

@@ -129,8 +129,21 @@ TEST(Probe, ReadsPointsAndNamesBadLines) {
     std::ofstream(dir / "bad.csv") << "x,y,z,nx,ny,nz\n0,0,0,0,0,1\n0,zero,0,0,0,1\n";
     std::ofstream(dir / "short.csv") << "x,y,z,nx,ny,nz\n0,0,0,0,0\n";
     std::ofstream(dir / "header.csv") << "x,y,z\n0,0,0\n";
+    // Normals whose squared length under- or overflows a double.
+    std::ofstream(dir / "scaled.csv") << "x,y,z,nx,ny,nz\n0,0,0,0,1e-200,0\n0,0,0,0,1e200,0\n"
+                                         "0,0,0,3e-300,4e-300,0\n0,0,0,0,0,0\n";
   }
   EXPECT_EQ(read_probe_points(dir / "ok.csv").size(), 2u);
+  {
+    std::ofstream(dir / "scaled_ok.csv") << "x,y,z,nx,ny,nz\n0,0,0,0,1e-200,0\n0,0,0,0,1e200,0\n"
+                                            "0,0,0,3e-300,4e-300,0\n";
+    const auto pts = read_probe_points(dir / "scaled_ok.csv");
+    ASSERT_EQ(pts.size(), 3u);
+    EXPECT_EQ(pts[0].normal.y, 1.0);
+    EXPECT_EQ(pts[1].normal.y, 1.0);
+    EXPECT_NEAR(pts[2].normal.x, 0.6, 1e-15);
+    EXPECT_NEAR(pts[2].normal.y, 0.8, 1e-15);
+  }
   auto message = [&](const char* f) {
     try {
       read_probe_points(dir / f);
@@ -142,6 +155,7 @@ TEST(Probe, ReadsPointsAndNamesBadLines) {
   EXPECT_NE(message("bad.csv").find("bad.csv:3: 'zero' is not a number"), std::string::npos);
   EXPECT_NE(message("short.csv").find("short.csv:2: expected 6"), std::string::npos);
   EXPECT_NE(message("header.csv").find("header.csv:1: expected the header"), std::string::npos);
+  EXPECT_NE(message("scaled.csv").find("scaled.csv:5: zero-length normal"), std::string::npos);
 }
 
 TEST(SolutionFile, RoundTrips) {
