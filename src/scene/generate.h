@@ -1,4 +1,4 @@
-// A deterministic generator of furnished office interiors (issue 10, item 4):
+// A deterministic generator of furnished office interiors:
 // `penumbra generate OUT.json --faces N [--seed S]`. An office floor of rooms
 // on a grid, with walls, partitions with door gaps, floors, ceilings, ceiling
 // luminaires, windows in every outer wall, a distant sun outside one facade,

@@ -25,7 +25,7 @@
 //      boundaries counter-clockwise, holes clockwise, so the linear contour sum
 //      gives outer minus holes directly) is the visible form factor.
 //
-// Culling and the umbra tests (issue 10, item 6). Neither changes a bit of
+// Culling and the umbra tests. Neither changes a bit of
 // any answer (tests/transport/exact_direct_test.cpp compares them with the
 // plain path, ExactDirectOptions all false).
 //   - Culling. Step 2 needs the faces that can lie in the shaft of (x, E); a

@@ -775,19 +775,19 @@ TEST(DiscontinuityPipeline, CornellBoxDirectLightAtTheBlocksFeet) {
     o.transport.direct_only = true;
     const Solution sol = run(s, o);
     const basis::Locator locator(sol.mesh, s.faces.size());
-    double sum2 = 0, worst = 0, issue[2] = {0, 0};
+    double sum2 = 0, worst = 0, reported[2] = {0, 0};
     for (std::size_t i = 0; i < points.size(); ++i) {
       const basis::Location at = locator.locate(floor, f.frame.to_local(points[i]));
       const double b = basis::evaluate(kind, sol.dofs, {}, sol.radiosity, at)[1];
       const double err = std::abs(b - truth[i]) / brightest;
       sum2 += err * err;
       worst = std::max(worst, err);
-      if (i < 2) issue[i] = err;
+      if (i < 2) reported[i] = err;
     }
     const double rms = std::sqrt(sum2 / double(points.size()));
     std::cout << "[ pipeline ] Cornell box feet, " << basis::kind_name(kind) << ", " << points.size()
-              << " points: RMS " << rms << ", worst " << worst << ", at the two points " << issue[0]
-              << " and " << issue[1] << " of the brightest floor value " << brightest << "\n";
+              << " points: RMS " << rms << ", worst " << worst << ", at the two points " << reported[0]
+              << " and " << reported[1] << " of the brightest floor value " << brightest << "\n";
     // Measured (linear, quadratic): RMS 0.031, 0.023; the point behind the
     // tall block 0.027, 0.029; the one in front 0.0044, 0.0003. Before the
     // face planes and the split DOFs at the feet: RMS 0.13, 0.12; 0.28,
@@ -799,8 +799,8 @@ TEST(DiscontinuityPipeline, CornellBoxDirectLightAtTheBlocksFeet) {
     // to the worst point's 0.26 at 3 mm.
     const bool linear = kind == basis::Kind::kLinear;
     EXPECT_LT(rms, linear ? 0.045 : 0.033);
-    EXPECT_LT(issue[0], 0.04);
-    EXPECT_LT(issue[1], linear ? 0.0065 : 0.001);
+    EXPECT_LT(reported[0], 0.04);
+    EXPECT_LT(reported[1], linear ? 0.0065 : 0.001);
     EXPECT_LT(worst, 0.4);
   }
 }
