@@ -48,6 +48,9 @@ struct CameraArgs {
     if (!look_at.empty()) c.look_at = {look_at[0], look_at[1], look_at[2]};
     if (!up.empty()) c.up = {up[0], up[1], up[2]};
     if (fov > 0) c.fov_degrees = fov;
+    scene::check_coordinates(c.eye, "--eye", "camera eye");
+    scene::check_coordinates(c.look_at, "--look-at", "camera look-at point");
+    scene::check_coordinates(c.up, "--up", "camera up direction");
     if (length(c.look_at - c.eye) == 0) throw InputError("--eye/--look-at", "camera has no direction");
     if (length(cross(c.look_at - c.eye, c.up)) == 0)
       throw InputError("--up", "up direction is parallel to the view direction");

@@ -61,6 +61,15 @@ struct Scene {
   bool has_light() const;
 };
 
+// The largest magnitude (metres) of a coordinate of a vertex, a point light
+// or a camera: the ray tracer (Embree) works in single precision and aborts
+// on rays past about 1.8e18, and at 1e15 a float already rounds to 6e7 m.
+constexpr double kMaxCoordinate = 1e15;
+
+// Throws InputError(where, ...) naming `what` unless every coordinate of p
+// is finite and at most kMaxCoordinate in magnitude.
+void check_coordinates(const Vec3& p, const std::string& where, const std::string& what);
+
 // Fills in normal, area, frame, local coordinates and triangulation of a face
 // from its vertices.
 void finish_face(Face& face);

@@ -40,14 +40,19 @@ bool is_finite(const Rgb& c) {
 
 }  // namespace
 
+void check_coordinates(const Vec3& p, const std::string& where, const std::string& what) {
+  if (!is_finite(p)) throw InputError(where, "non-finite coordinate in " + what + " " + format(p));
+  if (std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}) > kMaxCoordinate)
+    throw InputError(where, what + " " + format(p) + " lies beyond 1e15 m of the origin (rule: " +
+                                "coordinates within what single-precision rays resolve)");
+}
+
 void validate_polygon(const std::vector<Vec3>& vertices, const std::string& where) {
   const std::size_t n = vertices.size();
   if (n < 3)
     throw InputError(where, "polygon has fewer than 3 vertices (" + std::to_string(n) + ")");
   for (std::size_t i = 0; i < n; ++i)
-    if (!is_finite(vertices[i]))
-      throw InputError(where, "non-finite coordinate in vertex " + std::to_string(i + 1) + " " +
-                                  format(vertices[i]));
+    check_coordinates(vertices[i], where, "vertex " + std::to_string(i + 1));
 
   std::vector<Vec3> sorted = vertices;
   std::sort(sorted.begin(), sorted.end(), lexicographic_less);
@@ -113,8 +118,7 @@ void validate_material(const Material& material, const std::string& reflectance_
 }
 
 void validate_point_light(const PointLight& light, const std::string& where) {
-  if (!is_finite(light.position))
-    throw InputError(where, "non-finite point light position " + format(light.position));
+  check_coordinates(light.position, where, "point light position");
   if (!is_finite(light.intensity))
     throw InputError(where, "non-finite point light intensity " + format(light.intensity));
   for (int c = 0; c < 3; ++c)
@@ -124,9 +128,10 @@ void validate_point_light(const PointLight& light, const std::string& where) {
 }
 
 void validate_camera(const Camera& camera, const std::string& where) {
-  if (!is_finite(camera.eye) || !is_finite(camera.look_at) || !is_finite(camera.up) ||
-      !std::isfinite(camera.fov_degrees))
+  if (!is_finite(camera.up) || !std::isfinite(camera.fov_degrees))
     throw InputError(where, "non-finite number in camera");
+  check_coordinates(camera.eye, where, "camera eye");
+  check_coordinates(camera.look_at, where, "camera look_at");
   const Vec3 direction = camera.look_at - camera.eye;
   if (length(direction) == 0)
     throw InputError(
