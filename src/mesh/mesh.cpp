@@ -46,6 +46,39 @@ void finish_mesh(Mesh& mesh, std::size_t face_count) {
   mesh.min_angle_degrees = mesh.elements.empty() ? 0 : min_angle;
 }
 
+std::string mesh_defect(const Mesh& mesh, std::size_t face_count) {
+  const std::size_t vertex_count = mesh.vertices.size();
+  for (std::size_t i = 0; i < vertex_count; ++i) {
+    const int f = mesh.vertices[i].face;
+    if (f < 0 || std::size_t(f) >= face_count)
+      return "vertex " + std::to_string(i) + ": face " + std::to_string(f) + " out of range";
+    if (!is_finite(mesh.vertices[i].position))
+      return "vertex " + std::to_string(i) + ": non-finite position";
+  }
+  for (std::size_t i = 0; i < mesh.elements.size(); ++i) {
+    const Element& e = mesh.elements[i];
+    const std::string where = "element " + std::to_string(i) + ": ";
+    if (e.face < 0 || std::size_t(e.face) >= face_count)
+      return where + "face " + std::to_string(e.face) + " out of range";
+    for (int k = 0; k < 3; ++k) {
+      if (e.v[k] < 0 || std::size_t(e.v[k]) >= vertex_count)
+        return where + "vertex index " + std::to_string(e.v[k]) + " out of range";
+      if (mesh.vertices[std::size_t(e.v[k])].face != e.face)
+        return where + "vertex " + std::to_string(e.v[k]) + " lies on another face";
+      if (e.edge_degree[k] < kBoundary || e.edge_degree[k] > 2)
+        return where + "edge degree " + std::to_string(e.edge_degree[k]) + " not in -2..2";
+    }
+    const Vec3 p0 = mesh.vertices[std::size_t(e.v[0])].position,
+               p1 = mesh.vertices[std::size_t(e.v[1])].position,
+               p2 = mesh.vertices[std::size_t(e.v[2])].position;
+    const Vec2 a = mesh.vertices[std::size_t(e.v[0])].local, b = mesh.vertices[std::size_t(e.v[1])].local,
+               c = mesh.vertices[std::size_t(e.v[2])].local;
+    if (!(0.5 * length(cross(p1 - p0, p2 - p0)) > 0) || !(cross(b - a, c - a) > 0))
+      return where + "no area, or clockwise in its face's frame";
+  }
+  return "";
+}
+
 double default_max_edge(const scene::Scene& scene) { return scene.diameter() / 16; }
 
 }  // namespace penumbra::mesh

@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "discontinuity/critical.h"
@@ -47,6 +48,13 @@ struct Mesh {
 // minimum angle from vertices and elements; checks that every element has
 // positive area and is counter-clockwise in its face's frame.
 void finish_mesh(Mesh& mesh, std::size_t face_count);
+
+// The first way in which vertices and elements read from a file break what
+// finish_mesh checks (a face index out of range, a vertex index out of
+// range or on another face, an element of no area or turned clockwise), as
+// "element 12: ...", or "" if none: a damaged file is bad input, not an
+// internal error.
+std::string mesh_defect(const Mesh& mesh, std::size_t face_count);
 
 // The uniform baseline mesher: every face is triangulated so that no element
 // edge is longer than `max_edge` (metres), by constrained Delaunay refinement

@@ -99,7 +99,7 @@ solve::Solution read_solution(const std::filesystem::path& path) {
   } catch (const json::exception& e) {
     throw InputError(path.string(), std::string("not a valid solution file: ") + e.what());
   }
-  if (j.value("format", "") != "penumbra-solution-1")
+  if (!j.is_object() || j.value("format", "") != "penumbra-solution-1")
     throw InputError(path.string(), "not a Penumbra solution file");
   solve::Solution s;
   try {
@@ -135,15 +135,32 @@ solve::Solution read_solution(const std::filesystem::path& path) {
       me.face = e[0].get<int>();
       for (int k = 0; k < 3; ++k) {
         me.v[k] = e[1 + k].get<int>();
-        me.edge_degree[k] = std::int8_t(e[4 + k].get<int>());
+        const int degree = e[4 + k].get<int>();
+        if (degree < mesh::kBoundary || degree > 2)
+          throw InputError(path.string(), "malformed solution file: element " +
+                                              std::to_string(s.mesh.elements.size()) + ": edge degree " +
+                                              std::to_string(degree) + " not in -2..2");
+        me.edge_degree[k] = std::int8_t(degree);
       }
       s.mesh.elements.push_back(me);
     }
-    mesh::finish_mesh(s.mesh, j["mesh"]["faces"].get<std::size_t>());
+    // A face count no larger than the vertices (every meshed face has three
+    // of its own), so that a damaged count cannot allocate without bound.
+    const std::int64_t faces = j["mesh"]["faces"].get<std::int64_t>();
+    if (faces < 0 || std::uint64_t(faces) > std::max<std::size_t>(1, s.mesh.vertices.size()))
+      throw InputError(path.string(), "malformed solution file: mesh.faces " + std::to_string(faces) +
+                                          " does not fit its " + std::to_string(s.mesh.vertices.size()) +
+                                          " vertices");
+    const std::string defect = mesh::mesh_defect(s.mesh, std::size_t(faces));
+    if (!defect.empty()) throw InputError(path.string(), "malformed solution file: mesh " + defect);
+    mesh::finish_mesh(s.mesh, std::size_t(faces));
     s.mesh.min_angle_degrees = j["mesh"]["min_angle_degrees"].get<double>();
     for (const auto& c : j.value("critical", json::array())) {
       discontinuity::CriticalSegment seg;
       seg.face = c[0].get<int>();
+      if (seg.face < 0 || std::size_t(seg.face) >= s.mesh.face_elements.size())
+        throw InputError(path.string(), "malformed solution file: critical segment on face " +
+                                            std::to_string(seg.face) + ", out of range");
       seg.a = {c[1].get<double>(), c[2].get<double>()};
       seg.b = {c[3].get<double>(), c[4].get<double>()};
       seg.degree = c[5].get<int>();

@@ -4,6 +4,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "geometry/lambert.h"
@@ -156,6 +158,48 @@ TEST(Probe, ReadsPointsAndNamesBadLines) {
   EXPECT_NE(message("short.csv").find("short.csv:2: expected 6"), std::string::npos);
   EXPECT_NE(message("header.csv").find("header.csv:1: expected the header"), std::string::npos);
   EXPECT_NE(message("scaled.csv").find("scaled.csv:5: zero-length normal"), std::string::npos);
+}
+
+// A damaged solution.json is bad input: each damage below aborted on an
+// internal check, allocated without bound or threw a bare library error.
+TEST(SolutionFile, DamagedFilesAreMalformedInputNotAborts) {
+  scene::Scene s = lit_floor();
+  solve::RunOptions o;
+  o.max_edge = 0.3;
+  o.basis = basis::Kind::kLinear;
+  const solve::Solution a = solve::run(s, o);
+  const fs::path dir = scratch("damaged_solution");
+  write_solution(dir / "good.json", a);
+  nlohmann::json good;
+  std::ifstream(dir / "good.json") >> good;
+  const std::vector<std::pair<std::string, std::function<void(nlohmann::json&)>>> damages = {
+      {"mesh element 0: vertex index 1000000 out of range",
+       [](nlohmann::json& j) { j["mesh"]["elements"][0][1] = 1000000; }},
+      {"mesh element 0: face 99 out of range", [](nlohmann::json& j) { j["mesh"]["elements"][0][0] = 99; }},
+      {"no area, or clockwise",
+       [](nlohmann::json& j) { j["mesh"]["elements"][0][2] = j["mesh"]["elements"][0][1]; }},
+      {"edge degree 300 not in -2..2", [](nlohmann::json& j) { j["mesh"]["elements"][0][4] = 300; }},
+      {"mesh vertex 0: face 7 out of range", [](nlohmann::json& j) { j["mesh"]["vertices"][0][5] = 7; }},
+      {"mesh.faces -1 does not fit", [](nlohmann::json& j) { j["mesh"]["faces"] = -1; }},
+      {"mesh.faces 1000000000 does not fit", [](nlohmann::json& j) { j["mesh"]["faces"] = 1000000000; }},
+      {"critical segment on face 99",
+       [](nlohmann::json& j) { j["critical"] = {{99, 0, 0, 1, 1, 1, 0, "EV", 0, 0, 0}}; }},
+      {"not a Penumbra solution file", [](nlohmann::json& j) { j = nlohmann::json::array({1, 2}); }},
+  };
+  for (const auto& [expected, damage] : damages) {
+    nlohmann::json j = good;
+    damage(j);
+    const fs::path path = dir / "solution.json";
+    std::ofstream(path) << j.dump();
+    std::string message = "no error";
+    try {
+      read_solution(path);
+    } catch (const InputError& e) {
+      message = e.what();
+    }
+    EXPECT_EQ(message.rfind(path.string() + ": ", 0), 0u) << message;
+    EXPECT_NE(message.find(expected), std::string::npos) << message;
+  }
 }
 
 TEST(SolutionFile, RoundTrips) {
