@@ -13,6 +13,7 @@
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_depth.h"
+#include "util/json_path.h"
 #include "util/progress.h"
 
 namespace penumbra::output {
@@ -209,9 +210,9 @@ void write_error_json(const std::filesystem::path& path, const ErrorReport& r) {
   const L2Difference& l2 = r.l2;
   json j;
   j["format"] = "penumbra-error-1";
-  j["solution"] = r.solution;
-  j["scene"] = r.scene;
-  j["reference"] = r.reference;
+  j["solution"] = utf8_for_display(r.solution);
+  j["scene"] = utf8_for_display(r.scene);
+  j["reference"] = utf8_for_display(r.reference);
   j["quantity"] = "reflected radiosity B - E, W/m^2";
   j["quadrature"] = {{"rule", rule.name},
                      {"degree", rule.degree},

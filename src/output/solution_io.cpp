@@ -10,6 +10,7 @@
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_depth.h"
+#include "util/json_path.h"
 
 namespace penumbra::output {
 namespace {
@@ -64,7 +65,9 @@ std::size_t peak_rss_bytes() {
 void write_solution(const std::filesystem::path& path, const solve::Solution& s) {
   json j;
   j["format"] = "penumbra-solution-1";
-  j["scene"] = std::filesystem::absolute(s.scene_path).string();
+  const std::string scene = std::filesystem::absolute(s.scene_path).string();
+  j["scene"] = utf8_for_display(scene);
+  if (!is_utf8(scene)) j["scene_bytes"] = hex_bytes(scene);  // the path itself (util/json_path.h)
   j["options"] = options_json(s);
   json verts = json::array();
   for (const auto& v : s.mesh.vertices)
@@ -104,6 +107,8 @@ solve::Solution read_solution(const std::filesystem::path& path) {
   solve::Solution s;
   try {
     s.scene_path = j["scene"].get<std::string>();
+    if (j.contains("scene_bytes") && !bytes_of_hex(j["scene_bytes"].get<std::string>(), s.scene_path))
+      throw InputError(path.string(), "malformed solution file: scene_bytes is not hexadecimal");
     const json& o = j["options"];
     s.options.mesh = o["mesh"].get<std::string>();
     s.options.basis = basis::parse_kind(o["basis"].get<std::string>());
@@ -197,7 +202,7 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
   for (std::size_t f = 0; f < scene.faces.size(); ++f)
     if (scene.material_of(int(f)).emits()) ++emitters;
   json j;
-  j["scene"] = s.scene_path;
+  j["scene"] = utf8_for_display(s.scene_path);
   j["faces"] = scene.faces.size();
   j["emitters"] = emitters;
   j["point_lights"] = scene.point_lights.size();

@@ -17,6 +17,7 @@
 #include "support/scenes.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
+#include "util/json_path.h"
 
 namespace fs = std::filesystem;
 
@@ -200,6 +201,31 @@ TEST(SolutionFile, DamagedFilesAreMalformedInputNotAborts) {
     EXPECT_EQ(message.rfind(path.string() + ": ", 0), 0u) << message;
     EXPECT_NE(message.find(expected), std::string::npos) << message;
   }
+}
+
+// A Linux path is bytes: a Latin-1 "sc\xe8ne.json" is not UTF-8, which JSON
+// text must be (nlohmann refused to write it: exit 1, an empty folder). The
+// solution keeps the bytes (as hex) and shows the path with U+FFFD.
+TEST(SolutionFile, ScenePathThatIsNotUtf8RoundTrips) {
+  EXPECT_TRUE(is_utf8("sc\xc3\xa8ne.json"));
+  EXPECT_FALSE(is_utf8("sc\xe8ne.json"));
+  EXPECT_FALSE(is_utf8("\xc0\xaf"));          // overlong '/'
+  EXPECT_FALSE(is_utf8("\xed\xa0\x80"));      // a surrogate
+  EXPECT_FALSE(is_utf8("a\xe2\x82"));          // cut short
+  EXPECT_EQ(utf8_for_display("sc\xe8ne"), "sc\xef\xbf\xbdne");
+  EXPECT_EQ(utf8_for_display("sc\xc3\xa8ne"), "sc\xc3\xa8ne");
+  scene::Scene s = lit_floor();
+  solve::RunOptions o;
+  o.max_edge = 0.3;
+  solve::Solution a = solve::run(s, o);
+  const fs::path dir = scratch("latin1_path");
+  a.scene_path = (dir / "sc\xe8ne.json").string();
+  write_solution(dir / "solution.json", a);
+  EXPECT_EQ(read_solution(dir / "solution.json").scene_path, a.scene_path);
+  write_stats(dir / "stats.json", s, a);
+  nlohmann::json stats;
+  std::ifstream(dir / "stats.json") >> stats;
+  EXPECT_NE(stats["scene"].get<std::string>().find("sc\xef\xbf\xbdne.json"), std::string::npos);
 }
 
 TEST(SolutionFile, RoundTrips) {
