@@ -494,6 +494,21 @@ struct Box2 {
   double lo_x, lo_y, hi_x, hi_y;
 };
 
+// The bounds of points in doubles.
+Box2 box_of(const Vec2* p, std::size_t count) {
+  Box2 b{INFINITY, INFINITY, -INFINITY, -INFINITY};
+  for (std::size_t k = 0; k < count; ++k) {
+    b.lo_x = std::min(b.lo_x, p[k].x), b.hi_x = std::max(b.hi_x, p[k].x);
+    b.lo_y = std::min(b.lo_y, p[k].y), b.hi_y = std::max(b.hi_y, p[k].y);
+  }
+  return b;
+}
+
+// Whether two boxes have no interior in common.
+bool disjoint(const Box2& a, const Box2& b) {
+  return a.hi_x <= b.lo_x || a.lo_x >= b.hi_x || a.hi_y <= b.lo_y || a.lo_y >= b.hi_y;
+}
+
 // Conservative bounds of a piece (the intervals of its lazy coordinates).
 Box2 piece_box(const ConvexPiece& p) {
   Box2 b{INFINITY, INFINITY, -INFINITY, -INFINITY};
@@ -643,9 +658,7 @@ bool union_covers(std::vector<ConvexPiece> left, const std::vector<std::vector<E
   for (std::size_t h = 0; h < hulls.size() && !left.empty(); ++h) {
     next.clear();
     for (ConvexPiece& p : left) {
-      const Box2 b = piece_box(p);
-      const Box2& hb = hull_boxes[h];
-      if (b.hi_x <= hb.lo_x || b.lo_x >= hb.hi_x || b.hi_y <= hb.lo_y || b.lo_y >= hb.hi_y) {
+      if (disjoint(piece_box(p), hull_boxes[h])) {
         next.push_back(std::move(p));  // no interior in common
         continue;
       }
@@ -899,12 +912,8 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
         projected.push_back({xl.x + dot(d, ef.u) * s, xl.y + dot(d, ef.v) * s});
       }
       if (through_apex) continue;
-      double lo_x = INFINITY, lo_y = INFINITY, hi_x = -INFINITY, hi_y = -INFINITY;
-      for (const Vec2& q : projected) {
-        lo_x = std::min(lo_x, q.x), lo_y = std::min(lo_y, q.y);
-        hi_x = std::max(hi_x, q.x), hi_y = std::max(hi_y, q.y);
-      }
-      if (hi_x <= ed.lo_x || lo_x >= ed.hi_x || hi_y <= ed.lo_y || lo_y >= ed.hi_y) continue;
+      const Box2 pb = box_of(projected.data(), projected.size());
+      if (disjoint(pb, Box2{ed.lo_x, ed.lo_y, ed.hi_x, ed.hi_y})) continue;
       const std::size_t first = shadow_points.size();
       const std::size_t count = filtered_hull(projected, hull_in, hull_out, shadow_points);
       if (count == 0) continue;
@@ -912,8 +921,8 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
       if (counters) ++counters->shadows;
       // Umbra: the hull contains the emitter (its bounds first: the hull lies
       // within the bounds of `projected`, and the emitter's are its vertices').
-      if (options.umbra_test && lo_x <= ed.lo_x && hi_x >= ed.hi_x && lo_y <= ed.lo_y &&
-          hi_y >= ed.hi_y && hull_contains_all(&shadow_points[first], count, e_face.local))
+      if (options.umbra_test && pb.lo_x <= ed.lo_x && pb.hi_x >= ed.hi_x && pb.lo_y <= ed.lo_y &&
+          pb.hi_y >= ed.hi_y && hull_contains_all(&shadow_points[first], count, e_face.local))
         return true;
     }
     // The whole polygon, kept if some piece reaches the emitter's bounds.
@@ -966,47 +975,33 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     // hull in turn, in doubles; Lambert's formula over what is left. Too
     // many pieces (slivers between pieces of one face that rounding pulled
     // apart, multiplied): the exact path below decides.
-    std::vector<Vec3> front = e_face.vertices;
-    if (any_behind) front = clip_polygon(front, x, n);
+    // The emitter's convex pieces: itself, or a concave one's triangles,
+    // each clipped to x's front.
+    std::vector<std::vector<Vec3>> parts;
+    if (!ed.convex_polygon.empty()) {
+      parts.push_back(e_face.vertices);
+    } else {
+      for (const auto& t : e_face.triangles)
+        parts.push_back({e_face.vertices[std::size_t(t[0])], e_face.vertices[std::size_t(t[1])],
+                         e_face.vertices[std::size_t(t[2])]});
+    }
     std::vector<std::vector<Vec2>> left, next;
+    for (std::vector<Vec3>& part : parts) {
+      if (any_behind) part = clip_polygon(part, x, n);
+      std::vector<Vec2> p;
+      for (const Vec3& q : part) p.push_back(ef.to_local(q));
+      if (signed_area(p) < 0) std::reverse(p.begin(), p.end());
+      if (p.size() >= 3 && signed_area(p) > 0) left.push_back(std::move(p));
+    }
     const double scale = std::max(ed.hi_x - ed.lo_x, ed.hi_y - ed.lo_y);
     const double eps = 1e-13 * scale;
-    auto add_convex = [&](const std::vector<Vec2>& p) {
-      if (p.size() >= 3 && signed_area(p) > 0) left.push_back(p);
-    };
-    if (!ed.convex_polygon.empty()) {
-      std::vector<Vec2> p;
-      for (const Vec3& q : front) p.push_back(ef.to_local(q));
-      if (signed_area(p) < 0) std::reverse(p.begin(), p.end());
-      add_convex(p);
-    } else {
-      // A concave emitter: its triangles, each clipped to x's front.
-      for (const auto& t : e_face.triangles) {
-        std::vector<Vec3> tri{e_face.vertices[std::size_t(t[0])], e_face.vertices[std::size_t(t[1])],
-                              e_face.vertices[std::size_t(t[2])]};
-        if (any_behind) tri = clip_polygon(tri, x, n);
-        std::vector<Vec2> p;
-        for (const Vec3& q : tri) p.push_back(ef.to_local(q));
-        if (signed_area(p) < 0) std::reverse(p.begin(), p.end());
-        add_convex(p);
-      }
-    }
     bool gave_up = false;
     for (const Shadow& sh : shadows) {
       const Vec2* hull = &shadow_points[sh.first];
-      double lo_x = INFINITY, lo_y = INFINITY, hi_x = -INFINITY, hi_y = -INFINITY;
-      for (std::uint32_t k = 0; k < sh.count; ++k) {
-        lo_x = std::min(lo_x, hull[k].x), hi_x = std::max(hi_x, hull[k].x);
-        lo_y = std::min(lo_y, hull[k].y), hi_y = std::max(hi_y, hull[k].y);
-      }
+      const Box2 hull_box = box_of(hull, sh.count);
       next.clear();
       for (std::vector<Vec2>& p : left) {
-        double plo_x = INFINITY, plo_y = INFINITY, phi_x = -INFINITY, phi_y = -INFINITY;
-        for (const Vec2& q : p) {
-          plo_x = std::min(plo_x, q.x), phi_x = std::max(phi_x, q.x);
-          plo_y = std::min(plo_y, q.y), phi_y = std::max(phi_y, q.y);
-        }
-        if (phi_x <= lo_x || plo_x >= hi_x || phi_y <= lo_y || plo_y >= hi_y) {
+        if (disjoint(box_of(p.data(), p.size()), hull_box)) {
           next.push_back(std::move(p));
           continue;
         }
@@ -1039,25 +1034,11 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
   bool corner_lit = false;
   if (!any_behind)
     for (const Vec2& q : ed.convex_polygon) {
-      const FilteredPoint2 qp(q.x, q.y);
-      bool covered = false;
-      for (const Shadow& sh : shadows) {
-        bool outside = false;
-        for (std::uint32_t k = 0; k < sh.count && !outside; ++k) {
-          const Vec2& a = shadow_points[sh.first + k];
-          const Vec2& b = shadow_points[sh.first + (k + 1) % sh.count];
-          outside = CGAL::orientation(FilteredPoint2(a.x, a.y), FilteredPoint2(b.x, b.y), qp) ==
-                    CGAL::RIGHT_TURN;
-        }
-        if (!outside) {
-          covered = true;
-          break;
-        }
-      }
-      if (!covered) {
-        corner_lit = true;
-        break;
-      }
+      const std::vector<Vec2> corner{q};
+      corner_lit = std::none_of(shadows.begin(), shadows.end(), [&](const Shadow& sh) {
+        return hull_contains_all(&shadow_points[sh.first], sh.count, corner);
+      });
+      if (corner_lit) break;
     }
   if (options.union_umbra_test && !ed.convex_polygon.empty() && !corner_lit) {
     // (With one hull too: it may cover the part of E in front of x, not E.)
@@ -1078,15 +1059,10 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     for (std::size_t i : by_area) {
       const Shadow& sh = shadows[i];
       std::vector<ExactPoint2> hull;
-      Box2 b{INFINITY, INFINITY, -INFINITY, -INFINITY};
-      for (std::uint32_t k = sh.first; k < sh.first + sh.count; ++k) {
-        const Vec2& q = shadow_points[k];
-        hull.emplace_back(q.x, q.y);
-        b.lo_x = std::min(b.lo_x, q.x), b.hi_x = std::max(b.hi_x, q.x);
-        b.lo_y = std::min(b.lo_y, q.y), b.hi_y = std::max(b.hi_y, q.y);
-      }
+      for (std::uint32_t k = sh.first; k < sh.first + sh.count; ++k)
+        hull.emplace_back(shadow_points[k].x, shadow_points[k].y);
       hulls.push_back(std::move(hull));
-      boxes.push_back(b);
+      boxes.push_back(box_of(&shadow_points[sh.first], sh.count));
     }
     ConvexPiece whole;
     for (const Vec2& q : ed.convex_polygon) whole.emplace_back(q.x, q.y);
