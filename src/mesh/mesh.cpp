@@ -10,32 +10,18 @@
 namespace penumbra::mesh {
 
 void finish_mesh(Mesh& mesh, std::size_t face_count) {
+  // The meshers' invariants, by the same test that refuses a damaged file.
+  PENUMBRA_CHECK_EQ(mesh_defect(mesh, face_count), std::string());
   mesh.face_elements.assign(face_count, {});
   mesh.face_vertices.assign(face_count, {});
   const int vertex_count = int(mesh.vertices.size());
-  for (int i = 0; i < vertex_count; ++i) {
-    const int f = mesh.vertices[i].face;
-    PENUMBRA_CHECK(f >= 0 && std::size_t(f) < face_count);
-    mesh.face_vertices[f].push_back(i);
-  }
+  for (int i = 0; i < vertex_count; ++i) mesh.face_vertices[mesh.vertices[i].face].push_back(i);
   double min_angle = 180;
   for (int i = 0; i < int(mesh.elements.size()); ++i) {
     Element& e = mesh.elements[i];
-    PENUMBRA_CHECK(e.face >= 0 && std::size_t(e.face) < face_count);
     std::array<Vec3, 3> p;
-    for (int k = 0; k < 3; ++k) {
-      PENUMBRA_CHECK(e.v[k] >= 0 && e.v[k] < vertex_count);
-      const Vertex& v = mesh.vertices[e.v[k]];
-      PENUMBRA_CHECK_EQ(v.face, e.face);  // vertices belong to one face
-      p[k] = v.position;
-    }
+    for (int k = 0; k < 3; ++k) p[k] = mesh.vertices[e.v[k]].position;
     e.area = 0.5 * length(cross(p[1] - p[0], p[2] - p[0]));
-    PENUMBRA_CHECK_LT(0.0, e.area);
-    // Counter-clockwise seen from the front is counter-clockwise in the
-    // face's frame (u, v, n is right-handed).
-    const Vec2 a = mesh.vertices[e.v[0]].local, b = mesh.vertices[e.v[1]].local,
-               c = mesh.vertices[e.v[2]].local;
-    PENUMBRA_CHECK_LT(0.0, cross(b - a, c - a));
     e.centroid = (p[0] + p[1] + p[2]) / 3.0;
     for (int k = 0; k < 3; ++k) {
       const Vec3 e1 = p[(k + 1) % 3] - p[k], e2 = p[(k + 2) % 3] - p[k];

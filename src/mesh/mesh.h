@@ -49,11 +49,12 @@ struct Mesh {
 // positive area and is counter-clockwise in its face's frame.
 void finish_mesh(Mesh& mesh, std::size_t face_count);
 
-// The first way in which vertices and elements read from a file break what
-// finish_mesh checks (a face index out of range, a vertex index out of
-// range or on another face, an element of no area or turned clockwise), as
-// "element 12: ...", or "" if none: a damaged file is bad input, not an
-// internal error.
+// The first way in which vertices and elements break the mesh's rules (a
+// face index out of range, a vertex index out of range or on another face,
+// an element of no area or turned clockwise, a non-finite position, an edge
+// degree outside -2..2), as "element 12: ...", or "" if none. finish_mesh
+// aborts on any (the meshers' invariants); a file read back checks it first
+// and reports a damaged file as bad input.
 std::string mesh_defect(const Mesh& mesh, std::size_t face_count);
 
 // The uniform baseline mesher: every face is triangulated so that no element
