@@ -4,6 +4,11 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/convex_hull_2.h>
+
+#include <array>
+#include <cmath>
+#include <iterator>
 
 #include "geometry/polygon.h"
 
@@ -49,6 +54,60 @@ std::vector<std::array<int, 3>> triangulate_polygon(const std::vector<Vec2>& pol
     if (point_in_polygon(poly, c)) tris.push_back(t);
   }
   return tris;
+}
+
+namespace {
+// Twice the signed area of (a, b, c): positive if c lies left of a -> b.
+double orient(const Vec2& a, const Vec2& b, const Vec2& c) {
+  return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+}
+
+// Proper or touching intersection of segments ab and cd.
+bool segments_meet(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+  const double o1 = orient(a, b, c), o2 = orient(a, b, d);
+  const double o3 = orient(c, d, a), o4 = orient(c, d, b);
+  return ((o1 <= 0 && o2 >= 0) || (o1 >= 0 && o2 <= 0)) && ((o3 <= 0 && o4 >= 0) || (o3 >= 0 && o4 <= 0));
+}
+}  // namespace
+
+bool box_hidden_by_polygon(const Vec3& x, const Bounds3& box, const Frame& f,
+                           const std::vector<Vec2>& local, double margin) {
+  if (local.size() < 3 || box.empty()) return false;
+  const double hx = f.height(x);
+  if (!(std::abs(hx) > margin)) return false;
+  const double side = hx > 0 ? 1.0 : -1.0;
+  std::array<K::Point_2, 8> corners;
+  for (int k = 0; k < 8; ++k) {
+    const Vec3 c{(k & 1) ? box.hi.x : box.lo.x, (k & 2) ? box.hi.y : box.lo.y,
+                 (k & 4) ? box.hi.z : box.lo.z};
+    const double hc = f.height(c);
+    if (!(side * hc < -margin)) return false;  // not wholly beyond the plane
+    const Vec2 q = f.to_local(x + (c - x) * (hx / (hx - hc)));
+    if (!point_in_polygon(local, q) || !(distance_to_boundary(local, q) > margin)) return false;
+    corners[std::size_t(k)] = K::Point_2(q.x, q.y);
+  }
+  std::vector<K::Point_2> hull_points;
+  CGAL::convex_hull_2(corners.begin(), corners.end(), std::back_inserter(hull_points));
+  std::vector<Vec2> hull;
+  for (const K::Point_2& p : hull_points) hull.push_back({p.x(), p.y()});
+  const std::size_t m = hull.size();
+  // No polygon vertex in the hull grown by the margin (the hull is
+  // counter-clockwise: inside means left of every edge). A hull of fewer
+  // than three corners (a box seen edge-on) has no inside; its edge is
+  // checked against the polygon's below.
+  for (const Vec2& p : local) {
+    if (m < 3) break;
+    bool inside = true;
+    for (std::size_t k = 0; k < m && inside; ++k) {
+      const Vec2 &a = hull[k], &b = hull[(k + 1) % m];
+      inside = orient(a, b, p) > -margin * length(b - a);
+    }
+    if (inside) return false;
+  }
+  for (std::size_t i = 0, j = local.size() - 1; i < local.size() && m > 1; j = i++)
+    for (std::size_t k = 0; k < m; ++k)
+      if (segments_meet(local[j], local[i], hull[k], hull[(k + 1) % m])) return false;
+  return true;
 }
 
 }  // namespace penumbra

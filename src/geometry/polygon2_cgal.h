@@ -1,11 +1,13 @@
-// The two 2-D polygon services built on CGAL: simplicity test and
-// triangulation of a simple (possibly non-convex) polygon. Kept in one
-// translation unit so CGAL's compile cost is paid once.
+// The 2-D polygon services built on CGAL: simplicity test, triangulation of
+// a simple (possibly non-convex) polygon, and the test whether one planar
+// polygon hides a box from a point. Kept in one translation unit so CGAL's
+// compile cost is paid once.
 #pragma once
 
 #include <array>
 #include <vector>
 
+#include "geometry/polygon.h"
 #include "geometry/vec.h"
 
 namespace penumbra {
@@ -17,5 +19,21 @@ bool polygon_is_simple(const std::vector<Vec2>& poly);
 // Triangles (indices into `poly`) covering a simple polygon exactly, by a
 // constrained Delaunay triangulation of its boundary. Counter-clockwise.
 std::vector<std::array<int, 3>> triangulate_polygon(const std::vector<Vec2>& poly);
+
+// True if every segment from x to a point of `box` crosses the simple
+// polygon `local` (vertices in the face-local frame `f`) at least `margin`
+// inside its boundary, with x and every corner of the box more than
+// `margin` from its plane, on opposite sides: the polygon alone hides the
+// whole box from x. Conservative: false whenever that is not certain.
+//
+// Why it is exact: the segments from x to the box cross the plane in the
+// central projection of the box, which (the box lying wholly beyond the
+// plane) is the convex hull H of its eight projected corners; H lies inside
+// the polygon with the margin iff its corners do, no polygon vertex lies in
+// H grown by the margin, and no polygon edge crosses an edge of H (two
+// segments that do not cross are nearest at an end point of one of them,
+// which the first two checks cover).
+bool box_hidden_by_polygon(const Vec3& x, const Bounds3& box, const Frame& f,
+                           const std::vector<Vec2>& local, double margin);
 
 }  // namespace penumbra

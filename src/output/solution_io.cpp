@@ -245,6 +245,7 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
     const auto& h = s.hierarchy;
     j["hierarchy"] = {{"nodes", h.nodes},
                       {"face_nodes", h.face_nodes},
+                      {"hidden_nodes", h.hidden_nodes},
                       {"links", h.links},
                       {"near_entries", h.near_entries},
                       {"bytes", h.bytes},

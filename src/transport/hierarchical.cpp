@@ -10,6 +10,7 @@
 #include <string>
 
 #include "geometry/lambert.h"
+#include "geometry/polygon2_cgal.h"
 #include "geometry/sampling.h"
 #include "transport/kernel_internal.h"
 #include "transport/linear_transport.h"
@@ -310,21 +311,52 @@ struct Receiver {
 // What the walk decides for a node.
 enum class Visit { kSkip, kLink, kNear, kOpen };
 
+// Faces that hid a node from the current point, most recent first: the
+// nodes behind one wall are tried against it before a ray looks for
+// another occluder.
+constexpr int kOccluderCache = 4;
+
+// Nodes of at least this many elements look for an occluder with a ray of
+// their own. (Measured on the generated 1,000-face office, constant
+// elements at max-edge 1: matrix rays 203 M without the test, 130 M with a
+// ray for every inner node, 117 M from 16 elements, 118 M from 64, which
+// spends the fewest closest-hit rays and took the least time.)
+constexpr int kRayTestElements = 64;
+
 class Walker {
  public:
-  Walker(const scene::Scene& s, const Hierarchy& h, double tolerance)
-      : scene(s), h(h), tolerance(tolerance), slack(1e-9 * s.diameter()) {}
+  Walker(const scene::Scene& s, const Hierarchy& h, const raytrace::RayScene& rays, double tolerance)
+      : scene(s),
+        h(h),
+        rays(rays),
+        tolerance(tolerance),
+        slack(1e-9 * s.diameter()),
+        margin(4 * rays.epsilon()) {}
 
   // Calls link(b) for the nodes kept as links and near(e) for the elements
-  // integrated exactly, in a fixed order.
+  // integrated exactly, in a fixed order. Nodes that one face hides whole
+  // from the point (box_hidden_by_polygon) are dropped with their subtree:
+  // every shadow ray to them would be blocked, so they would add nothing.
+  // Counts the nodes dropped so and the rays that looked for occluders.
+  struct Counts {
+    std::uint64_t hidden = 0, rays = 0;
+  };
   template <class OnLink, class OnNear>
-  void walk(const Receiver& r, OnLink&& link, OnNear&& near) const {
+  Counts walk(const Receiver& r, OnLink&& link, OnNear&& near) const {
     std::vector<int> stack{0};
+    std::array<int, kOccluderCache> occluders;
+    occluders.fill(-1);
+    Counts counts;
     while (!stack.empty()) {
       const int b = stack.back();
       stack.pop_back();
       const Hierarchy::Node& node = h.nodes[std::size_t(b)];
-      switch (classify(r, node)) {
+      const Visit visit = classify(r, node);
+      if (visit != Visit::kSkip && is_hidden(r, node, occluders, counts.rays)) {
+        ++counts.hidden;
+        continue;
+      }
+      switch (visit) {
         case Visit::kSkip:
           break;
         case Visit::kLink:
@@ -342,9 +374,40 @@ class Walker {
           break;
       }
     }
+    return counts;
   }
 
  private:
+  // Is the node's box hidden whole from r by one face? The faces that hid
+  // earlier nodes are tried first, then the face a ray from r towards the
+  // box's centre hits first (if it is not the node's own).
+  bool is_hidden(const Receiver& r, const Hierarchy::Node& node,
+                 std::array<int, kOccluderCache>& occluders, std::uint64_t& rays_used) const {
+    auto hides = [&](int f) {
+      const scene::Face& face = scene.faces[std::size_t(f)];
+      return box_hidden_by_polygon(r.x, node.box, face.frame, face.local, margin);
+    };
+    for (int k = 0; k < kOccluderCache && occluders[std::size_t(k)] >= 0; ++k) {
+      if (!hides(occluders[std::size_t(k)])) continue;
+      std::rotate(occluders.begin(), occluders.begin() + k, occluders.begin() + k + 1);
+      return true;
+    }
+    // A small node costs few rays of its own, not many more than looking
+    // for its occluder would: only the faces already found are tried on it.
+    if (node.end - node.begin < kRayTestElements) return false;
+    const Vec3 centre = (node.box.lo + node.box.hi) * 0.5;
+    const Vec3 d = centre - r.x;
+    const double dist = length(d);
+    if (!(dist > 2 * margin)) return false;
+    const Vec3 dir = d / dist;
+    ++rays_used;
+    const raytrace::Hit hit = rays.intersect(r.x + dir * margin, dir, dist);
+    if (!hit.found || hit.face == r.face || !hides(hit.face)) return false;
+    std::rotate(occluders.begin(), occluders.end() - 1, occluders.end());
+    occluders[0] = hit.face;
+    return true;
+  }
+
   Visit classify(const Receiver& r, const Hierarchy::Node& node) const {
     if (node.face == r.face) return Visit::kSkip;  // coplanar: no exchange
     // The box's extent along the receiver's normal, relative to its plane.
@@ -376,7 +439,8 @@ class Walker {
 
   const scene::Scene& scene;
   const Hierarchy& h;
-  double tolerance, slack;
+  const raytrace::RayScene& rays;
+  double tolerance, slack, margin;
 };
 
 // A link whose shadow rays are neither all blocked nor all free is refused
@@ -461,7 +525,7 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
       h->area_prefix[k + 1] = h->area_prefix[k] + mesh.elements[std::size_t(h->order[k])].area;
   }
 
-  const Walker walker(s, *h, o.link_tolerance);
+  const Walker walker(s, *h, rays, o.link_tolerance);
   auto receiver = [&](int i) {
     const int face = points.face[std::size_t(i)];
     return Receiver{points.point[std::size_t(i)], s.faces[std::size_t(face)].normal, face};
@@ -479,7 +543,8 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
   const std::vector<std::uint8_t> maybe_occluded =
       s.faces.size() <= kOcclusionTableFaces ? face_pairs_maybe_occluded(s)
                                              : std::vector<std::uint8_t>{};
-  // Row i's links and near entries; returns the rays it traced. A function
+  // Row i's links and near entries; returns the rays it traced and the
+  // nodes it found hidden. A function
   // of i alone (its seeds are the row's and the pairs'), so a row built
   // twice comes out the same.
   auto build_row = [&](int i, std::vector<Hierarchy::Link>& row_links,
@@ -489,7 +554,7 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
       const Receiver r = receiver(i);
       std::vector<std::pair<std::uint32_t, double>> near;
       std::uint64_t rays_used = 0;
-      walker.walk(
+      const Walker::Counts counts = walker.walk(
           r,
           [&](int b) {
             const Hierarchy::Node& node = h->nodes[std::size_t(b)];
@@ -601,7 +666,7 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
       }
       row_entries.shrink_to_fit();
       row_links.shrink_to_fit();
-      return rays_used;
+      return Walker::Counts{counts.hidden, rays_used + counts.rays};
   };
 
   // Memory: the tree's is known; that of the links and entries is
@@ -644,7 +709,7 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
   auto t0 = clock::now();
   h->links.resize(std::size_t(n));
   h->entries.resize(std::size_t(n));
-  std::vector<std::uint64_t> used(std::size_t(n), 0);
+  std::vector<Walker::Counts> used(static_cast<std::size_t>(n));
   {
     Progress progress("links", std::size_t(n));
     tbb::parallel_for(0, n, [&](int i) {
@@ -652,8 +717,11 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
       progress.advance();
     });
   }
-  for (auto u : used) t.matrix_rays += u;
   HierarchyStats& st = t.hierarchy_stats;
+  for (const Walker::Counts& u : used) {
+    t.matrix_rays += u.rays;
+    st.hidden_nodes += u.hidden;
+  }
   st.nodes = h->nodes.size();
   for (const auto& node : h->nodes) st.face_nodes += node.face >= 0;
   for (int i = 0; i < n; ++i) {

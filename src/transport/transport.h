@@ -38,6 +38,7 @@ struct HierarchyStats {
   std::size_t face_nodes = 0;    // nodes whose elements lie on one face
   std::size_t links = 0;         // point-to-node links
   std::size_t near_entries = 0;  // exact sparse entries of the near field
+  std::size_t hidden_nodes = 0;  // nodes dropped, summed over points: one face hid them whole
   std::size_t bytes = 0;         // memory of nodes, links and entries
   std::size_t estimated_bytes = 0;  // the estimate made before building
   double seconds_links = 0;

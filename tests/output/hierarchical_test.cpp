@@ -91,6 +91,26 @@ TEST(HierarchicalTransport, LinkToleranceHalvedLowersTheError) {
   }
 }
 
+// Two rooms side by side with a door between them (tests/data/scenes/
+// two_rooms.json: each wall with the door is one U-shaped face; the lamp in
+// one room, a block in the other, which the door lets light into). Most of
+// the second room is hidden from the first by one wall, and the walk drops
+// those nodes without rays (box_hidden_by_polygon); what it drops must be
+// what every ray would have found blocked, so the solution stays the dense
+// one's. Measured at max-edge 0.3 (2,766 elements): 0.120% from dense, where
+// two dense solutions of different seeds differ by 0.049%, with 28,622
+// nodes dropped. A drop that ignores the door (no edge crossing test in
+// box_hidden_by_polygon) measured 1.46%.
+TEST(HierarchicalTransport, NodesHiddenBehindAWallAreDroppedWithoutChangingTheSolution) {
+  const scene::Scene s =
+      scene::load_scene(std::string(PENUMBRA_SOURCE_DIR) + "/tests/data/scenes/two_rooms.json");
+  solve::Solution h = solve_with(s, basis::Kind::kConstant, transport::TransportKind::kHierarchical, 0.15, 0.3);
+  solve::Solution d = solve_with(s, basis::Kind::kConstant, transport::TransportKind::kDense, 0.15, 0.3);
+  ASSERT_TRUE(h.converged);
+  EXPECT_GT(h.hierarchy.hidden_nodes, 10'000u);
+  EXPECT_LT(difference(s, h, d), 0.002);
+}
+
 TEST(HierarchicalTransport, IdenticalForAnyThreadCount) {
   const scene::Scene s = cornell();
   solve::Solution many = solve_with(s, basis::Kind::kLinear, transport::TransportKind::kHierarchical,
