@@ -4,7 +4,8 @@
 set -euo pipefail
 packages=(cmake ninja-build g++ pkgconf ccache
           libcgal-dev libembree-dev libtbb-dev libeigen3-dev nlohmann-json3-dev
-          libtinyobjloader-dev libstb-dev libcli11-dev libgtest-dev libbenchmark-dev)
+          libtinyobjloader-dev libtinygltf-dev libstb-dev libcli11-dev libgtest-dev
+          libbenchmark-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

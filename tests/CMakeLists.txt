@@ -28,3 +28,6 @@ foreach(dir ${test_dirs})
   endif()
   gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()
+# Tests that read glTF files themselves (the oracles read the files with
+# the library, not with the code under test).
+target_link_libraries(test_output PRIVATE TinyGLTF::TinyGLTF)

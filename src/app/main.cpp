@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "output/error.h"
+#include "output/gltf.h"
 #include "output/image.h"
 #include "output/lines.h"
 #include "output/path_reference.h"
@@ -225,6 +226,7 @@ int main(int argc, char** argv) {
       output::write_solution(out / "solution.json", s);
       double exposure = output::auto_exposure(scene, s);
       output::write_ply(out / "radiosity.ply", scene, s, exposure);
+      output::write_gltf(out / "radiosity.glb", s, exposure);
       if (!no_image) write_render(out / "image.png", scene, s, output::RenderOptions{});
       s.seconds.total += 0;  // output time is not part of the solve
       output::write_stats(out / "stats.json", scene, s);

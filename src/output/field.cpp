@@ -33,8 +33,10 @@ double auto_exposure(const scene::Scene& scene, const solve::Solution& s) {
   return p > 0 ? 0.85 / p : 1.0;
 }
 
+double display_linear(double exposed) { return std::clamp(exposed, 0.0, 1.0); }
+
 unsigned char to_srgb8(double x) {
-  x = std::clamp(x, 0.0, 1.0);
+  x = display_linear(x);
   double s = x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1 / 2.4) - 0.055;
   return (unsigned char)std::lround(s * 255.0);
 }

@@ -24,6 +24,11 @@ class RadiosityField {
 // Exposure that maps the 99th percentile of the non-emitting elements'
 // radiosity (largest channel) to 0.85 of white.
 double auto_exposure(const scene::Scene& scene, const solve::Solution& s);
+// The tone mapping of every picture (image.png, the PLY's and the glTF's
+// colours): radiosity times the exposure is a linear display value,
+// clamped to [0, 1] here, then sRGB-encoded to 8 bits by to_srgb8 (which
+// clamps the same way).
+double display_linear(double exposed);
 // Linear value to an 8-bit sRGB code.
 unsigned char to_srgb8(double linear);
 

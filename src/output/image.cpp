@@ -101,7 +101,7 @@ Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
       double a = overlay / (k * k), red = overlay_red / (k * k);
       unsigned char* out = &img.rgb[(std::size_t(y) * o.width + x) * 3];
       for (int ch = 0; ch < 3; ++ch) {
-        double lin = std::clamp(c[ch], 0.0, 1.0);
+        double lin = display_linear(c[ch]);
         // Mesh lines in dark blue, blended by pixel coverage.
         const double line[3] = {0.02, 0.05, 0.35};
         lin = lin * (1 - a) + line[ch] * a;

@@ -9,10 +9,11 @@
 
 namespace penumbra::output {
 
-// Constant elements are written flat (three vertices of their own per
-// element); Gouraud and linear elements with one vertex per DOF (shared,
-// split across degree-0 curves); quadratic elements as four linear
-// triangles through their six nodes.
+// The vertices and triangles of display_mesh (display_mesh.h): constant
+// elements flat (three vertices of their own per element); Gouraud and
+// linear elements with one vertex per DOF (shared, split across degree-0
+// curves); quadratic elements as four linear triangles through their six
+// nodes. Colour: B times `exposure`, sRGB-encoded as in image.png.
 void write_ply(const std::filesystem::path& path, const scene::Scene& scene,
                const solve::Solution& s, double exposure);
 
