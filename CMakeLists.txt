@@ -24,6 +24,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(TinyGLTF CONFIG REQUIRED)
+find_package(OpenEXR 3 CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 

@@ -4,7 +4,7 @@
 set -euo pipefail
 packages=(cmake ninja-build g++ pkgconf ccache
           libcgal-dev libembree-dev libtbb-dev libeigen3-dev nlohmann-json3-dev
-          libtinyobjloader-dev libtinygltf-dev libstb-dev libcli11-dev libgtest-dev
+          libtinyobjloader-dev libtinygltf-dev libopenexr-dev libstb-dev libcli11-dev libgtest-dev
           libbenchmark-dev)
 missing=()
 for p in "${packages[@]}"; do

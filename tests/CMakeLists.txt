@@ -28,6 +28,6 @@ foreach(dir ${test_dirs})
   endif()
   gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()
-# Tests that read glTF files themselves (the oracles read the files with
-# the library, not with the code under test).
-target_link_libraries(test_output PRIVATE TinyGLTF::TinyGLTF)
+# Tests that read glTF and OpenEXR files themselves (the oracles read the
+# files with the libraries, not with the code under test).
+target_link_libraries(test_output PRIVATE TinyGLTF::TinyGLTF OpenEXR::OpenEXR)

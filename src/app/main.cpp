@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -59,11 +60,17 @@ struct CameraArgs {
   }
 };
 
-void write_render(const fs::path& path, const scene::Scene& scene, const solve::Solution& s,
-                  output::RenderOptions ro) {
+output::Image render(const scene::Scene& scene, const solve::Solution& s,
+                     const output::RenderOptions& ro) {
   raytrace::RayScene rays(scene);
   output::RadiosityField field(scene, s);
-  output::write_png(path, output::render(scene, rays, field, ro));
+  return output::render(scene, rays, field, ro);
+}
+
+bool is_exr(const fs::path& path) {
+  std::string e = path.extension().string();
+  for (char& c : e) c = char(std::tolower((unsigned char)c));
+  return e == ".exr";
 }
 
 }  // namespace
@@ -106,7 +113,7 @@ int main(int argc, char** argv) {
   solve_cmd->add_option("--relaxation", relaxation, "SOR relaxation factor")->check(CLI::Range(0.01, 1.99));
   solve_cmd->add_option("--tolerance", tolerance, "relative residual to stop at")->check(CLI::PositiveNumber);
   solve_cmd->add_option("--seed", seed, "random seed for visibility sampling");
-  solve_cmd->add_flag("--no-image", no_image, "do not render OUT/image.png");
+  solve_cmd->add_flag("--no-image", no_image, "do not render OUT/image.png and OUT/image.exr");
   solve_cmd->add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
 
   // probe / reference
@@ -136,7 +143,7 @@ int main(int argc, char** argv) {
   CameraArgs cam;
   auto* render_cmd = app.add_subcommand("render", "picture of a solution");
   render_cmd->add_option("out", out_dir, "solved output folder")->required();
-  render_cmd->add_option("-o,--output", image_path, "PNG to write")->required();
+  render_cmd->add_option("-o,--output", image_path, "image to write: PNG, or OpenEXR (linear W/m^2) if it ends in .exr")->required();
   render_cmd->add_option("--width", ro.width)->check(CLI::Range(1, 16384));
   render_cmd->add_option("--height", ro.height)->check(CLI::Range(1, 16384));
   render_cmd->add_option("--spp-side", ro.samples_per_side, "stratified samples per pixel side")->check(CLI::Range(1, 16));
@@ -227,7 +234,11 @@ int main(int argc, char** argv) {
       double exposure = output::auto_exposure(scene, s);
       output::write_ply(out / "radiosity.ply", scene, s, exposure);
       output::write_gltf(out / "radiosity.glb", s, exposure);
-      if (!no_image) write_render(out / "image.png", scene, s, output::RenderOptions{});
+      if (!no_image) {
+        output::Image image = render(scene, s, output::RenderOptions{});
+        output::write_png(out / "image.png", image);
+        output::write_exr(out / "image.exr", image);
+      }
       s.seconds.total += 0;  // output time is not part of the solve
       output::write_stats(out / "stats.json", scene, s);
       std::fprintf(stderr,
@@ -366,7 +377,11 @@ int main(int argc, char** argv) {
         else if (!item.empty()) throw InputError("--overlay", "unknown overlay '" + item + "' (mesh, critical)");
       }
       ro.camera = cam.camera(scene);
-      write_render(image_path, scene, s, ro);
+      output::Image image = render(scene, s, ro);
+      if (is_exr(image_path))
+        output::write_exr(image_path, image);
+      else
+        output::write_png(image_path, image);
     } else if (*generate_cmd) {
       auto start = std::chrono::steady_clock::now();
       if (fs::path(generate_out).extension() != ".json")

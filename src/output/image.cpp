@@ -64,6 +64,7 @@ Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
   img.width = o.width;
   img.height = o.height;
   img.rgb.assign(std::size_t(o.width) * o.height * 3, 0);
+  img.linear.assign(std::size_t(o.width) * o.height * 3, 0.0f);
   const int k = std::max(1, o.samples_per_side);
   tbb::parallel_for(0, o.height, [&](int y) {
     raytrace::set_ray_thread_flags();
@@ -97,9 +98,17 @@ Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
               }
           }
         }
-      Rgb c = sum * (exposure / (k * k));
+      const std::size_t pixel = (std::size_t(y) * o.width + x) * 3;
+      // The mean over the samples; for k a power of two (the default 2)
+      // mean * exposure is the same double as sum * (exposure / k^2).
+      Rgb mean;
+      for (int ch = 0; ch < 3; ++ch) {
+        mean[ch] = sum[ch] / double(k * k);
+        img.linear[pixel + ch] = float(mean[ch]);
+      }
+      Rgb c = mean * exposure;
       double a = overlay / (k * k), red = overlay_red / (k * k);
-      unsigned char* out = &img.rgb[(std::size_t(y) * o.width + x) * 3];
+      unsigned char* out = &img.rgb[pixel];
       for (int ch = 0; ch < 3; ++ch) {
         double lin = display_linear(c[ch]);
         // Mesh lines in dark blue, blended by pixel coverage.

@@ -1,5 +1,6 @@
 // Pictures of a solution: a ray-cast pinhole camera over b(x), with exposure
-// and sRGB, and optional mesh overlay; written as PNG (stb_image_write).
+// and sRGB, and optional mesh overlay; written as PNG (stb_image_write), and
+// the linear values behind it as OpenEXR.
 #pragma once
 
 #include <filesystem>
@@ -23,6 +24,10 @@ struct RenderOptions {
 struct Image {
   int width = 0, height = 0;
   std::vector<unsigned char> rgb;  // 8-bit sRGB, row-major from the top
+  // The same pixels before tone mapping: per pixel R, G, B, the mean of b(x)
+  // (W/m^2) over its samples, a sample that sees nothing or a back side
+  // counting 0; no exposure, no overlays. What image.exr holds.
+  std::vector<float> linear;
 };
 
 scene::Camera default_camera(const scene::Scene& scene);
@@ -30,5 +35,9 @@ Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
              const RadiosityField& field, const RenderOptions& options);
 void write_png(const std::filesystem::path& path, const Image& image);  // atomic
 Image read_png(const std::filesystem::path& path);                      // for tests
+// `linear` as an OpenEXR file of 32-bit float channels R, G, B (lossless ZIP
+// compression), atomically; read_exr fills `linear` (exr.cpp).
+void write_exr(const std::filesystem::path& path, const Image& image);
+Image read_exr(const std::filesystem::path& path);  // for tests
 
 }  // namespace penumbra::output

@@ -136,7 +136,7 @@ TEST(Cli, CornellBoxPictureMatchesStoredImage) {
   std::string scene = (kSource / "scenes/cornell_box.json").string();
   RunResult r = run_cli("solve " + scene + " -o " + (dir / "out").string() + " --basis gouraud", dir);
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* f : {"image.png", "stats.json", "radiosity.ply", "radiosity.glb", "solution.json"})
+  for (const char* f : {"image.png", "image.exr", "stats.json", "radiosity.ply", "radiosity.glb", "solution.json"})
     EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
   r = run_cli("render " + (dir / "out").string() + " -o " + (dir / "actual.png").string() +
               " --width 256 --height 256",
