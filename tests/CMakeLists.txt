@@ -28,6 +28,8 @@ foreach(dir ${test_dirs})
   endif()
   gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()
-# Tests that read glTF and OpenEXR files themselves (the oracles read the
-# files with the libraries, not with the code under test).
+# Tests that write or read glTF and OpenEXR files themselves (the oracles
+# read the files with the libraries, not with the code under test; the
+# scene tests write their glTF inputs with tinygltf).
+target_link_libraries(test_scene PRIVATE TinyGLTF::TinyGLTF)
 target_link_libraries(test_output PRIVATE TinyGLTF::TinyGLTF OpenEXR::OpenEXR)

@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
   int visibility_samples = 0, direct_samples = 256;
   bool direct_only = false, no_image = false;
   std::uint64_t seed = 1;
-  solve_cmd->add_option("scene", scene_path, "scene file (.obj or .json)")->required();
+  solve_cmd->add_option("scene", scene_path, "scene file (.obj, .json, .gltf or .glb)")->required();
   solve_cmd->add_option("-o,--out", out_dir, "output folder")->required();
   double significance = 0;
   bool no_contact = false;

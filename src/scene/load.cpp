@@ -1,4 +1,4 @@
-// load_scene: choose the reader by extension, validate the whole scene, warn
+// load_scene: choose the reader by extension (OBJ, JSON, glTF), validate the whole scene, warn
 // about what it does not use, merge coplanar adjacent faces and finish them.
 #include <algorithm>
 #include <cctype>
@@ -52,8 +52,11 @@ Scene load_scene(const std::string& path) {
     read_obj(path, scene);
   else if (extension == ".json")
     read_json(path, scene);
+  else if (extension == ".gltf" || extension == ".glb")
+    read_gltf(path, scene, extension == ".glb");
   else
-    throw InputError(path, "unknown scene file type '" + extension + "' (expected .obj or .json)");
+    throw InputError(path, "unknown scene file type '" + extension +
+                               "' (expected .obj, .json, .gltf or .glb)");
 
   validate_scene(scene);
 

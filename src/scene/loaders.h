@@ -36,6 +36,12 @@ constexpr double kWeldTolerance = 1e-9;
 // objects and raw faces to `scene`, in file order. Throws InputError.
 void read_obj(const std::string& path, Scene& scene);
 
+// Reads a glTF 2.0 file (.gltf text with its buffers, or .glb binary when
+// `binary`) into `scene`: materials first, then the triangles of the
+// default scene's nodes in depth-first order (gltf_loader.cpp). Throws
+// InputError.
+void read_gltf(const std::string& path, Scene& scene, bool binary);
+
 // Reads a JSON scene file (and the OBJ it may include, whose faces come
 // first) into `scene`. Unknown keys become warnings. Throws InputError.
 void read_json(const std::string& path, Scene& scene);
