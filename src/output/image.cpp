@@ -64,6 +64,7 @@ Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
   img.width = o.width;
   img.height = o.height;
   img.rgb.assign(std::size_t(o.width) * o.height * 3, 0);
+  img.linear.assign(std::size_t(o.width) * o.height * 3, 0.0f);
   const int k = std::max(1, o.samples_per_side);
   tbb::parallel_for(0, o.height, [&](int y) {
     raytrace::set_ray_thread_flags();
@@ -97,11 +98,19 @@ Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
               }
           }
         }
-      Rgb c = sum * (exposure / (k * k));
-      double a = overlay / (k * k), red = overlay_red / (k * k);
-      unsigned char* out = &img.rgb[(std::size_t(y) * o.width + x) * 3];
+      const std::size_t pixel = (std::size_t(y) * o.width + x) * 3;
+      // The mean over the samples; for k a power of two (the default 2)
+      // mean * exposure is the same double as sum * (exposure / k^2).
+      Rgb mean;
       for (int ch = 0; ch < 3; ++ch) {
-        double lin = std::clamp(c[ch], 0.0, 1.0);
+        mean[ch] = sum[ch] / double(k * k);
+        img.linear[pixel + ch] = float(mean[ch]);
+      }
+      Rgb c = mean * exposure;
+      double a = overlay / (k * k), red = overlay_red / (k * k);
+      unsigned char* out = &img.rgb[pixel];
+      for (int ch = 0; ch < 3; ++ch) {
+        double lin = display_linear(c[ch]);
         // Mesh lines in dark blue, blended by pixel coverage.
         const double line[3] = {0.02, 0.05, 0.35};
         lin = lin * (1 - a) + line[ch] * a;
