@@ -34,7 +34,7 @@ SCENE = os.path.join(ROOT, "scenes", "cornell_box.json")
 
 METHODS = [
     # (label, solve arguments)
-    ("uniform constant (default mesh)", ["--basis", "constant"]),
+    ("uniform constant", ["--mesh", "uniform", "--basis", "constant"]),
     ("discontinuity linear", ["--mesh", "discontinuity", "--basis", "linear"]),
     ("discontinuity linear, t 0.3", ["--mesh", "discontinuity", "--basis", "linear", "--link-tolerance", "0.3"]),
     ("discontinuity linear 0.05", ["--mesh", "discontinuity", "--basis", "linear", "--max-edge", "0.05"]),

@@ -67,7 +67,7 @@ def main():
     sizes = [0.1, 0.05, 0.035] if a.quick else [0.1, 0.07, 0.05, 0.035, 0.025]
     for h in sizes:
         hier = os.path.join(tmp, f"c_h_{h}")
-        cpu_h, st_h = solve(cornell, hier, ["--max-edge", str(h)])
+        cpu_h, st_h = solve(cornell, hier, ["--mesh", "uniform", "--basis", "constant", "--max-edge", str(h)])
         row = {"scene": "cornell", "max_edge": h, "n": st_h["dofs"], "faces": 17,
                "cpu_hier": cpu_h, "rss_hier": st_h["peak_rss_bytes"],
                "interreflection_hier": st_h["seconds"]["interreflection"],
@@ -76,7 +76,7 @@ def main():
                "estimated_bytes": st_h["hierarchy"]["estimated_bytes"]}
         if st_h["dofs"] <= a.dense_limit:
             dense = os.path.join(tmp, f"c_d_{h}")
-            cpu_d, st_d = solve(cornell, dense, ["--max-edge", str(h), "--transport", "dense"])
+            cpu_d, st_d = solve(cornell, dense, ["--mesh", "uniform", "--basis", "constant", "--max-edge", str(h), "--transport", "dense"])
             row.update({"cpu_dense": cpu_d, "rss_dense": st_d["peak_rss_bytes"],
                         "interreflection_dense": st_d["seconds"]["interreflection"],
                         "l2_vs_dense": l2(hier, dense)})
@@ -89,7 +89,7 @@ def main():
             out = os.path.join(tmp, f"o_h_{faces}")
             # The sun 200 m away makes the default element size (diagonal /
             # 16) metres wide: a fixed 1 m keeps elements per face constant.
-            cpu, st = solve(scene, out, ["--max-edge", "1.0"])
+            cpu, st = solve(scene, out, ["--mesh", "uniform", "--basis", "constant", "--max-edge", "1.0"])
             row = {"scene": "office", "max_edge": "", "n": st["dofs"], "faces": faces,
                    "cpu_hier": cpu, "rss_hier": st["peak_rss_bytes"],
                    "interreflection_hier": st["seconds"]["interreflection"],

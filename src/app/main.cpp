@@ -75,7 +75,7 @@ int main(int argc, char** argv) {
 
   // solve
   auto* solve_cmd = app.add_subcommand("solve", "mesh, solve and write OUT/");
-  std::string scene_path, out_dir, mesh_kind = "uniform", basis_name = "constant",
+  std::string scene_path, out_dir, mesh_kind = "discontinuity", basis_name = "linear",
                                    direct_mode = "exact", solver_name = "sor";
   double max_edge = 0, relaxation = 1.0, tolerance = 1e-6;
   int visibility_samples = 0, direct_samples = 256;
@@ -86,11 +86,11 @@ int main(int argc, char** argv) {
   double significance = 0;
   bool no_contact = false;
   bool no_layers = false;
-  solve_cmd->add_option("--mesh", mesh_kind, "uniform|discontinuity")->check(CLI::IsMember({"uniform", "discontinuity"}));
+  solve_cmd->add_option("--mesh", mesh_kind, "discontinuity (default) or uniform")->check(CLI::IsMember({"uniform", "discontinuity"}));
   solve_cmd->add_option("--significance", significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(0.0, 1.0));
   solve_cmd->add_flag("--no-contact", no_contact, "no contact curves where faces touch or cross (docs/contact-curves.md)");
   solve_cmd->add_flag("--no-layers", no_layers, "no layers across penumbra strips (docs/architecture.md, the discontinuity mesh)");
-  solve_cmd->add_option("--basis", basis_name, "constant|gouraud|linear|quadratic")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
+  solve_cmd->add_option("--basis", basis_name, "linear (default), constant, gouraud or quadratic")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
   solve_cmd->add_option("--max-edge", max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
   solve_cmd->add_flag("--direct-only", direct_only, "first bounce only: B = E + rho H_direct");
   solve_cmd->add_option("--direct", direct_mode, "direct light: sampled|exact")->check(CLI::IsMember({"sampled", "exact"}));

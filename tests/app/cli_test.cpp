@@ -94,7 +94,7 @@ TEST(Cli, ProbeIsIdenticalForOneAndTwoThreads) {
   std::string scene = (kSource / "scenes/cornell_box.json").string();
   for (int t : {1, 2}) {
     RunResult r = run_cli("solve " + scene + " -o " + (dir / ("out" + std::to_string(t))).string() +
-                    " --max-edge 0.12 --no-image --threads " + std::to_string(t),
+                    " --mesh uniform --basis constant --max-edge 0.12 --no-image --threads " + std::to_string(t),
                 dir);
     ASSERT_EQ(r.code, 0) << r.err;
   }
@@ -134,7 +134,7 @@ TEST(Cli, ProbeIsIdenticalForOneAndTwoThreads) {
 TEST(Cli, CornellBoxPictureMatchesStoredImage) {
   fs::path dir = scratch("cornell");
   std::string scene = (kSource / "scenes/cornell_box.json").string();
-  RunResult r = run_cli("solve " + scene + " -o " + (dir / "out").string() + " --basis gouraud", dir);
+  RunResult r = run_cli("solve " + scene + " -o " + (dir / "out").string() + " --mesh uniform --basis gouraud", dir);
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f : {"image.png", "stats.json", "radiosity.ply", "solution.json"})
     EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;

@@ -48,7 +48,7 @@ fs::path write_scene(const fs::path& dir, const std::string& name, double half) 
 void solve(const fs::path& scene, const fs::path& out, const std::string& extra,
            const fs::path& dir) {
   RunResult r = run_cli("solve " + scene.string() + " -o " + out.string() +
-                            " --max-edge 0.5 --no-image " + extra,
+                            " --mesh uniform --basis constant --max-edge 0.5 --no-image " + extra,
                         dir);
   ASSERT_EQ(r.code, 0) << r.err;
 }

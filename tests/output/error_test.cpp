@@ -176,6 +176,7 @@ scene::Scene lit_floor(bool blocker) {
 solve::Solution solve_floor(const scene::Scene& s, double max_edge, basis::Kind basis,
                             bool direct_only) {
   solve::RunOptions o;
+  o.mesh = "uniform";
   o.max_edge = max_edge;
   o.basis = basis;
   o.transport.direct_only = direct_only;

@@ -23,6 +23,7 @@ scene::Scene cornell() {
 solve::Solution solve_with(const scene::Scene& s, basis::Kind basis, transport::TransportKind kind,
                            double tolerance = 0.15, double max_edge = 0) {
   solve::RunOptions o;
+  o.mesh = "uniform";
   o.basis = basis;
   o.max_edge = max_edge;
   o.transport.kind = kind;
@@ -115,7 +116,7 @@ TEST(HierarchicalTransport, RefusesAJobOverTheMemoryLimitAndWritesNothing) {
     const std::filesystem::path out = dir / ("out_" + kind);
     test::RunResult r = test::run_cli(
         PENUMBRA_BINARY,
-        "solve " + scene_path + " -o " + out.string() + " --transport " + kind +
+        "solve " + scene_path + " -o " + out.string() + " --mesh uniform --basis constant --transport " + kind +
             " --memory-limit 0.001",
         dir);
     EXPECT_EQ(r.code, 2) << r.err;

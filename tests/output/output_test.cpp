@@ -46,6 +46,7 @@ fs::path scratch(const std::string& name) {
 TEST(Ply, HeaderCountsMatchBody) {
   scene::Scene s = lit_floor();
   solve::RunOptions o;
+  o.mesh = "uniform";
   o.max_edge = 0.25;
   for (auto kind : {basis::Kind::kConstant, basis::Kind::kGouraud}) {
     o.basis = kind;
@@ -108,6 +109,8 @@ TEST(Reference, EqualsLambertWhereUnoccludedAndZeroInUmbra) {
 TEST(Probe, CsvHasHeaderAndErrorRow) {
   scene::Scene s = lit_floor();
   solve::RunOptions o;
+  o.mesh = "uniform";
+  o.basis = basis::Kind::kConstant;
   o.max_edge = 0.25;
   o.transport.direct_only = true;
   solve::Solution sol = solve::run(s, o);
@@ -166,6 +169,7 @@ TEST(Probe, ReadsPointsAndNamesBadLines) {
 TEST(SolutionFile, DamagedFilesAreMalformedInputNotAborts) {
   scene::Scene s = lit_floor();
   solve::RunOptions o;
+  o.mesh = "uniform";
   o.max_edge = 0.3;
   o.basis = basis::Kind::kLinear;
   const solve::Solution a = solve::run(s, o);
@@ -216,6 +220,8 @@ TEST(SolutionFile, ScenePathThatIsNotUtf8RoundTrips) {
   EXPECT_EQ(utf8_for_display("sc\xc3\xa8ne"), "sc\xc3\xa8ne");
   scene::Scene s = lit_floor();
   solve::RunOptions o;
+  o.mesh = "uniform";
+  o.basis = basis::Kind::kConstant;
   o.max_edge = 0.3;
   solve::Solution a = solve::run(s, o);
   const fs::path dir = scratch("latin1_path");
@@ -231,6 +237,7 @@ TEST(SolutionFile, ScenePathThatIsNotUtf8RoundTrips) {
 TEST(SolutionFile, RoundTrips) {
   scene::Scene s = lit_floor();
   solve::RunOptions o;
+  o.mesh = "uniform";
   o.max_edge = 0.3;
   o.basis = basis::Kind::kGouraud;
   solve::Solution a = solve::run(s, o);

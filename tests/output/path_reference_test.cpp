@@ -276,6 +276,7 @@ TEST(PathReference, AgreesWithQuadraticSolve) {
   scene::Scene s = lit_room();
   auto pts = room_points();
   solve::RunOptions ro;
+  ro.mesh = "uniform";
   ro.basis = basis::Kind::kQuadratic;
   ro.max_edge = 0.25;
   solve::Solution sol = solve::run(s, ro);

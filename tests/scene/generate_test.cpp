@@ -299,7 +299,7 @@ TEST(GenerateInterior, DirectOnlySolveRuns) {
   const test::RunResult r =
       test::run_cli(PENUMBRA_BINARY,
                     "solve " + path.string() + " -o " + out.string() +
-                        " --direct-only --mesh uniform --direct sampled --direct-samples 4",
+                        " --direct-only --mesh uniform --basis constant --direct sampled --direct-samples 4",
                     path.parent_path());
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

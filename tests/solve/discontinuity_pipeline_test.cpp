@@ -818,6 +818,7 @@ TEST(DiscontinuityPipeline, FurnaceWithFloatingBlock) {
   test::add_box(s, {0, 0, 0}, {1, 1, 1}, true, m, 0);
   test::add_box(s, {0.3, 0.3, 0.1}, {0.6, 0.7, 0.4}, false, m, 1);
   RunOptions o;
+  o.basis = basis::Kind::kConstant;
   o.mesh = "discontinuity";
   // Coarser than furnace_test.cpp's 1/5: the critical curves add elements
   // (1224 here), and the form-factor matrix grows as their square.

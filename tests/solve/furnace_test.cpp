@@ -11,6 +11,8 @@ namespace {
 TEST(Furnace, CubeSorGivesTwoEverywhere) {
   scene::Scene s = test::furnace_cube(false);
   RunOptions o;
+  o.mesh = "uniform";
+  o.basis = basis::Kind::kConstant;
   o.max_edge = 1.0 / 6;
   Solution sol = run(s, o);
   ASSERT_TRUE(sol.converged);
@@ -26,6 +28,8 @@ TEST(Furnace, CubeSorGivesTwoEverywhere) {
 TEST(Furnace, CubeProgressiveAgreesWithSor) {
   scene::Scene s = test::furnace_cube(false);
   RunOptions o;
+  o.mesh = "uniform";
+  o.basis = basis::Kind::kConstant;
   o.max_edge = 1.0 / 4;
   o.solver.method = Method::kProgressive;
   o.transport.kind = transport::TransportKind::kDense;  // progressive shoots columns of K
@@ -43,6 +47,8 @@ TEST(Furnace, CubeWithInnerBlockAndExactDirect) {
   // (mean 0.024%); the 0.2% bound is the furnace requirement itself.
   scene::Scene s = test::furnace_cube(true);
   RunOptions o;
+  o.mesh = "uniform";
+  o.basis = basis::Kind::kConstant;
   o.max_edge = 1.0 / 5;
   o.transport.direct = transport::DirectMode::kExact;
   Solution sol = run(s, o);
@@ -55,6 +61,8 @@ TEST(Furnace, CubeWithInnerBlockAndExactDirect) {
 TEST(Solve, DirectOnlyIsFirstBounce) {
   scene::Scene s = test::furnace_cube(false);
   RunOptions o;
+  o.mesh = "uniform";
+  o.basis = basis::Kind::kConstant;
   o.max_edge = 1.0 / 4;
   o.transport.direct_only = true;
   Solution sol = run(s, o);

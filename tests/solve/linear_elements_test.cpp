@@ -51,6 +51,7 @@ void expect_furnace(const Solution& sol, const scene::Scene& s) {
 TEST(LinearElements, FurnaceOnUniformMesh) {
   scene::Scene s = test::furnace_cube(false);
   RunOptions o;
+  o.mesh = "uniform";
   o.basis = basis::Kind::kLinear;
   o.max_edge = 1.0 / 4;
   expect_furnace(run(s, o), s);

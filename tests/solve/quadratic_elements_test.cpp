@@ -63,6 +63,7 @@ void expect_furnace(const Solution& sol) {
 TEST(QuadraticElements, FurnaceOnUniformMesh) {
   scene::Scene s = test::furnace_cube(false);
   RunOptions o;
+  o.mesh = "uniform";
   o.basis = basis::Kind::kQuadratic;
   o.max_edge = 1.0 / 4;
   expect_furnace(run(s, o));
@@ -97,6 +98,7 @@ TEST(QuadraticElements, FurnaceOnDiscontinuityMeshWithBlock) {
 TEST(QuadraticElements, ProgressiveSolverAgreesWithSor) {
   scene::Scene s = test::furnace_cube(true);
   RunOptions o;
+  o.mesh = "uniform";
   o.basis = basis::Kind::kQuadratic;
   o.max_edge = 1.0 / 3;
   o.transport.kind = transport::TransportKind::kDense;  // progressive shoots columns of K
