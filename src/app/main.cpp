@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "output/error.h"
+#include "output/grid.h"
 #include "output/image.h"
 #include "output/lines.h"
 #include "output/path_reference.h"
@@ -19,6 +20,7 @@
 #include "scene/generate.h"
 #include "scene/scene.h"
 #include "solve/pipeline.h"
+#include "util/atomic_file.h"
 #include "util/error.h"
 
 namespace fs = std::filesystem;
@@ -115,6 +117,9 @@ int main(int argc, char** argv) {
   probe_cmd->add_option("points", points_path, "CSV with header x,y,z,nx,ny,nz")->required();
   probe_cmd->add_option("-o,--output", csv_out, "write the CSV here (default: stdout)");
   probe_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
+  bool photometric = false;
+  probe_cmd->add_flag("--photometric", photometric,
+                      "add the columns illuminance_lux (of H) and luminance_cd_m2 (of B), docs/usage.md");
   auto* ref_cmd = app.add_subcommand(
       "reference", "exact direct light at points (back-projection); --total: path-traced total light");
   ref_cmd->add_option("scene", scene_path, "scene file")->required();
@@ -128,6 +133,9 @@ int main(int argc, char** argv) {
   ref_cmd->add_option("--paths", path_options.paths, "paths per point (--total; a multiple of 16: 16 stratified batches)")
       ->check(CLI::Range(2, 1 << 30))->needs(total_flag);
   ref_cmd->add_option("--seed", path_options.seed, "random seed of the paths (--total)")->needs(total_flag);
+  ref_cmd->add_flag("--photometric", photometric,
+                    "add the columns illuminance_lux and luminance_cd_m2 (not with --total)")
+      ->excludes(total_flag);
 
   // render
   std::string image_path, overlay;
@@ -142,7 +150,33 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--exposure", ro.exposure, "multiplier on W/m^2 (default: automatic)")->check(CLI::NonNegativeNumber);
   render_cmd->add_option("--overlay", overlay, "comma list: mesh,critical");
   render_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
+  std::string false_colour;
+  render_cmd->add_option("--false-colour", false_colour,
+                         "luminance (cd/m^2) or illuminance (lux), with a legend")
+      ->check(CLI::IsMember({"luminance", "illuminance"}));
+  render_cmd->add_option("--scale-max", ro.scale_max,
+                         "top of the false-colour scale (default: 99th percentile, rounded up)")
+      ->check(CLI::PositiveNumber);
   cam.add(render_cmd);
+
+  // grid
+  std::string grid_plane, grid_dir;
+  output::GridOptions grid_options;
+  auto* grid_cmd = app.add_subcommand(
+      "grid", "illuminance on a work plane or a face: CSV, false-colour PNG, E_min/E_avg/E_max/U0");
+  grid_cmd->add_option("out", out_dir, "solved output folder")->required();
+  auto* plane_opt = grid_cmd->add_option(
+      "--plane", grid_plane, "work plane AXIS=VALUE facing +AXIS (y=0.75) or -AXIS=VALUE facing -AXIS");
+  auto* face_opt = grid_cmd->add_option("--face", grid_options.face,
+                                        "a face of the scene (index in the scene's face order)")
+                       ->check(CLI::NonNegativeNumber);
+  plane_opt->excludes(face_opt);
+  grid_cmd->add_option("--spacing", grid_options.spacing, "metres between grid points")->required();
+  grid_cmd->add_option("--scale-max", grid_options.scale_max,
+                       "top of the picture's scale in lux (default: E_max, rounded up)")
+      ->check(CLI::PositiveNumber);
+  grid_cmd->add_option("-o,--output", grid_dir, "folder to write grid.csv, grid.png, grid.json (default: OUT)");
+  grid_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
 
   // lines
   auto* lines_cmd = app.add_subcommand("lines", "critical curves: lines.json and one SVG per face");
@@ -289,9 +323,9 @@ int main(int argc, char** argv) {
           std::fprintf(stderr, "penumbra: warning: %s:%d: point is on no face\n",
                        points_path.c_str(), r.point.line);
       if (csv_out.empty())
-        std::cout << output::probe_csv(rows);
+        std::cout << output::probe_csv(rows, photometric);
       else
-        output::write_probe_csv(csv_out, rows);
+        output::write_probe_csv(csv_out, rows, photometric);
     } else if (*lines_cmd) {
       scene::Scene scene = load(scene_path);
       discontinuity::CriticalOptions co;
@@ -364,7 +398,52 @@ int main(int argc, char** argv) {
         else if (!item.empty()) throw InputError("--overlay", "unknown overlay '" + item + "' (mesh, critical)");
       }
       ro.camera = cam.camera(scene);
+      if (false_colour == "luminance") ro.false_colour = output::FalseColour::kLuminance;
+      if (false_colour == "illuminance") ro.false_colour = output::FalseColour::kIlluminance;
+      if (ro.scale_max > 0 && ro.false_colour == output::FalseColour::kNone)
+        throw InputError("--scale-max", "needs --false-colour luminance|illuminance");
       write_render(image_path, scene, s, ro);
+    } else if (*grid_cmd) {
+      auto start = std::chrono::steady_clock::now();
+      if (grid_plane.empty() && grid_options.face < 0)
+        throw InputError("grid", "give the work plane (--plane y=0.75) or a face (--face N)");
+      if (!(grid_options.spacing > 0))
+        throw InputError("--spacing", "must be a positive number of metres (got " +
+                                          std::to_string(grid_options.spacing) + ")");
+      if (!grid_plane.empty()) {
+        output::GridOptions plane = output::parse_plane(grid_plane);
+        grid_options.axis = plane.axis;
+        grid_options.value = plane.value;
+        grid_options.sign = plane.sign;
+      }
+      fs::path out(out_dir);
+      if (!fs::is_directory(out))
+        throw InputError(out_dir, "no such folder (expected a solved output folder, see `penumbra solve`)");
+      solve::Solution s = output::read_solution(out / "solution.json");
+      scene::Scene scene = load(s.scene_path);
+      if (scene.faces.size() != s.mesh.face_elements.size())
+        throw InputError(s.scene_path, "scene changed since it was solved (face count differs)");
+      output::IlluminanceGrid grid;
+      {
+        raytrace::RayScene rays(scene);
+        grid = output::layout_grid(scene, rays, grid_options);
+      }
+      output::measure_grid(scene, s, grid);
+      const output::GridSummary summary = output::summarize(grid);
+      const output::Image picture = output::grid_image(grid, summary);
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const std::string json = output::grid_json(grid, summary, fs::absolute(out).string(),
+                                                 s.scene_path, seconds);
+      // Everything is computed before the first file is written.
+      fs::path dir = grid_dir.empty() ? out : fs::path(grid_dir);
+      fs::create_directories(dir);
+      write_bytes_atomically(dir / "grid.csv", output::grid_csv(grid));
+      output::write_png(dir / "grid.png", picture);
+      write_bytes_atomically(dir / "grid.json", json);
+      std::cout << output::grid_table(grid, summary);
+      std::fprintf(stderr, "penumbra: %zu grid points, %.2f s; wrote %s\n", summary.points, seconds,
+                   dir.string().c_str());
     } else if (*generate_cmd) {
       auto start = std::chrono::steady_clock::now();
       if (fs::path(generate_out).extension() != ".json")

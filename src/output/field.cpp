@@ -16,6 +16,13 @@ Rgb RadiosityField::radiosity(const basis::Location& at) const {
   return basis::evaluate(sol.options.basis, sol.dofs, sol.radiosity, sol.nodal_radiosity, at);
 }
 
+Rgb RadiosityField::irradiance(const basis::Location& at) const {
+  // Gouraud's nodal values are averages of B for display; H stays per element.
+  const basis::Kind kind =
+      sol.options.basis == basis::Kind::kGouraud ? basis::Kind::kConstant : sol.options.basis;
+  return basis::evaluate(kind, sol.dofs, sol.irradiance, sol.irradiance, at);
+}
+
 Rgb RadiosityField::radiosity(int face, const Vec3& point) const {
   return radiosity(locate(face, point));
 }

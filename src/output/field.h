@@ -13,6 +13,9 @@ class RadiosityField {
   basis::Location locate(int face, const Vec3& point) const;
   Rgb radiosity(int face, const Vec3& point) const;
   Rgb radiosity(const basis::Location& at) const;
+  // H at a location, interpolated by the basis from its values at the
+  // collocation points (per element for constant and Gouraud elements).
+  Rgb irradiance(const basis::Location& at) const;
   const solve::Solution& solution() const { return sol; }
 
  private:

@@ -4,10 +4,13 @@
 #include <stb/stb_image_write.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 #include "geometry/polygon.h"
+#include "output/false_colour.h"
+#include "output/photometric.h"
 #include "util/atomic_file.h"
 #include "util/rng.h"
 
@@ -27,6 +30,17 @@ scene::Camera default_camera(const scene::Scene& scene) {
 }
 
 namespace {
+// An 8-bit sRGB code back to linear.
+double from_srgb8(unsigned char code) {
+  const double c = code / 255.0;
+  return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+}
+
+std::array<unsigned char, 3> false_colour_of(const FalseColourScale& scale, double value, bool seen) {
+  if (!seen) return {0, 0, 0};
+  return false_colour(scale, value);
+}
+
 // Distance from p to the nearest edge of the element (in the face plane).
 double distance_to_element_edges(const mesh::Mesh& m, int e, const Vec3& p) {
   const auto& el = m.elements[e];
@@ -60,16 +74,26 @@ Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
     for (const auto& c : field.solution().critical)
       if (c.face >= 0 && std::size_t(c.face) < critical.size()) critical[c.face].push_back(&c);
 
+  const bool false_colour = o.false_colour != FalseColour::kNone;
+  const bool lux = o.false_colour == FalseColour::kIlluminance;
   Image img;
   img.width = o.width;
   img.height = o.height;
   img.rgb.assign(std::size_t(o.width) * o.height * 3, 0);
+  // False colour: the pixel's mean photometric value, and whether most of its
+  // samples saw a face that does not emit (those set the automatic scale).
+  std::vector<double> value(false_colour ? std::size_t(o.width) * o.height : 0, 0.0);
+  std::vector<char> reflector(value.size(), 0), front(value.size(), 0);
+  std::vector<double> overlay_blue(std::size_t(o.width) * o.height, 0.0), overlay_crit(overlay_blue.size(), 0.0);
+  std::vector<Rgb> colour(overlay_blue.size());
   const int k = std::max(1, o.samples_per_side);
   tbb::parallel_for(0, o.height, [&](int y) {
     raytrace::set_ray_thread_flags();
     Rng rng(Rng::mix(0xC0FFEEULL + std::uint64_t(y)));
     for (int x = 0; x < o.width; ++x) {
       Rgb sum;
+      double photometric = 0;
+      int reflecting = 0, front_hits = 0;
       double overlay = 0, overlay_red = 0;
       for (int sy = 0; sy < k; ++sy)
         for (int sx = 0; sx < k; ++sx) {
@@ -83,7 +107,13 @@ Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
           // Snap the float hit point onto the face's plane.
           Vec3 p = hit.point - f.normal * f.frame.height(hit.point);
           basis::Location at = field.locate(hit.face, p);
-          sum += field.radiosity(at);
+          const Rgb b = field.radiosity(at);
+          sum += b;
+          if (false_colour) {
+            ++front_hits;
+            photometric += lux ? illuminance_lux(field.irradiance(at)) : luminance_cd_m2(b);
+            if (!scene.material_of(hit.face).emits()) ++reflecting;
+          }
           double width = 0.8 * pixel_angle * hit.t;
           if (o.overlay_mesh && at.element >= 0) {
             if (distance_to_element_edges(mesh, at.element, p) < width) overlay += 1;
@@ -97,21 +127,54 @@ Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
               }
           }
         }
-      Rgb c = sum * (exposure / (k * k));
-      double a = overlay / (k * k), red = overlay_red / (k * k);
-      unsigned char* out = &img.rgb[(std::size_t(y) * o.width + x) * 3];
-      for (int ch = 0; ch < 3; ++ch) {
-        double lin = std::clamp(c[ch], 0.0, 1.0);
-        // Mesh lines in dark blue, blended by pixel coverage.
-        const double line[3] = {0.02, 0.05, 0.35};
-        lin = lin * (1 - a) + line[ch] * a;
-        // Critical curves in red, as in Heckbert's figure 14.
-        const double crit[3] = {1.0, 0.0, 0.0};
-        lin = lin * (1 - red) + crit[ch] * red;
-        out[ch] = to_srgb8(lin);
+      const std::size_t i = std::size_t(y) * o.width + x;
+      colour[i] = sum * (exposure / (k * k));
+      overlay_blue[i] = overlay / (k * k);
+      overlay_crit[i] = overlay_red / (k * k);
+      if (false_colour) {
+        value[i] = photometric / (k * k);
+        reflector[i] = 2 * reflecting > k * k;
+        front[i] = front_hits > 0;
       }
     }
   });
+  FalseColourScale scale;
+  if (false_colour) {
+    std::vector<double> seen;
+    for (std::size_t i = 0; i < value.size(); ++i)
+      if (reflector[i]) seen.push_back(value[i]);
+    double p99 = 0;
+    if (!seen.empty()) {
+      const std::size_t at = std::min(seen.size() - 1, std::size_t(0.99 * double(seen.size())));
+      std::nth_element(seen.begin(), seen.begin() + std::ptrdiff_t(at), seen.end());
+      p99 = seen[at];
+    }
+    scale = round_scale(p99, lux ? "lux" : "cd/m2", o.scale_max);
+  }
+  for (std::size_t i = 0; i < colour.size(); ++i) {
+    unsigned char* out = &img.rgb[i * 3];
+    double lin[3];
+    if (false_colour) {
+      // A pixel that saw no front side stays black; the map is a display
+      // colour, taken back to linear for the overlays' blend.
+      const auto c = false_colour_of(scale, value[i], front[i] != 0);
+      for (int ch = 0; ch < 3; ++ch) lin[ch] = from_srgb8(c[ch]);
+    } else {
+      for (int ch = 0; ch < 3; ++ch) lin[ch] = std::clamp(colour[i][ch], 0.0, 1.0);
+    }
+    const double a = overlay_blue[i], red = overlay_crit[i];
+    for (int ch = 0; ch < 3; ++ch) {
+      // Mesh lines in dark blue, blended by pixel coverage.
+      const double line[3] = {0.02, 0.05, 0.35};
+      double l = lin[ch] * (1 - a) + line[ch] * a;
+      // Critical curves in red, as in Heckbert's figure 14.
+      const double crit[3] = {1.0, 0.0, 0.0};
+      l = l * (1 - red) + crit[ch] * red;
+      out[ch] = to_srgb8(l);
+    }
+  }
+  if (false_colour)
+    return with_legend(img, scale, lux ? "illuminance" : "luminance");
   return img;
 }
 

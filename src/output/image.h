@@ -1,5 +1,6 @@
 // Pictures of a solution: a ray-cast pinhole camera over b(x), with exposure
-// and sRGB, and optional mesh overlay; written as PNG (stb_image_write).
+// and sRGB, or in false colour with a legend (luminance or illuminance), and
+// optional mesh and critical-curve overlays; written as PNG (stb_image_write).
 #pragma once
 
 #include <filesystem>
@@ -11,6 +12,12 @@
 
 namespace penumbra::output {
 
+// What a false-colour picture shows, in photometric units
+// (output/photometric.h): the luminance of the surfaces seen (cd/m^2, from
+// b(x)) or the illuminance on them (lux, from H interpolated by the basis
+// between its collocation points).
+enum class FalseColour { kNone, kLuminance, kIlluminance };
+
 struct RenderOptions {
   int width = 512, height = 512;
   int samples_per_side = 2;  // stratified samples per pixel: this squared
@@ -18,6 +25,10 @@ struct RenderOptions {
   double exposure = 0;                  // multiplier on W/m^2; 0 = automatic
   bool overlay_mesh = false;
   bool overlay_critical = false;
+  FalseColour false_colour = FalseColour::kNone;
+  // Top of the false-colour scale (lux or cd/m^2); 0: the 99th percentile of
+  // the pixels that see a non-emitting face, rounded up (round_scale).
+  double scale_max = 0;
 };
 
 struct Image {
@@ -26,6 +37,8 @@ struct Image {
 };
 
 scene::Camera default_camera(const scene::Scene& scene);
+// In false colour the picture is `width` × `height` with the legend panel
+// on its right (with_legend, output/false_colour.h).
 Image render(const scene::Scene& scene, const raytrace::RayScene& rays,
              const RadiosityField& field, const RenderOptions& options);
 void write_png(const std::filesystem::path& path, const Image& image);  // atomic

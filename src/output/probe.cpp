@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
 #include "geometry/lambert.h"
 #include "output/field.h"
+#include "output/photometric.h"
 #include "transport/exact_direct.h"
 #include "transport/linear_transport.h"
 #include "transport/transport.h"
@@ -110,57 +112,77 @@ bool place_on_face(const scene::Scene& scene, const ProbePoint& p, ProbeResult& 
 }
 }  // namespace
 
+struct IrradianceGather::Impl {
+  Impl(const scene::Scene& sc, const solve::Solution& so)
+      : scene(sc), s(so), rays(sc), direct(sc, rays, so.options.transport) {}
+  const scene::Scene& scene;
+  const solve::Solution& s;
+  raytrace::RayScene rays;
+  transport::DirectLight direct;
+};
+
+IrradianceGather::IrradianceGather(const scene::Scene& scene, const solve::Solution& solution)
+    : impl(std::make_unique<Impl>(scene, solution)) {}
+IrradianceGather::~IrradianceGather() = default;
+const raytrace::RayScene& IrradianceGather::rays() const { return impl->rays; }
+
+Rgb IrradianceGather::irradiance(const Vec3& x, const Vec3& n, int face,
+                                 std::uint64_t row) const {
+  const scene::Scene& scene = impl->scene;
+  const solve::Solution& s = impl->s;
+  const raytrace::RayScene& rays = impl->rays;
+  std::uint64_t seed = Rng::mix(s.options.transport.seed * 0xA24BAED4963EE407ULL + row);
+  Rgb h = impl->direct.irradiance(x, n, face, seed);
+  if (s.options.transport.direct_only) return h;
+  Rng rng(seed ^ 0x5bd1e995ULL);
+  std::vector<Vec3> tri(3);
+  const auto& m = s.mesh;
+  if (basis::solves_on_dofs(s.options.basis)) {
+    // Linear and quadratic elements: the row of K at x (linear_transport.h),
+    // applied to R.
+    const int nodes = s.dofs.nodes_per_element();
+    for (std::size_t j = 0; j < m.elements.size(); ++j) {
+      const auto& el = m.elements[j];
+      if (el.face == face) continue;
+      bool dark = true;
+      for (int k = 0; k < nodes; ++k) dark = dark && s.reflected[s.dofs.dof_of(j, k)].is_zero();
+      if (dark) continue;
+      for (int i = 0; i < 3; ++i) tri[i] = m.vertices[el.v[i]].position;
+      double f = point_polygon_form_factor(x, n, tri);
+      if (f <= 0) continue;
+      auto moments = transport::node_moments(rays, x, n, face, {tri[0], tri[1], tri[2]},
+                                             scene.faces[el.face].normal, el.face, f, nodes,
+                                             transport::adaptive_strata(f), rng);
+      for (int k = 0; k < nodes; ++k) h += s.reflected[s.dofs.dof_of(j, k)] * moments[k];
+    }
+    return h;
+  }
+  for (std::size_t j = 0; j < m.elements.size(); ++j) {
+    const auto& el = m.elements[j];
+    if (el.face == face || s.reflected[j].is_zero()) continue;
+    for (int i = 0; i < 3; ++i) tri[i] = m.vertices[el.v[i]].position;
+    double f = point_polygon_form_factor(x, n, tri);
+    if (f <= 0) continue;
+    int strata = transport::adaptive_strata(f);
+    f *= transport::visible_fraction(rays, x, n, face, tri[0], tri[1], tri[2],
+                                     scene.faces[el.face].normal, el.face, strata, rng);
+    h += s.reflected[j] * f;
+  }
+  return h;
+}
+
 std::vector<ProbeResult> probe(const scene::Scene& scene, const solve::Solution& s,
                                const std::vector<ProbePoint>& points) {
-  raytrace::RayScene rays(scene);
+  IrradianceGather gather(scene, s);
   RadiosityField field(scene, s);
-  transport::DirectLight direct(scene, rays, s.options.transport);
   std::vector<ProbeResult> out(points.size());
   tbb::parallel_for(std::size_t(0), points.size(), [&](std::size_t k) {
     raytrace::set_ray_thread_flags();
     ProbeResult& r = out[k];
     Vec3 x;
     if (!place_on_face(scene, points[k], r, x)) return;
-    const auto& face = scene.faces[r.face];
     r.radiosity = field.radiosity(r.face, x);
-    std::uint64_t seed = Rng::mix(s.options.transport.seed * 0xA24BAED4963EE407ULL + k);
-    r.irradiance = direct.irradiance(x, face.normal, r.face, seed);
-    if (s.options.transport.direct_only) return;
-    Rng rng(seed ^ 0x5bd1e995ULL);
-    std::vector<Vec3> tri(3);
-    const auto& m = s.mesh;
-    if (basis::solves_on_dofs(s.options.basis)) {
-      // Linear and quadratic elements: the row of K at x (linear_transport.h),
-      // applied to R.
-      const int nodes = s.dofs.nodes_per_element();
-      for (std::size_t j = 0; j < m.elements.size(); ++j) {
-        const auto& el = m.elements[j];
-        if (el.face == r.face) continue;
-        bool dark = true;
-        for (int k = 0; k < nodes; ++k) dark = dark && s.reflected[s.dofs.dof_of(j, k)].is_zero();
-        if (dark) continue;
-        for (int i = 0; i < 3; ++i) tri[i] = m.vertices[el.v[i]].position;
-        double f = point_polygon_form_factor(x, face.normal, tri);
-        if (f <= 0) continue;
-        auto moments = transport::node_moments(
-            rays, x, face.normal, r.face, {tri[0], tri[1], tri[2]}, scene.faces[el.face].normal,
-            el.face, f, nodes, transport::adaptive_strata(f), rng);
-        for (int k = 0; k < nodes; ++k)
-          r.irradiance += s.reflected[s.dofs.dof_of(j, k)] * moments[k];
-      }
-      return;
-    }
-    for (std::size_t j = 0; j < m.elements.size(); ++j) {
-      const auto& el = m.elements[j];
-      if (el.face == r.face || s.reflected[j].is_zero()) continue;
-      for (int i = 0; i < 3; ++i) tri[i] = m.vertices[el.v[i]].position;
-      double f = point_polygon_form_factor(x, face.normal, tri);
-      if (f <= 0) continue;
-      int strata = transport::adaptive_strata(f);
-      f *= transport::visible_fraction(rays, x, face.normal, r.face, tri[0], tri[1], tri[2],
-                                       scene.faces[el.face].normal, el.face, strata, rng);
-      r.irradiance += s.reflected[j] * f;
-    }
+    r.irradiance = gather.irradiance(x, scene.faces[r.face].normal, r.face, k);
   });
   return out;
 }
@@ -180,27 +202,34 @@ std::vector<ProbeResult> reference(const scene::Scene& scene,
   return out;
 }
 
-std::string probe_csv(const std::vector<ProbeResult>& rows) {
+std::string probe_csv(const std::vector<ProbeResult>& rows, bool photometric) {
   std::ostringstream out;
-  out << "x,y,z,face,B_r,B_g,B_b,H_r,H_g,H_b\n";
+  out << "x,y,z,face,B_r,B_g,B_b,H_r,H_g,H_b" << (photometric ? ",illuminance_lux,luminance_cd_m2" : "")
+      << "\n";
   char buf[512];
   for (const auto& r : rows) {
     const Vec3& p = r.point.position;
     if (r.face < 0) {
-      std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,-1,nan,nan,nan,nan,nan,nan\n", p.x, p.y,
-                    p.z);
+      std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,-1,nan,nan,nan,nan,nan,nan%s\n", p.x, p.y,
+                    p.z, photometric ? ",nan,nan" : "");
     } else {
-      std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-                    p.x, p.y, p.z, r.face, r.radiosity[0], r.radiosity[1], r.radiosity[2],
-                    r.irradiance[0], r.irradiance[1], r.irradiance[2]);
+      int n = std::snprintf(buf, sizeof buf,
+                            "%.17g,%.17g,%.17g,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", p.x, p.y,
+                            p.z, r.face, r.radiosity[0], r.radiosity[1], r.radiosity[2],
+                            r.irradiance[0], r.irradiance[1], r.irradiance[2]);
+      if (photometric)
+        std::snprintf(buf + n, sizeof buf - std::size_t(n), ",%.17g,%.17g",
+                      illuminance_lux(r.irradiance), luminance_cd_m2(r.radiosity));
+      std::strcat(buf, "\n");
     }
     out << buf;
   }
   return out.str();
 }
 
-void write_probe_csv(const std::filesystem::path& path, const std::vector<ProbeResult>& rows) {
-  write_bytes_atomically(path, probe_csv(rows));
+void write_probe_csv(const std::filesystem::path& path, const std::vector<ProbeResult>& rows,
+                     bool photometric) {
+  write_bytes_atomically(path, probe_csv(rows, photometric));
 }
 
 }  // namespace penumbra::output
