@@ -4,6 +4,7 @@
 #include <tbb/global_control.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -275,7 +276,13 @@ int main(int argc, char** argv) {
       scene::Scene scene = load(scene_path);
       auto points = output::read_probe_points(points_path);
       double cap = output::depth_cap_bias_factor(scene);
-      if (cap > 1e-6)
+      if (std::isinf(cap))
+        std::fprintf(stderr,
+                     "penumbra: warning: reflectance 1: paths end only at the depth cap of %d "
+                     "vertices, which may leave out light without bound where such faces "
+                     "enclose each other (docs/architecture.md, path-traced reference)\n",
+                     output::kMaxPathHits);
+      else if (cap > 1e-6)
         std::fprintf(stderr,
                      "penumbra: warning: reflectances near 1: the depth cap of %d vertices may "
                      "leave out up to %.2g times the largest direct irradiance "

@@ -130,7 +130,7 @@ class JsonSceneReader {
       if (m.contains("exitance"))
         material.exitance = read_rgb(m["exitance"], member(key_path, "exitance"));
       validate_material(material, where(member(key_path, "reflectance")),
-                        where(member(key_path, "exitance")));
+                        where(member(key_path, "exitance")), scene.warnings);
       // A material of the included OBJ's MTL may be redefined here.
       const int existing = find_material(scene, material.name);
       if (existing >= 0)

@@ -52,9 +52,11 @@ std::string read_text_file(const std::string& path, const std::string& where = "
 // Validation rules. Each throws InputError(where, rule) naming the rule.
 // Polygon: >= 3 finite vertices, >= 3 distinct, area > 0, planar, simple.
 void validate_polygon(const std::vector<Vec3>& vertices, const std::string& where);
-// Reflectance finite and in [0, 1) per channel; exitance finite and >= 0.
+// Reflectance finite and in [0, 1] per channel (a channel of exactly 1 adds
+// a warning to `warnings`: solve refuses a closed set of such faces,
+// solve/closure.h); exitance finite and >= 0.
 void validate_material(const Material& material, const std::string& reflectance_where,
-                       const std::string& exitance_where);
+                       const std::string& exitance_where, std::vector<std::string>& warnings);
 // Finite position, finite intensity >= 0.
 void validate_point_light(const PointLight& light, const std::string& where);
 // Non-zero view direction, up not parallel to it, fov in (0, 180).

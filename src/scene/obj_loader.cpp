@@ -316,7 +316,8 @@ void read_obj(const std::string& path, Scene& scene) {
     const std::string at = mtl[k].file + ":";
     validate_material(material,
                       at + std::to_string(mtl[k].kd_line ? mtl[k].kd_line : mtl[k].newmtl_line),
-                      at + std::to_string(mtl[k].ke_line ? mtl[k].ke_line : mtl[k].newmtl_line));
+                      at + std::to_string(mtl[k].ke_line ? mtl[k].ke_line : mtl[k].newmtl_line),
+                      scene.warnings);
     if (mtl[k].kd_line == 0)
       scene.warnings.push_back(at + std::to_string(mtl[k].newmtl_line) + ": material '" +
                                material.name + "' has no Kd; its reflectance is 0");

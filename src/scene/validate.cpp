@@ -21,7 +21,16 @@ std::string format(double v) {
 }
 
 std::string format(const Rgb& c) {
-  return "(" + format(c[0]) + ", " + format(c[1]) + ", " + format(c[2]) + ")";
+  // Appended piece by piece: GCC 12 misreads the chain of + here, once
+  // inlined, as an overlapping copy (-Werror=restrict).
+  std::string s = "(";
+  s += format(c[0]);
+  s += ", ";
+  s += format(c[1]);
+  s += ", ";
+  s += format(c[2]);
+  s += ")";
+  return s;
 }
 
 std::string format(const Vec3& p) {
@@ -97,16 +106,29 @@ void validate_polygon(const std::vector<Vec3>& vertices, const std::string& wher
 }
 
 void validate_material(const Material& material, const std::string& reflectance_where,
-                       const std::string& exitance_where) {
+                       const std::string& exitance_where, std::vector<std::string>& warnings) {
   const Rgb& rho = material.reflectance;
   if (!is_finite(rho))
     throw InputError(reflectance_where, "non-finite reflectance " + format(rho) + " of material '" +
                                             material.name + "'");
   for (int c = 0; c < 3; ++c)
-    if (!(rho[c] >= 0 && rho[c] < 1))
+    if (!(rho[c] >= 0 && rho[c] <= 1))
       throw InputError(reflectance_where, "reflectance " + format(rho) + " of material '" +
                                               material.name +
-                                              "' outside [0, 1) (rule: 0 <= rho < 1 per channel)");
+                                              "' outside [0, 1] (rule: 0 <= rho <= 1 per channel)");
+  if (rho[0] == 1 || rho[1] == 1 || rho[2] == 1) {
+    // Appended piece by piece (GCC 12 misreads a long chain of + as an
+    // overlapping copy).
+    std::string w = reflectance_where;
+    w += ": reflectance ";
+    w += format(rho);
+    w += " of material '";
+    w += material.name;
+    w += "' is 1 in some channel: such a face absorbs nothing; solve refuses faces of "
+         "reflectance 1 that only see each other (the light could never leave them; "
+         "docs/scene-format.md)";
+    warnings.push_back(std::move(w));
+  }
   const Rgb& m = material.exitance;
   if (!is_finite(m))
     throw InputError(exitance_where,

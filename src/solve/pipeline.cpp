@@ -1,5 +1,7 @@
 #include "solve/pipeline.h"
 
+#include "solve/closure.h"
+
 #include <chrono>
 #include <cstdio>
 
@@ -86,6 +88,9 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
 
   t0 = clock::now();
   raytrace::RayScene rays(scene);
+  // Reflectance 1 is accepted by the loaders; a closed set of such faces
+  // would make (I - K) singular (solve/closure.h).
+  if (!o.transport.direct_only) refuse_closed_reflectors(scene, rays);
   transport::Transport t;
   const bool hierarchical = o.transport.kind == transport::TransportKind::kHierarchical;
   if (!o.transport.direct_only && hierarchical && o.solver.method == Method::kProgressive)

@@ -142,7 +142,7 @@ TEST(SceneLoadErrors, DirectoryIsNotAScene) {
 TEST(SceneLoadErrors, MessageNamesTheMaterialAndValue) {
   const std::string message = load_error(data_file("bad_reflectance.obj"));
   EXPECT_NE(message.find("'white'"), std::string::npos) << message;
-  EXPECT_NE(message.find("(1, 0.5, 0.5)"), std::string::npos) << message;
+  EXPECT_NE(message.find("(1.2, 0.5, 0.5)"), std::string::npos) << message;
 }
 
 TEST(SceneLoadErrors, NonFiniteObjVertexNamesTheValue) {
