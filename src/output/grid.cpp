@@ -136,7 +136,11 @@ IlluminanceGrid layout_grid(const scene::Scene& scene, const raytrace::RayScene&
       // Inside a solid or outside the room: a ray meets the back of a face
       // first. On a face only the directions in front of it are tried (the
       // others start into the face itself), and the face itself is no hit.
-      const Vec3 p = base + g.u * q.x + g.v * q.y;
+      // On a face, the rays leave from a millionth of the scene in front of
+      // it, so that they do not meet the face itself (the ray tracer works
+      // in floats).
+      const Vec3 p = base + g.u * q.x + g.v * q.y +
+                     (o.face >= 0 ? g.normal * (1e-6 * scene.diameter()) : Vec3{0, 0, 0});
       for (int a = 0; a < 3 && in; ++a)
         for (double sign : {1.0, -1.0}) {
           const Vec3 d = unit(a, sign);
