@@ -189,7 +189,7 @@ class GltfSceneReader {
         exitance_path += " x " + strength_path;
       }
       m.exitance = {emissive[0] * strength, emissive[1] * strength, emissive[2] * strength};
-      validate_material(m, where(base_path), where(exitance_path));
+      validate_material(m, where(base_path), where(exitance_path), scene.warnings);
       if (g.pbrMetallicRoughness.baseColorTexture.index >= 0 || g.emissiveTexture.index >= 0)
         scene.warnings.push_back(where(key_path) + ": material '" + m.name +
                                  "': textures ignored (reflectance and exitance are the "
@@ -419,8 +419,8 @@ class GltfSceneReader {
       if (prim.material < 0)
         throw InputError(where(prim_path), prim_name +
                                                " has no material (rule: every primitive names one; "
-                                               "glTF's default material has base colour 1, and "
-                                               "reflectance must be < 1)");
+                                               "glTF's default material, base colour 1, would "
+                                               "make it a perfect white reflector)");
       if (std::size_t(prim.material) >= model.materials.size())
         throw InputError(where(prim_path + ".material"),
                          prim_name + ": material index " + std::to_string(prim.material) +
