@@ -25,6 +25,7 @@
 #include "solve/pipeline.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
+#include "util/output_folder.h"
 
 namespace fs = std::filesystem;
 using namespace penumbra;
@@ -262,20 +263,29 @@ int main(int argc, char** argv) {
       o.solver.relaxation = relaxation;
       o.solver.tolerance = tolerance;
       solve::Solution s = solve::run(scene, o);
-      // Everything is computed before the first file is written.
-      fs::path out(out_dir);
-      fs::create_directories(out);
-      output::write_solution(out / "solution.json", s);
-      double exposure = output::auto_exposure(scene, s);
-      output::write_ply(out / "radiosity.ply", scene, s, exposure);
-      output::write_gltf(out / "radiosity.glb", s, exposure);
-      if (!no_image) {
-        output::Image image = render(scene, s, output::RenderOptions{});
-        output::write_png(out / "image.png", image);
-        output::write_exr(out / "image.exr", image);
+      // Everything is computed before the first file is written, and the
+      // files go into a folder that replaces OUT as a whole.
+      const double exposure = output::auto_exposure(scene, s);
+      output::Image image;
+      if (!no_image) image = render(scene, s, output::RenderOptions{});
+      const fs::path out(out_dir);
+      try {
+        OutputFolder folder(out, "solution.json");
+        const fs::path& dir = folder.path();
+        output::write_solution(dir / "solution.json", s);
+        output::write_ply(dir / "radiosity.ply", scene, s, exposure);
+        output::write_gltf(dir / "radiosity.glb", s, exposure);
+        if (!no_image) {
+          output::write_png(dir / "image.png", image);
+          output::write_exr(dir / "image.exr", image);
+        }
+        output::write_stats(dir / "stats.json", scene, s);
+        folder.commit();
+      } catch (const std::runtime_error& e) {
+        if (dynamic_cast<const InputError*>(&e)) throw;
+        throw std::runtime_error(out_dir + ": the result was not written, the folder is as it was (" +
+                                 e.what() + ")");
       }
-      s.seconds.total += 0;  // output time is not part of the solve
-      output::write_stats(out / "stats.json", scene, s);
       std::fprintf(stderr,
                    "penumbra: %zu faces, %zu elements, %d %s iterations (residual %.2g), "
                    "%.2f s; wrote %s\n",
@@ -329,8 +339,7 @@ int main(int argc, char** argv) {
       if (*probe_cmd) {
         solve::Solution s = output::read_solution(fs::path(out_dir) / "solution.json");
         scene::Scene scene = load(s.scene_path);
-        if (scene.faces.size() != s.mesh.face_elements.size())
-          throw InputError(s.scene_path, "scene changed since it was solved (face count differs)");
+        output::check_scene_matches(scene, s);
         auto points = output::read_probe_points(points_path);
         rows = output::probe(scene, s, points);
       } else {
@@ -356,7 +365,11 @@ int main(int argc, char** argv) {
       mesh::Mesh m = solve::lit_discontinuity_mesh(
           scene, segments, max_edge > 0 ? max_edge : mesh::default_max_edge(scene), nullptr,
           !no_layers);
-      output::write_lines(out_dir, scene, segments, m);
+      {
+        OutputFolder folder{fs::path(out_dir), "lines.json"};
+        output::write_lines(folder.path(), scene, segments, m);
+        folder.commit();
+      }
       std::fprintf(stderr, "penumbra: %zu critical segments from %llu wedges; wrote %s\n",
                    segments.size(), (unsigned long long)cs.wedges, out_dir.c_str());
     } else if (*error_cmd) {
@@ -367,8 +380,7 @@ int main(int argc, char** argv) {
       fs::path solution_file = out / "solution.json";
       solve::Solution s = output::read_solution(solution_file);
       scene::Scene scene = load(s.scene_path);
-      if (scene.faces.size() != s.mesh.face_elements.size())
-        throw InputError(s.scene_path, "scene changed since it was solved (face count differs)");
+      output::check_scene_matches(scene, s);
       output::L2Options lo;
       lo.level = error_level;
       output::ErrorReport report;
@@ -408,8 +420,7 @@ int main(int argc, char** argv) {
     } else if (*render_cmd) {
       solve::Solution s = output::read_solution(fs::path(out_dir) / "solution.json");
       scene::Scene scene = load(s.scene_path);
-      if (scene.faces.size() != s.mesh.face_elements.size())
-        throw InputError(s.scene_path, "scene changed since it was solved (face count differs)");
+      output::check_scene_matches(scene, s);
       std::stringstream ss(overlay);
       std::string item;
       while (std::getline(ss, item, ',')) {
@@ -448,8 +459,7 @@ int main(int argc, char** argv) {
         throw InputError(out_dir, "no such folder (expected a solved output folder, see `penumbra solve`)");
       solve::Solution s = output::read_solution(out / "solution.json");
       scene::Scene scene = load(s.scene_path);
-      if (scene.faces.size() != s.mesh.face_elements.size())
-        throw InputError(s.scene_path, "scene changed since it was solved (face count differs)");
+      output::check_scene_matches(scene, s);
       output::IlluminanceGrid grid;
       {
         raytrace::RayScene rays(scene);

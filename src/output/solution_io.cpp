@@ -62,12 +62,32 @@ std::size_t peak_rss_bytes() {
   return std::size_t(u.ru_maxrss) * 1024;  // Linux reports kilobytes
 }
 
+std::string scene_hash_text(std::uint64_t hash) {
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", (unsigned long long)hash);
+  return text;
+}
+
+void check_scene_matches(const scene::Scene& scene, const solve::Solution& s) {
+  if (scene.faces.size() != s.mesh.face_elements.size())
+    throw InputError(s.scene_path, "scene changed since it was solved (it has " +
+                                       std::to_string(scene.faces.size()) + " faces, the solution " +
+                                       std::to_string(s.mesh.face_elements.size()) + "); solve it again");
+  if (s.scene_hash == 0) return;
+  const std::uint64_t now = scene::content_hash(scene);
+  if (now != s.scene_hash)
+    throw InputError(s.scene_path, "scene changed since it was solved (content hash " + scene_hash_text(now) +
+                                       ", the solution's " + scene_hash_text(s.scene_hash) +
+                                       "); solve it again");
+}
+
 void write_solution(const std::filesystem::path& path, const solve::Solution& s) {
   json j;
   j["format"] = "penumbra-solution-1";
   const std::string scene = std::filesystem::absolute(s.scene_path).string();
   j["scene"] = utf8_for_display(scene);
   if (!is_utf8(scene)) j["scene_bytes"] = hex_bytes(scene);  // the path itself (util/json_path.h)
+  j["scene_hash"] = scene_hash_text(s.scene_hash);
   j["options"] = options_json(s);
   json verts = json::array();
   for (const auto& v : s.mesh.vertices)
@@ -109,6 +129,13 @@ solve::Solution read_solution(const std::filesystem::path& path) {
     s.scene_path = j["scene"].get<std::string>();
     if (j.contains("scene_bytes") && !bytes_of_hex(j["scene_bytes"].get<std::string>(), s.scene_path))
       throw InputError(path.string(), "malformed solution file: scene_bytes is not hexadecimal");
+    if (j.contains("scene_hash")) {
+      const std::string text = j["scene_hash"].get<std::string>();
+      char* end = nullptr;
+      s.scene_hash = text.size() == 16 ? std::strtoull(text.c_str(), &end, 16) : 0;
+      if (text.size() != 16 || end != text.c_str() + 16 || s.scene_hash == 0)
+        throw InputError(path.string(), "malformed solution file: scene_hash is not 16 hexadecimal digits");
+    }
     const json& o = j["options"];
     s.options.mesh = o["mesh"].get<std::string>();
     s.options.basis = basis::parse_kind(o["basis"].get<std::string>());

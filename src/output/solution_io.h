@@ -3,7 +3,9 @@
 // evaluate b(x) without solving again.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <string>
 
 #include "solve/pipeline.h"
 
@@ -12,6 +14,13 @@ namespace penumbra::output {
 void write_solution(const std::filesystem::path& path, const solve::Solution& s);
 // Throws InputError if the file is missing or not a Penumbra solution.
 solve::Solution read_solution(const std::filesystem::path& path);
+
+// Throws InputError (naming the scene) unless `scene` is the one `s` was
+// solved from: the same face count and, where the solution records it, the
+// same scene::content_hash.
+void check_scene_matches(const scene::Scene& scene, const solve::Solution& s);
+// The hash as solution.json writes it: 16 lower-case hexadecimal digits.
+std::string scene_hash_text(std::uint64_t hash);
 
 // OUT/stats.json (DESIGN.md): elements, dofs, critical_segments, seconds
 // {mesh, transport, solve, total}, peak_rss_bytes, and the solver's figures.

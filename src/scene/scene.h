@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -60,6 +61,14 @@ struct Scene {
   const Material& material_of(int face) const { return materials[faces[face].material]; }
   bool has_light() const;
 };
+
+// A 64-bit content hash (FNV-1a) of what a solution depends on: every
+// face's vertices, material and object, every material's reflectance and
+// exitance, every point light. Not the camera, the file's path or its
+// formatting: a scene moved, re-indented or looked at from elsewhere keeps
+// its hash; one whose geometry or materials changed does not (barring a
+// collision, about 2^-64 per edit).
+std::uint64_t content_hash(const Scene& scene);
 
 // The largest magnitude (metres) of a coordinate of a vertex, a point light
 // or a camera: the ray tracer (Embree) works in single precision and aborts

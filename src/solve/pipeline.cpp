@@ -64,6 +64,7 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   auto start = clock::now();
   Solution s;
   s.scene_path = scene.path;
+  s.scene_hash = scene::content_hash(scene);
   s.options = o;
   s.max_edge = o.max_edge > 0 ? o.max_edge : mesh::default_max_edge(scene);
   auto t0 = clock::now();

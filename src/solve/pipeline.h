@@ -48,6 +48,9 @@ struct DiscontinuityStats {
 
 struct Solution {
   std::string scene_path;
+  // scene::content_hash of the scene solved; 0 in a solution file written
+  // before the hash was recorded (then only the face count is checked).
+  std::uint64_t scene_hash = 0;
   RunOptions options;
   double max_edge = 0;
   mesh::Mesh mesh;

@@ -190,6 +190,9 @@ TEST(SolutionFile, DamagedFilesAreMalformedInputNotAborts) {
       {"critical segment on face 99",
        [](nlohmann::json& j) { j["critical"] = {{99, 0, 0, 1, 1, 1, 0, "EV", 0, 0, 0}}; }},
       {"not a Penumbra solution file", [](nlohmann::json& j) { j = nlohmann::json::array({1, 2}); }},
+      {"scene_hash is not 16 hexadecimal digits", [](nlohmann::json& j) { j["scene_hash"] = "12x4"; }},
+      {"scene_hash is not 16 hexadecimal digits",
+       [](nlohmann::json& j) { j["scene_hash"] = "0123456789abcdeg"; }},
   };
   for (const auto& [expected, damage] : damages) {
     nlohmann::json j = good;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -17,10 +18,12 @@ struct RunResult {
   std::string err, out;
 };
 
-// An empty folder under the system's temporary directory, named by `prefix`
-// and `name` (emptied first if it exists).
+// An empty folder under the system's temporary directory, named by `prefix`,
+// `name` and this process's id, so that two runs of the suite on one
+// machine do not share it (emptied first if it exists).
 inline std::filesystem::path scratch(const std::string& prefix, const std::string& name) {
-  std::filesystem::path p = std::filesystem::temp_directory_path() / (prefix + name);
+  std::filesystem::path p =
+      std::filesystem::temp_directory_path() / (prefix + name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p;
