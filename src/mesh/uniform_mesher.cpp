@@ -194,6 +194,29 @@ class Guarded {
 
 }  // namespace
 
+namespace {
+
+// Corners of a face sharper than this are meshed by refine_outside_thin_parts
+// (UniformMesher::mesh_face).
+constexpr double kSliverCornerDegrees = 1;
+
+// The smallest interior angle of a simple polygon's corners (counter-
+// clockwise or not), in degrees.
+double smallest_corner_degrees(const std::vector<Vec2>& poly) {
+  const double orientation = signed_area(poly) >= 0 ? 1 : -1;
+  double smallest = 360;
+  const std::size_t n = poly.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec2 a = poly[(k + n - 1) % n] - poly[k], b = poly[(k + 1) % n] - poly[k];
+    double angle = std::atan2(orientation * (b.x * a.y - b.y * a.x), dot(a, b)) * 180 / kPi;
+    if (angle < 0) angle += 360;
+    smallest = std::min(smallest, angle);
+  }
+  return smallest;
+}
+
+}  // namespace
+
 int first_edge_point_number(const CdtInput& input, int edge) {
   int n = int(input.outer.size());
   for (int k = 0; k < edge && k < int(input.edge_points.size()); ++k)
@@ -652,6 +675,13 @@ class UniformMesher {
     in.max_edge = max_edge;
     in.min_angle_degrees = 20;
     in.split_constraints = split_boundary;
+    // A face with a corner sharper than kSliverCornerDegrees (a sliver):
+    // CGAL's refinement crowds points into the tip, ever closer to rounding
+    // (a 0.8 m triangle 1e-4 m high took 14,836 elements and 41 s, 1e-5 ran
+    // out of memory, 2.7e-9 crashed inside CGAL). refine_outside_thin_parts
+    // leaves the tip, a thin part, unrefined for angle and refines it for
+    // size only, as the discontinuity mesher does for thin strips.
+    if (smallest_corner_degrees(face.local) < kSliverCornerDegrees) return refine_outside_thin_parts(in);
     return mesh_polygon(in);
   }
 

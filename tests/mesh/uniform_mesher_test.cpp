@@ -10,10 +10,12 @@
 #include <cmath>
 #include <cstdio>
 #include <set>
+#include <string>
 #include <tuple>
 #include <vector>
 
 #include "mesh/mesh.h"
+#include "scene/scene.h"
 #include "support/scenes.h"
 #include "util/error.h"
 #include "util/rng.h"
@@ -278,6 +280,65 @@ TEST(UniformMesh, ThinConeConforms) {
     EXPECT_GE(check_conformity(s, m), 2 * sides * 2);
     EXPECT_GT(stats.faces_with_boundary_kept, 0u);  // step 4 ended the rounds
   }
+}
+
+// Sliver triangles (0.8 m long, 1e-4 to 1e-8 m high) sharing their long
+// side with a square of the same object. CGAL's refinement crowded points
+// into the sharp tips without end (1e-4: 14,836 elements in 41 s; 1e-5: out
+// of memory; 2.7e-9 in the Cornell box: a crash inside CGAL); a face with a
+// corner under 1 degree is meshed by refine_outside_thin_parts instead,
+// which refines the tips for size only. Measured: 5 or 6 elements on the
+// sliver at max-edge 0.3, for every height. Pinned: at most 12 (twice the
+// 0.8 / 0.3 pieces its long sides need, and the tip), the bounds of every
+// mesh, and conformity with the square.
+TEST(UniformMesh, SliverTrianglesGetAFewElementsNotABlowUp) {
+  const Motion motion = fixed_motion(17);
+  // (Not thinner: the conformity oracle calls a point "on" the shared edge
+  // within 1e-9 of the scene's size, and the sliver's other sides come
+  // that close to it.)
+  for (double h : {1e-4, 1e-6, 1e-8}) {
+    SCOPED_TRACE(testing::Message() << "height " << h);
+    const std::vector<Vec3> sliver{Vec3(-0.4, 0, 0), Vec3(0.4, 0, 0), Vec3(0, h, 0)};
+    const std::vector<Vec3> square{Vec3(-0.4, -0.8, 0), Vec3(0.4, -0.8, 0), Vec3(0.4, 0, 0),
+                                   Vec3(-0.4, 0, 0)};
+    const Scene s = test::scene_of_polygons({moved(square, motion), moved(sliver, motion)}, {0, 0});
+    const double max_edge = 0.3;
+    const Mesh m = uniform_mesh(s, max_edge);
+    EXPECT_LE(m.face_elements[1].size(), 12u);
+    std::printf("sliver %g m high: %zu elements on it, %zu in all\n", h, m.face_elements[1].size(),
+                m.elements.size());
+    double area = 0;
+    for (int i : m.face_elements[1]) area += m.elements[std::size_t(i)].area;
+    // The sliver's elements' areas come from world coordinates rounded to
+    // about 1e-16 of their size (~5 m after the motion): over an area of
+    // 0.4 h that is a relative error of about 1e-15 / h, 1e-7 at h = 1e-8.
+    EXPECT_NEAR(area, s.faces[1].area, 1e-5 * s.faces[1].area);
+    for (const Element& e : m.elements)
+      for (int k = 0; k < 3; ++k) EXPECT_LE(world_edge(m, e, k), max_edge * (1 + 1e-12));
+    EXPECT_GE(check_conformity(s, m), 2);
+  }
+}
+
+// The Cornell box with an 18th face, a triangle 0.384 m long and 2.7e-9 m
+// high (tests/data/scenes/cornell_sliver.json): CGAL's refinement crashed
+// on it at this max-edge. Measured: 6 elements on the sliver.
+TEST(UniformMesh, CornellBoxWithASliverMeshes) {
+  const Scene s =
+      scene::load_scene(std::string(PENUMBRA_SOURCE_DIR) + "/tests/data/scenes/cornell_sliver.json");
+  const double max_edge = 0.16012339686074056;
+  const Mesh m = uniform_mesh(s, max_edge);
+  const std::size_t sliver = s.faces.size() - 1;
+  EXPECT_LE(m.face_elements[sliver].size(), 12u);
+  for (std::size_t f = 0; f < s.faces.size(); ++f) {
+    double area = 0;
+    for (int i : m.face_elements[f]) area += m.elements[std::size_t(i)].area;
+    // On the sliver (7.4e-13 m^2) rounding of the corners (1e-16 of 0.5 m)
+    // times its length (0.384 m), for each of a few elements, is about
+    // 1e-16 m^2: allowed 1e-15 m^2. Elsewhere as in check_bounds.
+    EXPECT_NEAR(area, s.faces[f].area, f == sliver ? 1e-15 : 1e-9 * s.faces[f].area) << "face " << f;
+  }
+  for (const Element& e : m.elements)
+    for (int k = 0; k < 3; ++k) EXPECT_LE(world_edge(m, e, k), max_edge * (1 + 1e-12));
 }
 
 TEST(UniformMesh, RandomStarPolygonsMeetBounds) {
