@@ -35,6 +35,7 @@ if(PENUMBRA_WERROR)
   target_compile_options(penumbra_warnings INTERFACE -Werror)
 endif()
 
+add_subdirectory(viewer)
 add_subdirectory(src)
 
 if(PENUMBRA_BUILD_TESTS)

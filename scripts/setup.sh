@@ -5,8 +5,14 @@ set -euo pipefail
 packages=(cmake ninja-build g++ pkgconf ccache
           libcgal-dev libembree-dev libtbb-dev libeigen3-dev nlohmann-json3-dev
           libtinyobjloader-dev libtinygltf-dev libopenexr-dev libstb-dev libcli11-dev libgtest-dev
-          libbenchmark-dev)
+          libbenchmark-dev
+          chromium chromium-driver)  # headless Chromium for the viewer's test
 missing=()
+# Node and npm build the viewer (viewer/CMakeLists.txt); a Node installed
+# otherwise (nodesource, nvm) is used as it is.
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  packages+=(nodejs npm)
+fi
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
