@@ -18,6 +18,7 @@
 #include "output/ply.h"
 #include "output/probe.h"
 #include "output/solution_io.h"
+#include "output/viewer.h"
 #include "scene/generate.h"
 #include "scene/scene.h"
 #include "solve/pipeline.h"
@@ -151,6 +152,16 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--overlay", overlay, "comma list: mesh,critical");
   render_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
   cam.add(render_cmd);
+
+  // view
+  std::string viewer_path;
+  output::ViewerOptions vo;
+  CameraArgs view_cam;
+  auto* view_cmd = app.add_subcommand("view", "one self-contained HTML page that shows a solution in a browser");
+  view_cmd->add_option("out", out_dir, "solved output folder")->required();
+  view_cmd->add_option("-o,--output", viewer_path, "HTML file to write")->required();
+  view_cmd->add_option("--exposure", vo.exposure, "multiplier on W/m^2 at 0 EV (default: automatic, as image.png)")->check(CLI::PositiveNumber);
+  view_cam.add(view_cmd);
 
   // lines
   auto* lines_cmd = app.add_subcommand("lines", "critical curves: lines.json and one SVG per face");
@@ -382,6 +393,15 @@ int main(int argc, char** argv) {
         output::write_exr(image_path, image);
       else
         output::write_png(image_path, image);
+    } else if (*view_cmd) {
+      solve::Solution s = output::read_solution(fs::path(out_dir) / "solution.json");
+      scene::Scene scene = load(s.scene_path);
+      if (scene.faces.size() != s.mesh.face_elements.size())
+        throw InputError(s.scene_path, "scene changed since it was solved (face count differs)");
+      vo.camera = view_cam.camera(scene);
+      output::write_viewer(viewer_path, scene, s, vo);
+      std::fprintf(stderr, "penumbra: %zu elements, %zu critical segments; wrote %s\n",
+                   s.mesh.elements.size(), s.critical.size(), viewer_path.c_str());
     } else if (*generate_cmd) {
       auto start = std::chrono::steady_clock::now();
       if (fs::path(generate_out).extension() != ".json")
