@@ -33,3 +33,7 @@ endforeach()
 # scene tests write their glTF inputs with tinygltf).
 target_link_libraries(test_scene PRIVATE TinyGLTF::TinyGLTF)
 target_link_libraries(test_output PRIVATE TinyGLTF::TinyGLTF OpenEXR::OpenEXR)
+# The viewer's test loads the page in headless Chromium (Debian's chromium,
+# installed by scripts/setup.sh); without it that test fails and says so.
+find_program(PENUMBRA_CHROMIUM NAMES chromium chromium-browser)
+target_compile_definitions(test_app PRIVATE PENUMBRA_CHROMIUM="${PENUMBRA_CHROMIUM}")
