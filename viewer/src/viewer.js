@@ -487,7 +487,7 @@ canvas { display: block; }
     this.readout = p.querySelector('#readout');
     p.querySelector('h1').textContent = this.data.title;
     p.querySelector('.hint').textContent =
-      `${this.data.basis} elements, ${this.data.elements} elements, ${this.data.critical_count} critical segments`;
+      `${this.data.basis} basis, ${this.data.elements} elements, ${this.data.critical_count} critical segments`;
     const legend = p.querySelector('#legend canvas').getContext('2d');
     for (let i = 0; i < 256; ++i) {
       legend.fillStyle = cssColour(rampJs(i / 255));
