@@ -90,6 +90,16 @@ class ViewerPage : public ::testing::Test {
   static inline std::string solve_error, view_error;
 };
 
+// Bad input as for the other commands: exit 2, the rule named, nothing
+// written.
+TEST(ViewCli, MissingSolutionExitsTwoAndWritesNothing) {
+  const fs::path dir = test::scratch("penumbra_viewer_", "missing");
+  RunResult r = test::run_cli(kBinary, "view " + (dir / "nope").string() + " -o " + (dir / "v.html").string(), dir);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("solution.json"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "v.html"));
+}
+
 // Rule for the pictures: a pixel differs when a channel differs by more than
 // 16 of 255, and at most 1% of the pixels may differ. SwiftShader gives the
 // same pixels from run to run; the margin is for a newer Chromium (ANGLE's
