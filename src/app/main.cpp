@@ -20,6 +20,7 @@
 #include "output/ply.h"
 #include "output/probe.h"
 #include "output/solution_io.h"
+#include "output/viewer.h"
 #include "scene/generate.h"
 #include "scene/scene.h"
 #include "solve/pipeline.h"
@@ -187,6 +188,15 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   grid_cmd->add_option("-o,--output", grid_dir, "folder to write grid.csv, grid.png, grid.json (default: OUT)");
   grid_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
+  // view
+  std::string viewer_path;
+  output::ViewerOptions vo;
+  CameraArgs view_cam;
+  auto* view_cmd = app.add_subcommand("view", "one self-contained HTML page that shows a solution in a browser");
+  view_cmd->add_option("out", out_dir, "solved output folder")->required();
+  view_cmd->add_option("-o,--output", viewer_path, "HTML file to write")->required();
+  view_cmd->add_option("--exposure", vo.exposure, "multiplier on W/m^2 at 0 EV (default: automatic, as image.png)")->check(CLI::PositiveNumber);
+  view_cam.add(view_cmd);
 
   // lines
   auto* lines_cmd = app.add_subcommand("lines", "critical curves: lines.json and one SVG per face");
@@ -481,6 +491,14 @@ int main(int argc, char** argv) {
       std::cout << output::grid_table(grid, summary);
       std::fprintf(stderr, "penumbra: %zu grid points, %.2f s; wrote %s\n", summary.points, seconds,
                    dir.string().c_str());
+    } else if (*view_cmd) {
+      solve::Solution s = output::read_solution(fs::path(out_dir) / "solution.json");
+      scene::Scene scene = load(s.scene_path);
+      output::check_scene_matches(scene, s);
+      vo.camera = view_cam.camera(scene);
+      output::write_viewer(viewer_path, scene, s, vo);
+      std::fprintf(stderr, "penumbra: %zu elements, %zu critical segments; wrote %s\n",
+                   s.mesh.elements.size(), s.critical.size(), viewer_path.c_str());
     } else if (*generate_cmd) {
       auto start = std::chrono::steady_clock::now();
       if (fs::path(generate_out).extension() != ".json")
