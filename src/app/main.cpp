@@ -11,15 +11,15 @@
 #include <memory>
 
 #include "output/error.h"
-#include "output/gltf.h"
 #include "output/image.h"
 #include "output/lines.h"
 #include "output/path_reference.h"
-#include "output/ply.h"
 #include "output/probe.h"
 #include "output/solution_io.h"
+#include "output/solve_folder.h"
 #include "scene/generate.h"
 #include "scene/scene.h"
+#include "solve/arguments.h"
 #include "solve/pipeline.h"
 #include "util/error.h"
 
@@ -28,11 +28,12 @@ using namespace penumbra;
 
 namespace {
 
-scene::Scene load(const std::string& path) {
-  scene::Scene s = scene::load_scene(path);
+scene::Scene with_warnings(scene::Scene s) {
   for (const auto& w : s.warnings) std::fprintf(stderr, "penumbra: warning: %s\n", w.c_str());
   return s;
 }
+
+scene::Scene load(const std::string& path) { return with_warnings(scene::load_scene(path)); }
 
 struct CameraArgs {
   std::vector<double> eye, look_at, up;
@@ -83,36 +84,32 @@ int main(int argc, char** argv) {
 
   // solve
   auto* solve_cmd = app.add_subcommand("solve", "mesh, solve and write OUT/");
-  std::string scene_path, out_dir, mesh_kind = "uniform", basis_name = "constant",
-                                   direct_mode = "exact", solver_name = "sor";
-  double max_edge = 0, relaxation = 1.0, tolerance = 1e-6;
-  int visibility_samples = 0, direct_samples = 256;
-  bool direct_only = false, no_image = false;
-  std::uint64_t seed = 1;
+  std::string scene_path, out_dir;
+  // The defaults are SolveArguments' (solve/arguments.h), which the Python
+  // module shares.
+  solve::SolveArguments sa;
+  bool no_image = false;
   solve_cmd->add_option("scene", scene_path, "scene file (.obj, .json, .gltf or .glb)")->required();
   solve_cmd->add_option("-o,--out", out_dir, "output folder")->required();
-  double significance = 0;
   bool no_contact = false;
   bool no_layers = false;
-  solve_cmd->add_option("--mesh", mesh_kind, "uniform|discontinuity")->check(CLI::IsMember({"uniform", "discontinuity"}));
-  solve_cmd->add_option("--significance", significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(0.0, 1.0));
+  solve_cmd->add_option("--mesh", sa.mesh, "uniform|discontinuity")->check(CLI::IsMember({"uniform", "discontinuity"}));
+  solve_cmd->add_option("--significance", sa.significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(solve::kMinSignificance, solve::kMaxSignificance));
   solve_cmd->add_flag("--no-contact", no_contact, "no contact curves where faces touch or cross (docs/contact-curves.md)");
   solve_cmd->add_flag("--no-layers", no_layers, "no layers across penumbra strips (docs/architecture.md, the discontinuity mesh)");
-  solve_cmd->add_option("--basis", basis_name, "constant|gouraud|linear|quadratic")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
-  solve_cmd->add_option("--max-edge", max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
-  solve_cmd->add_flag("--direct-only", direct_only, "first bounce only: B = E + rho H_direct");
-  solve_cmd->add_option("--direct", direct_mode, "direct light: sampled|exact")->check(CLI::IsMember({"sampled", "exact"}));
-  solve_cmd->add_option("--direct-samples", direct_samples, "shadow rays per emitter triangle (sampled direct)")->check(CLI::PositiveNumber);
-  solve_cmd->add_option("--visibility-samples", visibility_samples, "shadow rays per element pair (0: adaptive)")->check(CLI::NonNegativeNumber);
-  std::string transport_kind = "hierarchical";
-  double link_tolerance = 0.15, memory_limit_gb = 0;
-  solve_cmd->add_option("--transport", transport_kind, "interreflection: hierarchical (default) or dense (the n x n matrix)")->check(CLI::IsMember({"hierarchical", "dense"}));
-  solve_cmd->add_option("--link-tolerance", link_tolerance, "hierarchical: largest node radius / distance for a link (smaller: more accurate, ~1/t^2 more links)")->check(CLI::Range(1e-3, 0.999));
-  solve_cmd->add_option("--memory-limit", memory_limit_gb, "refuse a transport estimated above this many GB (default: 3/4 of physical memory)")->check(CLI::PositiveNumber);
-  solve_cmd->add_option("--solver", solver_name, "sor|progressive")->check(CLI::IsMember({"sor", "progressive"}));
-  solve_cmd->add_option("--relaxation", relaxation, "SOR relaxation factor")->check(CLI::Range(0.01, 1.99));
-  solve_cmd->add_option("--tolerance", tolerance, "relative residual to stop at")->check(CLI::PositiveNumber);
-  solve_cmd->add_option("--seed", seed, "random seed for visibility sampling");
+  solve_cmd->add_option("--basis", sa.basis, "constant|gouraud|linear|quadratic")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
+  solve_cmd->add_option("--max-edge", sa.max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
+  solve_cmd->add_flag("--direct-only", sa.direct_only, "first bounce only: B = E + rho H_direct");
+  solve_cmd->add_option("--direct", sa.direct, "direct light: sampled|exact")->check(CLI::IsMember({"sampled", "exact"}));
+  solve_cmd->add_option("--direct-samples", sa.direct_samples, "shadow rays per emitter triangle (sampled direct)")->check(CLI::PositiveNumber);
+  solve_cmd->add_option("--visibility-samples", sa.visibility_samples, "shadow rays per element pair (0: adaptive)")->check(CLI::NonNegativeNumber);
+  solve_cmd->add_option("--transport", sa.transport, "interreflection: hierarchical (default) or dense (the n x n matrix)")->check(CLI::IsMember({"hierarchical", "dense"}));
+  solve_cmd->add_option("--link-tolerance", sa.link_tolerance, "hierarchical: largest node radius / distance for a link (smaller: more accurate, ~1/t^2 more links)")->check(CLI::Range(solve::kMinLinkTolerance, solve::kMaxLinkTolerance));
+  solve_cmd->add_option("--memory-limit", sa.memory_limit_gb, "refuse a transport estimated above this many GB (default: 3/4 of physical memory)")->check(CLI::PositiveNumber);
+  solve_cmd->add_option("--solver", sa.solver, "sor|progressive")->check(CLI::IsMember({"sor", "progressive"}));
+  solve_cmd->add_option("--relaxation", sa.relaxation, "SOR relaxation factor")->check(CLI::Range(solve::kMinRelaxation, solve::kMaxRelaxation));
+  solve_cmd->add_option("--tolerance", sa.tolerance, "relative residual to stop at")->check(CLI::PositiveNumber);
+  solve_cmd->add_option("--seed", sa.seed, "random seed for visibility sampling");
   solve_cmd->add_flag("--no-image", no_image, "do not render OUT/image.png and OUT/image.exr");
   solve_cmd->add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
 
@@ -156,8 +153,8 @@ int main(int argc, char** argv) {
   auto* lines_cmd = app.add_subcommand("lines", "critical curves: lines.json and one SVG per face");
   lines_cmd->add_option("scene", scene_path, "scene file")->required();
   lines_cmd->add_option("-o,--out", out_dir, "output folder")->required();
-  lines_cmd->add_option("--max-edge", max_edge, "element size of the pictured mesh")->check(CLI::PositiveNumber);
-  lines_cmd->add_option("--significance", significance, "significance threshold")->check(CLI::Range(0.0, 1.0));
+  lines_cmd->add_option("--max-edge", sa.max_edge, "element size of the pictured mesh")->check(CLI::PositiveNumber);
+  lines_cmd->add_option("--significance", sa.significance, "significance threshold")->check(CLI::Range(solve::kMinSignificance, solve::kMaxSignificance));
   lines_cmd->add_flag("--no-contact", no_contact, "no contact curves");
   lines_cmd->add_flag("--no-layers", no_layers, "no layers across penumbra strips");
   lines_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
@@ -205,47 +202,18 @@ int main(int argc, char** argv) {
   try {
     if (*solve_cmd) {
       scene::Scene scene = load(scene_path);
-      solve::RunOptions o;
-      o.mesh = mesh_kind;
-      o.basis = basis::parse_kind(basis_name);
-      o.max_edge = max_edge;
-      o.critical.significance = significance;
-      o.critical.contact = !no_contact;
-      o.layers = !no_layers;
-      o.threads = threads;
-      o.transport.direct = direct_mode == "exact" ? transport::DirectMode::kExact
-                                                  : transport::DirectMode::kSampled;
-      o.transport.direct_only = direct_only;
-      o.transport.direct_samples = direct_samples;
-      o.transport.visibility_samples = visibility_samples;
-      o.transport.seed = seed;
-      o.transport.kind = transport_kind == "dense" ? transport::TransportKind::kDense
-                                                   : transport::TransportKind::kHierarchical;
-      o.transport.link_tolerance = link_tolerance;
-      o.transport.memory_limit_bytes = memory_limit_gb * 1e9;
-      o.solver.method = solver_name == "sor" ? solve::Method::kSor : solve::Method::kProgressive;
-      o.solver.relaxation = relaxation;
-      o.solver.tolerance = tolerance;
-      solve::Solution s = solve::run(scene, o);
+      sa.contact = !no_contact;
+      sa.layers = !no_layers;
+      sa.threads = threads;
+      solve::Solution s = solve::run(scene, solve::run_options(sa));
       // Everything is computed before the first file is written.
       fs::path out(out_dir);
-      fs::create_directories(out);
-      output::write_solution(out / "solution.json", s);
-      double exposure = output::auto_exposure(scene, s);
-      output::write_ply(out / "radiosity.ply", scene, s, exposure);
-      output::write_gltf(out / "radiosity.glb", s, exposure);
-      if (!no_image) {
-        output::Image image = render(scene, s, output::RenderOptions{});
-        output::write_png(out / "image.png", image);
-        output::write_exr(out / "image.exr", image);
-      }
-      s.seconds.total += 0;  // output time is not part of the solve
-      output::write_stats(out / "stats.json", scene, s);
+      output::write_solve_folder(out, scene, s, !no_image);
       std::fprintf(stderr,
                    "penumbra: %zu faces, %zu elements, %d %s iterations (residual %.2g), "
                    "%.2f s; wrote %s\n",
                    scene.faces.size(), s.mesh.elements.size(), s.iterations,
-                   solver_name.c_str(), s.residual, s.seconds.total, out.string().c_str());
+                   sa.solver.c_str(), s.residual, s.seconds.total, out.string().c_str());
       if (!s.converged) {
         std::fprintf(stderr, "penumbra: warning: the solver did not reach the tolerance\n");
       }
@@ -287,9 +255,7 @@ int main(int argc, char** argv) {
       std::vector<output::ProbeResult> rows;
       if (*probe_cmd) {
         solve::Solution s = output::read_solution(fs::path(out_dir) / "solution.json");
-        scene::Scene scene = load(s.scene_path);
-        if (scene.faces.size() != s.mesh.face_elements.size())
-          throw InputError(s.scene_path, "scene changed since it was solved (face count differs)");
+        scene::Scene scene = with_warnings(output::load_solution_scene(s));
         auto points = output::read_probe_points(points_path);
         rows = output::probe(scene, s, points);
       } else {
@@ -308,12 +274,12 @@ int main(int argc, char** argv) {
     } else if (*lines_cmd) {
       scene::Scene scene = load(scene_path);
       discontinuity::CriticalOptions co;
-      co.significance = significance;
+      co.significance = sa.significance;
       co.contact = !no_contact;
       discontinuity::CriticalStats cs;
       auto segments = discontinuity::critical_segments(scene, co, &cs);
       mesh::Mesh m = solve::lit_discontinuity_mesh(
-          scene, segments, max_edge > 0 ? max_edge : mesh::default_max_edge(scene), nullptr,
+          scene, segments, sa.max_edge > 0 ? sa.max_edge : mesh::default_max_edge(scene), nullptr,
           !no_layers);
       output::write_lines(out_dir, scene, segments, m);
       std::fprintf(stderr, "penumbra: %zu critical segments from %llu wedges; wrote %s\n",
@@ -325,9 +291,7 @@ int main(int argc, char** argv) {
         throw InputError(out_dir, "no such folder (expected a solved output folder, see `penumbra solve`)");
       fs::path solution_file = out / "solution.json";
       solve::Solution s = output::read_solution(solution_file);
-      scene::Scene scene = load(s.scene_path);
-      if (scene.faces.size() != s.mesh.face_elements.size())
-        throw InputError(s.scene_path, "scene changed since it was solved (face count differs)");
+      scene::Scene scene = with_warnings(output::load_solution_scene(s));
       output::L2Options lo;
       lo.level = error_level;
       output::ErrorReport report;
@@ -366,9 +330,7 @@ int main(int argc, char** argv) {
                    (unsigned long long)l2.points, report.seconds, json_path.string().c_str());
     } else if (*render_cmd) {
       solve::Solution s = output::read_solution(fs::path(out_dir) / "solution.json");
-      scene::Scene scene = load(s.scene_path);
-      if (scene.faces.size() != s.mesh.face_elements.size())
-        throw InputError(s.scene_path, "scene changed since it was solved (face count differs)");
+      scene::Scene scene = with_warnings(output::load_solution_scene(s));
       std::stringstream ss(overlay);
       std::string item;
       while (std::getline(ss, item, ',')) {

@@ -1,0 +1,23 @@
+// What `penumbra solve` writes into its output folder, and the scene a solved
+// folder is read back with, shared by the command line and the Python module.
+#pragma once
+
+#include <filesystem>
+
+#include "scene/scene.h"
+#include "solve/pipeline.h"
+
+namespace penumbra::output {
+
+// Creates `out` if needed and writes solution.json, radiosity.ply,
+// radiosity.glb, with `image` also image.png and image.exr (512 x 512 from
+// the scene's camera), and stats.json last, each atomically.
+void write_solve_folder(const std::filesystem::path& out, const scene::Scene& scene,
+                        const solve::Solution& s, bool image = true);
+
+// The scene a solution was solved from (Solution::scene_path), loaded again.
+// Throws InputError if it cannot be loaded, or if its face count differs from
+// the solution's mesh (the scene changed since it was solved).
+scene::Scene load_solution_scene(const solve::Solution& s);
+
+}  // namespace penumbra::output

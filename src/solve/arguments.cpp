@@ -1,0 +1,88 @@
+#include "solve/arguments.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "util/error.h"
+
+namespace penumbra::solve {
+
+namespace {
+
+std::string format_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+void check_range(double v, double lo, double hi, const char* option) {
+  // Written so that NaN fails too.
+  if (!(v >= lo && v <= hi))
+    throw InputError(option, "value " + format_number(v) + " is not in [" + format_number(lo) +
+                                 ", " + format_number(hi) + "]");
+}
+
+void check_positive(double v, const char* option) {
+  if (!(v > 0) || !std::isfinite(v))
+    throw InputError(option, "value " + format_number(v) + " is not a positive number");
+}
+
+}  // namespace
+
+RunOptions run_options(const SolveArguments& a) {
+  RunOptions o;
+  if (a.mesh != "uniform" && a.mesh != "discontinuity")
+    throw InputError("--mesh", "unknown mesh '" + a.mesh + "' (expected uniform or discontinuity)");
+  o.mesh = a.mesh;
+  o.basis = basis::parse_kind(a.basis);
+  // 0 stands for the default size, as when --max-edge is not given.
+  if (a.max_edge != 0) check_positive(a.max_edge, "--max-edge");
+  o.max_edge = a.max_edge;
+  check_range(a.significance, kMinSignificance, kMaxSignificance, "--significance");
+  o.critical.significance = a.significance;
+  o.critical.contact = a.contact;
+  o.layers = a.layers;
+  if (a.threads < 0) throw InputError("--threads", "value " + std::to_string(a.threads) + " is negative");
+  o.threads = a.threads;
+  if (a.direct == "exact")
+    o.transport.direct = transport::DirectMode::kExact;
+  else if (a.direct == "sampled")
+    o.transport.direct = transport::DirectMode::kSampled;
+  else
+    throw InputError("--direct", "unknown direct light '" + a.direct + "' (expected exact or sampled)");
+  o.transport.direct_only = a.direct_only;
+  if (a.direct_samples <= 0)
+    throw InputError("--direct-samples",
+                     "value " + std::to_string(a.direct_samples) + " is not a positive number");
+  o.transport.direct_samples = a.direct_samples;
+  if (a.visibility_samples < 0)
+    throw InputError("--visibility-samples",
+                     "value " + std::to_string(a.visibility_samples) + " is negative");
+  o.transport.visibility_samples = a.visibility_samples;
+  o.transport.seed = a.seed;
+  if (a.transport == "hierarchical")
+    o.transport.kind = transport::TransportKind::kHierarchical;
+  else if (a.transport == "dense")
+    o.transport.kind = transport::TransportKind::kDense;
+  else
+    throw InputError("--transport",
+                     "unknown transport '" + a.transport + "' (expected hierarchical or dense)");
+  check_range(a.link_tolerance, kMinLinkTolerance, kMaxLinkTolerance, "--link-tolerance");
+  o.transport.link_tolerance = a.link_tolerance;
+  // 0 stands for the default limit, as when --memory-limit is not given.
+  if (a.memory_limit_gb != 0) check_positive(a.memory_limit_gb, "--memory-limit");
+  o.transport.memory_limit_bytes = a.memory_limit_gb * 1e9;
+  if (a.solver == "sor")
+    o.solver.method = Method::kSor;
+  else if (a.solver == "progressive")
+    o.solver.method = Method::kProgressive;
+  else
+    throw InputError("--solver", "unknown solver '" + a.solver + "' (expected sor or progressive)");
+  check_range(a.relaxation, kMinRelaxation, kMaxRelaxation, "--relaxation");
+  o.solver.relaxation = a.relaxation;
+  check_positive(a.tolerance, "--tolerance");
+  o.solver.tolerance = a.tolerance;
+  return o;
+}
+
+}  // namespace penumbra::solve
