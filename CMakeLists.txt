@@ -10,6 +10,13 @@ set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 option(PENUMBRA_WERROR "Treat warnings as errors" OFF)
 option(PENUMBRA_BUILD_TESTS "Build the test suite" ON)
 option(PENUMBRA_BUILD_BENCH "Build the benchmarks" ON)
+option(PENUMBRA_BUILD_PYTHON "Build the Python module (pybind11)" ON)
+
+# The Python module is a shared library that links the static libraries of
+# src/, so they are compiled position independent.
+if(PENUMBRA_BUILD_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -41,6 +48,14 @@ if(PENUMBRA_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(PENUMBRA_BUILD_PYTHON)
+  # The presets name the interpreter (Python3_EXECUTABLE): Debian's, whose
+  # numpy, pytest and matplotlib the tests and examples use.
+  find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development.Module NumPy)
+  find_package(pybind11 2.10 CONFIG REQUIRED)
+  add_subdirectory(python)
 endif()
 
 if(PENUMBRA_BUILD_BENCH)

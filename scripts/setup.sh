@@ -5,7 +5,8 @@ set -euo pipefail
 packages=(cmake ninja-build g++ pkgconf ccache
           libcgal-dev libembree-dev libtbb-dev libeigen3-dev nlohmann-json3-dev
           libtinyobjloader-dev libtinygltf-dev libopenexr-dev libstb-dev libcli11-dev libgtest-dev
-          libbenchmark-dev)
+          libbenchmark-dev
+          pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
