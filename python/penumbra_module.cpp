@@ -70,7 +70,8 @@ using SolvedPtr = std::shared_ptr<SolvedScene>;
 class ThreadLimit {
  public:
   explicit ThreadLimit(int threads) {
-    if (threads < 0) throw InputError("--threads", "value " + std::to_string(threads) + " is negative");
+    if (threads < 0)
+      throw InputError("--threads", "value " + std::to_string(threads) + " is negative");
     if (threads > 0)
       limit.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
   }
@@ -180,8 +181,7 @@ py::dict options_dict(const solve::RunOptions& o) {
   d["direct"] = o.transport.direct == transport::DirectMode::kExact ? "exact" : "sampled";
   d["direct_samples"] = o.transport.direct_samples;
   d["visibility_samples"] = o.transport.visibility_samples;
-  d["transport"] =
-      o.transport.kind == transport::TransportKind::kDense ? "dense" : "hierarchical";
+  d["transport"] = o.transport.kind == transport::TransportKind::kDense ? "dense" : "hierarchical";
   d["link_tolerance"] = o.transport.link_tolerance;
   d["memory_limit"] = o.transport.memory_limit_bytes / 1e9;
   d["solver"] = o.solver.method == solve::Method::kSor ? "sor" : "progressive";
@@ -263,7 +263,8 @@ std::vector<output::ProbePoint> probe_points(const scene::Scene& scene, const py
       if (!is_finite(v))
         throw InputError("normals", "row " + std::to_string(i) + ": non-finite number");
       const double largest = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
-      if (largest == 0) throw InputError("normals", "row " + std::to_string(i) + ": zero-length normal");
+      if (largest == 0)
+        throw InputError("normals", "row " + std::to_string(i) + ": zero-length normal");
       out[i].normal = normalize(v / largest);
     }
   } else {
@@ -441,8 +442,8 @@ PYBIND11_MODULE(penumbra, m) {
           "{eye, look_at, up, fov_degrees}, or None")
       .def_property_readonly("warnings", [](const scene::Scene& s) { return s.warnings; })
       .def("__repr__", [](const scene::Scene& s) {
-        return "<penumbra.Scene '" + s.path + "': " + std::to_string(s.faces.size()) +
-               " faces, " + std::to_string(s.materials.size()) + " materials, " +
+        return "<penumbra.Scene '" + s.path + "': " + std::to_string(s.faces.size()) + " faces, " +
+               std::to_string(s.materials.size()) + " materials, " +
                std::to_string(s.point_lights.size()) + " point lights>";
       });
 
@@ -451,20 +452,29 @@ PYBIND11_MODULE(penumbra, m) {
       m, "Solution",
       "A solved run (solve, read_solution). The array properties are read-only views of the "
       "solution's memory (no copy), which keep the solution alive.")
-      .def_property_readonly("scene", [](const SolvedScene& s) {
-        return std::const_pointer_cast<scene::Scene>(s.scene);
-      })
-      .def_property_readonly("scene_path", [](const SolvedScene& s) { return s.solution.scene_path; })
-      .def_property_readonly("options", [](const SolvedScene& s) { return options_dict(s.solution.options); },
-                             "the run's options, as solve's keyword arguments")
-      .def_property_readonly("basis", [](const SolvedScene& s) { return basis::kind_name(s.solution.options.basis); })
-      .def_property_readonly("mesh_kind", [](const SolvedScene& s) { return s.solution.options.mesh; })
-      .def_property_readonly("max_edge", [](const SolvedScene& s) { return s.solution.max_edge; },
-                             "the element size used, metres")
-      .def_property_readonly("element_count", [](const SolvedScene& s) { return s.solution.mesh.elements.size(); })
-      .def_property_readonly("vertex_count", [](const SolvedScene& s) { return s.solution.mesh.vertices.size(); })
-      .def_property_readonly("dof_count", [](const SolvedScene& s) { return s.solution.dofs.count(); })
-      .def_property_readonly("unknown_count", [](const SolvedScene& s) { return solve::unknown_count(s.solution); })
+      .def_property_readonly(
+          "scene",
+          [](const SolvedScene& s) { return std::const_pointer_cast<scene::Scene>(s.scene); })
+      .def_property_readonly("scene_path",
+                             [](const SolvedScene& s) { return s.solution.scene_path; })
+      .def_property_readonly(
+          "options", [](const SolvedScene& s) { return options_dict(s.solution.options); },
+          "the run's options, as solve's keyword arguments")
+      .def_property_readonly(
+          "basis", [](const SolvedScene& s) { return basis::kind_name(s.solution.options.basis); })
+      .def_property_readonly("mesh_kind",
+                             [](const SolvedScene& s) { return s.solution.options.mesh; })
+      .def_property_readonly(
+          "max_edge", [](const SolvedScene& s) { return s.solution.max_edge; },
+          "the element size used, metres")
+      .def_property_readonly("element_count",
+                             [](const SolvedScene& s) { return s.solution.mesh.elements.size(); })
+      .def_property_readonly("vertex_count",
+                             [](const SolvedScene& s) { return s.solution.mesh.vertices.size(); })
+      .def_property_readonly("dof_count",
+                             [](const SolvedScene& s) { return s.solution.dofs.count(); })
+      .def_property_readonly("unknown_count",
+                             [](const SolvedScene& s) { return solve::unknown_count(s.solution); })
       .def_property_readonly(
           "unknowns",
           [](const SolvedScene& s) {
@@ -472,12 +482,16 @@ PYBIND11_MODULE(penumbra, m) {
           },
           "'element' (constant, gouraud) or 'dof' (linear, quadratic): what radiosity, "
           "irradiance and reflected are per")
-      .def_property_readonly("iterations", [](const SolvedScene& s) { return s.solution.iterations; })
+      .def_property_readonly("iterations",
+                             [](const SolvedScene& s) { return s.solution.iterations; })
       .def_property_readonly("residual", [](const SolvedScene& s) { return s.solution.residual; })
       .def_property_readonly("converged", [](const SolvedScene& s) { return s.solution.converged; })
-      .def_property_readonly("residual_history", [](const SolvedScene& s) { return s.solution.residual_history; })
-      .def_property_readonly("matrix_rays", [](const SolvedScene& s) { return s.solution.matrix_rays; })
-      .def_property_readonly("direct_rays", [](const SolvedScene& s) { return s.solution.direct_rays; })
+      .def_property_readonly("residual_history",
+                             [](const SolvedScene& s) { return s.solution.residual_history; })
+      .def_property_readonly("matrix_rays",
+                             [](const SolvedScene& s) { return s.solution.matrix_rays; })
+      .def_property_readonly("direct_rays",
+                             [](const SolvedScene& s) { return s.solution.direct_rays; })
       .def_property_readonly(
           "seconds",
           [](const SolvedScene& s) {
@@ -498,7 +512,8 @@ PYBIND11_MODULE(penumbra, m) {
           "vertex_positions",
           [](py::object self) {
             const auto& v = self.cast<const SolvedScene&>().solution.mesh.vertices;
-            return view(v.empty() ? nullptr : &v[0].position.x, v.size(), 3, sizeof(mesh::Vertex), self);
+            return view(v.empty() ? nullptr : &v[0].position.x, v.size(), 3, sizeof(mesh::Vertex),
+                        self);
           },
           "(V, 3) float64 view: mesh vertex positions (a vertex belongs to one face)")
       .def_property_readonly(
@@ -542,7 +557,8 @@ PYBIND11_MODULE(penumbra, m) {
           "element_centroids",
           [](py::object self) {
             const auto& e = self.cast<const SolvedScene&>().solution.mesh.elements;
-            return view(e.empty() ? nullptr : &e[0].centroid.x, e.size(), 3, sizeof(mesh::Element), self);
+            return view(e.empty() ? nullptr : &e[0].centroid.x, e.size(), 3, sizeof(mesh::Element),
+                        self);
           },
           "(E, 3) float64 view: element centroids (the collocation points of constant elements)")
       // DOFs.
@@ -559,32 +575,46 @@ PYBIND11_MODULE(penumbra, m) {
           "each node of each element")
       .def_property_readonly(
           "dof_positions",
-          [](py::object self) { return triples(self.cast<const SolvedScene&>().solution.dofs.position, self); },
+          [](py::object self) {
+            return triples(self.cast<const SolvedScene&>().solution.dofs.position, self);
+          },
           "(D, 3) float64 view: DOF nodes (vertex or edge midpoint)")
       .def_property_readonly(
           "dof_points",
-          [](py::object self) { return triples(self.cast<const SolvedScene&>().solution.dofs.point, self); },
+          [](py::object self) {
+            return triples(self.cast<const SolvedScene&>().solution.dofs.point, self);
+          },
           "(D, 3) float64 view: DOF collocation points (inset off boundaries and degree-0 curves)")
       .def_property_readonly(
           "dof_faces",
-          [](py::object self) { return column(self.cast<const SolvedScene&>().solution.dofs.face, self); },
+          [](py::object self) {
+            return column(self.cast<const SolvedScene&>().solution.dofs.face, self);
+          },
           "(D,) int32 view: the face of each DOF")
       .def_property_readonly(
           "dof_vertices",
-          [](py::object self) { return column(self.cast<const SolvedScene&>().solution.dofs.vertex, self); },
+          [](py::object self) {
+            return column(self.cast<const SolvedScene&>().solution.dofs.vertex, self);
+          },
           "(D,) int32 view: the mesh vertex of each DOF (-1: an edge midpoint)")
       // Values.
       .def_property_readonly(
           "radiosity",
-          [](py::object self) { return triples(self.cast<const SolvedScene&>().solution.radiosity, self); },
+          [](py::object self) {
+            return triples(self.cast<const SolvedScene&>().solution.radiosity, self);
+          },
           "(U, 3) float64 view: B = E + R per unknown (element or DOF, see unknowns), W/m^2")
       .def_property_readonly(
           "irradiance",
-          [](py::object self) { return triples(self.cast<const SolvedScene&>().solution.irradiance, self); },
+          [](py::object self) {
+            return triples(self.cast<const SolvedScene&>().solution.irradiance, self);
+          },
           "(U, 3) float64 view: H at each collocation point, W/m^2")
       .def_property_readonly(
           "reflected",
-          [](py::object self) { return triples(self.cast<const SolvedScene&>().solution.reflected, self); },
+          [](py::object self) {
+            return triples(self.cast<const SolvedScene&>().solution.reflected, self);
+          },
           "(U, 3) float64 view: R, the reflected radiosity per unknown, W/m^2")
       .def_property_readonly(
           "dof_radiosity",
@@ -647,15 +677,16 @@ PYBIND11_MODULE(penumbra, m) {
           "write the folder `penumbra solve -o OUT` writes (solution.json, stats.json, "
           "radiosity.ply, radiosity.glb, and with image image.png and image.exr)")
       .def("__repr__", [](const SolvedScene& s) {
-        return "<penumbra.Solution of '" + s.solution.scene_path + "': " +
-               s.solution.options.mesh + " mesh, " + basis::kind_name(s.solution.options.basis) +
-               " basis, " + std::to_string(s.solution.mesh.elements.size()) + " elements, " +
+        return "<penumbra.Solution of '" + s.solution.scene_path + "': " + s.solution.options.mesh +
+               " mesh, " + basis::kind_name(s.solution.options.basis) + " basis, " +
+               std::to_string(s.solution.mesh.elements.size()) + " elements, " +
                std::to_string(solve::unknown_count(s.solution)) + " unknowns>";
       });
 
   // ---- Functions
   m.def(
-      "load_scene", [](const fs::path& path) { return std::const_pointer_cast<scene::Scene>(load_scene(path)); },
+      "load_scene",
+      [](const fs::path& path) { return std::const_pointer_cast<scene::Scene>(load_scene(path)); },
       py::arg("path"),
       "Load an OBJ, JSON, glTF or GLB scene (validated, coplanar faces merged); its warnings "
       "are issued as UserWarning. Raises InputError naming the file, line or face.");

@@ -42,14 +42,16 @@ RunOptions run_options(const SolveArguments& a) {
   o.critical.significance = a.significance;
   o.critical.contact = a.contact;
   o.layers = a.layers;
-  if (a.threads < 0) throw InputError("--threads", "value " + std::to_string(a.threads) + " is negative");
+  if (a.threads < 0)
+    throw InputError("--threads", "value " + std::to_string(a.threads) + " is negative");
   o.threads = a.threads;
   if (a.direct == "exact")
     o.transport.direct = transport::DirectMode::kExact;
   else if (a.direct == "sampled")
     o.transport.direct = transport::DirectMode::kSampled;
   else
-    throw InputError("--direct", "unknown direct light '" + a.direct + "' (expected exact or sampled)");
+    throw InputError("--direct",
+                     "unknown direct light '" + a.direct + "' (expected exact or sampled)");
   o.transport.direct_only = a.direct_only;
   if (a.direct_samples <= 0)
     throw InputError("--direct-samples",

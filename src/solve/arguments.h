@@ -18,24 +18,24 @@ constexpr double kMinLinkTolerance = 1e-3, kMaxLinkTolerance = 0.999;
 constexpr double kMinRelaxation = 0.01, kMaxRelaxation = 1.99;
 
 struct SolveArguments {
-  std::string mesh = "uniform";       // --mesh uniform|discontinuity
-  std::string basis = "constant";     // --basis constant|gouraud|linear|quadratic
-  double max_edge = 0;                // --max-edge (0: scene diagonal / 16)
-  double significance = 0;            // --significance
-  bool contact = true;                // off with --no-contact
-  bool layers = true;                 // off with --no-layers
-  bool direct_only = false;           // --direct-only
-  std::string direct = "exact";       // --direct exact|sampled
-  int direct_samples = 256;           // --direct-samples
-  int visibility_samples = 0;         // --visibility-samples (0: adaptive)
+  std::string mesh = "uniform";            // --mesh uniform|discontinuity
+  std::string basis = "constant";          // --basis constant|gouraud|linear|quadratic
+  double max_edge = 0;                     // --max-edge (0: scene diagonal / 16)
+  double significance = 0;                 // --significance
+  bool contact = true;                     // off with --no-contact
+  bool layers = true;                      // off with --no-layers
+  bool direct_only = false;                // --direct-only
+  std::string direct = "exact";            // --direct exact|sampled
+  int direct_samples = 256;                // --direct-samples
+  int visibility_samples = 0;              // --visibility-samples (0: adaptive)
   std::string transport = "hierarchical";  // --transport hierarchical|dense
-  double link_tolerance = 0.15;       // --link-tolerance
-  double memory_limit_gb = 0;         // --memory-limit (0: 3/4 of physical memory)
-  std::string solver = "sor";         // --solver sor|progressive
-  double relaxation = 1.0;            // --relaxation
-  double tolerance = 1e-6;            // --tolerance
-  std::uint64_t seed = 1;             // --seed
-  int threads = 0;                    // --threads (0: all cores)
+  double link_tolerance = 0.15;            // --link-tolerance
+  double memory_limit_gb = 0;              // --memory-limit (0: 3/4 of physical memory)
+  std::string solver = "sor";              // --solver sor|progressive
+  double relaxation = 1.0;                 // --relaxation
+  double tolerance = 1e-6;                 // --tolerance
+  std::uint64_t seed = 1;                  // --seed
+  int threads = 0;                         // --threads (0: all cores)
 };
 
 // The RunOptions the arguments stand for. Throws InputError naming the

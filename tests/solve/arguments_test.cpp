@@ -2,12 +2,13 @@
 // of `penumbra solve` to RunOptions that the command line and the Python
 // module share: the defaults are RunOptions' own, every name maps to its
 // enum, and bad names and values are InputErrors naming the option.
+#include "solve/arguments.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <string>
 
-#include "solve/arguments.h"
 #include "util/error.h"
 
 namespace penumbra::solve {
