@@ -6,6 +6,7 @@ packages=(cmake ninja-build g++ pkgconf ccache
           libcgal-dev libembree-dev libtbb-dev libeigen3-dev nlohmann-json3-dev
           libtinyobjloader-dev libtinygltf-dev libopenexr-dev libstb-dev libcli11-dev libgtest-dev
           libbenchmark-dev
+          pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
           chromium chromium-driver)  # headless Chromium for the viewer's test
 missing=()
 # Node and npm build the viewer (viewer/CMakeLists.txt); a Node installed

@@ -17,12 +17,13 @@
 #include "output/image.h"
 #include "output/lines.h"
 #include "output/path_reference.h"
-#include "output/ply.h"
 #include "output/probe.h"
 #include "output/solution_io.h"
 #include "output/viewer.h"
+#include "output/solve_folder.h"
 #include "scene/generate.h"
 #include "scene/scene.h"
+#include "solve/arguments.h"
 #include "solve/pipeline.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
@@ -33,11 +34,12 @@ using namespace penumbra;
 
 namespace {
 
-scene::Scene load(const std::string& path) {
-  scene::Scene s = scene::load_scene(path);
+scene::Scene with_warnings(scene::Scene s) {
   for (const auto& w : s.warnings) std::fprintf(stderr, "penumbra: warning: %s\n", w.c_str());
   return s;
 }
+
+scene::Scene load(const std::string& path) { return with_warnings(scene::load_scene(path)); }
 
 struct CameraArgs {
   std::vector<double> eye, look_at, up;
@@ -88,36 +90,32 @@ int main(int argc, char** argv) {
 
   // solve
   auto* solve_cmd = app.add_subcommand("solve", "mesh, solve and write OUT/");
-  std::string scene_path, out_dir, mesh_kind = "discontinuity", basis_name = "linear",
-                                   direct_mode = "exact", solver_name = "sor";
-  double max_edge = 0, relaxation = 1.0, tolerance = 1e-6;
-  int visibility_samples = 0, direct_samples = 256;
-  bool direct_only = false, no_image = false;
-  std::uint64_t seed = 1;
+  std::string scene_path, out_dir;
+  // The defaults are SolveArguments' (solve/arguments.h), which the Python
+  // module shares.
+  solve::SolveArguments sa;
+  bool no_image = false;
   solve_cmd->add_option("scene", scene_path, "scene file (.obj, .json, .gltf or .glb)")->required();
   solve_cmd->add_option("-o,--out", out_dir, "output folder")->required();
-  double significance = 0;
   bool no_contact = false;
   bool no_layers = false;
-  solve_cmd->add_option("--mesh", mesh_kind, "discontinuity (default) or uniform")->check(CLI::IsMember({"uniform", "discontinuity"}));
-  solve_cmd->add_option("--significance", significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(0.0, 1.0));
+  solve_cmd->add_option("--mesh", sa.mesh, "discontinuity (default) or uniform")->check(CLI::IsMember({"uniform", "discontinuity"}));
+  solve_cmd->add_option("--significance", sa.significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(solve::kMinSignificance, solve::kMaxSignificance));
   solve_cmd->add_flag("--no-contact", no_contact, "no contact curves where faces touch or cross (docs/contact-curves.md)");
   solve_cmd->add_flag("--no-layers", no_layers, "no layers across penumbra strips (docs/architecture.md, the discontinuity mesh)");
-  solve_cmd->add_option("--basis", basis_name, "linear (default), constant, gouraud or quadratic")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
-  solve_cmd->add_option("--max-edge", max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
-  solve_cmd->add_flag("--direct-only", direct_only, "first bounce only: B = E + rho H_direct");
-  solve_cmd->add_option("--direct", direct_mode, "direct light: sampled|exact")->check(CLI::IsMember({"sampled", "exact"}));
-  solve_cmd->add_option("--direct-samples", direct_samples, "shadow rays per emitter triangle (sampled direct)")->check(CLI::PositiveNumber);
-  solve_cmd->add_option("--visibility-samples", visibility_samples, "shadow rays per element pair (0: adaptive)")->check(CLI::NonNegativeNumber);
-  std::string transport_kind = "hierarchical";
-  double link_tolerance = 0.15, memory_limit_gb = 0;
-  solve_cmd->add_option("--transport", transport_kind, "interreflection: hierarchical (default) or dense (the n x n matrix)")->check(CLI::IsMember({"hierarchical", "dense"}));
-  solve_cmd->add_option("--link-tolerance", link_tolerance, "hierarchical: largest node radius / distance for a link (smaller: more accurate, ~1/t^2 more links)")->check(CLI::Range(1e-3, 0.999));
-  solve_cmd->add_option("--memory-limit", memory_limit_gb, "refuse a transport estimated above this many GB (default: 3/4 of physical memory)")->check(CLI::PositiveNumber);
-  solve_cmd->add_option("--solver", solver_name, "sor|progressive")->check(CLI::IsMember({"sor", "progressive"}));
-  solve_cmd->add_option("--relaxation", relaxation, "SOR relaxation factor")->check(CLI::Range(0.01, 1.99));
-  solve_cmd->add_option("--tolerance", tolerance, "relative residual to stop at")->check(CLI::PositiveNumber);
-  solve_cmd->add_option("--seed", seed, "random seed for visibility sampling");
+  solve_cmd->add_option("--basis", sa.basis, "linear (default), constant, gouraud or quadratic")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
+  solve_cmd->add_option("--max-edge", sa.max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
+  solve_cmd->add_flag("--direct-only", sa.direct_only, "first bounce only: B = E + rho H_direct");
+  solve_cmd->add_option("--direct", sa.direct, "direct light: sampled|exact")->check(CLI::IsMember({"sampled", "exact"}));
+  solve_cmd->add_option("--direct-samples", sa.direct_samples, "shadow rays per emitter triangle (sampled direct)")->check(CLI::PositiveNumber);
+  solve_cmd->add_option("--visibility-samples", sa.visibility_samples, "shadow rays per element pair (0: adaptive)")->check(CLI::NonNegativeNumber);
+  solve_cmd->add_option("--transport", sa.transport, "interreflection: hierarchical (default) or dense (the n x n matrix)")->check(CLI::IsMember({"hierarchical", "dense"}));
+  solve_cmd->add_option("--link-tolerance", sa.link_tolerance, "hierarchical: largest node radius / distance for a link (smaller: more accurate, ~1/t^2 more links)")->check(CLI::Range(solve::kMinLinkTolerance, solve::kMaxLinkTolerance));
+  solve_cmd->add_option("--memory-limit", sa.memory_limit_gb, "refuse a transport estimated above this many GB (default: 3/4 of physical memory)")->check(CLI::PositiveNumber);
+  solve_cmd->add_option("--solver", sa.solver, "sor|progressive")->check(CLI::IsMember({"sor", "progressive"}));
+  solve_cmd->add_option("--relaxation", sa.relaxation, "SOR relaxation factor")->check(CLI::Range(solve::kMinRelaxation, solve::kMaxRelaxation));
+  solve_cmd->add_option("--tolerance", sa.tolerance, "relative residual to stop at")->check(CLI::PositiveNumber);
+  solve_cmd->add_option("--seed", sa.seed, "random seed for visibility sampling");
   solve_cmd->add_flag("--no-image", no_image, "do not render OUT/image.png and OUT/image.exr");
   solve_cmd->add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
 
@@ -202,8 +200,8 @@ int main(int argc, char** argv) {
   auto* lines_cmd = app.add_subcommand("lines", "critical curves: lines.json and one SVG per face");
   lines_cmd->add_option("scene", scene_path, "scene file")->required();
   lines_cmd->add_option("-o,--out", out_dir, "output folder")->required();
-  lines_cmd->add_option("--max-edge", max_edge, "element size of the pictured mesh")->check(CLI::PositiveNumber);
-  lines_cmd->add_option("--significance", significance, "significance threshold")->check(CLI::Range(0.0, 1.0));
+  lines_cmd->add_option("--max-edge", sa.max_edge, "element size of the pictured mesh")->check(CLI::PositiveNumber);
+  lines_cmd->add_option("--significance", sa.significance, "significance threshold")->check(CLI::Range(solve::kMinSignificance, solve::kMaxSignificance));
   lines_cmd->add_flag("--no-contact", no_contact, "no contact curves");
   lines_cmd->add_flag("--no-layers", no_layers, "no layers across penumbra strips");
   lines_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
@@ -251,56 +249,18 @@ int main(int argc, char** argv) {
   try {
     if (*solve_cmd) {
       scene::Scene scene = load(scene_path);
-      solve::RunOptions o;
-      o.mesh = mesh_kind;
-      o.basis = basis::parse_kind(basis_name);
-      o.max_edge = max_edge;
-      o.critical.significance = significance;
-      o.critical.contact = !no_contact;
-      o.layers = !no_layers;
-      o.threads = threads;
-      o.transport.direct = direct_mode == "exact" ? transport::DirectMode::kExact
-                                                  : transport::DirectMode::kSampled;
-      o.transport.direct_only = direct_only;
-      o.transport.direct_samples = direct_samples;
-      o.transport.visibility_samples = visibility_samples;
-      o.transport.seed = seed;
-      o.transport.kind = transport_kind == "dense" ? transport::TransportKind::kDense
-                                                   : transport::TransportKind::kHierarchical;
-      o.transport.link_tolerance = link_tolerance;
-      o.transport.memory_limit_bytes = memory_limit_gb * 1e9;
-      o.solver.method = solver_name == "sor" ? solve::Method::kSor : solve::Method::kProgressive;
-      o.solver.relaxation = relaxation;
-      o.solver.tolerance = tolerance;
-      solve::Solution s = solve::run(scene, o);
-      // Everything is computed before the first file is written, and the
-      // files go into a folder that replaces OUT as a whole.
-      const double exposure = output::auto_exposure(scene, s);
-      output::Image image;
-      if (!no_image) image = render(scene, s, output::RenderOptions{});
-      const fs::path out(out_dir);
-      try {
-        OutputFolder folder(out, "solution.json");
-        const fs::path& dir = folder.path();
-        output::write_solution(dir / "solution.json", s);
-        output::write_ply(dir / "radiosity.ply", scene, s, exposure);
-        output::write_gltf(dir / "radiosity.glb", s, exposure);
-        if (!no_image) {
-          output::write_png(dir / "image.png", image);
-          output::write_exr(dir / "image.exr", image);
-        }
-        output::write_stats(dir / "stats.json", scene, s);
-        folder.commit();
-      } catch (const std::runtime_error& e) {
-        if (dynamic_cast<const InputError*>(&e)) throw;
-        throw std::runtime_error(out_dir + ": the result was not written, the folder is as it was (" +
-                                 e.what() + ")");
-      }
+      sa.contact = !no_contact;
+      sa.layers = !no_layers;
+      sa.threads = threads;
+      solve::Solution s = solve::run(scene, solve::run_options(sa));
+      // Everything is computed before the first file is written.
+      fs::path out(out_dir);
+      output::write_solve_folder(out, scene, s, !no_image);
       std::fprintf(stderr,
                    "penumbra: %zu faces, %zu elements, %d %s iterations (residual %.2g), "
                    "%.2f s; wrote %s\n",
                    scene.faces.size(), s.mesh.elements.size(), s.iterations,
-                   solver_name.c_str(), s.residual, s.seconds.total, out.string().c_str());
+                   sa.solver.c_str(), s.residual, s.seconds.total, out.string().c_str());
       if (!s.converged) {
         std::fprintf(stderr, "penumbra: warning: the solver did not reach the tolerance\n");
       }
@@ -348,8 +308,7 @@ int main(int argc, char** argv) {
       std::vector<output::ProbeResult> rows;
       if (*probe_cmd) {
         solve::Solution s = output::read_solution(fs::path(out_dir) / "solution.json");
-        scene::Scene scene = load(s.scene_path);
-        output::check_scene_matches(scene, s);
+        scene::Scene scene = with_warnings(output::load_solution_scene(s));
         auto points = output::read_probe_points(points_path);
         rows = output::probe(scene, s, points);
       } else {
@@ -368,12 +327,12 @@ int main(int argc, char** argv) {
     } else if (*lines_cmd) {
       scene::Scene scene = load(scene_path);
       discontinuity::CriticalOptions co;
-      co.significance = significance;
+      co.significance = sa.significance;
       co.contact = !no_contact;
       discontinuity::CriticalStats cs;
       auto segments = discontinuity::critical_segments(scene, co, &cs);
       mesh::Mesh m = solve::lit_discontinuity_mesh(
-          scene, segments, max_edge > 0 ? max_edge : mesh::default_max_edge(scene), nullptr,
+          scene, segments, sa.max_edge > 0 ? sa.max_edge : mesh::default_max_edge(scene), nullptr,
           !no_layers);
       {
         OutputFolder folder{fs::path(out_dir), "lines.json"};
@@ -389,8 +348,7 @@ int main(int argc, char** argv) {
         throw InputError(out_dir, "no such folder (expected a solved output folder, see `penumbra solve`)");
       fs::path solution_file = out / "solution.json";
       solve::Solution s = output::read_solution(solution_file);
-      scene::Scene scene = load(s.scene_path);
-      output::check_scene_matches(scene, s);
+      scene::Scene scene = with_warnings(output::load_solution_scene(s));
       output::L2Options lo;
       lo.level = error_level;
       output::ErrorReport report;
@@ -429,8 +387,7 @@ int main(int argc, char** argv) {
                    (unsigned long long)l2.points, report.seconds, json_path.string().c_str());
     } else if (*render_cmd) {
       solve::Solution s = output::read_solution(fs::path(out_dir) / "solution.json");
-      scene::Scene scene = load(s.scene_path);
-      output::check_scene_matches(scene, s);
+      scene::Scene scene = with_warnings(output::load_solution_scene(s));
       std::stringstream ss(overlay);
       std::string item;
       while (std::getline(ss, item, ',')) {
@@ -468,8 +425,7 @@ int main(int argc, char** argv) {
       if (!fs::is_directory(out))
         throw InputError(out_dir, "no such folder (expected a solved output folder, see `penumbra solve`)");
       solve::Solution s = output::read_solution(out / "solution.json");
-      scene::Scene scene = load(s.scene_path);
-      output::check_scene_matches(scene, s);
+      scene::Scene scene = with_warnings(output::load_solution_scene(s));
       output::IlluminanceGrid grid;
       {
         raytrace::RayScene rays(scene);
@@ -493,8 +449,7 @@ int main(int argc, char** argv) {
                    dir.string().c_str());
     } else if (*view_cmd) {
       solve::Solution s = output::read_solution(fs::path(out_dir) / "solution.json");
-      scene::Scene scene = load(s.scene_path);
-      output::check_scene_matches(scene, s);
+      scene::Scene scene = with_warnings(output::load_solution_scene(s));
       vo.camera = view_cam.camera(scene);
       output::write_viewer(viewer_path, scene, s, vo);
       std::fprintf(stderr, "penumbra: %zu elements, %zu critical segments; wrote %s\n",
