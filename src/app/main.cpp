@@ -1,4 +1,4 @@
-// The penumbra command line (DESIGN.md "Command line"): thin; parses, calls
+// The penumbra command line (docs/usage.md): thin; parses, calls
 // the library, reports. Bad input exits 2 with the message; nothing is written.
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>

@@ -19,7 +19,7 @@ double planarity_deviation(const std::vector<Vec3>& poly);
 Bounds3 polygon_bounds(const std::vector<Vec3>& poly);
 
 // Face-local frame: origin at the face's first vertex, u along its first edge,
-// v = n x u, n the unit normal (DESIGN.md "Face-local 2-D coordinates").
+// v = n x u, n the unit normal (docs/conventions.md, "Face-local 2-D coordinates").
 struct Frame {
   Vec3 origin, u, v, n;
   static Frame of_polygon(const std::vector<Vec3>& poly);

@@ -9,7 +9,7 @@
 // Shewchuk, "Delaunay refinement algorithms for triangular mesh generation",
 // Comput. Geom. 22, 2002, sections 2 and 3). The constrained Delaunay
 // triangulation is CGAL's, on the Exact_predicates_inexact_constructions_kernel
-// (DEPENDENCIES.md: the exact one is about 1,000 times slower here); the
+// (docs/dependencies.md: the exact one is about 1,000 times slower here); the
 // refinement loop is ours, because CGAL's Delaunay_mesher_2 cannot be told
 // where not to refine.
 //

@@ -2,7 +2,7 @@
 // Radiosity", Third Eurographics Workshop on Rendering, 1992, section 2.3.
 // Per face, the critical segments and the face boundary form a planar
 // subdivision (the paper's winged-edge structure built by a sweep: here CGAL's
-// Arrangement_2 on the exact-constructions kernel, which DEPENDENCIES.md found
+// Arrangement_2 on the exact-constructions kernel, which docs/dependencies.md found
 // necessary); its regions are then triangulated by the constrained Delaunay
 // refinement of cdt.h, with the arrangement's edges as constraints.
 //

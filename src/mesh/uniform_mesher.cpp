@@ -5,7 +5,7 @@
 // Refinement: CGAL's Delaunay mesher (Ruppert 1995, with Shewchuk's clusters
 // at small input angles, see cdt.h) on the
 // Exact_predicates_inexact_constructions_kernel; the exact-constructions
-// kernel was about 1,000 times slower (DEPENDENCIES.md).
+// kernel was about 1,000 times slower (docs/dependencies.md).
 //
 // Conformity between the faces of one object: a point on a boundary edge that
 // another face of the object shares must be a vertex of both meshes, at the

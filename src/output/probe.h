@@ -1,4 +1,4 @@
-// Probing a solution at given surface points (DESIGN.md): POINTS.csv has a
+// Probing a solution at given surface points (docs/usage.md, probe): POINTS.csv has a
 // header `x,y,z,nx,ny,nz`; the answer has `x,y,z,face,B_r,B_g,B_b,H_r,H_g,H_b`.
 // A point lies on a face if it is within 1e-6 m of the face's plane, inside
 // the polygon (within 1e-9 of the scene size) and the given normal agrees with

@@ -22,7 +22,7 @@ void check_scene_matches(const scene::Scene& scene, const solve::Solution& s);
 // The hash as solution.json writes it: 16 lower-case hexadecimal digits.
 std::string scene_hash_text(std::uint64_t hash);
 
-// OUT/stats.json (DESIGN.md): elements, dofs, critical_segments, seconds
+// OUT/stats.json (docs/usage.md): elements, dofs, critical_segments, seconds
 // {mesh, transport, solve, total}, peak_rss_bytes, and the solver's figures.
 void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
                  const solve::Solution& s);

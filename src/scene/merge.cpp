@@ -2,7 +2,7 @@
 // canonical form of every face (docs/scene-format.md, "Merging" and "Face
 // numbering").
 //
-// Why merge: DESIGN.md says the common edge of two coplanar faces casts no
+// Why merge: docs/conventions.md says the common edge of two coplanar faces casts no
 // shadow; left in, it would generate spurious wedges and mesh constraints.
 // Why canonicalize: a quad and its two-triangle split must give the same
 // Face bit for bit (same first vertex, hence the same frame, local

@@ -1,5 +1,5 @@
 // The scene: one-sided planar polygons with materials, point lights and an
-// optional camera, after loading, validation and merging (DESIGN.md).
+// optional camera, after loading, validation and merging (docs/conventions.md).
 #pragma once
 
 #include <array>

@@ -1,4 +1,4 @@
-// The rules a scene must obey (DESIGN.md "Conventions"; docs/scene-format.md
+// The rules a scene must obey (docs/conventions.md; docs/scene-format.md
 // "Validation"). Each failure is an InputError naming where and which rule,
 // so a user can fix the file without reading the code.
 #include <algorithm>

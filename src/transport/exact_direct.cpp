@@ -2,7 +2,7 @@
 // "Half-tone representation of 3-D objects illuminated by area sources or
 // polyhedron sources", COMPSAC 1983; G. Drettakis and E. Fiume, "A fast shadow
 // algorithm for area light sources using backprojection", SIGGRAPH 1994,
-// section 3; DESIGN.md "Exact direct illumination").
+// section 3; docs/conventions.md, "Direct light").
 //
 // For a receiver point x and an emitter E:
 //   1. E is clipped to x's front half-space (exactly, in 2-D).

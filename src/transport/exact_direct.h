@@ -61,7 +61,7 @@ class ExactDirect {
   // Form factor from the differential area at x (unit normal n, lying on face
   // `receiver`, or -1 if on no face) to the part of emitter face `emitter`
   // visible from x. Every face other than the receiver and the emitter can
-  // occlude, from either side (DESIGN.md: one-sided polygons block light from
+  // occlude, from either side (docs/conventions.md: one-sided polygons block light from
   // behind). Thread-safe (each thread its own `counters`, if any).
   double visible_form_factor(const Vec3& x, const Vec3& n, int receiver, int emitter,
                              ExactDirectCounters* counters = nullptr) const;
