@@ -9,6 +9,7 @@
 #include "output/display_mesh.h"
 #include "output/field.h"
 #include "output/image.h"
+#include "output/photometric.h"
 #include "output/viewer_script.h"
 #include "util/atomic_file.h"
 
@@ -112,6 +113,8 @@ std::string viewer_json(const scene::Scene& scene, const solve::Solution& s,
   j["elements"] = m.elements.size();
   j["critical_count"] = s.critical.size();
   j["exposure"] = options.exposure > 0 ? options.exposure : auto_exposure(scene, s);
+  j["photometric"] = {{"efficacy_lm_per_w", kLuminousEfficacy},
+                      {"weights", {kLuminanceWeights[0], kLuminanceWeights[1], kLuminanceWeights[2]}}};
   j["camera"] = {{"eye", vec_json(cam.eye)},
                  {"look_at", vec_json(cam.look_at)},
                  {"up", vec_json(cam.up)},

@@ -91,6 +91,10 @@ TEST(Viewer, ArraysAreTheDisplayMeshForEveryBasis) {
     EXPECT_EQ(j["format"], "penumbra-viewer-1");
     EXPECT_EQ(j["basis"], basis::kind_name(kind));
     EXPECT_GT(j["exposure"].get<double>(), 0);
+    // The false colour's units: Radiance's constants (docs/usage.md), typed
+    // here rather than read from photometric.h.
+    EXPECT_EQ(j["photometric"]["efficacy_lm_per_w"].get<double>(), 179.0);
+    EXPECT_EQ(j["photometric"]["weights"], nlohmann::json::parse("[0.265, 0.670, 0.065]"));
     const auto position = array_of<float>(j, "position");
     const auto radiosity = array_of<float>(j, "radiosity");
     const auto irradiance = array_of<float>(j, "irradiance");

@@ -48,8 +48,6 @@ ColorManagement.enabled = false;
 // Log-luminance false colour spans this many decades below the luminance
 // that the exposure maps to white.
 const kDecades = 3;
-// Rec. 709 luminance weights of linear RGB.
-const kLuma = [0.2126, 0.7152, 0.0722];
 // False-colour ramp: dark blue, sky blue, green, yellow, red at t = 0,
 // 0.25, 0.5, 0.75, 1 (display values, interpolated linearly). The same
 // stops go into the shader and into the legend.
@@ -122,6 +120,7 @@ vec3 ramp(float t) {
 const fragmentShader = `
 uniform float exposure;
 uniform bool falseColour;
+uniform vec3 lumaWeights;
 varying vec3 value;
 ${rampGlsl()}
 float encode(float x) {
@@ -130,7 +129,7 @@ float encode(float x) {
 }
 void main() {
   if (falseColour) {
-    float y = dot(value, vec3(${kLuma.join(', ')})) * exposure;
+    float y = dot(value, lumaWeights) * exposure;
     gl_FragColor = vec4(ramp((log(max(y, 1e-30)) / log(10.0) + ${kDecades.toFixed(1)}) / ${kDecades.toFixed(1)}), 1.0);
   } else {
     vec3 c = value * exposure;
@@ -246,6 +245,9 @@ class Viewer {
       uniforms: {
         exposure: { value: d.exposure },
         falseColour: { value: false },
+        // The luminance weights of the photometric units (the page's
+        // data.photometric, written from output/photometric.h).
+        lumaWeights: { value: d.photometric.weights },
         quantity: { value: 0 },
       },
       // One-sided faces: their backs are not drawn (from outside a room one
@@ -518,11 +520,15 @@ canvas { display: block; }
     p.querySelector('#ev').value = this.stops;
     const exposure = this.autoExposure * Math.pow(2, this.stops);
     p.querySelector('#ev-text').textContent = `${this.stops >= 0 ? '+' : ''}${this.stops.toFixed(1)} EV`;
-    // The legend: luminance in W/m^2 at t = 0, 1/3, 2/3, 1 of the ramp.
+    // The legend at t = 0, 1/3, 2/3, 1 of the ramp, in photometric units:
+    // luminance (cd/m^2) of B, illuminance (lux) of H.
     const legend = p.querySelector('#legend');
     legend.style.display = u.falseColour.value ? '' : 'none';
+    const irradiance = u.quantity.value === 1;
+    const perWatt = this.data.photometric.efficacy_lm_per_w / (irradiance ? 1 : Math.PI);
     legend.querySelectorAll('span').forEach((s, i) => {
-      s.textContent = format(Math.pow(10, i - kDecades) / exposure) + (i === 3 ? ' W/m²' : '');
+      s.textContent = format((perWatt * Math.pow(10, i - kDecades)) / exposure) +
+        (i === 3 ? (irradiance ? ' lx' : ' cd/m²') : '');
     });
   }
 }
