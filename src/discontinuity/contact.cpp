@@ -215,6 +215,134 @@ std::vector<CriticalSegment> contact_segments(const scene::Scene& scene, const F
   return out;
 }
 
+namespace {
+
+// The pieces of segment pq (in A's frame) inside A's open interior, farther
+// than `tolerance` from A's boundary at their middles, appended as
+// proximity segments of A hovered over by `other`.
+void clip_to_interior(const scene::Face& a, int receiver, int other, const Vec2& p, const Vec2& q,
+                      double tolerance, int degree, std::vector<CriticalSegment>& out) {
+  const Vec2 d = q - p;
+  const double len = length(d);
+  if (!(len > tolerance)) return;
+  // Parameters where pq crosses A's edges.
+  std::vector<double> cuts{0.0, 1.0};
+  const std::size_t n = a.local.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec2 &u = a.local[i], &v = a.local[(i + 1) % n];
+    const Vec2 e = v - u;
+    const double den = d.x * e.y - d.y * e.x;
+    if (den == 0) continue;  // parallel: an overlap is on the boundary, dropped below
+    const Vec2 w = u - p;
+    const double t = (w.x * e.y - w.y * e.x) / den, s = (w.x * d.y - w.y * d.x) / den;
+    if (t > 0 && t < 1 && s >= 0 && s <= 1) cuts.push_back(t);
+  }
+  std::sort(cuts.begin(), cuts.end());
+  double start = -1;  // the start of the piece being kept, -1: none
+  for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
+    const Vec2 mid = p + d * (0.5 * (cuts[k] + cuts[k + 1]));
+    const bool inside = (cuts[k + 1] - cuts[k]) * len > tolerance && point_in_polygon(a.local, mid) &&
+                        distance_to_boundary(a.local, mid) > tolerance;
+    if (inside && start < 0) start = cuts[k];
+    if ((!inside || k + 2 == cuts.size()) && start >= 0) {
+      const double end = inside ? cuts[k + 1] : cuts[k];
+      if ((end - start) * len > tolerance) {
+        CriticalSegment seg;
+        seg.face = receiver;
+        seg.a = p + d * start;
+        seg.b = p + d * end;
+        seg.degree = degree;
+        seg.emitter = kNoEmitter;
+        seg.kind = CurveKind::kProximity;
+        seg.occluder = other;
+        seg.vertex = -1;
+        seg.edge = -1;
+        out.push_back(seg);
+      }
+      start = -1;
+    }
+  }
+}
+
+// The polygon `poly` offset by `delta` (outwards for delta > 0, inwards
+// for delta < 0) with mitred corners: the intersections of the offset lines
+// of adjacent edges. Empty if `delta` exceeds a quarter of the shortest
+// edge, where mitres could fold.
+std::vector<Vec2> offset_polygon(const std::vector<Vec2>& poly, double delta) {
+  const std::size_t n = poly.size();
+  const double orientation = signed_area(poly) > 0 ? 1 : -1;
+  std::vector<Vec2> normal(n);  // outward unit normal of edge k -> k+1
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec2 e = poly[(k + 1) % n] - poly[k];
+    const double len = length(e);
+    if (!(std::abs(delta) <= 0.25 * len)) return {};
+    normal[k] = Vec2{e.y, -e.x} * (orientation / len);
+  }
+  std::vector<Vec2> out(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec2 &m0 = normal[(k + n - 1) % n], &m1 = normal[k];
+    const Vec2 bisector = m0 + m1;
+    const double c = dot(bisector, m1);
+    // The mitre point p + t b with (t b) . m1 = delta; collinear edges (or
+    // a corner too sharp to mitre) take the plain offset of the vertex.
+    out[k] = c > 0.5 ? poly[k] + bisector * (delta / c) : poly[k] + m1 * delta;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<CriticalSegment> proximity_segments(const scene::Scene& scene, const FaceBvh& bvh,
+                                                double tolerance, ContactStats* stats) {
+  const std::size_t n = scene.faces.size();
+  std::vector<std::vector<CriticalSegment>> per_face(n);
+  std::vector<std::uint64_t> pairs(n, 0);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t f) {
+    const scene::Face& a = scene.faces[f];
+    const double reach = kProximityRatio * polygon_diameter(a.vertices);
+    // Faces whose bounds come within `reach` of A's rectangle in its plane.
+    Vec2 lo{INFINITY, INFINITY}, hi{-INFINITY, -INFINITY};
+    for (const Vec2& p : a.local) {
+      lo = {std::min(lo.x, p.x), std::min(lo.y, p.y)};
+      hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)};
+    }
+    PlanarRegion region{{a.frame.to_world(lo), a.frame.to_world({hi.x, lo.y}), a.frame.to_world(hi),
+                         a.frame.to_world({lo.x, hi.y})},
+                        a.frame.n};
+    std::vector<int> candidates;
+    bvh.query_region(region, reach, candidates);
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    for (int g : candidates) {
+      if (g == int(f)) continue;
+      ++pairs[f];
+      const scene::Face& b = scene.faces[std::size_t(g)];
+      if (!(length(cross(a.frame.n, b.frame.n)) < kProximityParallelSine)) continue;
+      const double gap = a.frame.height(b.vertices[0]);
+      const double limit = kProximityRatio * std::min(polygon_diameter(a.vertices), polygon_diameter(b.vertices));
+      if (!(gap > tolerance && gap <= limit)) continue;
+      // The outline and its offsets a few gaps out and in: the strips
+      // between them hold the steep part of the light, so that the
+      // elements beyond have their DOFs where it is level again.
+      const std::vector<Vec2> outline = to_local(a.frame, b.vertices);
+      for (double offset : {0.0, kProximityStrip * gap, -kProximityStrip * gap}) {
+        const std::vector<Vec2> ring = offset == 0 ? outline : offset_polygon(outline, offset);
+        for (std::size_t k = 0; k < ring.size(); ++k)
+          clip_to_interior(a, int(f), g, ring[k], ring[(k + 1) % ring.size()], tolerance, 1, per_face[f]);
+      }
+    }
+  });
+  std::vector<CriticalSegment> out;
+  ContactStats total;
+  for (std::size_t f = 0; f < n; ++f) {
+    total.pairs += pairs[f];
+    out.insert(out.end(), per_face[f].begin(), per_face[f].end());
+  }
+  total.segments = out.size();
+  if (stats) *stats = total;
+  return out;
+}
+
 std::size_t snap_to_contacts(const scene::Scene& scene,
                              const std::vector<CriticalSegment>& contacts, double tolerance,
                              std::vector<CriticalSegment>& segments) {

@@ -62,6 +62,36 @@ double contact_tolerance(const scene::Scene& scene);
 std::vector<CriticalSegment> contact_segments(const scene::Scene& scene, const FaceBvh& bvh,
                                               double tolerance, ContactStats* stats = nullptr);
 
+// A face B parallel to a receiver A (normals within kProximityParallelSine),
+// wholly in front of A and at most kProximityRatio times the smaller of the
+// two faces' diameters from A's plane (more than the contact tolerance:
+// closer it touches, and contact_segments takes it) hovers over A: light
+// that A reflects and receives reaches under B only at grazing angles
+// through a gap that narrow, so the light on A falls from its level outside
+// B's outline to nearly nothing inside it across a strip a few gaps wide.
+// (The Cornell box's lamp, 1 mm under the ceiling, makes such a strip of
+// reflected light on it, which elements larger than the gap smear into a
+// dark halo.) No wedge of an emitter lies along the outline, since the
+// light that makes the step is reflected; so B's outline, projected onto A,
+// is given to the mesher as a degree-0 segment (CurveKind::kProximity) on A
+// where it lies inside A's interior. docs/contact-curves.md, "Proximity".
+constexpr double kProximityRatio = 0.02;
+// The strips on either side of the outline, in gaps: at 4 gaps outside the
+// outline B blocks light only below 14 degrees of elevation, about 3% of
+// what a Lambertian receiver gathers from a uniform half-space.
+constexpr double kProximityStrip = 4;
+constexpr double kProximityParallelSine = 1e-6;
+
+// The proximity segments of every face A, in A's local frame: B's outline
+// edges projected onto A's plane, clipped to A's open interior, less pieces
+// no longer than `tolerance` (the contact tolerance); kind kProximity,
+// degree 0, emitter kNoEmitter, occluder = B, vertex = edge = -1; sorted by
+// A, then B, then B's edges in order. stats->pairs counts the faces the BVH
+// query returned, stats->segments the segments. Deterministic for any
+// thread count.
+std::vector<CriticalSegment> proximity_segments(const scene::Scene& scene, const FaceBvh& bvh,
+                                                double tolerance, ContactStats* stats = nullptr);
+
 // Moves the end points of the other critical segments (EV, VE) of each
 // face onto the face's contact segments where they are within `tolerance`
 // of one: onto its end point if that is within `tolerance`, else onto the

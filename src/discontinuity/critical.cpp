@@ -538,13 +538,15 @@ const char* curve_kind_name(CurveKind kind) {
     case CurveKind::kEV: return "EV";
     case CurveKind::kVE: return "VE";
     case CurveKind::kContact: return "contact";
+    case CurveKind::kProximity: return "proximity";
     case CurveKind::kPlane: return "plane";
   }
   return "contact";
 }
 
 bool parse_curve_kind(const std::string& name, CurveKind& kind) {
-  for (CurveKind k : {CurveKind::kEV, CurveKind::kVE, CurveKind::kContact, CurveKind::kPlane})
+  for (CurveKind k : {CurveKind::kEV, CurveKind::kVE, CurveKind::kContact, CurveKind::kPlane,
+                      CurveKind::kProximity})
     if (name == curve_kind_name(k)) {
       kind = k;
       return true;
@@ -656,6 +658,9 @@ std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
     std::erase_if(
         out, [&](const CriticalSegment& c) { return !(length(c.b - c.a) > ctx.length_tolerance); });
     out.insert(out.end(), found.begin(), found.end());
+    const auto near = proximity_segments(scene, ctx.bvh, tolerance, &contact);
+    total.proximity_segments = contact.segments;
+    out.insert(out.end(), near.begin(), near.end());
   }
   std::stable_sort(out.begin(), out.end(), [](const CriticalSegment& a, const CriticalSegment& b) {
     return a.face < b.face;

@@ -18,9 +18,10 @@ enum class CurveKind : std::uint8_t {
   kVE,       // wedge of an occluder vertex and an emitter edge
   kContact,  // a face touching or crossing another (degree 0)
   kPlane,    // the plane of an occluder face, where the face is seen edge-on (degree 1)
+  kProximity,  // the outline of a face hovering parallel close over another (degree 0)
 };
 
-// "EV", "VE", "contact", "plane": the names lines.json and solution.json use.
+// "EV", "VE", "contact", "plane", "proximity": the names lines.json and solution.json use.
 const char* curve_kind_name(CurveKind kind);
 // The kind of a name curve_kind_name gives; false for any other string.
 bool parse_curve_kind(const std::string& name, CurveKind& kind);
@@ -79,6 +80,8 @@ struct CriticalStats {
   std::uint64_t contact_pairs = 0;
   std::uint64_t contact_segments = 0;
   std::uint64_t contact_snapped_ends = 0;
+  // Proximity curves (contact.h, proximity_segments): segments emitted.
+  std::uint64_t proximity_segments = 0;
   double seconds = 0;
 };
 
@@ -92,7 +95,8 @@ struct CriticalStats {
 // options.contact, each face's contact segments (contact.h) follow its
 // other segments, sorted as contact_segments sorts them, and the other
 // segments' end points within the contact tolerance of a contact segment
-// are moved onto it (snap_to_contacts).
+// are moved onto it (snap_to_contacts), and its proximity segments follow
+// (proximity_segments).
 std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
                                                const CriticalOptions& options,
                                                CriticalStats* stats = nullptr);

@@ -247,6 +247,16 @@ void expect_picks_match_probe(const fs::path& dir, const fs::path& out, const fs
   std::string line;
   std::getline(csv, line);  // header x,y,z,face,B_r,B_g,B_b,H_r,H_g,H_b
   double worst_h = 0;
+  // H's mean level over the picks: the comparison with probe's gathered H
+  // below allows 10% of it on top of 25% of the point's own value, for
+  // points where H is nearly 0. (Measured: on the ceiling just inside the
+  // lamp's outline, quadratic elements across the proximity strip
+  // overshoot to -0.014 W/m^2 where probe gathers 0.009, 6.6% of the level
+  // of 0.34 W/m^2; that is the solution's interpolation error, which the
+  // page's H reproduces exactly, as the blend check below shows.)
+  double level = 0;
+  for (const auto& p : picks)
+    for (int c = 0; c < 3; ++c) level += std::abs(p["H"][c].get<double>()) / (3.0 * double(picks.size()));
   for (std::size_t i = 0; i < picks.size(); ++i) {
     const auto& p = picks[i];
     ASSERT_TRUE(std::getline(csv, line));
@@ -270,7 +280,7 @@ void expect_picks_match_probe(const fs::path& dir, const fs::path& out, const fs
     for (int c = 0; c < 3; ++c) {
       const double b = p["B"][c].get<double>(), h = p["H"][c].get<double>();
       EXPECT_NEAR(b, v[4 + c], 1e-4 * std::abs(v[4 + c]) + 1e-6) << "B channel " << c << " at " << p;
-      EXPECT_NEAR(h, v[7 + c], 0.25 * std::abs(v[7 + c]) + 1e-6) << "H channel " << c << " at " << p;
+      EXPECT_NEAR(h, v[7 + c], 0.25 * std::abs(v[7 + c]) + 0.1 * level) << "H channel " << c << " at " << p;
       if (e >= 0) {
         EXPECT_NEAR(h, blend[c], 1e-4 * std::abs(blend[c]) + 1e-6) << "H channel " << c << " at " << p;
       }

@@ -484,5 +484,89 @@ TEST(Contact, CandidatePairsPerBoxStayConstantAsTheSceneGrows) {
   }
 }
 
+// Proximity curves (proximity_segments): a face hovering parallel close over
+// another gives its outline on it, and the outline offset 4 gaps out and
+// in (kProximityStrip), clipped to the receiver's interior. Expected
+// segments from the scene's parameters.
+std::vector<std::pair<Vec3, Vec3>> square_ring(double half, double z) {
+  const Vec3 k[4] = {{-half, -half, z}, {half, -half, z}, {half, half, z}, {-half, half, z}};
+  std::vector<std::pair<Vec3, Vec3>> out;
+  for (int i = 0; i < 4; ++i) out.push_back({k[i], k[(i + 1) % 4]});
+  return out;
+}
+
+std::vector<CriticalSegment> proximity_of(const Scene& s) {
+  return proximity_segments(s, FaceBvh(s), contact_tolerance(s));
+}
+
+TEST(Proximity, HoveringSquareGivesItsOutlineAndRingsFourGapsOutAndIn) {
+  for (bool facing_down : {true, false}) {
+    SCOPED_TRACE(facing_down ? "facing down" : "facing up");
+    int white = 0, floor = 0;
+    Scene s = floor_scene(white, floor);
+    const double gap = 0.005;
+    test::add_rect_z(s, -0.5, 0.5, -0.5, 0.5, gap, !facing_down, white, 1);
+    const auto segs = proximity_of(s);
+    std::vector<std::pair<Vec3, Vec3>> expected;
+    for (double half : {0.5, 0.5 + 4 * gap, 0.5 - 4 * gap})
+      for (const auto& e : square_ring(half, 0)) expected.push_back(e);
+    expect_segments(s, on_face(segs, floor), expected, kExact, "floor");
+    EXPECT_TRUE(on_face(segs, 1).empty());  // the floor is behind the square's back or front
+    for (const CriticalSegment& c : segs) {
+      EXPECT_EQ(c.kind, CurveKind::kProximity);
+      EXPECT_EQ(c.occluder, 1);
+    }
+  }
+}
+
+// Too far (the limit is 2% of the smaller face's diameter, here 1.414 m:
+// 2.8 cm), tilted, behind the receiver or lying on it: nothing.
+TEST(Proximity, FarTiltedBehindOrTouchingGivesNothing) {
+  int white = 0, floor = 0;
+  {
+    Scene s = floor_scene(white, floor);
+    test::add_rect_z(s, -0.5, 0.5, -0.5, 0.5, 0.03, false, white, 1);
+    EXPECT_TRUE(proximity_of(s).empty()) << "3 cm up";
+  }
+  {
+    Scene s = floor_scene(white, floor);
+    test::add_rect_z(s, -0.5, 0.5, -0.5, 0.5, 0.02, false, white, 1);
+    EXPECT_EQ(proximity_of(s).size(), 12u) << "2 cm up";
+  }
+  {
+    Scene s = floor_scene(white, floor);
+    test::add_face(s, {{-0.5, -0.5, 0.005}, {0.5, -0.5, 0.006}, {0.5, 0.5, 0.006}, {-0.5, 0.5, 0.005}}, white, 1);
+    EXPECT_TRUE(proximity_of(s).empty()) << "tilted by 1 mm over 1 m";
+  }
+  {
+    Scene s = floor_scene(white, floor);
+    test::add_rect_z(s, -0.5, 0.5, -0.5, 0.5, -0.005, false, white, 1);
+    EXPECT_TRUE(on_face(proximity_of(s), floor).empty()) << "under the floor";
+  }
+  {
+    Scene s = floor_scene(white, floor);
+    test::add_rect_z(s, -0.5, 0.5, -0.5, 0.5, 0, false, white, 1);
+    EXPECT_TRUE(proximity_of(s).empty()) << "on the floor";
+  }
+}
+
+// A square hanging over the receiver's edge: only the parts inside it.
+TEST(Proximity, RingsAreClippedToTheReceiversInterior) {
+  Scene s;
+  const int white = test::add_material(s, "white", Rgb::all(0.5));
+  const int floor = test::add_rect_z(s, -2, 2, -2, 2, 0, true, white, 0);
+  const double gap = 0.005;
+  test::add_rect_z(s, 1.5, 2.5, -0.5, 0.5, gap, false, white, 1);
+  const auto segs = on_face(proximity_of(s), floor);
+  std::vector<std::pair<Vec3, Vec3>> expected;
+  for (double d : {0.0, 4 * gap, -4 * gap}) {
+    const double x0 = 1.5 - d, y0 = -0.5 - d, y1 = 0.5 + d;
+    expected.push_back({{x0, y0, 0}, {2, y0, 0}});
+    expected.push_back({{x0, y0, 0}, {x0, y1, 0}});
+    expected.push_back({{x0, y1, 0}, {2, y1, 0}});
+  }
+  expect_segments(s, segs, expected, kExact, "floor");
+}
+
 }  // namespace
 }  // namespace penumbra::discontinuity

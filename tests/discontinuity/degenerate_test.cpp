@@ -53,10 +53,11 @@ void expect_well_formed(const Scene& s, const std::vector<CriticalSegment>& segs
       EXPECT_TRUE(point_in_polygon(f.local, p) || distance_to_boundary(f.local, p) <= tol)
           << what << ": end point " << p << " outside face " << c.face << " by "
           << distance_to_boundary(f.local, p);
-    if (c.kind == CurveKind::kContact) {
-      // Contact curves (contact.h) have no emitter; the other face is named.
+    if (c.kind == CurveKind::kContact || c.kind == CurveKind::kProximity) {
+      // Contact and proximity curves (contact.h) have no emitter; the other
+      // face is named.
       EXPECT_EQ(c.emitter, kNoEmitter) << what;
-      EXPECT_EQ(c.degree, 0) << what;
+      EXPECT_EQ(c.degree, c.kind == CurveKind::kContact ? 0 : 1) << what;
       EXPECT_TRUE(c.occluder >= 0 && c.occluder < int(s.faces.size()) && c.occluder != c.face)
           << what;
     } else if (c.emitter >= 0) {
