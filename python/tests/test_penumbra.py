@@ -469,14 +469,14 @@ def test_solution_reports_its_run_and_options_solve_again():
     scene = SOURCE_DIR / "scenes" / "cornell_box.json"
     sol = penumbra.solve(scene, max_edge=0.2, transport="dense", seed=9, visibility_samples=4,
                          direct="sampled", direct_samples=16)
-    assert sol.basis == "linear" and sol.mesh_kind == "discontinuity"  # the defaults
+    assert sol.basis == "quadratic" and sol.mesh_kind == "discontinuity"  # the defaults
     assert sol.scene_path == str(scene)
     assert sol.matrix_rays > 0 and sol.direct_rays > 0
     assert sol.converged and 0 <= sol.residual < 1e-6
     assert sol.residual_history[-1] == sol.residual
     assert sol.options["seed"] == 9 and sol.options["transport"] == "dense"
     assert sol.options["direct"] == "sampled" and sol.options["direct_samples"] == 16
-    assert "discontinuity mesh, linear basis" in repr(sol)
+    assert "discontinuity mesh, quadratic basis" in repr(sol)
     # options are solve's keywords: solving with them again gives the same bits.
     again = penumbra.solve(scene, **sol.options)
     np.testing.assert_array_equal(again.radiosity, sol.radiosity)

@@ -103,7 +103,7 @@ int main(int argc, char** argv) {
   solve_cmd->add_option("--significance", sa.significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(solve::kMinSignificance, solve::kMaxSignificance));
   solve_cmd->add_flag("--no-contact", no_contact, "no contact curves where faces touch or cross (docs/contact-curves.md)");
   solve_cmd->add_flag("--no-layers", no_layers, "no layers across penumbra strips (docs/architecture.md, the discontinuity mesh)");
-  solve_cmd->add_option("--basis", sa.basis, "linear (default), constant, gouraud or quadratic")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
+  solve_cmd->add_option("--basis", sa.basis, "quadratic (default), linear, constant or gouraud")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
   solve_cmd->add_option("--max-edge", sa.max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
   solve_cmd->add_flag("--direct-only", sa.direct_only, "first bounce only: B = E + rho H_direct");
   solve_cmd->add_option("--direct", sa.direct, "direct light: sampled|exact")->check(CLI::IsMember({"sampled", "exact"}));

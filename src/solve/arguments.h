@@ -19,7 +19,7 @@ constexpr double kMinRelaxation = 0.01, kMaxRelaxation = 1.99;
 
 struct SolveArguments {
   std::string mesh = "discontinuity";      // --mesh uniform|discontinuity
-  std::string basis = "linear";            // --basis constant|gouraud|linear|quadratic
+  std::string basis = "quadratic";         // --basis constant|gouraud|linear|quadratic
   double max_edge = 0;                     // --max-edge (0: scene diagonal / 16)
   double significance = 0;                 // --significance
   bool contact = true;                     // off with --no-contact

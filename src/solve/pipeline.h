@@ -20,7 +20,7 @@ struct RunOptions {
   // the best accuracy per CPU second on the Cornell box at the default size
   // (docs/PERFORMANCE.md, "The Cornell box against a path-traced reference").
   std::string mesh = "discontinuity";  // discontinuity | uniform
-  basis::Kind basis = basis::Kind::kLinear;
+  basis::Kind basis = basis::Kind::kQuadratic;
   double max_edge = 0;  // 0: mesh::default_max_edge
   discontinuity::CriticalOptions critical;  // --mesh discontinuity only
   // --mesh discontinuity with linear elements only: layers across thin
