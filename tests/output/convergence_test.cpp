@@ -26,8 +26,9 @@ struct MethodRun {
 };
 
 MethodRun solve_and_measure(const scene::Scene& scene, const std::string& mesh, basis::Kind basis,
-                      double max_edge) {
+                      double max_edge, bool layers = true) {
   solve::RunOptions o;
+  o.layers = layers;
   o.mesh = mesh;
   o.basis = basis;
   o.max_edge = max_edge;
@@ -143,6 +144,32 @@ TEST(ReducedStudy, DiscontinuityLinearBeatsUniformConstantOnTheNearbyLight) {
     std::printf("discontinuity+linear %zu elements: %.3f%%, uniform+constant there: %.3f%%\n",
                 r.elements, 100 * r.error, 100 * u);
     EXPECT_LT(r.error, u);
+  }
+}
+
+// The error of discontinuity + linear itself, pinned: the ordering and
+// convergence checks above hold with half or a quarter of the layers across
+// the penumbra strips (mesh/cdt.cpp, ThinParts::layer_columns), since every
+// uniform method is over 100 times worse. Oracle: the exact back-projection
+// (error_against_exact). Measured 0.01325% at max-edge 0.25 and 0.00416% at
+// 0.125 (docs/RESULTS.md, scene b), 0.129% at both without layers. The
+// computation is deterministic (fixed seeds, exact direct light), so the
+// margin only has to cover rounding that differs between compilers and
+// machines, which could move a layer point: 1.3 times the measured error,
+// well below the 2 to 4 times that fewer layers cost (k layers miss the
+// light's bend by bend / k^2 across a strip).
+TEST_F(Convergence, LinearDirectErrorOnTheDistantLightIsPinned) {
+  const std::pair<double, double> pinned[] = {{0.25, 0.01325e-2}, {0.125, 0.00416e-2}};
+  for (auto [h, measured] : pinned) {
+    const MethodRun with = solve_and_measure(*scene, "discontinuity", basis::Kind::kLinear, h);
+    const MethodRun without =
+        solve_and_measure(*scene, "discontinuity", basis::Kind::kLinear, h, false);
+    std::printf("h=%g: error %.5f%% with layers (%zu elements), %.5f%% without (%zu)\n", h,
+                100 * with.error, with.elements, 100 * without.error, without.elements);
+    EXPECT_LT(with.error, 1.3 * measured) << "max-edge " << h;
+    // The layers are what the error comes from: without them it stays at
+    // the 0.129% of a strip one element across.
+    EXPECT_GT(without.error, 5 * with.error) << "max-edge " << h;
   }
 }
 
