@@ -1,0 +1,145 @@
+// What the significance test (discontinuity/significance.h,
+// docs/significance.md) promises, checked against the exact direct light:
+// for every (emitter, occluder) pair it drops at threshold T, that occluder
+// changes the emitter's direct irradiance at no point by T times the
+// emitter's peak or more. The change is measured by back-projection
+// (transport::ExactDirect) with the occluder in place and moved far out of
+// the scene, at grids of points on every face.
+//
+// A scene where the bound matters: each occluder has a receiving plate 2 cm
+// behind it, right under the light, so its shadow there takes away nearly
+// all that the bound allows (A / (pi h^2), A the light's area, h the
+// occluder's distance below the light's plane). With a bound 20 times too
+// small, occluders whose shadows take away 1.15 to 4.4 times T times the
+// peak would be dropped.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "discontinuity/critical.h"
+#include "geometry/lambert.h"
+#include "support/scenes.h"
+#include "transport/exact_direct.h"
+
+namespace penumbra::transport {
+namespace {
+
+constexpr double kExitance = 10;
+
+// A 0.2 m square light 2 m above a 4 m floor, facing down; a shelf beside
+// and below the light (its nearest point sees the light at close range and
+// sets the light's peak); a 0.1 m square occluder at height z under the
+// light, facing down, with a 0.3 m plate facing up 2 cm below it.
+struct Stack {
+  scene::Scene s;
+  int light = -1, occluder = -1, plate = -1;
+  explicit Stack(double z) {
+    const int grey = test::add_material(s, "grey", Rgb::all(0.5));
+    const int lamp = test::add_material(s, "lamp", Rgb::all(0), Rgb::all(kExitance));
+    test::add_rect_z(s, -2, 2, -2, 2, 0, true, grey, 0);                    // floor
+    light = test::add_rect_z(s, -0.1, 0.1, -0.1, 0.1, 2, false, lamp, 1);
+    test::add_rect_z(s, 0.3, 0.6, -0.15, 0.15, 1.5, true, grey, 2);          // shelf
+    occluder = test::add_rect_z(s, -0.05, 0.05, -0.05, 0.05, z, false, grey, 3);
+    plate = test::add_rect_z(s, -0.15, 0.15, -0.15, 0.15, z - 0.02, true, grey, 4);
+  }
+};
+
+// Points of an axis-aligned rectangle in a z plane, 1e-4 inside its edges:
+// a 21 x 21 grid over it and one over its part under the light's
+// surroundings, [-0.4, 0.4]^2, where the shadows fall (the centre among
+// both), and the point nearest p.
+std::vector<Vec3> points_of(const scene::Face& f, const Vec3& p) {
+  double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+  for (const Vec3& v : f.vertices) {
+    x0 = std::min(x0, v.x), x1 = std::max(x1, v.x);
+    y0 = std::min(y0, v.y), y1 = std::max(y1, v.y);
+  }
+  const double z = f.vertices[0].z, e = 1e-4;
+  std::vector<Vec3> out;
+  auto grid = [&](double a0, double a1, double b0, double b1) {
+    if (!(a0 < a1 && b0 < b1)) return;
+    for (int i = 0; i <= 20; ++i)
+      for (int j = 0; j <= 20; ++j)
+        out.push_back({a0 + e + (a1 - a0 - 2 * e) * i / 20, b0 + e + (b1 - b0 - 2 * e) * j / 20, z});
+  };
+  grid(x0, x1, y0, y1);
+  grid(std::max(x0, -0.4), std::min(x1, 0.4), std::max(y0, -0.4), std::min(y1, 0.4));
+  out.push_back({std::clamp(p.x, x0 + e, x1 - e), std::clamp(p.y, y0 + e, y1 - e), z});
+  return out;
+}
+
+TEST(Significance, ADroppedOccluderChangesTheExactLightByLessThanTheThreshold) {
+  const double threshold = 0.2;
+  int dropped_everywhere = 0, dropped_occluders = 0;
+  double closest = 0;  // the largest change of a dropped pair, over T times the peak
+  for (double z : {0.3, 0.6, 1.0, 1.3}) {
+    SCOPED_TRACE(z);
+    const Stack st(z);
+    const scene::Scene& s = st.s;
+    discontinuity::CriticalOptions cut_options;
+    cut_options.significance = threshold;
+    const auto all = discontinuity::critical_segments(s, {});
+    const auto cut = discontinuity::critical_segments(s, cut_options);
+    auto from = [](const std::vector<discontinuity::CriticalSegment>& v, int f) {
+      return std::count_if(v.begin(), v.end(),
+                           [&](const discontinuity::CriticalSegment& c) { return c.occluder == f; });
+    };
+    // The light's peak: the largest unoccluded irradiance over the sample
+    // points (each face's grid and its point nearest the light's centre,
+    // where the reference of docs/significance.md is taken), by Lambert's
+    // closed form.
+    const Vec3 centre{0, 0, 2};
+    double peak = 0;
+    std::vector<std::vector<Vec3>> points(s.faces.size());
+    for (std::size_t f = 0; f < s.faces.size(); ++f) {
+      if (int(f) == st.light) continue;
+      points[f] = points_of(s.faces[f], centre);
+      for (const Vec3& p : points[f])
+        peak = std::max(peak, kExitance * point_polygon_form_factor(p, s.faces[f].normal,
+                                                                    s.faces[st.light].vertices));
+    }
+    ASSERT_GT(peak, 0);
+    const ExactDirect with(s);
+    for (std::size_t o = 0; o < s.faces.size(); ++o) {
+      if (int(o) == st.light || from(all, int(o)) == 0 || from(cut, int(o)) > 0) continue;
+      // Dropped: every curve it casts at T = 0 is gone at T.
+      ++dropped_everywhere;
+      dropped_occluders += int(o) == st.occluder;
+      scene::Scene moved = s;
+      for (Vec3& v : moved.faces[o].vertices) v.x += 100;  // far out of every shaft
+      scene::finish_face(moved.faces[o]);
+      const ExactDirect without(moved);
+      double change = 0;
+      for (std::size_t f = 0; f < s.faces.size(); ++f) {
+        if (f == o) continue;
+        for (const Vec3& p : points[f]) {
+          const double a = with.irradiance(p, s.faces[f].normal, int(f))[0];
+          const double b = without.irradiance(p, s.faces[f].normal, int(f))[0];
+          change = std::max(change, std::abs(a - b));
+        }
+      }
+      std::printf("z %.1f: face %zu dropped, changes the light by %.3g of T times the peak %.4g\n",
+                  z, o, change / (threshold * peak), peak);
+      closest = std::max(closest, change / (threshold * peak));
+      // The promise, with the peak over the sample points (a lower bound on
+      // the true peak, so this is at least as strict). The exact light is
+      // exact to rounding (1e-12 of it): no tolerance.
+      EXPECT_LT(change, threshold * peak) << "face " << o << " (occluder " << st.occluder << ")";
+    }
+  }
+  // The lowest occluder and plates are dropped (their bound is below T
+  // times the shelf's peak), the higher ones kept; and a dropped occluder's
+  // shadow comes close to what the bound allows (the test would see a
+  // bound a few times too small).
+  EXPECT_GE(dropped_occluders, 1);
+  EXPECT_LE(dropped_occluders, 2);
+  EXPECT_GT(closest, 0.5);
+  std::printf("%d pairs dropped; the closest took away %.2f of T times the peak\n",
+              dropped_everywhere, closest);
+}
+
+}  // namespace
+}  // namespace penumbra::transport
