@@ -1,0 +1,358 @@
+#!/usr/bin/python3
+"""Deliberate bugs, each of which some test must catch.
+
+Each mutation names a source file, a snippet of it that occurs exactly once,
+its replacement, and the test binary and GoogleTest filter that should fail
+once the replacement is in. For each mutation this script puts the
+replacement in, rebuilds only that test binary, runs it with the filter
+(with a timeout, and a memory limit where the mutation may make CGAL eat
+memory), records whether the tests failed (killed) or passed (survived), and
+puts the original file back, always, also on Ctrl-C. A crash, an abort or a
+timeout counts as killed, and the table says which.
+
+    /usr/bin/python3 tests/mutation/run.py               # all, then a table
+    /usr/bin/python3 tests/mutation/run.py --only NAME   # one (repeatable)
+    /usr/bin/python3 tests/mutation/run.py --list
+
+Before the mutations, each filter is run on the unchanged build (the
+baseline): a filter that fails without the mutation proves nothing, and is
+reported as such. After the run the touched binaries are rebuilt from the
+original sources, and the working tree is checked to be unchanged
+(git diff --quiet). Python 3 standard library only.
+"""
+
+import argparse
+import dataclasses
+import os
+import resource
+import signal
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BUILD = os.path.join(ROOT, "build", "release")
+
+
+@dataclasses.dataclass
+class Mutation:
+    name: str
+    file: str         # relative to the repository root
+    original: str     # must occur exactly once in the file
+    replacement: str
+    binary: str       # test target, e.g. test_transport
+    gtest_filter: str
+    what: str         # one line: the bug
+    timeout: int = 300             # seconds for the test run
+    memory_limit_mb: int = 0       # address-space limit of the test run; 0: none
+
+
+MUTATIONS = [
+    Mutation(
+        "visible-fraction-unweighted",
+        "src/transport/transport.cpp",
+        "      double w = detail::kernel_weight(x, n, y, tn);\n      if (w == 0) continue;",
+        "      double w = detail::kernel_weight(x, n, y, tn) > 0 ? 1.0 : 0.0;\n"
+        "      if (w == 0) continue;",
+        "test_transport", "VisibleFraction.*",
+        "constant elements: the visible fraction counts rays without their kernel weight"),
+    Mutation(
+        "node-moments-unweighted",
+        "src/transport/linear_transport.cpp",
+        "      double w = detail::kernel_weight(x, n, y, tn);\n      if (w == 0) continue;",
+        "      double w = detail::kernel_weight(x, n, y, tn) > 0 ? 1.0 : 0.0;\n"
+        "      if (w == 0) continue;",
+        "test_transport", "VisibleFraction.*",
+        "P1 and P2 elements: the occluded moments count rays without their kernel weight"),
+    Mutation(
+        "sor-without-relaxation",
+        "src/solve/solve.cpp",
+        "r[i] = r[i] * (1.0 - o.relaxation) + gs * o.relaxation;",
+        "r[i] = gs;",
+        "test_solve", "Sor.*",
+        "dense SOR: the relaxation factor is ignored (always Gauss-Seidel)"),
+    Mutation(
+        "jacobi-without-relaxation",
+        "src/solve/solve.cpp",
+        "const Rgb next = r[i] * (1.0 - o.relaxation) + target * o.relaxation;",
+        "const Rgb next = target;",
+        "test_solve", "Sor.*",
+        "hierarchical (Jacobi) sweep: the relaxation factor is ignored"),
+    Mutation(
+        "strip-layers-halved",
+        "src/mesh/cdt.cpp",
+        "return int(std::min(double(kMaxLayers), std::ceil(wanted)));",
+        "return int(std::min(double(kMaxLayers), std::ceil(wanted / 2)));",
+        "test_output", "Convergence.LinearDirectErrorOnTheDistantLight*",
+        "half the layers across penumbra strips"),
+    Mutation(
+        "strip-layers-quartered",
+        "src/mesh/cdt.cpp",
+        "return int(std::min(double(kMaxLayers), std::ceil(wanted)));",
+        "return int(std::min(double(kMaxLayers), std::ceil(wanted / 4)));",
+        "test_output", "Convergence.LinearDirectErrorOnTheDistantLight*",
+        "a quarter of the layers across penumbra strips"),
+    Mutation(
+        "srgb-gamma-2.2",
+        "src/output/field.cpp",
+        "double s = x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1 / 2.4) - 0.055;",
+        "double s = std::pow(x, 1 / 2.2);",
+        "test_output", "Srgb.*:Png.*",
+        "a plain gamma 2.2 instead of the sRGB curve"),
+    Mutation(
+        "picture-12-percent-darker",
+        "src/output/image.cpp",
+        "colour[i] = sum * (exposure / (k * k));",
+        "colour[i] = sum * (0.88 * exposure / (k * k));",
+        "test_output", "Png.*",
+        "the picture 12% darker than its exposure says"),
+    Mutation(
+        "display-12-percent-darker",
+        "src/output/field.cpp",
+        "double display_linear(double exposed) { return std::clamp(exposed, 0.0, 1.0); }",
+        "double display_linear(double exposed) { return std::clamp(0.88 * exposed, 0.0, 1.0); }",
+        "test_output", "Srgb.*",
+        "every 8-bit colour (PNG, PLY) 12% darker"),
+    Mutation(
+        "significance-bound-20x-small",
+        "src/discontinuity/significance.cpp",
+        "return std::min(1.0, e.area / (kPi * h * h));",
+        "return std::min(1.0, e.area / (kPi * h * h)) / 20;",
+        "test_transport", "Significance.*",
+        "the bound on what an occluder can take away 20 times too small"),
+    Mutation(
+        "mesher-fallback-aborts",
+        "src/mesh/discontinuity_mesher.cpp",
+        "      ++result.stats.faces_without_constraint_splitting;",
+        "      PENUMBRA_CHECK(false);",
+        "test_mesh", "*",
+        "discontinuity mesher: meshing a face again without splitting constraints aborts",
+        timeout=900),
+    Mutation(
+        "mesher-fallback-retry-aborts",
+        "src/mesh/discontinuity_mesher.cpp",
+        "        if (cdt.size_bound_met || piece < 0.05 * max_edge) break;\n",
+        "        if (cdt.size_bound_met || piece < 0.05 * max_edge) break;\n"
+        "        PENUMBRA_CHECK(false);\n",
+        "test_mesh", "*",
+        "discontinuity mesher: the fallback's retry with shorter constraint pieces aborts",
+        timeout=900),
+    Mutation(
+        "uniform-halving-aborts",
+        "src/mesh/uniform_mesher.cpp",
+        "          ++stats.halved_faces;",
+        "          PENUMBRA_CHECK(false);",
+        "test_mesh", "UniformMesh.*",
+        "uniform mesher: halving a face's boundary pieces to meet max_edge aborts",
+        timeout=900),
+    Mutation(
+        "box-hidden-without-edge-crossing",
+        "src/geometry/polygon2_cgal.cpp",
+        "if (segments_meet(local[j], local[i], hull[k], hull[(k + 1) % m])) return false;",
+        "if (false && segments_meet(local[j], local[i], hull[k], hull[(k + 1) % m])) return false;",
+        "test_geometry", "BoxHidden*",
+        "a box counts as hidden by a polygon even when their outlines cross"),
+    Mutation(
+        "box-hidden-without-edge-crossing-hierarchy",
+        "src/geometry/polygon2_cgal.cpp",
+        "if (segments_meet(local[j], local[i], hull[k], hull[(k + 1) % m])) return false;",
+        "if (false && segments_meet(local[j], local[i], hull[k], hull[(k + 1) % m])) return false;",
+        "test_output", "HierarchicalTransport.NodesHidden*",
+        "the same, seen through the hierarchical transport's hidden nodes"),
+    Mutation(
+        "scene-hash-not-compared",
+        "src/output/solution_io.cpp",
+        "  if (now != s.scene_hash)\n",
+        "  if (now != s.scene_hash && false)\n",
+        "test_app", "OutputFolder.ASceneEdited*",
+        "a solution is read back against an edited scene without complaint"),
+    Mutation(
+        "sliver-corner-check-off",
+        "src/mesh/uniform_mesher.cpp",
+        "constexpr double kSliverCornerDegrees = 1;",
+        "constexpr double kSliverCornerDegrees = 0;",
+        "test_mesh", "*Sliver*",
+        "slivers go to CGAL's refinement again (it used to crash or run out of memory)",
+        timeout=60, memory_limit_mb=4000),
+]
+
+
+class Interrupted(Exception):
+    pass
+
+
+def on_signal(signum, frame):
+    raise Interrupted(signal.Signals(signum).name)
+
+
+def rel(path):
+    return os.path.join(ROOT, path)
+
+
+def build(target, log):
+    """Builds one target; True on success."""
+    r = subprocess.run(["cmake", "--build", BUILD, "--target", target],
+                       cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    with open(log, "a") as f:
+        f.write(r.stdout)
+    return r.returncode == 0
+
+
+def run_tests(m):
+    """Runs m's binary with its filter: (outcome, seconds), outcome one of
+    passed, failed, crashed (signal N), timeout."""
+    limit = m.memory_limit_mb
+
+    def limits():
+        if limit:
+            b = limit * 1024 * 1024
+            resource.setrlimit(resource.RLIMIT_AS, (b, b))
+
+    cmd = [os.path.join(BUILD, "tests", m.binary), "--gtest_filter=" + m.gtest_filter]
+    start = time.monotonic()
+    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                         text=True, preexec_fn=limits, start_new_session=True)
+    try:
+        out, _ = p.communicate(timeout=m.timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.communicate()
+        return "timeout", time.monotonic() - start, ""
+    except BaseException:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.communicate()
+        raise
+    seconds = time.monotonic() - start
+    if "Running 0 tests from" in out:
+        return "no tests", seconds, out
+    if p.returncode == 0:
+        return "passed", seconds, out
+    if p.returncode < 0:
+        return "crashed (%s)" % signal.Signals(-p.returncode).name, seconds, out
+    if "[  FAILED  ]" not in out:
+        return "crashed (exit %d)" % p.returncode, seconds, out
+    return "failed", seconds, out
+
+
+def failed_tests(out):
+    names = []
+    for line in out.splitlines():
+        if line.startswith("[  FAILED  ] ") and "," not in line and "listed below" not in line:
+            name = line[len("[  FAILED  ] "):].split(" ")[0]
+            if name not in names:
+                names.append(name)
+    return names
+
+
+def apply(m):
+    path = rel(m.file)
+    with open(path) as f:
+        text = f.read()
+    count = text.count(m.original)
+    if count != 1:
+        raise SystemExit("%s: the snippet occurs %d times in %s (must be once)"
+                         % (m.name, count, m.file))
+    with open(path, "w") as f:
+        f.write(text.replace(m.original, m.replacement))
+    return text
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--only", action="append", default=[], help="run this mutation only")
+    ap.add_argument("--list", action="store_true", help="list the mutations")
+    ap.add_argument("--no-baseline", action="store_true",
+                    help="skip running the filters on the unchanged build first")
+    ap.add_argument("--log", default=os.path.join(BUILD, "mutation.log"))
+    args = ap.parse_args()
+    if args.list:
+        for m in MUTATIONS:
+            print("%-44s %s" % (m.name, m.what))
+        return 0
+    chosen = MUTATIONS
+    if args.only:
+        names = {m.name for m in MUTATIONS}
+        for n in args.only:
+            if n not in names:
+                raise SystemExit("no mutation named %s (see --list)" % n)
+        chosen = [m for m in MUTATIONS if m.name in args.only]
+    files = sorted({m.file for m in chosen})
+    if subprocess.run(["git", "diff", "--quiet", "--"] + files, cwd=ROOT).returncode != 0:
+        raise SystemExit("a file to mutate has uncommitted changes: commit or stash them first")
+    tree_clean = subprocess.run(["git", "diff", "--quiet"], cwd=ROOT).returncode == 0
+    for m in chosen:  # refuse before changing anything
+        with open(rel(m.file)) as f:
+            c = f.read().count(m.original)
+        if c != 1:
+            raise SystemExit("%s: the snippet occurs %d times in %s (must be once)"
+                             % (m.name, c, m.file))
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGHUP, on_signal)
+    open(args.log, "w").close()
+    rows = []
+    touched = set()
+    try:
+        baseline = {}
+        if not args.no_baseline:
+            for target in sorted({m.binary for m in chosen}):
+                if not build(target, args.log):
+                    raise SystemExit("%s does not build unchanged (see %s)" % (target, args.log))
+            for m in chosen:
+                key = (m.binary, m.gtest_filter)
+                if key not in baseline:
+                    outcome, seconds, _ = run_tests(m)
+                    baseline[key] = outcome
+                    print("baseline %s --gtest_filter=%s: %s (%.1f s)"
+                          % (m.binary, m.gtest_filter, outcome, seconds), flush=True)
+        for m in chosen:
+            original = apply(m)
+            touched.add(m.binary)
+            try:
+                if not build(m.binary, args.log):
+                    rows.append((m, "build failed", 0.0, []))
+                    print("%s: build failed (see %s)" % (m.name, args.log), flush=True)
+                    continue
+                outcome, seconds, out = run_tests(m)
+                with open(args.log, "a") as f:
+                    f.write("==== %s\n%s\n" % (m.name, out))
+                rows.append((m, outcome, seconds, failed_tests(out)))
+                print("%s: %s (%.1f s)" % (m.name, outcome, seconds), flush=True)
+            finally:
+                with open(rel(m.file), "w") as f:
+                    f.write(original)
+    except (KeyboardInterrupt, Interrupted) as e:
+        print("interrupted (%s): the originals are back" % (e or "SIGINT"), file=sys.stderr)
+    finally:
+        # The mutated files are as committed; so is the whole tree if it was
+        # before the run.
+        clean = subprocess.run(["git", "diff", "--quiet", "--"] + files, cwd=ROOT).returncode == 0
+        if tree_clean:
+            clean = clean and subprocess.run(["git", "diff", "--quiet"], cwd=ROOT).returncode == 0
+    if touched:  # leave the build as the sources are
+        for target in sorted(touched):
+            build(target, args.log)
+
+    print()
+    print("| mutation | file | test binary, filter | baseline | result | time | tests that failed |")
+    print("|---|---|---|---|---|---|---|")
+    killed = 0
+    for m, outcome, seconds, failed in rows:
+        verdict = {"passed": "SURVIVED", "failed": "killed"}.get(outcome, outcome)
+        if outcome.startswith("crashed") or outcome == "timeout":
+            verdict = "killed: " + outcome
+        killed += verdict.startswith("killed")
+        base = baseline.get((m.binary, m.gtest_filter), "-")
+        names = ", ".join(failed[:3]) + (" …" if len(failed) > 3 else "")
+        print("| %s | %s | %s %s | %s | %s | %.1f s | %s |"
+              % (m.name, m.file, m.binary, m.gtest_filter, base, verdict, seconds, names))
+    print()
+    print("%d of %d killed" % (killed, len(rows)))
+    if not clean:
+        print("the working tree differs from git after the run (git diff)", file=sys.stderr)
+        return 2
+    bad_baseline = [k for k, v in baseline.items() if v != "passed"]
+    return 0 if killed == len(rows) and len(rows) == len(chosen) and not bad_baseline else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
