@@ -39,9 +39,9 @@ struct Stack {
   explicit Stack(double z) {
     const int grey = test::add_material(s, "grey", Rgb::all(0.5));
     const int lamp = test::add_material(s, "lamp", Rgb::all(0), Rgb::all(kExitance));
-    test::add_rect_z(s, -2, 2, -2, 2, 0, true, grey, 0);                    // floor
+    test::add_rect_z(s, -2, 2, -2, 2, 0, true, grey, 0);  // floor
     light = test::add_rect_z(s, -0.1, 0.1, -0.1, 0.1, 2, false, lamp, 1);
-    test::add_rect_z(s, 0.3, 0.6, -0.15, 0.15, 1.5, true, grey, 2);          // shelf
+    test::add_rect_z(s, 0.3, 0.6, -0.15, 0.15, 1.5, true, grey, 2);  // shelf
     occluder = test::add_rect_z(s, -0.05, 0.05, -0.05, 0.05, z, false, grey, 3);
     plate = test::add_rect_z(s, -0.15, 0.15, -0.15, 0.15, z - 0.02, true, grey, 4);
   }
@@ -63,7 +63,8 @@ std::vector<Vec3> points_of(const scene::Face& f, const Vec3& p) {
     if (!(a0 < a1 && b0 < b1)) return;
     for (int i = 0; i <= 20; ++i)
       for (int j = 0; j <= 20; ++j)
-        out.push_back({a0 + e + (a1 - a0 - 2 * e) * i / 20, b0 + e + (b1 - b0 - 2 * e) * j / 20, z});
+        out.push_back(
+            {a0 + e + (a1 - a0 - 2 * e) * i / 20, b0 + e + (b1 - b0 - 2 * e) * j / 20, z});
   };
   grid(x0, x1, y0, y1);
   grid(std::max(x0, -0.4), std::min(x1, 0.4), std::max(y0, -0.4), std::min(y1, 0.4));
@@ -84,8 +85,9 @@ TEST(Significance, ADroppedOccluderChangesTheExactLightByLessThanTheThreshold) {
     const auto all = discontinuity::critical_segments(s, {});
     const auto cut = discontinuity::critical_segments(s, cut_options);
     auto from = [](const std::vector<discontinuity::CriticalSegment>& v, int f) {
-      return std::count_if(v.begin(), v.end(),
-                           [&](const discontinuity::CriticalSegment& c) { return c.occluder == f; });
+      return std::count_if(v.begin(), v.end(), [&](const discontinuity::CriticalSegment& c) {
+        return c.occluder == f;
+      });
     };
     // The light's peak: the largest unoccluded irradiance over the sample
     // points (each face's grid and its point nearest the light's centre,

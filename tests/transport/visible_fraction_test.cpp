@@ -142,9 +142,10 @@ TEST(VisibleFraction, LinearAndQuadraticMomentsSumToTheExactOccludedFactor) {
       for (double v : m) sum += v;
       return sum / o.unoccluded;
     });
-    std::printf("%s: moments sum to %.5f of the unoccluded factor (standard error %.1e), exact "
-                "%.5f\n",
-                nodes == 3 ? "P1" : "P2", mean, se, o.fraction);
+    std::printf(
+        "%s: moments sum to %.5f of the unoccluded factor (standard error %.1e), exact "
+        "%.5f\n",
+        nodes == 3 ? "P1" : "P2", mean, se, o.fraction);
     EXPECT_NEAR(mean, o.fraction, 4 * se + kBias) << "standard error " << se;
   }
 }
