@@ -204,6 +204,7 @@ def run_tests(m):
     limit = m.memory_limit_mb
 
     def limits():
+        os.setsid()  # its own process group, killed whole on a timeout
         if limit:
             b = limit * 1024 * 1024
             resource.setrlimit(resource.RLIMIT_AS, (b, b))
@@ -211,7 +212,7 @@ def run_tests(m):
     cmd = [os.path.join(BUILD, "tests", m.binary), "--gtest_filter=" + m.gtest_filter]
     start = time.monotonic()
     p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                         text=True, preexec_fn=limits, start_new_session=True)
+                         text=True, preexec_fn=limits)
     try:
         out, _ = p.communicate(timeout=m.timeout)
     except subprocess.TimeoutExpired:
