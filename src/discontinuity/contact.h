@@ -73,8 +73,11 @@ std::vector<CriticalSegment> contact_segments(const scene::Scene& scene, const F
 // reflected light on it, which elements larger than the gap smear into a
 // dark halo.) No wedge of an emitter lies along the outline, since the
 // light that makes the step is reflected; so B's outline, projected onto A,
-// is given to the mesher as a degree-0 segment (CurveKind::kProximity) on A
-// where it lies inside A's interior. docs/contact-curves.md, "Proximity".
+// and the same outline offset kProximityStrip gaps out and in, are given to
+// the mesher as degree-1 segments (CurveKind::kProximity) on A where they
+// lie inside A's interior: the light is continuous but steep across the
+// outline, and the rings keep the DOFs of the elements beyond the strips
+// off its steep part. docs/contact-curves.md, "Proximity".
 constexpr double kProximityRatio = 0.02;
 // The strips on either side of the outline, in gaps: at 4 gaps outside the
 // outline B blocks light only below 14 degrees of elevation, about 3% of
