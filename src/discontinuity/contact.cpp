@@ -166,42 +166,39 @@ void contact_pair(const scene::Scene& scene, int receiver, int other, double tol
 
 }  // namespace
 
-double contact_tolerance(const scene::Scene& scene) {
-  Bounds3 bounds;
-  for (const scene::Face& f : scene.faces) bounds.extend(polygon_bounds(f.vertices));
-  const double diagonal = bounds.empty() ? 0.0 : length(bounds.diagonal());
-  return kContactTolerance * (diagonal > 0 ? diagonal : 1.0);
-}
+namespace {
 
-std::vector<CriticalSegment> contact_segments(const scene::Scene& scene, const FaceBvh& bvh,
-                                              double tolerance, ContactStats* stats) {
+// For every face A (in parallel, results in face order): the faces whose
+// bounds the BVH finds within reach(A) of A's bounding rectangle in its
+// plane (grown by `grow`), each other than A handed to pair(A, B, out) in
+// index order. Fills stats (pairs tested, segments returned).
+template <class Reach, class Pair>
+std::vector<CriticalSegment> for_each_receiver(const scene::Scene& scene, const FaceBvh& bvh,
+                                               Reach&& reach, double grow, Pair&& pair,
+                                               ContactStats* stats) {
   const std::size_t n = scene.faces.size();
   std::vector<std::vector<CriticalSegment>> per_face(n);
   std::vector<std::uint64_t> pairs(n, 0);
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t f) {
     const scene::Face& a = scene.faces[f];
-    // The query region: A's bounding rectangle in its own frame, grown by
-    // the tolerance. A face whose bounds do not meet A's plane within the
-    // tolerance, inside that rectangle, cannot touch A's interior.
     Vec2 lo{INFINITY, INFINITY}, hi{-INFINITY, -INFINITY};
     for (const Vec2& p : a.local) {
       lo = {std::min(lo.x, p.x), std::min(lo.y, p.y)};
       hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)};
     }
-    lo = lo - Vec2{tolerance, tolerance};
-    hi = hi + Vec2{tolerance, tolerance};
+    lo = lo - Vec2{grow, grow};
+    hi = hi + Vec2{grow, grow};
     PlanarRegion region{{a.frame.to_world(lo), a.frame.to_world({hi.x, lo.y}), a.frame.to_world(hi),
                          a.frame.to_world({lo.x, hi.y})},
                         a.frame.n};
     std::vector<int> candidates;
-    bvh.query_region(region, tolerance, candidates);
+    bvh.query_region(region, reach(a), candidates);
     std::sort(candidates.begin(), candidates.end());
     candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
-    std::vector<double> ha, hb;
     for (int g : candidates) {
       if (g == int(f)) continue;
       ++pairs[f];
-      contact_pair(scene, int(f), g, tolerance, ha, hb, per_face[f]);
+      pair(int(f), g, per_face[f]);
     }
   });
   std::vector<CriticalSegment> out;
@@ -213,6 +210,29 @@ std::vector<CriticalSegment> contact_segments(const scene::Scene& scene, const F
   total.segments = out.size();
   if (stats) *stats = total;
   return out;
+}
+
+}  // namespace
+
+double contact_tolerance(const scene::Scene& scene) {
+  Bounds3 bounds;
+  for (const scene::Face& f : scene.faces) bounds.extend(polygon_bounds(f.vertices));
+  const double diagonal = bounds.empty() ? 0.0 : length(bounds.diagonal());
+  return kContactTolerance * (diagonal > 0 ? diagonal : 1.0);
+}
+
+std::vector<CriticalSegment> contact_segments(const scene::Scene& scene, const FaceBvh& bvh,
+                                              double tolerance, ContactStats* stats) {
+  // The query region: A's bounding rectangle in its own frame, grown by the
+  // tolerance. A face whose bounds do not meet A's plane within the
+  // tolerance, inside that rectangle, cannot touch A's interior.
+  return for_each_receiver(
+      scene, bvh, [&](const scene::Face&) { return tolerance; }, tolerance,
+      [&](int f, int g, std::vector<CriticalSegment>& out) {
+        std::vector<double> ha, hb;
+        contact_pair(scene, f, g, tolerance, ha, hb, out);
+      },
+      stats);
 }
 
 namespace {
@@ -294,53 +314,28 @@ std::vector<Vec2> offset_polygon(const std::vector<Vec2>& poly, double delta) {
 
 std::vector<CriticalSegment> proximity_segments(const scene::Scene& scene, const FaceBvh& bvh,
                                                 double tolerance, ContactStats* stats) {
-  const std::size_t n = scene.faces.size();
-  std::vector<std::vector<CriticalSegment>> per_face(n);
-  std::vector<std::uint64_t> pairs(n, 0);
-  tbb::parallel_for(std::size_t(0), n, [&](std::size_t f) {
-    const scene::Face& a = scene.faces[f];
-    const double reach = kProximityRatio * polygon_diameter(a.vertices);
-    // Faces whose bounds come within `reach` of A's rectangle in its plane.
-    Vec2 lo{INFINITY, INFINITY}, hi{-INFINITY, -INFINITY};
-    for (const Vec2& p : a.local) {
-      lo = {std::min(lo.x, p.x), std::min(lo.y, p.y)};
-      hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)};
-    }
-    PlanarRegion region{{a.frame.to_world(lo), a.frame.to_world({hi.x, lo.y}), a.frame.to_world(hi),
-                         a.frame.to_world({lo.x, hi.y})},
-                        a.frame.n};
-    std::vector<int> candidates;
-    bvh.query_region(region, reach, candidates);
-    std::sort(candidates.begin(), candidates.end());
-    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
-    for (int g : candidates) {
-      if (g == int(f)) continue;
-      ++pairs[f];
-      const scene::Face& b = scene.faces[std::size_t(g)];
-      if (!(length(cross(a.frame.n, b.frame.n)) < kProximityParallelSine)) continue;
-      const double gap = a.frame.height(b.vertices[0]);
-      const double limit = kProximityRatio * std::min(polygon_diameter(a.vertices), polygon_diameter(b.vertices));
-      if (!(gap > tolerance && gap <= limit)) continue;
-      // The outline and its offsets a few gaps out and in: the strips
-      // between them hold the steep part of the light, so that the
-      // elements beyond have their DOFs where it is level again.
-      const std::vector<Vec2> outline = to_local(a.frame, b.vertices);
-      for (double offset : {0.0, kProximityStrip * gap, -kProximityStrip * gap}) {
-        const std::vector<Vec2> ring = offset == 0 ? outline : offset_polygon(outline, offset);
-        for (std::size_t k = 0; k < ring.size(); ++k)
-          clip_to_interior(a, int(f), g, ring[k], ring[(k + 1) % ring.size()], tolerance, 1, per_face[f]);
-      }
-    }
-  });
-  std::vector<CriticalSegment> out;
-  ContactStats total;
-  for (std::size_t f = 0; f < n; ++f) {
-    total.pairs += pairs[f];
-    out.insert(out.end(), per_face[f].begin(), per_face[f].end());
-  }
-  total.segments = out.size();
-  if (stats) *stats = total;
-  return out;
+  // Faces whose bounds come within kProximityRatio of A's diameter of A's
+  // rectangle in its plane: every face close enough to hover over A.
+  return for_each_receiver(
+      scene, bvh, [](const scene::Face& a) { return kProximityRatio * polygon_diameter(a.vertices); }, 0.0,
+      [&](int f, int g, std::vector<CriticalSegment>& out) {
+        const scene::Face &a = scene.faces[std::size_t(f)], &b = scene.faces[std::size_t(g)];
+        if (!(length(cross(a.frame.n, b.frame.n)) < kProximityParallelSine)) return;
+        const double gap = a.frame.height(b.vertices[0]);
+        const double limit =
+            kProximityRatio * std::min(polygon_diameter(a.vertices), polygon_diameter(b.vertices));
+        if (!(gap > tolerance && gap <= limit)) return;
+        // The outline and its offsets a few gaps out and in: the strips
+        // between them hold the steep part of the light, so that the
+        // elements beyond have their DOFs where it is level again.
+        const std::vector<Vec2> outline = to_local(a.frame, b.vertices);
+        for (double offset : {0.0, kProximityStrip * gap, -kProximityStrip * gap}) {
+          const std::vector<Vec2> ring = offset == 0 ? outline : offset_polygon(outline, offset);
+          for (std::size_t k = 0; k < ring.size(); ++k)
+            clip_to_interior(a, f, g, ring[k], ring[(k + 1) % ring.size()], tolerance, 1, out);
+        }
+      },
+      stats);
 }
 
 std::size_t snap_to_contacts(const scene::Scene& scene,
