@@ -174,6 +174,20 @@ MUTATIONS = [
         "test_mesh", "*Sliver*",
         "slivers go to CGAL's refinement again (it used to crash or run out of memory)",
         timeout=60, memory_limit_mb=4000),
+    Mutation(
+        "proximity-curves-dropped",
+        "src/discontinuity/critical.cpp",
+        "    out.insert(out.end(), near.begin(), near.end());\n",
+        "    (void)near;\n",
+        "test_output", "ProximityCurves.*",
+        "the outlines of faces hovering close over others are not given to the mesher"),
+    Mutation(
+        "proximity-rings-dropped",
+        "src/discontinuity/contact.cpp",
+        "for (double offset : {0.0, kProximityStrip * gap, -kProximityStrip * gap}) {",
+        "for (double offset : {0.0}) {",
+        "test_output", "ProximityCurves.*",
+        "the outline alone, without the rings that keep DOFs off its steep part"),
 ]
 
 
