@@ -155,13 +155,13 @@ struct DirectLight::Impl {
 
 DirectLight::DirectLight(const scene::Scene& s, const raytrace::RayScene& r,
                          const TransportOptions& o)
-    : impl(new Impl{s, r, o, {}, nullptr}) {
+    : impl(std::make_unique<Impl>(Impl{s, r, o, {}, nullptr})) {
   for (std::size_t f = 0; f < s.faces.size(); ++f)
     if (s.material_of(int(f)).emits()) impl->emitters.push_back(int(f));
   if (o.direct == DirectMode::kExact) impl->exact = std::make_unique<ExactDirect>(s);
 }
 
-DirectLight::~DirectLight() { delete impl; }
+DirectLight::~DirectLight() = default;
 
 Rgb DirectLight::irradiance(const Vec3& x, const Vec3& n, int receiver, std::uint64_t seed,
                             std::uint64_t* rays_used) const {

@@ -109,7 +109,7 @@ class DirectLight {
 
  private:
   struct Impl;
-  Impl* impl;
+  std::unique_ptr<Impl> impl;  // not copyable: one owner
 };
 
 // Visible fraction of a form factor from point x (normal n) to the triangle

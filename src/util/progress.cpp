@@ -8,7 +8,7 @@ namespace penumbra {
 
 Progress::Progress(std::string label_, std::size_t total_)
     : label(std::move(label_)), total(total_), enabled(::isatty(STDERR_FILENO) == 1) {
-  start = last_draw = std::chrono::steady_clock::now();
+  start = std::chrono::steady_clock::now();
 }
 
 Progress::~Progress() { finish(); }
@@ -16,11 +16,12 @@ Progress::~Progress() { finish(); }
 void Progress::advance(std::size_t n) {
   std::size_t now_done = done.fetch_add(n) + n;
   if (!enabled) return;
-  auto now = std::chrono::steady_clock::now();
-  if (now - last_draw < std::chrono::milliseconds(200)) return;
+  const std::int64_t now =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start).count();
+  if (now - last_draw_ns.load(std::memory_order_relaxed) < 200'000'000) return;
   std::unique_lock lock(mutex, std::try_to_lock);
   if (!lock.owns_lock()) return;
-  last_draw = now;
+  last_draw_ns.store(now, std::memory_order_relaxed);
   draw(now_done);
 }
 

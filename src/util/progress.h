@@ -5,6 +5,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <mutex>
 #include <string>
 
@@ -25,7 +26,10 @@ class Progress {
   bool finished = false;
   std::atomic<std::size_t> done{0};
   std::mutex mutex;
-  std::chrono::steady_clock::time_point start, last_draw;
+  std::chrono::steady_clock::time_point start;
+  // When the line was last drawn, in nanoseconds after `start`: read by
+  // every worker's advance() outside the lock, so atomic.
+  std::atomic<std::int64_t> last_draw_ns{0};
 };
 
 }  // namespace penumbra

@@ -18,18 +18,14 @@
 #include "raytrace/ray_scene.h"
 #include "solve/pipeline.h"
 #include "support/scenes.h"
+#include "support/cli.h"
 
 namespace fs = std::filesystem;
 
 namespace penumbra::output {
 namespace {
 
-fs::path scratch(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("penumbra_exr_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+fs::path scratch(const std::string& name) { return test::scratch("penumbra_exr_", name); }
 
 // A 2 m wall in the plane z = 0 facing +z, lit by a point light in front
 // of it: nothing else in the scene, so the wall's radiosity is its direct

@@ -17,18 +17,14 @@
 #include "output/field.h"
 #include "solve/pipeline.h"
 #include "support/scenes.h"
+#include "support/cli.h"
 
 namespace fs = std::filesystem;
 
 namespace penumbra::output {
 namespace {
 
-fs::path scratch(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("penumbra_gltf_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+fs::path scratch(const std::string& name) { return test::scratch("penumbra_gltf_", name); }
 
 // A floor lit by a square lamp, with a small blocker above it.
 scene::Scene lit_floor() {

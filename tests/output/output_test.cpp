@@ -18,6 +18,7 @@
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_path.h"
+#include "support/cli.h"
 
 namespace fs = std::filesystem;
 
@@ -36,12 +37,7 @@ scene::Scene lit_floor() {
   return s;
 }
 
-fs::path scratch(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("penumbra_output_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+fs::path scratch(const std::string& name) { return test::scratch("penumbra_output_", name); }
 
 TEST(Ply, HeaderCountsMatchBody) {
   scene::Scene s = lit_floor();

@@ -13,18 +13,14 @@
 
 #include "scene/scene.h"
 #include "util/error.h"
+#include "support/cli.h"
 
 namespace fs = std::filesystem;
 
 namespace penumbra::scene {
 namespace {
 
-fs::path scratch(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("penumbra_gltf_scene_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
+fs::path scratch(const std::string& name) { return test::scratch("penumbra_gltf_scene_", name); }
 
 // Appends float positions and 16-bit indices as a primitive's accessors.
 tinygltf::Primitive add_primitive(tinygltf::Model& m, const std::vector<float>& xyz,

@@ -132,7 +132,8 @@ TEST(SceneLoadErrors, MissingSceneFileNamesTheFile) {
 TEST(SceneLoadErrors, DirectoryIsNotAScene) {
   // A folder named like a scene file.
   const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / "penumbra_scene_test_dir.obj";
+      std::filesystem::temp_directory_path() /
+      ("penumbra_scene_test_dir-" + std::to_string(::getpid()) + ".obj");
   std::filesystem::create_directories(dir);
   const std::string message = load_error(dir.string());
   std::filesystem::remove(dir);

@@ -23,6 +23,7 @@
 #include "scene/generate.h"
 #include "scene/scene.h"
 #include "util/rng.h"
+#include "support/cli.h"
 
 namespace penumbra::transport {
 namespace {
@@ -922,9 +923,7 @@ TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnGeneratedOffice) {
   // A generated office of 1,000 faces (16 luminaires and a distant sun; walls
   // with door notches, which are split into triangles; furniture turned by
   // arbitrary angles): random points on random faces.
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / "penumbra_exact_direct_office";
-  std::filesystem::remove_all(dir);
+  const std::filesystem::path dir = test::scratch("penumbra_exact_direct_", "office");
   scene::GenerateOptions o;
   o.faces = 1000;
   scene::write_generated_interior(dir / "office.json", o);
