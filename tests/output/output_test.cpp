@@ -25,17 +25,7 @@ namespace fs = std::filesystem;
 namespace penumbra::output {
 namespace {
 
-// A floor lit by a square light above it, with a small blocker.
-scene::Scene lit_floor() {
-  scene::Scene s;
-  s.path = "lit_floor";
-  int light = test::add_material(s, "light", Rgb::all(0), Rgb(12, 10, 8));
-  int white = test::add_material(s, "white", Rgb::all(0.6));
-  test::add_rect_z(s, -0.25, 0.25, -0.25, 0.25, 1.0, false, light);
-  test::add_rect_z(s, -1, 1, -1, 1, 0.0, true, white);
-  test::add_rect_z(s, 0.2, 0.4, -0.1, 0.1, 0.5, true, white);
-  return s;
-}
+using test::lit_floor;
 
 fs::path scratch(const std::string& name) { return test::scratch("penumbra_output_", name); }
 

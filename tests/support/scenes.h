@@ -109,4 +109,16 @@ inline scene::Scene unit_square() {
   return s;
 }
 
+// A floor lit by a square lamp, with a small blocker above it.
+inline scene::Scene lit_floor() {
+  scene::Scene s;
+  s.path = "lit_floor";
+  int light = add_material(s, "light", Rgb::all(0), Rgb(12, 10, 8));
+  int white = add_material(s, "white", Rgb::all(0.6));
+  add_rect_z(s, -0.25, 0.25, -0.25, 0.25, 1.0, false, light);
+  add_rect_z(s, -1, 1, -1, 1, 0.0, true, white);
+  add_rect_z(s, 0.2, 0.4, -0.1, 0.1, 0.5, true, white);
+  return s;
+}
+
 }  // namespace penumbra::test
