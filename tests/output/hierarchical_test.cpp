@@ -35,7 +35,7 @@ double difference(const scene::Scene& s, const solve::Solution& a, const solve::
   return output::error_between(s, a, b).summary_relative;
 }
 
-// The bound is 0.2% for every basis. Measured at the default link
+// The bound is 0.2% for every basis. Measured at the default link
 // tolerance 0.15 on the default Cornell mesh: constant 0.084%, linear
 // 0.101%, quadratic 0.124% (on the default mesh; the test runs quadratic
 // at max-edge 0.07); two dense solutions with different seeds differ by
