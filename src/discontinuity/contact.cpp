@@ -110,6 +110,23 @@ bool has(const std::vector<double>& h, bool positive) {
 
 // The contact segments on `receiver` from `other` (appended). Scratch
 // vectors are passed in to spare allocations.
+// A curve the geometry alone makes on face `receiver` (local end points a,
+// b) because of face `other`: no emitter, no wedge vertex or edge.
+CriticalSegment geometric_curve(int receiver, int other, const Vec2& a, const Vec2& b, int degree,
+                                CurveKind kind) {
+  CriticalSegment seg;
+  seg.face = receiver;
+  seg.a = a;
+  seg.b = b;
+  seg.degree = degree;
+  seg.emitter = kNoEmitter;
+  seg.kind = kind;
+  seg.occluder = other;
+  seg.vertex = -1;
+  seg.edge = -1;
+  return seg;
+}
+
 void contact_pair(const scene::Scene& scene, int receiver, int other, double tolerance,
                   std::vector<double>& ha, std::vector<double>& hb,
                   std::vector<CriticalSegment>& out) {
@@ -150,23 +167,10 @@ void contact_pair(const scene::Scene& scene, int receiver, int other, double tol
                                 level_intervals(a.vertices, ha, -1, origin, d));
   for (const Interval& s : intersect(front, inside)) {
     if (!(s.second - s.first > tolerance)) continue;
-    CriticalSegment seg;
-    seg.face = receiver;
-    seg.a = a.frame.to_local(origin + d * s.first);
-    seg.b = a.frame.to_local(origin + d * s.second);
-    seg.degree = 0;
-    seg.emitter = kNoEmitter;
-    seg.kind = CurveKind::kContact;
-    seg.occluder = other;
-    seg.vertex = -1;
-    seg.edge = -1;
-    out.push_back(seg);
+    out.push_back(geometric_curve(receiver, other, a.frame.to_local(origin + d * s.first),
+                                  a.frame.to_local(origin + d * s.second), 0, CurveKind::kContact));
   }
 }
-
-}  // namespace
-
-namespace {
 
 // For every face A (in parallel, results in face order): the faces whose
 // bounds the BVH finds within reach(A) of A's bounding rectangle in its
@@ -238,10 +242,10 @@ std::vector<CriticalSegment> contact_segments(const scene::Scene& scene, const F
 namespace {
 
 // The pieces of segment pq (in A's frame) inside A's open interior, farther
-// than `tolerance` from A's boundary at their middles, appended as
+// than `tolerance` from A's boundary at their middles, appended as degree-1
 // proximity segments of A hovered over by `other`.
 void clip_to_interior(const scene::Face& a, int receiver, int other, const Vec2& p, const Vec2& q,
-                      double tolerance, int degree, std::vector<CriticalSegment>& out) {
+                      double tolerance, std::vector<CriticalSegment>& out) {
   const Vec2 d = q - p;
   const double len = length(d);
   if (!(len > tolerance)) return;
@@ -267,17 +271,7 @@ void clip_to_interior(const scene::Face& a, int receiver, int other, const Vec2&
     if ((!inside || k + 2 == cuts.size()) && start >= 0) {
       const double end = inside ? cuts[k + 1] : cuts[k];
       if ((end - start) * len > tolerance) {
-        CriticalSegment seg;
-        seg.face = receiver;
-        seg.a = p + d * start;
-        seg.b = p + d * end;
-        seg.degree = degree;
-        seg.emitter = kNoEmitter;
-        seg.kind = CurveKind::kProximity;
-        seg.occluder = other;
-        seg.vertex = -1;
-        seg.edge = -1;
-        out.push_back(seg);
+        out.push_back(geometric_curve(receiver, other, p + d * start, p + d * end, 1, CurveKind::kProximity));
       }
       start = -1;
     }
@@ -332,7 +326,7 @@ std::vector<CriticalSegment> proximity_segments(const scene::Scene& scene, const
         for (double offset : {0.0, kProximityStrip * gap, -kProximityStrip * gap}) {
           const std::vector<Vec2> ring = offset == 0 ? outline : offset_polygon(outline, offset);
           for (std::size_t k = 0; k < ring.size(); ++k)
-            clip_to_interior(a, f, g, ring[k], ring[(k + 1) % ring.size()], tolerance, 1, out);
+            clip_to_interior(a, f, g, ring[k], ring[(k + 1) % ring.size()], tolerance, out);
         }
       },
       stats);
