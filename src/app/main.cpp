@@ -67,13 +67,6 @@ struct CameraArgs {
   }
 };
 
-output::Image render(const scene::Scene& scene, const solve::Solution& s,
-                     const output::RenderOptions& ro) {
-  raytrace::RayScene rays(scene);
-  output::RadiosityField field(scene, s);
-  return output::render(scene, rays, field, ro);
-}
-
 bool is_exr(const fs::path& path) {
   std::string e = path.extension().string();
   for (char& c : e) c = char(std::tolower((unsigned char)c));
@@ -403,7 +396,7 @@ int main(int argc, char** argv) {
       if (is_exr(image_path) && ro.false_colour != output::FalseColour::kNone)
         throw InputError("--false-colour", "an OpenEXR image holds the radiosity in W/m^2; "
                                            "false colour is written as PNG only");
-      output::Image image = render(scene, s, ro);
+      output::Image image = output::render_solution(scene, s, ro);
       if (is_exr(image_path))
         output::write_exr(image_path, image);
       else

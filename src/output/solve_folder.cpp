@@ -20,11 +20,7 @@ void write_solve_folder(const std::filesystem::path& out, const scene::Scene& sc
   // too), and the files go into a folder that replaces `out` as a whole.
   const double exposure = auto_exposure(scene, s);
   Image picture;
-  if (image) {
-    raytrace::RayScene rays(scene);
-    RadiosityField field(scene, s);
-    picture = render(scene, rays, field, RenderOptions{});
-  }
+  if (image) picture = render_solution(scene, s, RenderOptions{});
   try {
     OutputFolder folder(out, "solution.json");
     const std::filesystem::path& dir = folder.path();
@@ -43,6 +39,12 @@ void write_solve_folder(const std::filesystem::path& out, const scene::Scene& sc
     throw std::runtime_error(out.string() + ": the result was not written, the folder is as it was (" +
                              e.what() + ")");
   }
+}
+
+Image render_solution(const scene::Scene& scene, const solve::Solution& s, const RenderOptions& options) {
+  raytrace::RayScene rays(scene);
+  RadiosityField field(scene, s);
+  return render(scene, rays, field, options);
 }
 
 scene::Scene load_solution_scene(const solve::Solution& s) {

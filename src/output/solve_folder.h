@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "output/image.h"
 #include "scene/scene.h"
 #include "solve/pipeline.h"
 
@@ -16,6 +17,9 @@ namespace penumbra::output {
 // was, if a write fails).
 void write_solve_folder(const std::filesystem::path& out, const scene::Scene& scene,
                         const solve::Solution& s, bool image = true);
+
+// A picture of a solution (its own ray scene and radiosity field).
+Image render_solution(const scene::Scene& scene, const solve::Solution& s, const RenderOptions& options);
 
 // The scene a solution was solved from (Solution::scene_path), loaded again.
 // Throws InputError if it cannot be loaded, or if it is not the scene solved
