@@ -76,21 +76,44 @@ bool box_hidden_by_polygon(const Vec3& x, const Bounds3& box, const Frame& f,
   const double hx = f.height(x);
   if (!(std::abs(hx) > margin)) return false;
   const double side = hx > 0 ? 1.0 : -1.0;
-  std::array<K::Point_2, 8> corners;
+  // Cheapest tests first: every corner beyond the plane, then the projected
+  // corners' bounding rectangle inside the polygon's, before any
+  // point-in-polygon test.
+  std::array<Vec3, 8> corner3;
+  std::array<double, 8> height;
   for (int k = 0; k < 8; ++k) {
-    const Vec3 c{(k & 1) ? box.hi.x : box.lo.x, (k & 2) ? box.hi.y : box.lo.y,
-                 (k & 4) ? box.hi.z : box.lo.z};
-    const double hc = f.height(c);
-    if (!(side * hc < -margin)) return false;  // not wholly beyond the plane
-    const Vec2 q = f.to_local(x + (c - x) * (hx / (hx - hc)));
-    if (!point_in_polygon(local, q) || !(distance_to_boundary(local, q) > margin)) return false;
-    corners[std::size_t(k)] = K::Point_2(q.x, q.y);
+    corner3[std::size_t(k)] = {(k & 1) ? box.hi.x : box.lo.x, (k & 2) ? box.hi.y : box.lo.y,
+                               (k & 4) ? box.hi.z : box.lo.z};
+    height[std::size_t(k)] = f.height(corner3[std::size_t(k)]);
+    if (!(side * height[std::size_t(k)] < -margin)) return false;  // not wholly beyond the plane
   }
-  std::vector<K::Point_2> hull_points;
-  CGAL::convex_hull_2(corners.begin(), corners.end(), std::back_inserter(hull_points));
-  std::vector<Vec2> hull;
-  for (const K::Point_2& p : hull_points) hull.push_back({p.x(), p.y()});
-  const std::size_t m = hull.size();
+  std::array<Vec2, 8> projected;
+  for (std::size_t k = 0; k < 8; ++k)
+    projected[k] = f.to_local(x + (corner3[k] - x) * (hx / (hx - height[k])));
+  Vec2 lo = projected[0], hi = projected[0];
+  for (std::size_t k = 1; k < 8; ++k) {
+    lo = {std::min(lo.x, projected[k].x), std::min(lo.y, projected[k].y)};
+    hi = {std::max(hi.x, projected[k].x), std::max(hi.y, projected[k].y)};
+  }
+  Vec2 plo = local[0], phi = local[0];
+  for (const Vec2& p : local) {
+    plo = {std::min(plo.x, p.x), std::min(plo.y, p.y)};
+    phi = {std::max(phi.x, p.x), std::max(phi.y, p.y)};
+  }
+  if (lo.x - margin < plo.x || lo.y - margin < plo.y || hi.x + margin > phi.x || hi.y + margin > phi.y)
+    return false;
+  std::array<K::Point_2, 8> corners;
+  for (std::size_t k = 0; k < 8; ++k) {
+    const Vec2& q = projected[k];
+    if (!point_in_polygon(local, q) || !(distance_to_boundary(local, q) > margin)) return false;
+    corners[k] = K::Point_2(q.x, q.y);
+  }
+  std::array<K::Point_2, 8> hull_points;
+  const std::size_t m =
+      std::size_t(CGAL::convex_hull_2(corners.begin(), corners.end(), hull_points.begin()) -
+                  hull_points.begin());
+  std::array<Vec2, 8> hull;
+  for (std::size_t k = 0; k < m; ++k) hull[k] = {hull_points[k].x(), hull_points[k].y()};
   // No polygon vertex in the hull grown by the margin (the hull is
   // counter-clockwise: inside means left of every edge). A hull of fewer
   // than three corners (a box seen edge-on) has no inside; its edge is

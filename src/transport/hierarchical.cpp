@@ -188,6 +188,8 @@ class TreeBuilder {
                                                  angle_between(node.axis, b.axis) + b.half_angle));
       }
     }
+    node.sin_half = std::sin(node.half_angle);
+    node.cos_half = std::cos(node.half_angle);
     return index;
   }
 
@@ -325,11 +327,13 @@ constexpr int kRayTestElements = 64;
 
 class Walker {
  public:
-  Walker(const scene::Scene& s, const Hierarchy& h, const raytrace::RayScene& rays, double tolerance)
+  Walker(const scene::Scene& s, const Hierarchy& h, const raytrace::RayScene& rays, double tolerance,
+         const std::vector<float>* reach)
       : scene(s),
         h(h),
         rays(rays),
         tolerance(tolerance),
+        reach(reach),
         slack(1e-9 * s.diameter()),
         margin(4 * rays.epsilon()) {}
 
@@ -341,6 +345,10 @@ class Walker {
   struct Counts {
     std::uint64_t hidden = 0, rays = 0;
   };
+  // The largest ratio of radius to distance at which node b is linked: the
+  // tolerance, widened for nodes whose light is faint (contribution_reach).
+  double ratio(int b) const { return reach ? tolerance * double((*reach)[std::size_t(b)]) : tolerance; }
+
   template <class OnLink, class OnNear>
   Counts walk(const Receiver& r, OnLink&& link, OnNear&& near) const {
     std::vector<int> stack{0};
@@ -351,7 +359,7 @@ class Walker {
       const int b = stack.back();
       stack.pop_back();
       const Hierarchy::Node& node = h.nodes[std::size_t(b)];
-      const Visit visit = classify(r, node);
+      const Visit visit = classify(r, node, b);
       if (visit != Visit::kSkip && is_hidden(r, node, occluders, counts.rays)) {
         ++counts.hidden;
         continue;
@@ -408,7 +416,7 @@ class Walker {
     return true;
   }
 
-  Visit classify(const Receiver& r, const Hierarchy::Node& node) const {
+  Visit classify(const Receiver& r, const Hierarchy::Node& node, int b) const {
     if (node.face == r.face) return Visit::kSkip;  // coplanar: no exchange
     // The box's extent along the receiver's normal, relative to its plane.
     const Vec3 centre = (node.box.lo + node.box.hi) * 0.5, half = node.box.diagonal() * 0.5;
@@ -425,22 +433,34 @@ class Walker {
       if (side <= slack) return Visit::kSkip;  // behind the node's plane
       facing = true;
     } else if (distance > node.radius) {
-      const double spread_angle = std::asin(std::min(1.0, node.radius / distance));
-      const double a = angle_between(node.axis, to_x / distance);
-      if (a - node.half_angle - spread_angle >= kPi / 2) return Visit::kSkip;
-      facing = a + node.half_angle + spread_angle < kPi / 2;
+      // The angle a between the cone's axis and the direction to x against
+      // theta = half-angle + the node's angular radius s seen from x: all
+      // elements face away if a >= pi/2 + theta, all face x if
+      // a < pi/2 - theta. Compared as cosines (cos a = axis . u), with
+      // sin theta and cos theta from the node's stored sine and cosine of its
+      // half-angle and sin s = radius / distance: no inverse trigonometry.
+      const double sin_s = std::min(1.0, node.radius / distance);
+      const double cos_s = std::sqrt(std::max(0.0, 1 - sin_s * sin_s));
+      const double sin_t = node.sin_half * cos_s + node.cos_half * sin_s;
+      const double cos_t = node.cos_half * cos_s - node.sin_half * sin_s;
+      const double cos_a = dot(node.axis, to_x) / distance;
+      const bool acute = cos_t >= 0 && sin_t >= 0;  // theta <= pi/2
+      if (acute && cos_a <= -sin_t) return Visit::kSkip;
+      facing = acute && cos_t > 0 && cos_a > sin_t;
     } else {
       facing = false;
     }
     if (node.child[0] < 0) return Visit::kNear;
-    if (facing && mid - spread >= -slack && node.radius <= tolerance * distance) return Visit::kLink;
+    if (facing && mid - spread >= -slack && node.radius <= ratio(b) * distance) return Visit::kLink;
     return Visit::kOpen;
   }
 
   const scene::Scene& scene;
   const Hierarchy& h;
   const raytrace::RayScene& rays;
-  double tolerance, slack, margin;
+  double tolerance;
+  const std::vector<float>* reach;  // per node, null: 1 everywhere
+  double slack, margin;
 };
 
 // A link whose shadow rays are neither all blocked nor all free is refused
@@ -459,6 +479,91 @@ constexpr double kPartialRatio = 0.5;
 // the P2 estimator: its test runs 64 rays per pair, where both transports
 // are at 0.034%).
 constexpr int kPartialRays = 4;
+
+// Contribution-weighted refinement (Hanrahan, Salzman and Aupperle 1991
+// refine a link by its factor times its source's radiosity, "BF", not by
+// its size alone). Before the operator is built the direct term is known at
+// every collocation point, so each element's reflected radiosity can be
+// estimated as
+//     R^_e = max over channels of rho_e (max of H_direct over its points + H_amb),
+// H_amb the ambient irradiance of the classic estimate (Cohen, Chen, Wallace
+// and Greenberg 1988): the area mean of rho H_direct, times 1 / (1 - mean
+// rho) for the bounces after it. A node's R^ is its elements' largest, and
+// R_ref is the area mean of R^_e over the scene. A link's error grows as its
+// factor F ~ (r/D)^2 times R^ times the first-order remainder (r/D)^2, so a
+// node whose light is faint (R^_b < R_ref) keeps the error of a node of
+// R_ref at ratio tolerance if it is linked at
+//     r / D <= tolerance (R_ref / R^_b)^(1/4),
+// widened at most kMaxReach times (a node as bright as R_ref or brighter is
+// linked exactly as before). Its shadow rays follow its share of the light
+// the same way: the strata of factor f become those of f min(1, R^/R_ref),
+// and a near-field element whose weighted share is under one ray traces one.
+// The estimate only steers where the work goes: every value stays the
+// estimator it was (exact factors, unbiased visibility).
+constexpr double kMaxReach = 2;
+
+struct ContributionScale {
+  std::vector<float> reach;           // per node: factor >= 1 on the tolerance
+  std::vector<float> node_weight;     // per node: min(1, R^_b / R_ref)
+  std::vector<float> element_weight;  // per element: min(1, R^_e / R_ref)
+};
+
+ContributionScale contribution_scale(const scene::Scene& s, const mesh::Mesh& mesh, const Hierarchy& h,
+                                     const std::vector<Rgb>& direct) {
+  const std::size_t elements = h.element_area.size();
+  const std::size_t per = std::size_t(h.per_element);
+  std::vector<Rgb> peak(elements), mean(elements);
+  Rgb reflected, reflectance;
+  double area = 0;
+  for (std::size_t e = 0; e < elements; ++e) {
+    for (std::size_t k = 0; k < per; ++k) {
+      const Rgb& d = direct[std::size_t(h.element_unknowns[e * per + k])];
+      mean[e] += d * (1.0 / double(per));
+      for (int c = 0; c < 3; ++c) peak[e][c] = std::max(peak[e][c], d[c]);
+    }
+    const Rgb& rho = s.material_of(mesh.elements[e].face).reflectance;
+    reflected += rho * mean[e] * h.element_area[e];
+    reflectance += rho * h.element_area[e];
+    area += h.element_area[e];
+  }
+  Rgb ambient;
+  for (int c = 0; c < 3; ++c)
+    ambient[c] = area > 0 ? reflected[c] / area / std::max(1e-3, 1 - reflectance[c] / area) : 0.0;
+  std::vector<double> bright(elements);
+  double ref = 0;
+  for (std::size_t e = 0; e < elements; ++e) {
+    const Rgb& rho = s.material_of(mesh.elements[e].face).reflectance;
+    bright[e] = (rho * (peak[e] + ambient)).max_component();
+    ref += bright[e] * h.element_area[e];
+  }
+  ref = area > 0 ? ref / area : 0.0;
+  ContributionScale out;
+  out.element_weight.resize(elements, 1.0f);
+  out.node_weight.resize(h.nodes.size(), 1.0f);
+  out.reach.resize(h.nodes.size(), 1.0f);
+  if (!(ref > 0)) return out;  // no light reflected anywhere: nothing to weigh
+  std::vector<double> node_bright(h.nodes.size(), 0.0);
+  for (std::size_t b = h.nodes.size(); b-- > 0;) {
+    const Hierarchy::Node& node = h.nodes[b];
+    node_bright[b] = node.child[0] < 0 ? bright[std::size_t(h.order[std::size_t(node.begin)])]
+                                       : std::max(node_bright[std::size_t(node.child[0])],
+                                                  node_bright[std::size_t(node.child[1])]);
+    const double ratio = node_bright[b] / ref;
+    out.node_weight[b] = float(std::min(1.0, ratio));
+    out.reach[b] = float(ratio > 0 ? std::clamp(std::pow(ratio, -0.25), 1.0, kMaxReach) : kMaxReach);
+  }
+  for (std::size_t e = 0; e < elements; ++e) out.element_weight[e] = float(std::min(1.0, bright[e] / ref));
+  return out;
+}
+
+// The strata of a pair of unoccluded factor f whose share of the light is
+// weighted by w <= 1: adaptive_strata(f) at w = 1 but for the least shares,
+// and one ray (a single stratum) where the weighted share would not earn
+// one (1024 rays per unit of weighted factor, adaptive_strata's rate).
+int weighted_strata(double f, double w) {
+  if (1024 * f * w <= 1) return 1;
+  return adaptive_strata(f * w);
+}
 
 // Up to this many faces the near field skips rays between face pairs that
 // nothing can occlude (face_pairs_maybe_occluded, cubic in the faces).
@@ -525,7 +630,7 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
       h->area_prefix[k + 1] = h->area_prefix[k] + mesh.elements[std::size_t(h->order[k])].area;
   }
 
-  const Walker walker(s, *h, rays, o.link_tolerance);
+  const Walker walker(s, *h, rays, o.link_tolerance, nullptr);
   auto receiver = [&](int i) {
     const int face = points.face[std::size_t(i)];
     return Receiver{points.point[std::size_t(i)], s.faces[std::size_t(face)].normal, face};
@@ -547,7 +652,8 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
   // nodes it found hidden. A function
   // of i alone (its seeds are the row's and the pairs'), so a row built
   // twice comes out the same.
-  auto build_row = [&](int i, std::vector<Hierarchy::Link>& row_links,
+  auto build_row = [&](int i, const Walker& walker, const ContributionScale* scale,
+                       std::vector<Hierarchy::Link>& row_links,
                        std::vector<Hierarchy::Entry>& row_entries) {
       raytrace::set_ray_thread_flags();
       Rng rng(detail::matrix_row_seed(o.seed, i));
@@ -593,12 +699,14 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
                 if (!rays.occluded(r.x, y, r.face, el.face)) visible += w;
               }
             };
-            const int strata = fixed_strata ? fixed_strata : adaptive_strata(f_est);
+            const int strata =
+                fixed_strata ? fixed_strata
+                             : adaptive_strata(scale ? f_est * double(scale->node_weight[std::size_t(b)]) : f_est);
             sample(strata * strata);
             double v = weight > 0 ? visible / weight : 0.0;
             // Refused before any more rays are spent on it: its children
             // trace their own.
-            if (v > 0 && v < 1 && node.radius > kPartialRatio * o.link_tolerance * std::sqrt(dist2))
+            if (v > 0 && v < 1 && node.radius > kPartialRatio * walker.ratio(b) * std::sqrt(dist2))
               return false;
             if (v > 0 && v < 1 && !fixed_strata) {
               // Partly hidden: kPartialRays times the rays, so that a link
@@ -644,7 +752,9 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
             int strata = 0;
             if (maybe_occluded.empty() ||
                 maybe_occluded[std::size_t(r.face) * s.faces.size() + std::size_t(el.face)]) {
-              strata = fixed_strata ? fixed_strata : adaptive_strata(f);
+              strata = fixed_strata ? fixed_strata
+                       : scale        ? weighted_strata(f, double(scale->element_weight[std::size_t(e)]))
+                                      : adaptive_strata(f);
               rays_used += std::uint64_t(strata) * std::uint64_t(strata);
             }
             const std::array<double, 6> m = detail::occluded_element_values(
@@ -680,7 +790,7 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
     tbb::parallel_for(0, samples, [&](int k) {
       std::vector<Hierarchy::Link> l;
       std::vector<Hierarchy::Entry> e;
-      build_row(int((long long)(k) * n / samples), l, e);
+      build_row(int((long long)(k) * n / samples), walker, nullptr, l, e);
       sample_links[std::size_t(k)] = l.size();
       sample_entries[std::size_t(k)] = e.size();
     });
@@ -707,13 +817,20 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
 
   detail::compute_direct_term(s, rays, o, points, t);
   auto t0 = clock::now();
+  const ContributionScale scale = o.contribution_weighted
+                                      ? contribution_scale(s, mesh, *h, t.direct)
+                                      : ContributionScale{};
+  const Walker weighted(s, *h, rays, o.link_tolerance,
+                        o.contribution_weighted ? &scale.reach : nullptr);
   h->links.resize(std::size_t(n));
   h->entries.resize(std::size_t(n));
   std::vector<Walker::Counts> used(static_cast<std::size_t>(n));
   {
     Progress progress("links", std::size_t(n));
     tbb::parallel_for(0, n, [&](int i) {
-      used[std::size_t(i)] = build_row(i, h->links[std::size_t(i)], h->entries[std::size_t(i)]);
+      used[std::size_t(i)] =
+          build_row(i, weighted, o.contribution_weighted ? &scale : nullptr, h->links[std::size_t(i)],
+                    h->entries[std::size_t(i)]);
       progress.advance();
     });
   }

@@ -25,6 +25,11 @@
 // (Lambert's closed form, kernel moments of linear and quadratic elements,
 // the same visibility estimators) into per-row sparse entries.
 //
+// Where a node's light is faint (its estimated reflected radiosity, from
+// the direct term, below the scene's mean) the link ratio widens and its
+// rays thin out with its share of the light (contribution weighting,
+// hierarchical.cpp; TransportOptions::contribution_weighted).
+//
 // Points walk the hierarchy independently (rows in parallel, each with its
 // own seed, in a fixed order), so the operator does not depend on the thread
 // count. The number of links per point grows as log(n) / link_tolerance^2
@@ -58,6 +63,7 @@ class Hierarchy {
     int face = -1;          // the face of all its elements, -1 if several
     Vec3 axis;              // normal cone: axis and half-angle (radians)
     double half_angle = 0;
+    double sin_half = 0, cos_half = 1;  // of half_angle
     int begin = 0, end = 0;  // its elements: order[begin, end)
     // Inner nodes: its boundary, edges[edge_begin, edge_end) (the elements'
     // edges that no other of its elements shares, directed counter-clockwise

@@ -63,6 +63,11 @@ struct TransportOptions {
   // from a collocation point for a link (hierarchical.h); smaller is more
   // accurate and costs about 1/tolerance^2 more links.
   double link_tolerance = 0.15;
+  // Hierarchical only: steer refinement and shadow rays by each node's share
+  // of the light, estimated from the direct term (hierarchical.cpp,
+  // contribution_scale); false: by geometry alone, as a baseline for tests
+  // and benchmarks.
+  bool contribution_weighted = true;
   // Refuse (InputError) a transport whose estimated memory exceeds this many
   // bytes; 0: three quarters of the machine's physical memory.
   double memory_limit_bytes = 0;

@@ -160,6 +160,20 @@ MUTATIONS = [
         "test_output", "HierarchicalTransport.NodesHidden*",
         "the same, seen through the hierarchical transport's hidden nodes"),
     Mutation(
+        "faint-pairs-traced-with-no-rays",
+        "src/transport/hierarchical.cpp",
+        "if (1024 * f * w <= 1) return 1;",
+        "if (1024 * f * w <= 1) return 0;",
+        "test_output", "HierarchicalTransport.FaintLight*",
+        "near-field pairs whose weighted share is under one ray are taken as unoccluded"),
+    Mutation(
+        "faint-nodes-reach-exponent-1",
+        "src/transport/hierarchical.cpp",
+        "std::pow(ratio, -0.25)",
+        "std::pow(ratio, -1.0)",
+        "test_output", "HierarchicalTransport.FaintLight*",
+        "dim nodes linked at tolerance (R_ref / R)^1 instead of ^(1/4)"),
+    Mutation(
         "scene-hash-not-compared",
         "src/output/solution_io.cpp",
         "  if (now != s.scene_hash)\n",

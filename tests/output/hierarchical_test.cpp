@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 
@@ -110,6 +112,63 @@ TEST(HierarchicalTransport, NodesHiddenBehindAWallAreDroppedWithoutChangingTheSo
   ASSERT_TRUE(h.converged);
   EXPECT_GT(h.hierarchy.hidden_nodes, 10'000u);
   EXPECT_LT(difference(s, h, d), 0.002);
+}
+
+// Relative RMS difference of B - E between two solutions of one mesh,
+// over the constant elements whose centroid satisfies `keep`.
+template <class Keep>
+double element_difference(const solve::Solution& a, const solve::Solution& b, Keep keep) {
+  double num = 0, den = 0;
+  for (std::size_t e = 0; e < a.mesh.elements.size(); ++e) {
+    if (!keep(a.mesh.elements[e].centroid)) continue;
+    for (int c = 0; c < 3; ++c) {
+      const double x = a.reflected[e][c], y = b.reflected[e][c];
+      num += (x - y) * (x - y) * a.mesh.elements[e].area;
+      den += y * y * a.mesh.elements[e].area;
+    }
+  }
+  return std::sqrt(num / den);
+}
+
+// Contribution weighting (TransportOptions::contribution_weighted): nodes
+// whose light is faint are linked earlier and traced with fewer rays. On
+// the two rooms the second room gets only what comes through the door, so
+// it is where rays are saved and where an error would show: each room is
+// compared with the dense solution separately. Measured at max-edge 0.3
+// (2,766 elements): 7.36 M rays weighted against 9.34 M by geometry alone
+// (0.79); from dense, the lit room 0.091% weighted and 0.077% by geometry,
+// the dark room 1.18% and 1.06% (1.23% and 1.14% with seed 7), the whole
+// 0.137% and 0.120%; two dense solutions of different seeds differ by
+// 0.38% in the dark room and 0.036% in the lit one. The bounds: at most
+// 0.85 of the rays (a weighting that does nothing fails), the whole within
+// the transport's 0.2%, the dark room within 1.6% (1.3 times the measured).
+// Deliberate bugs tried are listed in docs/testing.md.
+TEST(HierarchicalTransport, FaintLightIsTracedWithFewerRaysAndTheSolutionStaysDense) {
+  const scene::Scene s =
+      scene::load_scene(std::string(PENUMBRA_SOURCE_DIR) + "/tests/data/scenes/two_rooms.json");
+  auto solve = [&](transport::TransportKind kind, bool weighted) {
+    solve::RunOptions o;
+    o.mesh = "uniform";
+    o.basis = basis::Kind::kConstant;
+    o.max_edge = 0.3;
+    o.transport.kind = kind;
+    o.transport.contribution_weighted = weighted;
+    return solve::run(s, o);
+  };
+  const solve::Solution w = solve(transport::TransportKind::kHierarchical, true);
+  const solve::Solution g = solve(transport::TransportKind::kHierarchical, false);
+  const solve::Solution d = solve(transport::TransportKind::kDense, true);
+  auto lit = [](const Vec3& c) { return c.x < 2.05; };
+  auto dark = [](const Vec3& c) { return c.x > 2.05; };
+  const double w_lit = element_difference(w, d, lit), w_dark = element_difference(w, d, dark);
+  const double g_lit = element_difference(g, d, lit), g_dark = element_difference(g, d, dark);
+  std::printf("rays %llu weighted, %llu by geometry; from dense: lit %.3f%% / %.3f%%, dark %.3f%% / %.3f%%, "
+              "whole %.3f%% / %.3f%%\n",
+              (unsigned long long)w.matrix_rays, (unsigned long long)g.matrix_rays, 100 * w_lit, 100 * g_lit,
+              100 * w_dark, 100 * g_dark, 100 * difference(s, w, d), 100 * difference(s, g, d));
+  EXPECT_LT(double(w.matrix_rays), 0.85 * double(g.matrix_rays));
+  EXPECT_LT(difference(s, w, d), 0.002);
+  EXPECT_LT(w_dark, 0.016);
 }
 
 TEST(HierarchicalTransport, IdenticalForAnyThreadCount) {
