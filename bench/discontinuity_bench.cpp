@@ -48,7 +48,7 @@
 #include "discontinuity/critical.h"
 #include "mesh/mesh.h"
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "util/check.h"
 #include "util/rng.h"
 
@@ -252,7 +252,7 @@ void BM_DiscontinuityMesh(benchmark::State& state) {
   counters.set(state);
 }
 
-// The mesh as `penumbra solve` makes it (solve::lit_discontinuity_mesh):
+// The mesh as `penumbra solve` makes it (pipeline::lit_discontinuity_mesh):
 // layers across penumbra strips, sized by the exact direct light, against
 // the same mesher without them in the same run (layers:0; the same as
 // BM_DiscontinuityMesh). The extra time is mostly the exact back-projections
@@ -265,7 +265,7 @@ void BM_LitDiscontinuityMesh(benchmark::State& state) {
   mesh::DiscontinuityMeshStats stats;
   std::size_t elements = 0;
   for (auto _ : state) {
-    mesh::Mesh m = solve::lit_discontinuity_mesh(s, c.segments, kMaxEdge, &stats, layers);
+    mesh::Mesh m = pipeline::lit_discontinuity_mesh(s, c.segments, kMaxEdge, &stats, layers);
     benchmark::DoNotOptimize(m.elements.data());
     state.PauseTiming();
     elements = m.elements.size();

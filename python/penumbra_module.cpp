@@ -1,5 +1,5 @@
 // The `penumbra` Python module (pybind11): scenes, solves with the options of
-// `penumbra solve` (solve/arguments.h, shared with the command line), solved
+// `penumbra solve` (pipeline/arguments.h, shared with the command line), solved
 // folders written and read back as the command line does
 // (output/solve_folder.h), probes, critical segments, and the mesh and
 // solution arrays as NumPy views of the solution's own vectors.
@@ -39,8 +39,8 @@
 #include "output/solution_io.h"
 #include "output/solve_folder.h"
 #include "scene/scene.h"
-#include "solve/arguments.h"
-#include "solve/pipeline.h"
+#include "pipeline/arguments.h"
+#include "pipeline/pipeline.h"
 #include "util/error.h"
 
 namespace py = pybind11;
@@ -61,7 +61,7 @@ using ScenePtr = std::shared_ptr<const scene::Scene>;
 // and critical segments in world coordinates need both).
 struct SolvedScene {
   ScenePtr scene;
-  solve::Solution solution;
+  pipeline::Solution solution;
 };
 using SolvedPtr = std::shared_ptr<SolvedScene>;
 
@@ -169,7 +169,7 @@ py::array_t<double> vec3_array(const Vec3& v) {
 }
 
 // The options of a run as solve's keyword arguments spell them.
-py::dict options_dict(const solve::RunOptions& o) {
+py::dict options_dict(const pipeline::RunOptions& o) {
   py::dict d;
   d["mesh"] = o.mesh;
   d["basis"] = basis::kind_name(o.basis);
@@ -302,15 +302,15 @@ py::tuple probe_arrays(const std::vector<output::ProbeResult>& rows) {
   return py::make_tuple(b, h, face);
 }
 
-SolvedPtr solve_scene(ScenePtr scene, const solve::SolveArguments& arguments) {
-  solve::RunOptions options = solve::run_options(arguments);
+SolvedPtr solve_scene(ScenePtr scene, const pipeline::SolveArguments& arguments) {
+  pipeline::RunOptions options = pipeline::run_options(arguments);
   auto solved = std::make_shared<SolvedScene>();
   solved->scene = std::move(scene);
   {
     py::gil_scoped_release release;
     KeepFloatModes modes;
     ThreadLimit limit(arguments.threads);
-    solved->solution = solve::run(*solved->scene, options);
+    solved->solution = pipeline::run(*solved->scene, options);
   }
   return solved;
 }
@@ -474,7 +474,7 @@ PYBIND11_MODULE(penumbra, m) {
       .def_property_readonly("dof_count",
                              [](const SolvedScene& s) { return s.solution.dofs.count(); })
       .def_property_readonly("unknown_count",
-                             [](const SolvedScene& s) { return solve::unknown_count(s.solution); })
+                             [](const SolvedScene& s) { return pipeline::unknown_count(s.solution); })
       .def_property_readonly(
           "unknowns",
           [](const SolvedScene& s) {
@@ -626,18 +626,18 @@ PYBIND11_MODULE(penumbra, m) {
       .def_property_readonly(
           "unknown_faces",
           [](const SolvedScene& s) {
-            const int n = solve::unknown_count(s.solution);
+            const int n = pipeline::unknown_count(s.solution);
             py::array_t<int> a(n);
-            for (int i = 0; i < n; ++i) a.mutable_at(i) = solve::unknown_face(s.solution, i);
+            for (int i = 0; i < n; ++i) a.mutable_at(i) = pipeline::unknown_face(s.solution, i);
             return a;
           },
           "(U,) int32 copy: the face of each unknown")
       .def_property_readonly(
           "unknown_weights",
           [](const SolvedScene& s) {
-            const int n = solve::unknown_count(s.solution);
+            const int n = pipeline::unknown_count(s.solution);
             py::array_t<double> a(n);
-            for (int i = 0; i < n; ++i) a.mutable_at(i) = solve::unknown_weight(s.solution, i);
+            for (int i = 0; i < n; ++i) a.mutable_at(i) = pipeline::unknown_weight(s.solution, i);
             return a;
           },
           "(U,) float64 copy: the integral of each unknown's basis function, m^2 "
@@ -680,7 +680,7 @@ PYBIND11_MODULE(penumbra, m) {
         return "<penumbra.Solution of '" + s.solution.scene_path + "': " + s.solution.options.mesh +
                " mesh, " + basis::kind_name(s.solution.options.basis) + " basis, " +
                std::to_string(s.solution.mesh.elements.size()) + " elements, " +
-               std::to_string(solve::unknown_count(s.solution)) + " unknowns>";
+               std::to_string(pipeline::unknown_count(s.solution)) + " unknowns>";
       });
 
   // ---- Functions
@@ -691,7 +691,7 @@ PYBIND11_MODULE(penumbra, m) {
       "Load an OBJ, JSON, glTF or GLB scene (validated, coplanar faces merged); its warnings "
       "are issued as UserWarning. Raises InputError naming the file, line or face.");
 
-  const solve::SolveArguments defaults;
+  const pipeline::SolveArguments defaults;
   m.def(
       "solve",
       [](const py::object& scene, const std::string& mesh, const std::string& basis,
@@ -700,7 +700,7 @@ PYBIND11_MODULE(penumbra, m) {
          const std::string& transport, double link_tolerance, double memory_limit,
          const std::string& solver, double relaxation, double tolerance, std::uint64_t seed,
          int threads) {
-        solve::SolveArguments a;
+        pipeline::SolveArguments a;
         a.mesh = mesh;
         a.basis = basis;
         a.max_edge = max_edge;
@@ -788,11 +788,11 @@ PYBIND11_MODULE(penumbra, m) {
   m.def(
       "critical_segments",
       [](const scene::Scene& scene, double significance, bool contact, int threads) {
-        solve::SolveArguments a;
+        pipeline::SolveArguments a;
         a.significance = significance;
         a.contact = contact;
         a.threads = threads;
-        discontinuity::CriticalOptions co = solve::run_options(a).critical;
+        discontinuity::CriticalOptions co = pipeline::run_options(a).critical;
         std::vector<discontinuity::CriticalSegment> segments;
         {
           py::gil_scoped_release release;

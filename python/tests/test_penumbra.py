@@ -328,7 +328,7 @@ def test_solve_write_and_probe_agree_with_the_command_line(tmp_path, cli):
     assert json.loads((ours / "stats.json").read_text())["dofs"] == sol.dof_count
 
     # The command line with the same options solves the same system: the
-    # option mapping is shared (solve/arguments.h), and solution.json keeps
+    # option mapping is shared (pipeline/arguments.h), and solution.json keeps
     # every double exactly.
     theirs = tmp_path / "cli"
     subprocess.run([cli, "solve", str(scene), "-o", str(theirs), "--basis", "linear",

@@ -32,7 +32,7 @@ void run(const ErrorCommand& c) {
   if (!fs::is_directory(out))
     throw InputError(out_dir, "no such folder (expected a solved output folder, see `penumbra solve`)");
   fs::path solution_file = out / "solution.json";
-  solve::Solution s = output::read_solution(solution_file);
+  pipeline::Solution s = output::read_solution(solution_file);
   scene::Scene scene = with_warnings(output::load_solution_scene(s));
   output::L2Options lo;
   lo.level = c.error_level;
@@ -49,7 +49,7 @@ void run(const ErrorCommand& c) {
     if (!fs::is_directory(ref_dir))
       throw InputError(reference_arg, "no such folder (--reference is exact or a solved output folder)");
     fs::path ref_file = ref_dir / "solution.json";
-    solve::Solution ref = output::read_solution(ref_file);
+    pipeline::Solution ref = output::read_solution(ref_file);
     report.reference = fs::absolute(ref_dir).string();
     report.reference_elements = ref.mesh.elements.size();
     report.reference_dofs = output::read_stats_dofs(ref_dir);

@@ -47,7 +47,7 @@ void run(GridCommand& c) {
   fs::path out(out_dir);
   if (!fs::is_directory(out))
     throw InputError(out_dir, "no such folder (expected a solved output folder, see `penumbra solve`)");
-  solve::Solution s = output::read_solution(out / "solution.json");
+  pipeline::Solution s = output::read_solution(out / "solution.json");
   scene::Scene scene = with_warnings(output::load_solution_scene(s));
   output::IlluminanceGrid grid;
   {

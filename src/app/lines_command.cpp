@@ -9,8 +9,8 @@
 #include "app/scene_input.h"
 #include "discontinuity/critical.h"
 #include "output/lines.h"
-#include "solve/arguments.h"
-#include "solve/pipeline.h"
+#include "pipeline/arguments.h"
+#include "pipeline/pipeline.h"
 #include "util/output_folder.h"
 
 namespace fs = std::filesystem;
@@ -21,7 +21,7 @@ namespace {
 
 struct LinesCommand {
   std::string scene_path, out_dir;
-  solve::SolveArguments sa;  // max_edge and significance, with solve's defaults
+  pipeline::SolveArguments sa;  // max_edge and significance, with solve's defaults
   bool no_contact = false;
   bool no_layers = false;
 };
@@ -35,7 +35,7 @@ void run(const LinesCommand& c) {
   co.contact = !c.no_contact;
   discontinuity::CriticalStats cs;
   auto segments = discontinuity::critical_segments(scene, co, &cs);
-  mesh::Mesh m = solve::lit_discontinuity_mesh(
+  mesh::Mesh m = pipeline::lit_discontinuity_mesh(
       scene, segments, sa.max_edge > 0 ? sa.max_edge : mesh::default_max_edge(scene), nullptr,
       !c.no_layers);
   {
@@ -56,7 +56,7 @@ Command add_lines_command(CLI::App& app, int& threads) {
   lines_cmd->add_option("scene", c->scene_path, "scene file")->required();
   lines_cmd->add_option("-o,--out", c->out_dir, "output folder")->required();
   lines_cmd->add_option("--max-edge", sa.max_edge, "element size of the pictured mesh")->check(CLI::PositiveNumber);
-  lines_cmd->add_option("--significance", sa.significance, "significance threshold")->check(CLI::Range(solve::kMinSignificance, solve::kMaxSignificance));
+  lines_cmd->add_option("--significance", sa.significance, "significance threshold")->check(CLI::Range(pipeline::kMinSignificance, pipeline::kMaxSignificance));
   lines_cmd->add_flag("--no-contact", c->no_contact, "no contact curves");
   lines_cmd->add_flag("--no-layers", c->no_layers, "no layers across penumbra strips");
   lines_cmd->add_option("--threads", threads, "worker threads (0: all cores)");

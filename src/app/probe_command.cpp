@@ -51,7 +51,7 @@ void write_rows(const std::vector<output::ProbeResult>& rows, const std::string&
 }
 
 void run(const ProbeCommand& c) {
-  solve::Solution s = output::read_solution(fs::path(c.out_dir) / "solution.json");
+  pipeline::Solution s = output::read_solution(fs::path(c.out_dir) / "solution.json");
   scene::Scene scene = with_warnings(output::load_solution_scene(s));
   auto points = output::read_probe_points(c.points_path);
   std::vector<output::ProbeResult> rows = output::probe(scene, s, points);

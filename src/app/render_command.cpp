@@ -34,7 +34,7 @@ bool is_exr(const fs::path& path) {
 void run(RenderCommand& c) {
   auto& ro = c.ro;
   const auto& image_path = c.image_path;
-  solve::Solution s = output::read_solution(fs::path(c.out_dir) / "solution.json");
+  pipeline::Solution s = output::read_solution(fs::path(c.out_dir) / "solution.json");
   scene::Scene scene = with_warnings(output::load_solution_scene(s));
   std::stringstream ss(c.overlay);
   std::string item;

@@ -7,8 +7,8 @@
 #include "app/commands.h"
 #include "app/scene_input.h"
 #include "output/solve_folder.h"
-#include "solve/arguments.h"
-#include "solve/pipeline.h"
+#include "pipeline/arguments.h"
+#include "pipeline/pipeline.h"
 
 namespace fs = std::filesystem;
 
@@ -18,9 +18,9 @@ namespace {
 
 struct SolveCommand {
   std::string scene_path, out_dir;
-  // The defaults are SolveArguments' (solve/arguments.h), which the Python
+  // The defaults are SolveArguments' (pipeline/arguments.h), which the Python
   // module shares.
-  solve::SolveArguments sa;
+  pipeline::SolveArguments sa;
   bool no_image = false;
   bool no_contact = false;
   bool no_layers = false;
@@ -32,7 +32,7 @@ void run(SolveCommand& c, int threads) {
   sa.contact = !c.no_contact;
   sa.layers = !c.no_layers;
   sa.threads = threads;
-  solve::Solution s = solve::run(scene, solve::run_options(sa));
+  pipeline::Solution s = pipeline::run(scene, pipeline::run_options(sa));
   // Everything is computed before the first file is written.
   fs::path out(c.out_dir);
   output::write_solve_folder(out, scene, s, !c.no_image);
@@ -55,7 +55,7 @@ Command add_solve_command(CLI::App& app, int& threads) {
   solve_cmd->add_option("scene", c->scene_path, "scene file (.obj, .json, .gltf or .glb)")->required();
   solve_cmd->add_option("-o,--out", c->out_dir, "output folder")->required();
   solve_cmd->add_option("--mesh", sa.mesh, "discontinuity (default) or uniform")->check(CLI::IsMember({"uniform", "discontinuity"}));
-  solve_cmd->add_option("--significance", sa.significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(solve::kMinSignificance, solve::kMaxSignificance));
+  solve_cmd->add_option("--significance", sa.significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(pipeline::kMinSignificance, pipeline::kMaxSignificance));
   solve_cmd->add_flag("--no-contact", c->no_contact, "no contact curves where faces touch or cross (docs/contact-curves.md)");
   solve_cmd->add_flag("--no-layers", c->no_layers, "no layers across penumbra strips (docs/architecture.md, the discontinuity mesh)");
   solve_cmd->add_option("--basis", sa.basis, "quadratic (default), linear, constant or gouraud")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
@@ -65,10 +65,10 @@ Command add_solve_command(CLI::App& app, int& threads) {
   solve_cmd->add_option("--direct-samples", sa.direct_samples, "shadow rays per emitter triangle (sampled direct)")->check(CLI::PositiveNumber);
   solve_cmd->add_option("--visibility-samples", sa.visibility_samples, "shadow rays per element pair (0: adaptive)")->check(CLI::NonNegativeNumber);
   solve_cmd->add_option("--transport", sa.transport, "interreflection: hierarchical (default) or dense (the n x n matrix)")->check(CLI::IsMember({"hierarchical", "dense"}));
-  solve_cmd->add_option("--link-tolerance", sa.link_tolerance, "hierarchical: largest node radius / distance for a link (smaller: more accurate, ~1/t^2 more links)")->check(CLI::Range(solve::kMinLinkTolerance, solve::kMaxLinkTolerance));
+  solve_cmd->add_option("--link-tolerance", sa.link_tolerance, "hierarchical: largest node radius / distance for a link (smaller: more accurate, ~1/t^2 more links)")->check(CLI::Range(pipeline::kMinLinkTolerance, pipeline::kMaxLinkTolerance));
   solve_cmd->add_option("--memory-limit", sa.memory_limit_gb, "refuse a transport estimated above this many GB (default: 3/4 of physical memory)")->check(CLI::PositiveNumber);
   solve_cmd->add_option("--solver", sa.solver, "sor|progressive")->check(CLI::IsMember({"sor", "progressive"}));
-  solve_cmd->add_option("--relaxation", sa.relaxation, "SOR relaxation factor")->check(CLI::Range(solve::kMinRelaxation, solve::kMaxRelaxation));
+  solve_cmd->add_option("--relaxation", sa.relaxation, "SOR relaxation factor")->check(CLI::Range(pipeline::kMinRelaxation, pipeline::kMaxRelaxation));
   solve_cmd->add_option("--tolerance", sa.tolerance, "relative residual to stop at")->check(CLI::PositiveNumber);
   solve_cmd->add_option("--seed", sa.seed, "random seed for visibility sampling");
   solve_cmd->add_flag("--no-image", c->no_image, "do not render OUT/image.png and OUT/image.exr");

@@ -25,7 +25,7 @@ struct ViewCommand {
 };
 
 void run(ViewCommand& c) {
-  solve::Solution s = output::read_solution(fs::path(c.out_dir) / "solution.json");
+  pipeline::Solution s = output::read_solution(fs::path(c.out_dir) / "solution.json");
   scene::Scene scene = with_warnings(output::load_solution_scene(s));
   c.vo.camera = c.view_cam.camera(scene);
   output::write_viewer(c.viewer_path, scene, s, c.vo);

@@ -4,7 +4,7 @@
 
 namespace penumbra::output {
 
-DisplayMesh display_mesh(const solve::Solution& s) {
+DisplayMesh display_mesh(const pipeline::Solution& s) {
   const auto& m = s.mesh;
   DisplayMesh d;
   const bool flat = s.options.basis == basis::Kind::kConstant;

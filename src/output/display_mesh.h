@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "geometry/vec.h"
-#include "solve/pipeline.h"
+#include "pipeline/solution.h"
 
 namespace penumbra::output {
 
@@ -32,6 +32,6 @@ struct DisplayMesh {
 // linear mesh, the usual way to display P2 results with linear-only tools.
 // Every vertex's values are those of b(x) and of the solution's H at its
 // node, from that node's side.
-DisplayMesh display_mesh(const solve::Solution& s);
+DisplayMesh display_mesh(const pipeline::Solution& s);
 
 }  // namespace penumbra::output

@@ -151,7 +151,7 @@ SurfaceFunction reflected_radiosity(const scene::Scene& scene, const RadiosityFi
   };
 }
 
-L2Difference error_against_exact(const scene::Scene& scene, const solve::Solution& s,
+L2Difference error_against_exact(const scene::Scene& scene, const pipeline::Solution& s,
                                  const L2Options& o, const std::string& where) {
   if (!s.options.transport.direct_only)
     throw InputError(where,
@@ -166,8 +166,8 @@ L2Difference error_against_exact(const scene::Scene& scene, const solve::Solutio
   return l2_difference(s.mesh, reflected_radiosity(scene, field), reference, o);
 }
 
-L2Difference error_between(const scene::Scene& scene, const solve::Solution& s,
-                           const solve::Solution& ref, const L2Options& o,
+L2Difference error_between(const scene::Scene& scene, const pipeline::Solution& s,
+                           const pipeline::Solution& ref, const L2Options& o,
                            const std::string& where, const std::string& reference_where,
                            bool* used_reference_mesh) {
   namespace fs = std::filesystem;

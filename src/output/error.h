@@ -37,7 +37,7 @@
 #include "mesh/mesh.h"
 #include "output/field.h"
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/solution.h"
 
 namespace penumbra::output {
 
@@ -102,7 +102,7 @@ SurfaceFunction reflected_radiosity(const scene::Scene& scene, const RadiosityFi
 // (rho H_direct by back-projection), by quadrature on the solution's own
 // mesh. Throws InputError naming `where` (the solution file) if the solution
 // was not solved direct-only: the exact reference has no interreflection.
-L2Difference error_against_exact(const scene::Scene& scene, const solve::Solution& solution,
+L2Difference error_against_exact(const scene::Scene& scene, const pipeline::Solution& solution,
                                  const L2Options& options = {},
                                  const std::string& where = "solution");
 
@@ -112,8 +112,8 @@ L2Difference error_against_exact(const scene::Scene& scene, const solve::Solutio
 // files (`where`, `reference_where`) if the solutions are of different scene
 // files or their face counts differ. `used_reference_mesh`, if given, is set
 // to whether the reference's mesh was the quadrature mesh.
-L2Difference error_between(const scene::Scene& scene, const solve::Solution& solution,
-                           const solve::Solution& reference, const L2Options& options = {},
+L2Difference error_between(const scene::Scene& scene, const pipeline::Solution& solution,
+                           const pipeline::Solution& reference, const L2Options& options = {},
                            const std::string& where = "solution",
                            const std::string& reference_where = "reference",
                            bool* used_reference_mesh = nullptr);

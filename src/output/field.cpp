@@ -5,7 +5,7 @@
 
 namespace penumbra::output {
 
-RadiosityField::RadiosityField(const scene::Scene& sc, const solve::Solution& s)
+RadiosityField::RadiosityField(const scene::Scene& sc, const pipeline::Solution& s)
     : scene(sc), sol(s), locator(s.mesh, sc.faces.size()) {}
 
 basis::Location RadiosityField::locate(int face, const Vec3& point) const {
@@ -27,10 +27,10 @@ Rgb RadiosityField::radiosity(int face, const Vec3& point) const {
   return radiosity(locate(face, point));
 }
 
-double auto_exposure(const scene::Scene& scene, const solve::Solution& s) {
+double auto_exposure(const scene::Scene& scene, const pipeline::Solution& s) {
   std::vector<double> v;
-  for (int i = 0; i < solve::unknown_count(s); ++i)
-    if (!scene.material_of(solve::unknown_face(s, i)).emits())
+  for (int i = 0; i < pipeline::unknown_count(s); ++i)
+    if (!scene.material_of(pipeline::unknown_face(s, i)).emits())
       v.push_back(s.radiosity[i].max_component());
   if (v.empty())
     for (const Rgb& b : s.radiosity) v.push_back(b.max_component());

@@ -3,30 +3,30 @@
 
 #include "basis/basis.h"
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/solution.h"
 
 namespace penumbra::output {
 
 class RadiosityField {
  public:
-  RadiosityField(const scene::Scene& scene, const solve::Solution& solution);
+  RadiosityField(const scene::Scene& scene, const pipeline::Solution& solution);
   basis::Location locate(int face, const Vec3& point) const;
   Rgb radiosity(int face, const Vec3& point) const;
   Rgb radiosity(const basis::Location& at) const;
   // H at a location, interpolated by the basis from its values at the
   // collocation points (per element for constant and Gouraud elements).
   Rgb irradiance(const basis::Location& at) const;
-  const solve::Solution& solution() const { return sol; }
+  const pipeline::Solution& solution() const { return sol; }
 
  private:
   const scene::Scene& scene;
-  const solve::Solution& sol;
+  const pipeline::Solution& sol;
   basis::Locator locator;
 };
 
 // Exposure that maps the 99th percentile of the non-emitting elements'
 // radiosity (largest channel) to 0.85 of white.
-double auto_exposure(const scene::Scene& scene, const solve::Solution& s);
+double auto_exposure(const scene::Scene& scene, const pipeline::Solution& s);
 // The tone mapping of every picture (image.png, the PLY's and the glTF's
 // colours): radiosity times the exposure is a linear display value,
 // clamped to [0, 1] here, then sRGB-encoded to 8 bits by to_srgb8 (which

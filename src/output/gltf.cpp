@@ -54,7 +54,7 @@ std::vector<float> floats(const std::vector<Rgb>& values, double scale, bool dis
 
 }  // namespace
 
-void write_gltf(const std::filesystem::path& path, const solve::Solution& s, double exposure) {
+void write_gltf(const std::filesystem::path& path, const pipeline::Solution& s, double exposure) {
   const DisplayMesh d = display_mesh(s);
   // A GLB's lengths are 32-bit: the binary chunk must stay below 4 GiB.
   const double bytes = 48.0 * double(d.position.size()) + 12.0 * double(d.triangles.size());

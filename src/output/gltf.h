@@ -5,7 +5,7 @@
 
 #include <filesystem>
 
-#include "solve/pipeline.h"
+#include "pipeline/solution.h"
 
 namespace penumbra::output {
 
@@ -21,6 +21,6 @@ namespace penumbra::output {
 //   _RADIOSITY   float vec3, B in W/m^2;
 //   _IRRADIANCE  float vec3, H in W/m^2;
 // and 32-bit indices. Written atomically.
-void write_gltf(const std::filesystem::path& path, const solve::Solution& s, double exposure);
+void write_gltf(const std::filesystem::path& path, const pipeline::Solution& s, double exposure);
 
 }  // namespace penumbra::output

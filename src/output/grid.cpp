@@ -174,7 +174,7 @@ IlluminanceGrid layout_grid(const scene::Scene& scene, const raytrace::RayScene&
   return g;
 }
 
-void measure_grid(const scene::Scene& scene, const solve::Solution& solution,
+void measure_grid(const scene::Scene& scene, const pipeline::Solution& solution,
                   IlluminanceGrid& grid) {
   IrradianceGather gather(scene, solution);
   const int face = grid.options.face;

@@ -14,7 +14,7 @@
 #include "output/false_colour.h"
 #include "output/image.h"
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/solution.h"
 
 namespace penumbra::output {
 
@@ -70,7 +70,7 @@ IlluminanceGrid layout_grid(const scene::Scene& scene, const raytrace::RayScene&
 
 // Fills every point's irradiance and illuminance from the solution
 // (in parallel, the same bits for any thread count).
-void measure_grid(const scene::Scene& scene, const solve::Solution& solution,
+void measure_grid(const scene::Scene& scene, const pipeline::Solution& solution,
                   IlluminanceGrid& grid);
 
 struct GridSummary {

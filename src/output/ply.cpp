@@ -10,7 +10,7 @@
 namespace penumbra::output {
 
 void write_ply(const std::filesystem::path& path, const scene::Scene& scene,
-               const solve::Solution& s, double exposure) {
+               const pipeline::Solution& s, double exposure) {
   // The vertices and triangles of display_mesh: values jump across degree-0
   // curves, quadratic elements show as four linear triangles each.
   const DisplayMesh d = display_mesh(s);

@@ -5,7 +5,7 @@
 #include <filesystem>
 
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/solution.h"
 
 namespace penumbra::output {
 
@@ -15,6 +15,6 @@ namespace penumbra::output {
 // curves); quadratic elements as four linear triangles through their six
 // nodes. Colour: B times `exposure`, sRGB-encoded as in image.png.
 void write_ply(const std::filesystem::path& path, const scene::Scene& scene,
-               const solve::Solution& s, double exposure);
+               const pipeline::Solution& s, double exposure);
 
 }  // namespace penumbra::output

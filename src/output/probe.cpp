@@ -113,15 +113,15 @@ bool place_on_face(const scene::Scene& scene, const ProbePoint& p, ProbeResult& 
 }  // namespace
 
 struct IrradianceGather::Impl {
-  Impl(const scene::Scene& sc, const solve::Solution& so)
+  Impl(const scene::Scene& sc, const pipeline::Solution& so)
       : scene(sc), s(so), rays(sc), direct(sc, rays, so.options.transport) {}
   const scene::Scene& scene;
-  const solve::Solution& s;
+  const pipeline::Solution& s;
   raytrace::RayScene rays;
   transport::DirectLight direct;
 };
 
-IrradianceGather::IrradianceGather(const scene::Scene& scene, const solve::Solution& solution)
+IrradianceGather::IrradianceGather(const scene::Scene& scene, const pipeline::Solution& solution)
     : impl(std::make_unique<Impl>(scene, solution)) {}
 IrradianceGather::~IrradianceGather() = default;
 const raytrace::RayScene& IrradianceGather::rays() const { return impl->rays; }
@@ -129,7 +129,7 @@ const raytrace::RayScene& IrradianceGather::rays() const { return impl->rays; }
 Rgb IrradianceGather::irradiance(const Vec3& x, const Vec3& n, int face,
                                  std::uint64_t row) const {
   const scene::Scene& scene = impl->scene;
-  const solve::Solution& s = impl->s;
+  const pipeline::Solution& s = impl->s;
   const raytrace::RayScene& rays = impl->rays;
   std::uint64_t seed = Rng::mix(s.options.transport.seed * 0xA24BAED4963EE407ULL + row);
   Rgb h = impl->direct.irradiance(x, n, face, seed);
@@ -171,7 +171,7 @@ Rgb IrradianceGather::irradiance(const Vec3& x, const Vec3& n, int face,
   return h;
 }
 
-std::vector<ProbeResult> probe(const scene::Scene& scene, const solve::Solution& s,
+std::vector<ProbeResult> probe(const scene::Scene& scene, const pipeline::Solution& s,
                                const std::vector<ProbePoint>& points) {
   IrradianceGather gather(scene, s);
   RadiosityField field(scene, s);

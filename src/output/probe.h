@@ -14,7 +14,7 @@
 
 #include "raytrace/ray_scene.h"
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/solution.h"
 
 namespace penumbra::output {
 
@@ -43,7 +43,7 @@ int find_face(const scene::Scene& scene, const Vec3& p, const Vec3& n);
 // anywhere in space (face -1: a sensor, as `grid` places on a work plane).
 class IrradianceGather {
  public:
-  IrradianceGather(const scene::Scene& scene, const solve::Solution& solution);
+  IrradianceGather(const scene::Scene& scene, const pipeline::Solution& solution);
   ~IrradianceGather();
   // H at x with unit normal n; `row` seeds the point's shadow rays, so the
   // answer does not depend on the thread that computes it.
@@ -57,7 +57,7 @@ class IrradianceGather {
 
 // B from the solution's basis at the point; H gathered at the point itself
 // (IrradianceGather).
-std::vector<ProbeResult> probe(const scene::Scene& scene, const solve::Solution& solution,
+std::vector<ProbeResult> probe(const scene::Scene& scene, const pipeline::Solution& solution,
                                const std::vector<ProbePoint>& points);
 
 // Exact direct light at the points (penumbra reference): H by back-projection,

@@ -33,7 +33,7 @@ const char* direct_name(transport::DirectMode m) {
 const char* solver_name(solve::Method m) {
   return m == solve::Method::kSor ? "sor" : "progressive";
 }
-json options_json(const solve::Solution& s) {
+json options_json(const pipeline::Solution& s) {
   const auto& o = s.options;
   return {{"mesh", o.mesh},
           {"basis", basis::kind_name(o.basis)},
@@ -68,7 +68,7 @@ std::string scene_hash_text(std::uint64_t hash) {
   return text;
 }
 
-void check_scene_matches(const scene::Scene& scene, const solve::Solution& s) {
+void check_scene_matches(const scene::Scene& scene, const pipeline::Solution& s) {
   if (scene.faces.size() != s.mesh.face_elements.size())
     throw InputError(s.scene_path, "scene changed since it was solved (it has " +
                                        std::to_string(scene.faces.size()) + " faces, the solution " +
@@ -81,7 +81,7 @@ void check_scene_matches(const scene::Scene& scene, const solve::Solution& s) {
                                        "); solve it again");
 }
 
-void write_solution(const std::filesystem::path& path, const solve::Solution& s) {
+void write_solution(const std::filesystem::path& path, const pipeline::Solution& s) {
   json j;
   j["format"] = "penumbra-solution-1";
   const std::string scene = std::filesystem::absolute(s.scene_path).string();
@@ -111,7 +111,7 @@ void write_solution(const std::filesystem::path& path, const solve::Solution& s)
   write_bytes_atomically(path, j.dump());
 }
 
-solve::Solution read_solution(const std::filesystem::path& path) {
+pipeline::Solution read_solution(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) throw InputError(path.string(), "cannot open solution (run `penumbra solve` first)");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -124,7 +124,7 @@ solve::Solution read_solution(const std::filesystem::path& path) {
   }
   if (!j.is_object() || j.value("format", "") != "penumbra-solution-1")
     throw InputError(path.string(), "not a Penumbra solution file");
-  solve::Solution s;
+  pipeline::Solution s;
   try {
     s.scene_path = j["scene"].get<std::string>();
     if (j.contains("scene_bytes") && !bytes_of_hex(j["scene_bytes"].get<std::string>(), s.scene_path))
@@ -212,7 +212,7 @@ solve::Solution read_solution(const std::filesystem::path& path) {
     throw InputError(path.string(), std::string("malformed solution file: ") + e.what());
   }
   s.dofs = basis::dofs_for(s.options.basis, s.mesh, s.collocation_inset);
-  const std::size_t unknowns = std::size_t(solve::unknown_count(s));
+  const std::size_t unknowns = std::size_t(pipeline::unknown_count(s));
   if (s.reflected.size() != unknowns || s.radiosity.size() != unknowns ||
       s.irradiance.size() != unknowns)
     throw InputError(path.string(), "malformed solution file: " + std::to_string(unknowns) +
@@ -224,7 +224,7 @@ solve::Solution read_solution(const std::filesystem::path& path) {
 }
 
 void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
-                 const solve::Solution& s) {
+                 const pipeline::Solution& s) {
   std::size_t emitters = 0;
   for (std::size_t f = 0; f < scene.faces.size(); ++f)
     if (scene.material_of(int(f)).emits()) ++emitters;
@@ -234,7 +234,7 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
   j["emitters"] = emitters;
   j["point_lights"] = scene.point_lights.size();
   j["elements"] = s.mesh.elements.size();
-  j["dofs"] = solve::unknown_count(s);  // constant and Gouraud: one unknown per element
+  j["dofs"] = pipeline::unknown_count(s);  // constant and Gouraud: one unknown per element
   j["contact_segments"] = std::count_if(s.critical.begin(), s.critical.end(), [](const auto& c) {
     return c.kind == discontinuity::CurveKind::kContact;
   });
@@ -278,8 +278,8 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
                       {"near_entries", h.near_entries},
                       {"bytes", h.bytes},
                       {"estimated_bytes", h.estimated_bytes},
-                      {"links_per_unknown", solve::unknown_count(s) > 0
-                                                ? double(h.links) / solve::unknown_count(s)
+                      {"links_per_unknown", pipeline::unknown_count(s) > 0
+                                                ? double(h.links) / pipeline::unknown_count(s)
                                                 : 0.0}};
   }
   j["seconds"] = {{"critical", s.seconds.critical},
@@ -292,9 +292,9 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
   j["peak_rss_bytes"] = peak_rss_bytes();
   // Totals a lighting designer or thermal engineer asks for first.
   Rgb power_emitted, power_absorbed;
-  for (int i = 0; i < solve::unknown_count(s); ++i) {
-    const auto& m = scene.material_of(solve::unknown_face(s, i));
-    const double w = solve::unknown_weight(s, i);
+  for (int i = 0; i < pipeline::unknown_count(s); ++i) {
+    const auto& m = scene.material_of(pipeline::unknown_face(s, i));
+    const double w = pipeline::unknown_weight(s, i);
     power_emitted += m.exitance * w;
     power_absorbed += (Rgb::all(1.0) - m.reflectance) * s.irradiance[i] * w;
   }

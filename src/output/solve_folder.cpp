@@ -15,7 +15,7 @@
 namespace penumbra::output {
 
 void write_solve_folder(const std::filesystem::path& out, const scene::Scene& scene,
-                        const solve::Solution& s, bool image) {
+                        const pipeline::Solution& s, bool image) {
   // Everything is computed before the first file is written (the picture
   // too), and the files go into a folder that replaces `out` as a whole.
   const double exposure = auto_exposure(scene, s);
@@ -41,13 +41,13 @@ void write_solve_folder(const std::filesystem::path& out, const scene::Scene& sc
   }
 }
 
-Image render_solution(const scene::Scene& scene, const solve::Solution& s, const RenderOptions& options) {
+Image render_solution(const scene::Scene& scene, const pipeline::Solution& s, const RenderOptions& options) {
   raytrace::RayScene rays(scene);
   RadiosityField field(scene, s);
   return render(scene, rays, field, options);
 }
 
-scene::Scene load_solution_scene(const solve::Solution& s) {
+scene::Scene load_solution_scene(const pipeline::Solution& s) {
   scene::Scene scene = scene::load_scene(s.scene_path);
   check_scene_matches(scene, s);
   return scene;

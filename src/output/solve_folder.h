@@ -6,7 +6,7 @@
 
 #include "output/image.h"
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/solution.h"
 
 namespace penumbra::output {
 
@@ -16,14 +16,14 @@ namespace penumbra::output {
 // InputError if `out` holds other files; std::runtime_error, `out` as it
 // was, if a write fails).
 void write_solve_folder(const std::filesystem::path& out, const scene::Scene& scene,
-                        const solve::Solution& s, bool image = true);
+                        const pipeline::Solution& s, bool image = true);
 
 // A picture of a solution (its own ray scene and radiosity field).
-Image render_solution(const scene::Scene& scene, const solve::Solution& s, const RenderOptions& options);
+Image render_solution(const scene::Scene& scene, const pipeline::Solution& s, const RenderOptions& options);
 
 // The scene a solution was solved from (Solution::scene_path), loaded again.
 // Throws InputError if it cannot be loaded, or if it is not the scene solved
 // (check_scene_matches: face count and content hash).
-scene::Scene load_solution_scene(const solve::Solution& s);
+scene::Scene load_solution_scene(const pipeline::Solution& s);
 
 }  // namespace penumbra::output

@@ -65,12 +65,12 @@ std::string html_escape(const std::string& text) {
   return out;
 }
 
-std::string title_of(const solve::Solution& s) {
+std::string title_of(const pipeline::Solution& s) {
   return std::filesystem::path(s.scene_path).filename().string();
 }
 }  // namespace
 
-std::string viewer_json(const scene::Scene& scene, const solve::Solution& s,
+std::string viewer_json(const scene::Scene& scene, const pipeline::Solution& s,
                         const ViewerOptions& options) {
   const DisplayMesh d = display_mesh(s);
   const mesh::Mesh& m = s.mesh;
@@ -139,7 +139,7 @@ std::string viewer_json(const scene::Scene& scene, const solve::Solution& s,
   return j.dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
-std::string viewer_html(const scene::Scene& scene, const solve::Solution& s,
+std::string viewer_html(const scene::Scene& scene, const pipeline::Solution& s,
                         const ViewerOptions& options) {
   std::string data;
   for (char c : viewer_json(scene, s, options)) {
@@ -163,7 +163,7 @@ std::string viewer_html(const scene::Scene& scene, const solve::Solution& s,
 }
 
 void write_viewer(const std::filesystem::path& path, const scene::Scene& scene,
-                  const solve::Solution& s, const ViewerOptions& options) {
+                  const pipeline::Solution& s, const ViewerOptions& options) {
   write_bytes_atomically(path, viewer_html(scene, s, options));
 }
 

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/solution.h"
 
 namespace penumbra::output {
 
@@ -31,15 +31,15 @@ struct ViewerOptions {
 //   critical, critical_degree: the solution's critical segments in world
 //     coordinates, float32 x 6, and their degrees, uint32.
 // Arrays are base64 of their little-endian bytes.
-std::string viewer_json(const scene::Scene& scene, const solve::Solution& s,
+std::string viewer_json(const scene::Scene& scene, const pipeline::Solution& s,
                         const ViewerOptions& options);
 
 // The page: the JSON above in <script id="penumbra-solution"
 // type="application/json"> (every '<' written as \u003c, so no text of the
 // scene can end the element), then the viewer script.
-std::string viewer_html(const scene::Scene& scene, const solve::Solution& s,
+std::string viewer_html(const scene::Scene& scene, const pipeline::Solution& s,
                         const ViewerOptions& options);
 void write_viewer(const std::filesystem::path& path, const scene::Scene& scene,
-                  const solve::Solution& s, const ViewerOptions& options);  // atomic
+                  const pipeline::Solution& s, const ViewerOptions& options);  // atomic
 
 }  // namespace penumbra::output

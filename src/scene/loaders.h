@@ -60,7 +60,7 @@ std::string read_text_file(const std::string& path, const std::string& where = "
 void validate_polygon(const std::vector<Vec3>& vertices, const std::string& where);
 // Reflectance finite and in [0, 1] per channel (a channel of exactly 1 adds
 // a warning to `warnings`: solve refuses a closed set of such faces,
-// solve/closure.h); exitance finite and >= 0.
+// pipeline/closure.h); exitance finite and >= 0.
 void validate_material(const Material& material, const std::string& reflectance_where,
                        const std::string& exitance_where, std::vector<std::string>& warnings);
 // Finite position, finite intensity >= 0.

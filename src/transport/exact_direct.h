@@ -79,7 +79,7 @@ class ExactDirect {
   // the unoccluded light in the tests), but a sliver that rounding opens
   // between two occluders' pieces counts as light here and not there. For
   // the solve's direct term (DirectLight, --direct exact) and the mesher's
-  // layers (solve::lit_discontinuity_mesh); the references (penumbra
+  // layers (pipeline::lit_discontinuity_mesh); the references (penumbra
   // reference, error) keep irradiance(). Umbrae are exactly 0 as in
   // irradiance(); point lights are tested exactly.
   Rgb irradiance_in_doubles(const Vec3& x, const Vec3& n, int receiver) const;

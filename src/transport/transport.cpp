@@ -19,7 +19,7 @@ int adaptive_strata(double f) {
   // visibility noise is proportional to its share of the light it carries;
   // never fewer than 2 x 2 rays, never more than 16 x 16. (Measured on the
   // furnace with a block inside: the worst element within 0.1% of the
-  // exact B = 2 at this rate; see tests/solve/furnace_test.cpp.)
+  // exact B = 2 at this rate; see tests/pipeline/furnace_test.cpp.)
   constexpr double kRaysPerUnitFactor = 1024;
   int k = int(std::ceil(std::sqrt(kRaysPerUnitFactor * f)));
   return std::clamp(k, 2, 16);

@@ -199,7 +199,7 @@ TEST_F(ViewerPage, OverlaysDrawLines) {
 // centroid there), so that bound is 25%, a check against a grossly wrong H
 // only.
 void expect_picks_match_probe(const fs::path& dir, const fs::path& out, const fs::path& page) {
-  const solve::Solution solved = output::read_solution(out / "solution.json");
+  const pipeline::Solution solved = output::read_solution(out / "solution.json");
   const bool quadratic = solved.options.basis == basis::Kind::kQuadratic;
   const std::array<double, 3> at{0.6, 0.3, 0.1};
   std::string query = "ui=0&pick=256,150";

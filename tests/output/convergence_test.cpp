@@ -14,7 +14,7 @@
 
 #include "output/error.h"
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 
 namespace penumbra::output {
 namespace {
@@ -27,19 +27,19 @@ struct MethodRun {
 
 MethodRun solve_and_measure(const scene::Scene& scene, const std::string& mesh, basis::Kind basis,
                       double max_edge, bool layers = true) {
-  solve::RunOptions o;
+  pipeline::RunOptions o;
   o.layers = layers;
   o.mesh = mesh;
   o.basis = basis;
   o.max_edge = max_edge;
   o.transport.direct_only = true;
-  solve::Solution s = solve::run(scene, o);
+  pipeline::Solution s = pipeline::run(scene, o);
   L2Options lo;
   lo.show_progress = false;
   lo.level = 1;  // settled to 0.25% on this scene (docs/usage.md, error)
   MethodRun r;
   r.elements = s.mesh.elements.size();
-  r.dofs = solve::unknown_count(s);
+  r.dofs = pipeline::unknown_count(s);
   r.error = error_against_exact(scene, s, lo).summary_relative;
   return r;
 }

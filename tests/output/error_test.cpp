@@ -12,7 +12,7 @@
 #include "geometry/lambert.h"
 #include "output/error.h"
 #include "output/field.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/scenes.h"
 #include "util/error.h"
 
@@ -173,20 +173,20 @@ scene::Scene lit_floor(bool blocker) {
   return s;
 }
 
-solve::Solution solve_floor(const scene::Scene& s, double max_edge, basis::Kind basis,
+pipeline::Solution solve_floor(const scene::Scene& s, double max_edge, basis::Kind basis,
                             bool direct_only) {
-  solve::RunOptions o;
+  pipeline::RunOptions o;
   o.mesh = "uniform";
   o.max_edge = max_edge;
   o.basis = basis;
   o.transport.direct_only = direct_only;
-  return solve::run(s, o);
+  return pipeline::run(s, o);
 }
 
 TEST(ErrorBetween, ASolutionAgainstItselfIsExactlyZero) {
   scene::Scene s = lit_floor(true);
   for (auto kind : {basis::Kind::kConstant, basis::Kind::kGouraud}) {
-    solve::Solution sol = solve_floor(s, 0.4, kind, false);
+    pipeline::Solution sol = solve_floor(s, 0.4, kind, false);
     L2Options o;
     o.level = 1;
     o.show_progress = false;
@@ -202,8 +202,8 @@ TEST(ErrorBetween, ASolutionAgainstItselfIsExactlyZero) {
 
 TEST(ErrorBetween, QuadratureRunsOnTheFinerMeshAndRefusesOtherScenes) {
   scene::Scene s = lit_floor(true);
-  solve::Solution coarse = solve_floor(s, 0.5, basis::Kind::kConstant, true);
-  solve::Solution fine = solve_floor(s, 0.25, basis::Kind::kConstant, true);
+  pipeline::Solution coarse = solve_floor(s, 0.5, basis::Kind::kConstant, true);
+  pipeline::Solution fine = solve_floor(s, 0.25, basis::Kind::kConstant, true);
   ASSERT_GT(fine.mesh.elements.size(), coarse.mesh.elements.size());
   L2Options o;
   o.level = 0;
@@ -216,7 +216,7 @@ TEST(ErrorBetween, QuadratureRunsOnTheFinerMeshAndRefusesOtherScenes) {
   EXPECT_FALSE(on_reference);
   EXPECT_EQ(r.elements, fine.mesh.elements.size());
 
-  solve::Solution other = coarse;
+  pipeline::Solution other = coarse;
   other.scene_path = "another_scene.json";
   try {
     error_between(s, coarse, other, o, "a/solution.json", "b/solution.json");
@@ -227,13 +227,13 @@ TEST(ErrorBetween, QuadratureRunsOnTheFinerMeshAndRefusesOtherScenes) {
     EXPECT_NE(m.find("different scenes"), std::string::npos) << m;
   }
   scene::Scene unblocked = lit_floor(false);
-  solve::Solution fewer = solve_floor(unblocked, 0.5, basis::Kind::kConstant, true);
+  pipeline::Solution fewer = solve_floor(unblocked, 0.5, basis::Kind::kConstant, true);
   EXPECT_THROW(error_between(s, coarse, fewer, o), InputError);
 }
 
 TEST(ErrorAgainstExact, RefusesASolutionWithInterreflection) {
   scene::Scene s = lit_floor(true);
-  solve::Solution sol = solve_floor(s, 0.5, basis::Kind::kConstant, false);
+  pipeline::Solution sol = solve_floor(s, 0.5, basis::Kind::kConstant, false);
   try {
     error_against_exact(s, sol, {}, "out/solution.json");
     ADD_FAILURE() << "a solution with interreflection was compared with direct light";
@@ -246,7 +246,7 @@ TEST(ErrorAgainstExact, RefusesASolutionWithInterreflection) {
 
 TEST(ErrorAgainstExact, IsTheSameForOneAndTwoThreads) {
   scene::Scene s = lit_floor(true);
-  solve::Solution sol = solve_floor(s, 0.4, basis::Kind::kGouraud, true);
+  pipeline::Solution sol = solve_floor(s, 0.4, basis::Kind::kGouraud, true);
   L2Options o;
   o.level = 1;
   o.show_progress = false;
@@ -276,7 +276,7 @@ TEST(ErrorAgainstExact, ConstantElementsHalveTheErrorWhenTheEdgeHalves) {
   o.show_progress = false;
   std::vector<double> errors;
   for (double h : {0.5, 0.25, 0.125}) {
-    solve::Solution sol = solve_floor(s, h, basis::Kind::kConstant, true);
+    pipeline::Solution sol = solve_floor(s, h, basis::Kind::kConstant, true);
     L2Difference exact = error_against_exact(s, sol, o);
     RadiosityField field(s, sol);
     L2Difference lambert = l2_difference(sol.mesh, reflected_radiosity(s, field), closed_form, o);

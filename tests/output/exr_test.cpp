@@ -16,7 +16,7 @@
 #include "output/field.h"
 #include "output/image.h"
 #include "raytrace/ray_scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/scenes.h"
 #include "support/cli.h"
 
@@ -99,16 +99,16 @@ double inradius_at(const mesh::Mesh& m, int e, const Vec3& p) {
 
 struct Rendered {
   scene::Scene scene;
-  solve::Solution solution;
+  pipeline::Solution solution;
   Image image;
 };
 
 Rendered render_wall(basis::Kind kind, int width, int height, int samples_per_side) {
   Rendered r{lit_wall(), {}, {}};
-  solve::RunOptions o;
+  pipeline::RunOptions o;
   o.basis = kind;
   o.max_edge = 0.5;
-  r.solution = solve::run(r.scene, o);
+  r.solution = pipeline::run(r.scene, o);
   raytrace::RayScene rays(r.scene);
   RadiosityField field(r.scene, r.solution);
   RenderOptions ro;

@@ -15,7 +15,7 @@
 
 #include "basis/basis.h"
 #include "output/field.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/scenes.h"
 #include "support/cli.h"
 
@@ -140,7 +140,7 @@ const int kSubTriangles[4][3] = {{0, 3, 5}, {3, 1, 4}, {5, 4, 2}, {3, 4, 5}};
 // position from the mesh's corners, and B and H from the basis evaluated
 // there (the oracle: the basis's own evaluation, not the DOF tables the
 // writer reads), each exactly the float nearest to the double.
-void expect_nodes(const ReadBack& r, const solve::Solution& s, std::size_t t, std::size_t e,
+void expect_nodes(const ReadBack& r, const pipeline::Solution& s, std::size_t t, std::size_t e,
                   const int (&n)[3], double exposure) {
   const auto& el = s.mesh.elements[e];
   const std::vector<Rgb> nodal_irradiance = basis::solves_on_dofs(s.options.basis)
@@ -175,13 +175,13 @@ void expect_nodes(const ReadBack& r, const solve::Solution& s, std::size_t t, st
 
 TEST(Gltf, RoundTripsPositionsValuesCountsAndLayoutForEveryBasis) {
   scene::Scene scene = lit_floor();
-  solve::RunOptions o;
+  pipeline::RunOptions o;
   o.max_edge = 0.25;
   for (auto kind : {basis::Kind::kConstant, basis::Kind::kGouraud, basis::Kind::kLinear,
                     basis::Kind::kQuadratic}) {
     SCOPED_TRACE(basis::kind_name(kind));
     o.basis = kind;
-    solve::Solution s = solve::run(scene, o);
+    pipeline::Solution s = pipeline::run(scene, o);
     const fs::path dir = scratch("round_trip");
     const double exposure = auto_exposure(scene, s);
     write_gltf(dir / "r.glb", s, exposure);
@@ -220,11 +220,11 @@ TEST(Gltf, JumpAcrossADegreeZeroCurveStaysSharp) {
   test::add_rect_z(scene, -2, 2, -2, 2, 0, true, grey, 0);
   test::add_box(scene, {-0.5, -0.5, 0}, {0.5, 0.5, 1}, false, grey, 1);
   test::add_rect_z(scene, 0.5, 1.4, -0.45, 0.45, 2.5, false, lamp, 3);
-  solve::RunOptions o;
+  pipeline::RunOptions o;
   o.mesh = "discontinuity";
   o.basis = basis::Kind::kLinear;
   o.max_edge = 0.5;
-  solve::Solution s = solve::run(scene, o);
+  pipeline::Solution s = pipeline::run(scene, o);
   ASSERT_GT(s.discontinuity.curves.contact_segments, 0u);
   const fs::path dir = scratch("jump");
   write_gltf(dir / "r.glb", s, 1.0);
@@ -259,7 +259,7 @@ TEST(Gltf, JumpAcrossADegreeZeroCurveStaysSharp) {
       lit = std::max(lit, r.radiosity[3 * v]);
     }
     // Under the box every ray is blocked: B is exactly 0 there (as in
-    // tests/solve/linear_contact_test.cpp); outside, the lamp's direct light
+    // tests/pipeline/linear_contact_test.cpp); outside, the lamp's direct light
     // on the floor gives B well above 0.1 W/m^2 on the lamp's side.
     if (vs.size() >= 2 && dark == 0.0f && lit > 0.1f) ++jumps;
   }

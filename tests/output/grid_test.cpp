@@ -16,7 +16,7 @@
 #include "output/solution_io.h"
 #include "raytrace/ray_scene.h"
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/cli.h"
 #include "util/error.h"
 
@@ -67,12 +67,12 @@ double closed_form_lux(const Vec3& x) {
   return 179 * (0.265 * h[0] + 0.670 * h[1] + 0.065 * h[2]);  // written out: not the code's
 }
 
-solve::Solution solve_scene(const scene::Scene& s) {
-  solve::RunOptions o;
+pipeline::Solution solve_scene(const scene::Scene& s) {
+  pipeline::RunOptions o;
   o.mesh = "uniform";
   o.basis = basis::Kind::kConstant;
   o.max_edge = 1.0;
-  return solve::run(s, o);  // all bounces: the gather runs over the floor's R > 0
+  return pipeline::run(s, o);  // all bounces: the gather runs over the floor's R > 0
 }
 
 // The statistics from the closed form at the points the documented layout
@@ -112,7 +112,7 @@ void expect_closed_form(const IlluminanceGrid& g, const std::function<Vec3(doubl
 TEST(IlluminanceGrid, WorkPlaneMatchesPointLightClosedForm) {
   const fs::path dir = test::scratch("penumbra_grid_", "plane");
   const scene::Scene s = scene::load_scene(write_scene(dir).string());
-  const solve::Solution sol = solve_scene(s);
+  const pipeline::Solution sol = solve_scene(s);
   const raytrace::RayScene rays(s);
   GridOptions o = parse_plane("y=1");
   o.spacing = 0.5;
@@ -126,7 +126,7 @@ TEST(IlluminanceGrid, WorkPlaneMatchesPointLightClosedForm) {
 TEST(IlluminanceGrid, FaceMatchesPointLightClosedForm) {
   const fs::path dir = test::scratch("penumbra_grid_", "face");
   const scene::Scene s = scene::load_scene(write_scene(dir).string());
-  const solve::Solution sol = solve_scene(s);
+  const pipeline::Solution sol = solve_scene(s);
   const raytrace::RayScene rays(s);
   GridOptions o;
   o.face = 0;  // the floor

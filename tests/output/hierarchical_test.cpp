@@ -10,7 +10,7 @@
 
 #include "output/error.h"
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/cli.h"
 
 namespace penumbra {
@@ -20,18 +20,18 @@ scene::Scene cornell() {
   return scene::load_scene(std::string(PENUMBRA_SOURCE_DIR) + "/scenes/cornell_box.json");
 }
 
-solve::Solution solve_with(const scene::Scene& s, basis::Kind basis, transport::TransportKind kind,
+pipeline::Solution solve_with(const scene::Scene& s, basis::Kind basis, transport::TransportKind kind,
                            double tolerance = 0.15, double max_edge = 0) {
-  solve::RunOptions o;
+  pipeline::RunOptions o;
   o.mesh = "uniform";
   o.basis = basis;
   o.max_edge = max_edge;
   o.transport.kind = kind;
   o.transport.link_tolerance = tolerance;
-  return solve::run(s, o);
+  return pipeline::run(s, o);
 }
 
-double difference(const scene::Scene& s, const solve::Solution& a, const solve::Solution& b) {
+double difference(const scene::Scene& s, const pipeline::Solution& a, const pipeline::Solution& b) {
   return output::error_between(s, a, b).summary_relative;
 }
 
@@ -47,8 +47,8 @@ TEST(HierarchicalTransport, AgreesWithDenseOnTheCornellBoxWithinTwoTenthsOfAPerc
     // Quadratic on a coarser mesh: its dense matrix at the default size takes
     // 7 s, more than the suite should spend here.
     const double max_edge = basis == basis::Kind::kQuadratic ? 0.07 : 0;
-    solve::Solution h = solve_with(s, basis, transport::TransportKind::kHierarchical, 0.15, max_edge);
-    solve::Solution d = solve_with(s, basis, transport::TransportKind::kDense, 0.15, max_edge);
+    pipeline::Solution h = solve_with(s, basis, transport::TransportKind::kHierarchical, 0.15, max_edge);
+    pipeline::Solution d = solve_with(s, basis, transport::TransportKind::kDense, 0.15, max_edge);
     ASSERT_TRUE(h.converged);
     EXPECT_GT(h.hierarchy.links, 0u);
     EXPECT_GT(h.hierarchy.near_entries, 0u);
@@ -66,11 +66,11 @@ TEST(HierarchicalTransport, AgreesWithDenseOnTheCornellBoxWithinTwoTenthsOfAPerc
 // (2.7%, 0.62%), partly visible links never refined (0.95%, 0.45%, 0.12%).
 TEST(HierarchicalTransport, LinkToleranceHalvedLowersTheError) {
   const scene::Scene s = cornell();
-  const solve::Solution d = solve_with(s, basis::Kind::kConstant, transport::TransportKind::kDense);
+  const pipeline::Solution d = solve_with(s, basis::Kind::kConstant, transport::TransportKind::kDense);
   double previous = 1;
   std::size_t previous_links = 0;
   for (double tolerance : {0.4, 0.2, 0.1}) {
-    solve::Solution h =
+    pipeline::Solution h =
         solve_with(s, basis::Kind::kConstant, transport::TransportKind::kHierarchical, tolerance);
     const double e = difference(s, h, d);
     std::printf("link tolerance %.2f: %.4f%% from dense, %zu links, %zu near entries\n", tolerance,
@@ -105,8 +105,8 @@ TEST(HierarchicalTransport, LinkToleranceHalvedLowersTheError) {
 TEST(HierarchicalTransport, NodesHiddenBehindAWallAreDroppedWithoutChangingTheSolution) {
   const scene::Scene s =
       scene::load_scene(std::string(PENUMBRA_SOURCE_DIR) + "/tests/data/scenes/two_rooms.json");
-  solve::Solution h = solve_with(s, basis::Kind::kConstant, transport::TransportKind::kHierarchical, 0.15, 0.3);
-  solve::Solution d = solve_with(s, basis::Kind::kConstant, transport::TransportKind::kDense, 0.15, 0.3);
+  pipeline::Solution h = solve_with(s, basis::Kind::kConstant, transport::TransportKind::kHierarchical, 0.15, 0.3);
+  pipeline::Solution d = solve_with(s, basis::Kind::kConstant, transport::TransportKind::kDense, 0.15, 0.3);
   ASSERT_TRUE(h.converged);
   EXPECT_GT(h.hierarchy.hidden_nodes, 10'000u);
   EXPECT_LT(difference(s, h, d), 0.002);
@@ -114,9 +114,9 @@ TEST(HierarchicalTransport, NodesHiddenBehindAWallAreDroppedWithoutChangingTheSo
 
 TEST(HierarchicalTransport, IdenticalForAnyThreadCount) {
   const scene::Scene s = cornell();
-  solve::Solution many = solve_with(s, basis::Kind::kLinear, transport::TransportKind::kHierarchical,
+  pipeline::Solution many = solve_with(s, basis::Kind::kLinear, transport::TransportKind::kHierarchical,
                                     0.15, 0.1);
-  solve::Solution one;
+  pipeline::Solution one;
   {
     tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
     one = solve_with(s, basis::Kind::kLinear, transport::TransportKind::kHierarchical, 0.15, 0.1);

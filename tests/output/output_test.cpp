@@ -13,7 +13,7 @@
 #include "output/ply.h"
 #include "output/probe.h"
 #include "output/solution_io.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/scenes.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
@@ -31,12 +31,12 @@ fs::path scratch(const std::string& name) { return test::scratch("penumbra_outpu
 
 TEST(Ply, HeaderCountsMatchBody) {
   scene::Scene s = lit_floor();
-  solve::RunOptions o;
+  pipeline::RunOptions o;
   o.mesh = "uniform";
   o.max_edge = 0.25;
   for (auto kind : {basis::Kind::kConstant, basis::Kind::kGouraud}) {
     o.basis = kind;
-    solve::Solution sol = solve::run(s, o);
+    pipeline::Solution sol = pipeline::run(s, o);
     fs::path dir = scratch("ply");
     write_ply(dir / "r.ply", s, sol, 1.0);
     std::ifstream in(dir / "r.ply");
@@ -94,12 +94,12 @@ TEST(Reference, EqualsLambertWhereUnoccludedAndZeroInUmbra) {
 
 TEST(Probe, CsvHasHeaderAndErrorRow) {
   scene::Scene s = lit_floor();
-  solve::RunOptions o;
+  pipeline::RunOptions o;
   o.mesh = "uniform";
   o.basis = basis::Kind::kConstant;
   o.max_edge = 0.25;
   o.transport.direct_only = true;
-  solve::Solution sol = solve::run(s, o);
+  pipeline::Solution sol = pipeline::run(s, o);
   std::vector<ProbePoint> pts(2);
   pts[0].position = {-0.5, -0.5, 0};
   pts[0].normal = {0, 0, 1};
@@ -154,11 +154,11 @@ TEST(Probe, ReadsPointsAndNamesBadLines) {
 // internal check, allocated without bound or threw a bare library error.
 TEST(SolutionFile, DamagedFilesAreMalformedInputNotAborts) {
   scene::Scene s = lit_floor();
-  solve::RunOptions o;
+  pipeline::RunOptions o;
   o.mesh = "uniform";
   o.max_edge = 0.3;
   o.basis = basis::Kind::kLinear;
-  const solve::Solution a = solve::run(s, o);
+  const pipeline::Solution a = pipeline::run(s, o);
   const fs::path dir = scratch("damaged_solution");
   write_solution(dir / "good.json", a);
   nlohmann::json good;
@@ -208,11 +208,11 @@ TEST(SolutionFile, ScenePathThatIsNotUtf8RoundTrips) {
   EXPECT_EQ(utf8_for_display("sc\xe8ne"), "sc\xef\xbf\xbdne");
   EXPECT_EQ(utf8_for_display("sc\xc3\xa8ne"), "sc\xc3\xa8ne");
   scene::Scene s = lit_floor();
-  solve::RunOptions o;
+  pipeline::RunOptions o;
   o.mesh = "uniform";
   o.basis = basis::Kind::kConstant;
   o.max_edge = 0.3;
-  solve::Solution a = solve::run(s, o);
+  pipeline::Solution a = pipeline::run(s, o);
   const fs::path dir = scratch("latin1_path");
   a.scene_path = (dir / "sc\xe8ne.json").string();
   write_solution(dir / "solution.json", a);
@@ -225,14 +225,14 @@ TEST(SolutionFile, ScenePathThatIsNotUtf8RoundTrips) {
 
 TEST(SolutionFile, RoundTrips) {
   scene::Scene s = lit_floor();
-  solve::RunOptions o;
+  pipeline::RunOptions o;
   o.mesh = "uniform";
   o.max_edge = 0.3;
   o.basis = basis::Kind::kGouraud;
-  solve::Solution a = solve::run(s, o);
+  pipeline::Solution a = pipeline::run(s, o);
   fs::path dir = scratch("solution");
   write_solution(dir / "solution.json", a);
-  solve::Solution b = read_solution(dir / "solution.json");
+  pipeline::Solution b = read_solution(dir / "solution.json");
   EXPECT_EQ(b.mesh.elements.size(), a.mesh.elements.size());
   EXPECT_EQ(b.options.basis, basis::Kind::kGouraud);
   for (std::size_t i = 0; i < a.radiosity.size(); ++i) EXPECT_EQ(a.radiosity[i], b.radiosity[i]);

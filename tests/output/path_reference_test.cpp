@@ -16,7 +16,7 @@
 #include <sstream>
 
 #include "output/probe.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/cli.h"
 #include "support/scenes.h"
 #include "util/error.h"
@@ -275,11 +275,11 @@ std::vector<ProbePoint> room_points() {
 TEST(PathReference, AgreesWithQuadraticSolve) {
   scene::Scene s = lit_room();
   auto pts = room_points();
-  solve::RunOptions ro;
+  pipeline::RunOptions ro;
   ro.mesh = "uniform";
   ro.basis = basis::Kind::kQuadratic;
   ro.max_edge = 0.25;
-  solve::Solution sol = solve::run(s, ro);
+  pipeline::Solution sol = pipeline::run(s, ro);
   auto dense = probe(s, sol, pts);  // exact direct plus the gathered R
   PathReferenceOptions o;
   o.paths = 65536;

@@ -19,7 +19,7 @@
 
 #include "output/probe.h"
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 
 namespace penumbra {
 namespace {
@@ -64,10 +64,10 @@ Table read_csv(const std::string& path) {
 // below either.
 TEST(ProximityCurves, CeilingNextToTheLampAgreesWithThePathTracedReference) {
   const scene::Scene s = scene::load_scene(kSource + "/scenes/cornell_box.json");
-  solve::RunOptions o;  // the defaults: discontinuity mesh, linear elements
+  pipeline::RunOptions o;  // the defaults: discontinuity mesh, linear elements
   o.mesh = "discontinuity";
   o.basis = basis::Kind::kLinear;
-  const solve::Solution solution = solve::run(s, o);
+  const pipeline::Solution solution = pipeline::run(s, o);
   std::size_t proximity = 0;
   for (const auto& c : solution.critical) proximity += c.kind == discontinuity::CurveKind::kProximity;
   EXPECT_EQ(proximity, 12u);  // the outline and two rings, four sides each

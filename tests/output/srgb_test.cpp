@@ -13,7 +13,7 @@
 #include "output/field.h"
 #include "output/image.h"
 #include "raytrace/ray_scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/scenes.h"
 
 namespace penumbra::output {
@@ -76,10 +76,10 @@ TEST(Png, PixelsAreTheEncodedClosedFormRadiosityTimesTheExposure) {
   const int white = test::add_material(s, "white", Rgb::all(kRho));
   test::add_rect_z(s, -1, 1, -1, 1, 0, true, white);
   s.point_lights.push_back({kLight, kIntensity, "test light"});
-  solve::RunOptions o;
+  pipeline::RunOptions o;
   o.basis = basis::Kind::kConstant;
   o.max_edge = 0.5;
-  const solve::Solution sol = solve::run(s, o);
+  const pipeline::Solution sol = pipeline::run(s, o);
   raytrace::RayScene rays(s);
   RadiosityField field(s, sol);
   scene::Camera cam;

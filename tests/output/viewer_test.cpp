@@ -12,7 +12,7 @@
 #include <string>
 
 #include "output/display_mesh.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/scenes.h"
 
 namespace penumbra::output {
@@ -61,13 +61,13 @@ std::vector<T> array_of(const nlohmann::json& j, const char* key) {
   return v;
 }
 
-solve::Solution solved(const scene::Scene& scene, basis::Kind kind, const std::string& mesh) {
-  solve::RunOptions o;
+pipeline::Solution solved(const scene::Scene& scene, basis::Kind kind, const std::string& mesh) {
+  pipeline::RunOptions o;
   o.basis = kind;
   o.mesh = mesh;
   o.max_edge = 0.3;
   o.transport.direct_only = true;
-  return solve::run(scene, o);
+  return pipeline::run(scene, o);
 }
 
 TEST(Viewer, ArraysAreTheDisplayMeshForEveryBasis) {
@@ -75,7 +75,7 @@ TEST(Viewer, ArraysAreTheDisplayMeshForEveryBasis) {
   for (basis::Kind kind : {basis::Kind::kConstant, basis::Kind::kGouraud, basis::Kind::kLinear,
                            basis::Kind::kQuadratic}) {
     SCOPED_TRACE(basis::kind_name(kind));
-    const solve::Solution s = solved(scene, kind, "uniform");
+    const pipeline::Solution s = solved(scene, kind, "uniform");
     const DisplayMesh d = display_mesh(s);
     const auto j = nlohmann::json::parse(viewer_json(scene, s, {}));
     EXPECT_EQ(j["format"], "penumbra-viewer-1");
@@ -137,7 +137,7 @@ TEST(Viewer, ArraysAreTheDisplayMeshForEveryBasis) {
 
 TEST(Viewer, CriticalCurvesLieOnTheirFaces) {
   const scene::Scene scene = lit_floor();
-  const solve::Solution s = solved(scene, basis::Kind::kLinear, "discontinuity");
+  const pipeline::Solution s = solved(scene, basis::Kind::kLinear, "discontinuity");
   ASSERT_FALSE(s.critical.empty());
   const auto j = nlohmann::json::parse(viewer_json(scene, s, {}));
   EXPECT_EQ(j["critical_count"].get<std::size_t>(), s.critical.size());
@@ -165,7 +165,7 @@ TEST(Viewer, CriticalCurvesLieOnTheirFaces) {
 // page exactly its two script elements, and the title is escaped.
 TEST(Viewer, SceneNameCannotBreakThePageScript) {
   const scene::Scene scene = lit_floor();
-  solve::Solution s = solved(scene, basis::Kind::kConstant, "uniform");
+  pipeline::Solution s = solved(scene, basis::Kind::kConstant, "uniform");
   s.scene_path = "/tmp/<!--<script>&.json";
   const std::string page = viewer_html(scene, s, {});
   std::size_t closes = 0;

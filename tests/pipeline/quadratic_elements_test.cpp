@@ -11,13 +11,13 @@
 #include "basis/basis.h"
 #include "basis/dofs.h"
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/patch_test.h"
 #include "support/scenes.h"
 #include "transport/exact_direct.h"
 #include "util/error.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 namespace {
 
 // Emission that is quadratic on each side of the line x = 0.55 and jumps
@@ -103,7 +103,7 @@ TEST(QuadraticElements, ProgressiveSolverAgreesWithSor) {
   o.max_edge = 1.0 / 3;
   o.transport.kind = transport::TransportKind::kDense;  // progressive shoots columns of K
   Solution sor = run(s, o);
-  o.solver.method = Method::kProgressive;
+  o.solver.method = solve::Method::kProgressive;
   Solution prog = run(s, o);
   ASSERT_TRUE(sor.converged);
   ASSERT_TRUE(prog.converged);
@@ -237,4 +237,4 @@ TEST(QuadraticElements, DiscontinuityMeshIsNearlyExactUnderADistantLight) {
 }
 
 }  // namespace
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline

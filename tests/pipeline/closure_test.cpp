@@ -1,15 +1,15 @@
 // Reflectance 1: accepted by the loaders with a warning, refused by a solve
 // with interreflection only where faces of reflectance 1 keep all their light
-// (solve/closure.h), never by a direct-only solve.
+// (pipeline/closure.h), never by a direct-only solve.
 #include <gtest/gtest.h>
 
 #include "raytrace/ray_scene.h"
-#include "solve/closure.h"
-#include "solve/pipeline.h"
+#include "pipeline/closure.h"
+#include "pipeline/pipeline.h"
 #include "support/scenes.h"
 #include "util/error.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 namespace {
 
 RunOptions quick() {
@@ -114,4 +114,4 @@ TEST(ReflectanceOne, OnlyTheClosedSetIsNamed) {
 }
 
 }  // namespace
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline

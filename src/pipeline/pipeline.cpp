@@ -1,6 +1,6 @@
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 
-#include "solve/closure.h"
+#include "pipeline/closure.h"
 
 #include <chrono>
 #include <cstdio>
@@ -11,20 +11,10 @@
 #include "transport/linear_transport.h"
 #include "util/error.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 
 double collocation_inset_for(const scene::Scene& scene) {
   return 10 * raytrace::RayScene::epsilon_for(scene);
-}
-
-int unknown_count(const Solution& s) {
-  return basis::solves_on_dofs(s.options.basis) ? s.dofs.count() : int(s.mesh.elements.size());
-}
-int unknown_face(const Solution& s, int i) {
-  return basis::solves_on_dofs(s.options.basis) ? s.dofs.face[i] : s.mesh.elements[i].face;
-}
-double unknown_weight(const Solution& s, int i) {
-  return basis::solves_on_dofs(s.options.basis) ? s.dofs.support_area[i] : s.mesh.elements[i].area;
 }
 
 void finish_solution(const scene::Scene& scene, const transport::Transport& t, Solution& s) {
@@ -90,11 +80,11 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   t0 = clock::now();
   raytrace::RayScene rays(scene);
   // Reflectance 1 is accepted by the loaders; a closed set of such faces
-  // would make (I - K) singular (solve/closure.h).
+  // would make (I - K) singular (pipeline/closure.h).
   if (!o.transport.direct_only) refuse_closed_reflectors(scene, rays);
   transport::Transport t;
   const bool hierarchical = o.transport.kind == transport::TransportKind::kHierarchical;
-  if (!o.transport.direct_only && hierarchical && o.solver.method == Method::kProgressive)
+  if (!o.transport.direct_only && hierarchical && o.solver.method == solve::Method::kProgressive)
     throw InputError("--solver", "progressive refinement needs --transport dense (the "
                                  "hierarchical operator gathers whole sweeps)");
   if (!o.transport.direct_only && !hierarchical) {
@@ -133,7 +123,7 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
     rho[i] = scene.material_of(unknown_face(s, i)).reflectance;
     e[i] = rho[i] * t.direct[i];
   }
-  SolveResult r = solve(t, rho, e, o.solver);
+  solve::SolveResult r = solve::solve(t, rho, e, o.solver);
   s.reflected = std::move(r.reflected);
   s.iterations = r.iterations;
   s.residual = r.residual;
@@ -145,4 +135,4 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   return s;
 }
 
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline

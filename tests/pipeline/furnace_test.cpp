@@ -2,10 +2,10 @@
 // reflectance rho, every point sees E + rho E + rho^2 E + ... = E / (1 - rho).
 #include <gtest/gtest.h>
 
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/scenes.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 namespace {
 
 TEST(Furnace, CubeSorGivesTwoEverywhere) {
@@ -31,7 +31,7 @@ TEST(Furnace, CubeProgressiveAgreesWithSor) {
   o.mesh = "uniform";
   o.basis = basis::Kind::kConstant;
   o.max_edge = 1.0 / 4;
-  o.solver.method = Method::kProgressive;
+  o.solver.method = solve::Method::kProgressive;
   o.transport.kind = transport::TransportKind::kDense;  // progressive shoots columns of K
   Solution sol = run(s, o);
   EXPECT_TRUE(sol.converged);
@@ -71,4 +71,4 @@ TEST(Solve, DirectOnlyIsFirstBounce) {
 }
 
 }  // namespace
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline

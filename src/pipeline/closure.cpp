@@ -1,4 +1,4 @@
-#include "solve/closure.h"
+#include "pipeline/closure.h"
 
 #include <tbb/parallel_for.h>
 
@@ -10,7 +10,7 @@
 #include "util/error.h"
 #include "util/rng.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 
 namespace {
 // What the rays from one face found, for one channel.
@@ -123,4 +123,4 @@ void refuse_closed_reflectors(const scene::Scene& scene, const raytrace::RayScen
   throw InputError(scene.faces[std::size_t(first)].source, rule);
 }
 
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline

@@ -6,10 +6,10 @@
 #include <gtest/gtest.h>
 
 #include "basis/basis.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/scenes.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 namespace {
 
 // A 4 m floor, a 1 m box standing on it, a wall behind it lit by a square
@@ -71,4 +71,4 @@ TEST(LinearContact, NoLightUnderRestingBoxWithQuadraticElements) {
 }
 
 }  // namespace
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline

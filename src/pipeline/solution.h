@@ -1,5 +1,6 @@
-// The whole solve: scene -> mesh -> transport -> solver -> radiosity on the
-// mesh. Each stage is a plain data structure handed to the next.
+// What a solve hands on (pipeline::run makes it, output reads and writes it):
+// the options it ran with, the mesh and critical curves, the DOFs and the
+// solved values per unknown, and what each stage cost.
 #pragma once
 
 #include <cstdint>
@@ -7,13 +8,13 @@
 #include <vector>
 
 #include "basis/basis.h"
+#include "basis/dofs.h"
 #include "discontinuity/critical.h"
 #include "mesh/mesh.h"
-#include "scene/scene.h"
 #include "solve/solve.h"
 #include "transport/transport.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 
 struct RunOptions {
   // The defaults are the method: discontinuity meshing with linear elements,
@@ -28,7 +29,7 @@ struct RunOptions {
   // (lit_discontinuity_mesh).
   bool layers = true;
   transport::TransportOptions transport;
-  SolveOptions solver;
+  solve::SolveOptions solver;
   int threads = 0;  // 0: all cores
 };
 
@@ -74,25 +75,6 @@ struct Solution {
   Timings seconds;
 };
 
-Solution run(const scene::Scene& scene, const RunOptions& options);
-
-// The discontinuity mesh as run() makes it: its layers across thin strips
-// and its refinement where they end sized by the exact direct light
-// (transport::ExactDirect, the sum of the channels; mesh/cdt.h,
-// CdtInput::light).
-// layers false: the mesh without them (as mesh::discontinuity_mesh without
-// a light).
-mesh::Mesh lit_discontinuity_mesh(const scene::Scene& scene,
-                                  const std::vector<discontinuity::CriticalSegment>& segments,
-                                  double max_edge, mesh::DiscontinuityMeshStats* stats = nullptr,
-                                  bool layers = true);
-
-// The smallest inset of DOF collocation points off face boundaries and
-// degree-0 curves (basis/dofs.h): ten times the ray tracer's skipped first
-// stretch of a segment, so that no shadow ray starts past a face touching
-// the node.
-double collocation_inset_for(const scene::Scene& scene);
-
 // The unknowns of a solution: their count, face and the area their basis
 // function integrates to (element area, or a DOF's support_area: 0 for a P2
 // corner, whose function integrates to zero), for totals such as absorbed
@@ -102,9 +84,4 @@ int unknown_count(const Solution& s);
 int unknown_face(const Solution& s, int i);
 double unknown_weight(const Solution& s, int i);
 
-// Fills B, H and the DOF values from R and the transport (used by run, by
-// reading a solution back and by tests that drive the stages themselves);
-// s.dofs must be built (basis::dofs_for).
-void finish_solution(const scene::Scene& scene, const transport::Transport& t, Solution& s);
-
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline

@@ -1,6 +1,6 @@
 // Light leaking under resting objects, with and without contact curves
 // (discontinuity/contact.h, docs/contact-curves.md), through the whole
-// pipeline: solve::run with the discontinuity mesh, constant elements, direct
+// pipeline: pipeline::run with the discontinuity mesh, constant elements, direct
 // light only, exact direct light at each element's centroid.
 //
 // Where an object stands on the floor and the floor outside is lit, the
@@ -32,11 +32,11 @@
 #include "discontinuity/critical.h"
 #include "geometry/polygon.h"
 #include "mesh/mesh.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/scenes.h"
 #include "transport/exact_direct.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 namespace {
 
 using scene::Scene;
@@ -287,4 +287,4 @@ TEST(ContactLeak, ContactCurvesDoNotDegradeTheMesh) {
 }
 
 }  // namespace
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline

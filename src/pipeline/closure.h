@@ -29,7 +29,7 @@
 #include "raytrace/ray_scene.h"
 #include "scene/scene.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 
 struct ClosedReflectors {
   int channel = 0;         // 0 red, 1 green, 2 blue
@@ -48,4 +48,4 @@ std::optional<ClosedReflectors> closed_reflectors(const scene::Scene& scene,
 // channel and how many faces), for solve with interreflection.
 void refuse_closed_reflectors(const scene::Scene& scene, const raytrace::RayScene& rays);
 
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline

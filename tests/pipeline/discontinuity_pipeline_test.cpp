@@ -2,7 +2,7 @@
 // "Discontinuity Meshing for Radiosity", Third Eurographics Workshop on
 // Rendering, 1992, section 2: critical curves (discontinuity::critical_segments,
 // 2.1-2.2) -> discontinuity mesh (mesh::discontinuity_mesh, 2.3) -> solve
-// (solve::run with RunOptions::mesh = "discontinuity", 2.4).
+// (pipeline::run with RunOptions::mesh = "discontinuity", 2.4).
 //
 // The oracles are written here and produced by none of the code under test:
 //  - mesh validity: element areas recomputed from the vertices against the
@@ -47,12 +47,12 @@
 #include "geometry/polygon.h"
 #include "mesh/mesh.h"
 #include "scene/scene.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/scenes.h"
 #include "transport/exact_direct.h"
 #include "util/rng.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 namespace {
 
 using discontinuity::CriticalSegment;
@@ -839,7 +839,7 @@ TEST(DiscontinuityPipeline, FurnaceWithFloatingBlock) {
   // The direct term (E = 1 from every face) is exact by back-projection;
   // only the ray-sampled interreflection factors carry noise, so the row
   // sums of rho F miss 0.5 by the visibility sampling error. 0.2% is the
-  // furnace requirement of the engine (tests/solve/furnace_test.cpp).
+  // furnace requirement of the engine (tests/pipeline/furnace_test.cpp).
   EXPECT_LT(worst, 0.002) << "largest relative deviation from B = 2";
 }
 
@@ -1543,4 +1543,4 @@ TEST(DiscontinuityPipeline, RandomSmallScenesMeshValidlyWithLayers) {
 }
 
 }  // namespace
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline

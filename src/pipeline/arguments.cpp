@@ -1,11 +1,11 @@
-#include "solve/arguments.h"
+#include "pipeline/arguments.h"
 
 #include <cmath>
 #include <cstdio>
 
 #include "util/error.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 
 namespace {
 
@@ -75,9 +75,9 @@ RunOptions run_options(const SolveArguments& a) {
   if (a.memory_limit_gb != 0) check_positive(a.memory_limit_gb, "--memory-limit");
   o.transport.memory_limit_bytes = a.memory_limit_gb * 1e9;
   if (a.solver == "sor")
-    o.solver.method = Method::kSor;
+    o.solver.method = solve::Method::kSor;
   else if (a.solver == "progressive")
-    o.solver.method = Method::kProgressive;
+    o.solver.method = solve::Method::kProgressive;
   else
     throw InputError("--solver", "unknown solver '" + a.solver + "' (expected sor or progressive)");
   check_range(a.relaxation, kMinRelaxation, kMaxRelaxation, "--relaxation");
@@ -87,4 +87,4 @@ RunOptions run_options(const SolveArguments& a) {
   return o;
 }
 
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline

@@ -8,11 +8,11 @@
 
 #include "basis/basis.h"
 #include "basis/dofs.h"
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 #include "support/patch_test.h"
 #include "support/scenes.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 namespace {
 
 // A patch of emission that is linear on each side of the line x = 0.55 and
@@ -69,4 +69,4 @@ TEST(LinearElements, FurnaceOnDiscontinuityMeshWithBlock) {
 }
 
 }  // namespace
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline

@@ -1,8 +1,8 @@
-// solve::run_options (solve/arguments.h), the one mapping from the options
+// pipeline::run_options (pipeline/arguments.h), the one mapping from the options
 // of `penumbra solve` to RunOptions that the command line and the Python
 // module share: the defaults are RunOptions' own, every name maps to its
 // enum, and bad names and values are InputErrors naming the option.
-#include "solve/arguments.h"
+#include "pipeline/arguments.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 
 #include "util/error.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 namespace {
 
 TEST(RunOptionsFromArguments, DefaultsAreTheRunOptionsDefaults) {
@@ -71,7 +71,7 @@ TEST(RunOptionsFromArguments, MapsEveryOption) {
   EXPECT_EQ(o.transport.kind, transport::TransportKind::kDense);
   EXPECT_EQ(o.transport.link_tolerance, 0.3);
   EXPECT_EQ(o.transport.memory_limit_bytes, 2e9);
-  EXPECT_EQ(o.solver.method, Method::kProgressive);
+  EXPECT_EQ(o.solver.method, solve::Method::kProgressive);
   EXPECT_EQ(o.solver.relaxation, 1.5);
   EXPECT_EQ(o.solver.tolerance, 1e-4);
   EXPECT_EQ(o.transport.seed, 42u);
@@ -138,4 +138,4 @@ TEST(RunOptionsFromArguments, BadValuesNameTheOption) {
 }
 
 }  // namespace
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline

@@ -7,9 +7,9 @@
 #include <cstdint>
 #include <string>
 
-#include "solve/pipeline.h"
+#include "pipeline/pipeline.h"
 
-namespace penumbra::solve {
+namespace penumbra::pipeline {
 
 // Ranges of the numeric options, closed at both ends (the command line checks
 // them with CLI11, run_options checks them again for callers that bypass it).
@@ -43,4 +43,4 @@ struct SolveArguments {
 // out of its range.
 RunOptions run_options(const SolveArguments& arguments);
 
-}  // namespace penumbra::solve
+}  // namespace penumbra::pipeline
