@@ -10,8 +10,9 @@
 // randomness is the project's Rng (integer arithmetic), angles come from a
 // rational parametrization of the circle (no sin/cos, whose last bits differ
 // between C libraries), only +, -, *, / and sqrt are used (correctly rounded
-// by IEEE 754; generate.cpp is compiled without FMA contraction), and every
-// coordinate is written as a whole number of micrometres.
+// by IEEE 754; generate.cpp and interior_*.cpp are compiled without FMA
+// contraction), and every coordinate is written as a whole number of
+// micrometres.
 #pragma once
 
 #include <cstddef>
