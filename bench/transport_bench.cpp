@@ -37,7 +37,7 @@
 #include "scene/generate.h"
 #include "scene/scene.h"
 #include "transport/exact_direct.h"
-#include "transport/linear_transport.h"
+#include "transport/higher_order_transport.h"
 #include "transport/transport.h"
 #include "util/rng.h"
 

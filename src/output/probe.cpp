@@ -13,7 +13,7 @@
 #include "output/field.h"
 #include "output/photometric.h"
 #include "transport/exact_direct.h"
-#include "transport/linear_transport.h"
+#include "transport/higher_order_transport.h"
 #include "transport/transport.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
@@ -138,7 +138,7 @@ Rgb IrradianceGather::irradiance(const Vec3& x, const Vec3& n, int face,
   std::vector<Vec3> tri(3);
   const auto& m = s.mesh;
   if (basis::solves_on_dofs(s.options.basis)) {
-    // Linear and quadratic elements: the row of K at x (linear_transport.h),
+    // Linear and quadratic elements: the row of K at x (higher_order_transport.h),
     // applied to R.
     const int nodes = s.dofs.nodes_per_element();
     for (std::size_t j = 0; j < m.elements.size(); ++j) {

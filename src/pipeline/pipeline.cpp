@@ -8,7 +8,7 @@
 #include "raytrace/ray_scene.h"
 #include "transport/exact_direct.h"
 #include "transport/hierarchical.h"
-#include "transport/linear_transport.h"
+#include "transport/higher_order_transport.h"
 #include "util/error.h"
 
 namespace penumbra::pipeline {

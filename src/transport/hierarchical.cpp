@@ -13,7 +13,7 @@
 #include "geometry/polygon2_cgal.h"
 #include "geometry/sampling.h"
 #include "transport/kernel_internal.h"
-#include "transport/linear_transport.h"
+#include "transport/higher_order_transport.h"
 #include "util/check.h"
 #include "util/error.h"
 #include "util/progress.h"

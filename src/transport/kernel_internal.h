@@ -1,5 +1,5 @@
 // Pieces shared by the constant-element transport (transport.cpp) and the
-// linear- and quadratic-element transport (linear_transport.cpp): the
+// linear- and quadratic-element transport (higher_order_transport.cpp): the
 // point-to-point kernel weight used by every visibility estimate, the per-row
 // seeds, the direct term at a set of collocation points, and the assembly of
 // the form-factor matrix row by row over the elements a point may see.
@@ -21,7 +21,7 @@
 #include "mesh/mesh.h"
 #include "raytrace/ray_scene.h"
 #include "scene/scene.h"
-#include "transport/linear_transport.h"
+#include "transport/higher_order_transport.h"
 #include "transport/transport.h"
 #include "util/progress.h"
 #include "util/rng.h"

@@ -58,7 +58,7 @@ MUTATIONS = [
         "constant elements: the visible fraction counts rays without their kernel weight"),
     Mutation(
         "node-moments-unweighted",
-        "src/transport/linear_transport.cpp",
+        "src/transport/higher_order_transport.cpp",
         "      double w = detail::kernel_weight(x, n, y, tn);\n      if (w == 0) continue;",
         "      double w = detail::kernel_weight(x, n, y, tn) > 0 ? 1.0 : 0.0;\n"
         "      if (w == 0) continue;",

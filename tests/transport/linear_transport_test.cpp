@@ -3,7 +3,7 @@
 // triangle's plane, Lambert's closed form for their sum, closure of a cube,
 // the first-moment identity of P1 hat functions against Monte Carlo, and
 // Monte Carlo per-corner visible fractions past a blocker.
-#include "transport/linear_transport.h"
+#include "transport/higher_order_transport.h"
 
 #include <gtest/gtest.h>
 

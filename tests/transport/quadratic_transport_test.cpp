@@ -16,7 +16,7 @@
 #include "support/kernel_oracle.h"
 #include "support/scenes.h"
 #include "support/transport_checks.h"
-#include "transport/linear_transport.h"
+#include "transport/higher_order_transport.h"
 #include "transport/transport.h"
 #include "util/rng.h"
 

@@ -23,7 +23,7 @@
 #include "raytrace/ray_scene.h"
 #include "support/scenes.h"
 #include "transport/exact_direct.h"
-#include "transport/linear_transport.h"
+#include "transport/higher_order_transport.h"
 #include "transport/transport.h"
 #include "util/rng.h"
 

@@ -1,4 +1,4 @@
-#include "transport/linear_transport.h"
+#include "transport/higher_order_transport.h"
 
 #include <cmath>
 
