@@ -1,6 +1,6 @@
 // Hierarchical interreflection transport: the collocation operator
 //     G_i = sum_j K_ij R_j = integral of kappa(x_i, y) R(y) v(x_i, y) dy
-// (transport.h, linear_transport.h) without the dense n x n matrix.
+// (transport.h, higher_order_transport.h) without the dense n x n matrix.
 //
 // A bounding-volume hierarchy over the mesh elements (per face first, so the
 // nodes below a face are planar, then over the faces) carries, for the

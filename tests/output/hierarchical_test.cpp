@@ -117,7 +117,7 @@ TEST(HierarchicalTransport, NodesHiddenBehindAWallAreDroppedWithoutChangingTheSo
 // Relative RMS difference of B - E between two solutions of one mesh,
 // over the constant elements whose centroid satisfies `keep`.
 template <class Keep>
-double element_difference(const solve::Solution& a, const solve::Solution& b, Keep keep) {
+double element_difference(const pipeline::Solution& a, const pipeline::Solution& b, Keep keep) {
   double num = 0, den = 0;
   for (std::size_t e = 0; e < a.mesh.elements.size(); ++e) {
     if (!keep(a.mesh.elements[e].centroid)) continue;
@@ -147,17 +147,17 @@ TEST(HierarchicalTransport, FaintLightIsTracedWithFewerRaysAndTheSolutionStaysDe
   const scene::Scene s =
       scene::load_scene(std::string(PENUMBRA_SOURCE_DIR) + "/tests/data/scenes/two_rooms.json");
   auto solve = [&](transport::TransportKind kind, bool weighted) {
-    solve::RunOptions o;
+    pipeline::RunOptions o;
     o.mesh = "uniform";
     o.basis = basis::Kind::kConstant;
     o.max_edge = 0.3;
     o.transport.kind = kind;
     o.transport.contribution_weighted = weighted;
-    return solve::run(s, o);
+    return pipeline::run(s, o);
   };
-  const solve::Solution w = solve(transport::TransportKind::kHierarchical, true);
-  const solve::Solution g = solve(transport::TransportKind::kHierarchical, false);
-  const solve::Solution d = solve(transport::TransportKind::kDense, true);
+  const pipeline::Solution w = solve(transport::TransportKind::kHierarchical, true);
+  const pipeline::Solution g = solve(transport::TransportKind::kHierarchical, false);
+  const pipeline::Solution d = solve(transport::TransportKind::kDense, true);
   auto lit = [](const Vec3& c) { return c.x < 2.05; };
   auto dark = [](const Vec3& c) { return c.x > 2.05; };
   const double w_lit = element_difference(w, d, lit), w_dark = element_difference(w, d, dark);
