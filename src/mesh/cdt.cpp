@@ -148,30 +148,48 @@ ThinParts::ThinParts(const CdtInput& in, double h) : h(h) {
     lo = Vec2(std::min(lo.x, p.x), std::min(lo.y, p.y));
     hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
   }
-  // Cells at least h wide (a query disk then spans at most 3 x 3 of them)
-  // and at most 512 a side.
-  cell = std::max({h, (hi.x - lo.x) / 512, (hi.y - lo.y) / 512});
-  nx = int((hi.x - lo.x) / cell) + 1;
-  ny = int((hi.y - lo.y) / cell) + 1;
-  // Each feature goes into the cells that its h-neighbourhood overlaps,
+  // Cells about as wide as a feature is long (the median length, at most
+  // h), and at least what keeps the grid to about 8 cells per feature and
+  // 4096 a side: a search then looks at the few features near the answer,
+  // not at every feature within h (in the fan of a many-sided lamp, a
+  // thousand of them).
+  const double ex = hi.x - lo.x, ey = hi.y - lo.y, extent = std::max(ex, ey);
+  std::vector<double> lengths;
+  lengths.reserve(features.size());
+  for (const auto& f : features) lengths.push_back(length(f[1] - f[0]));
+  cell = h;
+  if (!lengths.empty()) {
+    const auto middle = lengths.begin() + std::ptrdiff_t(lengths.size() / 2);
+    std::nth_element(lengths.begin(), middle, lengths.end());
+    cell = std::max({std::min(*middle, h), extent / 4096,
+                     std::sqrt(ex * ey / (8.0 * double(features.size())))});
+  }
+  if (!(cell > 0)) cell = extent > 0 ? extent : 1;
+  // Far above rounding, far below a cell: a feature that meets a segment or
+  // passes at a distance to rounding of a cell (at a corner, or at its own
+  // end) is listed in every cell a walk or a ring may take there.
+  margin = 1e-9 * std::max(extent, cell);
+  nx = int(ex / cell) + 1;
+  ny = int(ey / cell) + 1;
+  // Each feature goes into the cells that it passes within the margin of,
   // column by column (a long feature costs its length in cells, not its
   // bounding box's area).
   std::vector<std::pair<std::uint32_t, int>> entries;
   for (int f = 0; f < int(features.size()); ++f) {
     const Vec2 a = features[std::size_t(f)][0], b = features[std::size_t(f)][1];
     const double x0 = std::min(a.x, b.x), x1 = std::max(a.x, b.x);
-    for (int ix = column(x0 - h); ix <= column(x1 + h); ++ix) {
+    for (int ix = column(x0 - margin); ix <= column(x1 + margin); ++ix) {
       double y0 = std::min(a.y, b.y), y1 = std::max(a.y, b.y);
       if (a.x != b.x) {
-        const double xa = std::max(x0, lo.x + ix * cell - h),
-                     xb = std::min(x1, lo.x + (ix + 1) * cell + h);
+        const double xa = std::max(x0, lo.x + ix * cell - margin),
+                     xb = std::min(x1, lo.x + (ix + 1) * cell + margin);
         const double ta = std::clamp((xa - a.x) / (b.x - a.x), 0.0, 1.0),
                      tb = std::clamp((xb - a.x) / (b.x - a.x), 0.0, 1.0);
         const double ya = a.y + (b.y - a.y) * ta, yb = a.y + (b.y - a.y) * tb;
         y0 = std::min(ya, yb);
         y1 = std::max(ya, yb);
       }
-      for (int iy = row(y0 - h); iy <= row(y1 + h); ++iy)
+      for (int iy = row(y0 - margin); iy <= row(y1 + margin); ++iy)
         entries.emplace_back(std::uint32_t(iy * nx + ix), f);
     }
   }
@@ -192,93 +210,168 @@ int ThinParts::row(double y) const {
 
 bool ThinParts::find(const Vec2& x, Strip* strip) const {
   if (features.empty()) return false;
-  // The features within h of x (a feature is listed once per cell), with
-  // their distances, nearest first: the narrowest strip is the pair of
-  // smallest summed distance, so the search over pairs stops as soon as no
-  // later pair can be narrower (in a fan of hundreds of curves, after a few
-  // pairs instead of all of them). Ties keep the pair that comes first in
-  // the cell's list, as a scan of all pairs in that order would.
+  // The narrowest thin part at x is the qualifying pair of features within
+  // h of x of smallest summed distance (ties: the pair of lower numbers,
+  // the lower first). The features come nearest first: from rings of cells
+  // around x's, each ring making every feature nearer than its inner radius
+  // known; a pair is tried when its farther member comes, against the
+  // nearer ones before it, and the search stops as soon as no later pair
+  // can be narrower than the best found (in a fan of hundreds of curves,
+  // after the few features next to x instead of all within h).
   struct Near {
     int feature;
-    int order;  // position in the cell's list
     double distance;
   };
-  thread_local std::vector<Near> near;
-  near.clear();
-  const std::size_t c = std::size_t(row(x.y)) * nx + column(x.x);
-  for (int k = start[c]; k < start[c + 1]; ++k) {
-    const auto& f = features[std::size_t(cells[std::size_t(k)])];
-    const double d = distance_to_segment(x, f[0], f[1]);
-    if (d < h) near.push_back({cells[std::size_t(k)], int(near.size()), d});
+  thread_local std::vector<Near> pending, known;  // gathered; taken in distance order
+  thread_local std::vector<std::uint32_t> seen;
+  thread_local std::uint32_t stamp = 0;
+  if (seen.size() < features.size()) seen.resize(features.size(), 0);
+  if (++stamp == 0) {
+    std::fill(seen.begin(), seen.end(), 0);
+    stamp = 1;
   }
-  std::sort(near.begin(), near.end(), [](const Near& a, const Near& b) {
-    return a.distance < b.distance || (a.distance == b.distance && a.order < b.order);
-  });
+  pending.clear();
+  known.clear();
   // The acute angle between two lines is under kThinAngleDegrees when the
   // cross product of their unit directions is under its sine.
   const double sin_limit = std::sin(kThinAngleDegrees * kPi / 180);
   bool found = false;
-  std::pair<int, int> best_order{0, 0};
-  for (std::size_t i = 0; i < near.size(); ++i) {
-    if (found && 2 * near[i].distance > strip->width) break;
-    for (std::size_t j = i + 1; j < near.size(); ++j) {
-      if (found && near[i].distance + near[j].distance > strip->width) break;
-      // In the cell's order, as the pair is compared for ties.
-      const Near& a = near[i].order < near[j].order ? near[i] : near[j];
-      const Near& b = near[i].order < near[j].order ? near[j] : near[i];
-      const auto& f = features[std::size_t(a.feature)];
-      const auto& g = features[std::size_t(b.feature)];
-      Vec2 df = f[1] - f[0], dg = g[1] - g[0];
-      df = df * (1 / length(df));
-      dg = dg * (1 / length(dg));
-      if (dot(df, dg) < 0) dg = dg * -1.0;
-      if (std::abs(cross(df, dg)) >= sin_limit) continue;
-      // Between the two lines, in their acute angle: on opposite sides of
-      // them, with the directions pointing the same way. Two pieces of one
-      // straight curve put x on the same side of both.
-      const double sf = cross(df, x - f[0]), sg = cross(dg, x - g[0]);
-      if (sf * sg >= 0) continue;
-      if (!strip) return true;
-      // The width: the distances to the two constraints (not their lines:
-      // a short constraint whose line passes near x makes no strip there).
-      const double width = a.distance + b.distance;
-      const std::pair<int, int> order{a.order, b.order};
-      if (!found || width < strip->width || (width == strip->width && order < best_order)) {
-        best_order = order;
-        const Vec2 d = df + dg;  // the mean direction (the two point the same way)
-        strip->width = width;
-        strip->normal = Vec2(-d.y, d.x) * (1 / length(d));
-        // Near an end that does not go on straight, along its feature.
-        const double margin = kEndColumnAspect * width;
-        const int fi = a.feature, gi = b.feature;
-        const Vec2 uf = f[1] - f[0], ug = g[1] - g[0];
-        const double lf = length(uf), lg = length(ug);
-        const double tf = dot(x - f[0], uf) / lf, tg = dot(x - g[0], ug) / lg;
-        strip->end = (!goes_on[2 * std::size_t(fi)] && tf < margin) ||
-                     (!goes_on[2 * std::size_t(fi) + 1] && lf - tf < margin) ||
-                     (!goes_on[2 * std::size_t(gi)] && tg < margin) ||
-                     (!goes_on[2 * std::size_t(gi) + 1] && lg - tg < margin);
-      }
-      found = true;
+  double best_width = INFINITY;
+  std::pair<int, int> best_pair{0, 0};
+  // Tries the pair of i and j (the lower-numbered one as f); true when it
+  // makes a thin part at x.
+  const auto try_pair = [&](const Near& i, const Near& j) {
+    const Near& a = i.feature < j.feature ? i : j;
+    const Near& b = i.feature < j.feature ? j : i;
+    const auto& f = features[std::size_t(a.feature)];
+    const auto& g = features[std::size_t(b.feature)];
+    Vec2 df = f[1] - f[0], dg = g[1] - g[0];
+    df = df * (1 / length(df));
+    dg = dg * (1 / length(dg));
+    if (dot(df, dg) < 0) dg = dg * -1.0;
+    if (std::abs(cross(df, dg)) >= sin_limit) return false;
+    // Between the two lines, in their acute angle: on opposite sides of
+    // them, with the directions pointing the same way. Two pieces of one
+    // straight curve put x on the same side of both.
+    const double sf = cross(df, x - f[0]), sg = cross(dg, x - g[0]);
+    if (sf * sg >= 0) return false;
+    if (!strip) return true;
+    // The width: the distances to the two constraints (not their lines:
+    // a short constraint whose line passes near x makes no strip there).
+    const double width = a.distance + b.distance;
+    const std::pair<int, int> pair{a.feature, b.feature};
+    if (!found || width < best_width || (width == best_width && pair < best_pair)) {
+      best_pair = pair;
+      best_width = width;
+      const Vec2 d = df + dg;  // the mean direction (the two point the same way)
+      strip->width = width;
+      strip->normal = Vec2(-d.y, d.x) * (1 / length(d));
+      // Near an end that does not go on straight, along its feature.
+      const double margin_along = kEndColumnAspect * width;
+      const int fi = a.feature, gi = b.feature;
+      const Vec2 uf = f[1] - f[0], ug = g[1] - g[0];
+      const double lf = length(uf), lg = length(ug);
+      const double tf = dot(x - f[0], uf) / lf, tg = dot(x - g[0], ug) / lg;
+      strip->end = (!goes_on[2 * std::size_t(fi)] && tf < margin_along) ||
+                   (!goes_on[2 * std::size_t(fi) + 1] && lf - tf < margin_along) ||
+                   (!goes_on[2 * std::size_t(gi)] && tg < margin_along) ||
+                   (!goes_on[2 * std::size_t(gi) + 1] && lg - tg < margin_along);
     }
+    found = true;
+    return true;
+  };
+  const int cx = column(x.x), cy = row(x.y);
+  const int last_ring = std::max({cx, nx - 1 - cx, cy, ny - 1 - cy});
+  for (int r = 0;; ++r) {
+    // Ring r: the cells r steps from x's (clamped to the grid, which only
+    // brings cells nearer).
+    const auto gather = [&](int ix, int iy) {
+      if (ix < 0 || ix >= nx || iy < 0 || iy >= ny) return;
+      const std::size_t c = std::size_t(iy) * nx + ix;
+      for (int k = start[c]; k < start[c + 1]; ++k) {
+        const int gi = cells[std::size_t(k)];
+        if (seen[std::size_t(gi)] == stamp) continue;
+        seen[std::size_t(gi)] = stamp;
+        const auto& g = features[std::size_t(gi)];
+        const double d = distance_to_segment(x, g[0], g[1]);
+        if (d < h) pending.push_back({gi, d});
+      }
+    };
+    if (r == 0) {
+      gather(cx, cy);
+    } else {
+      for (int ix = cx - r; ix <= cx + r; ++ix) {
+        gather(ix, cy - r);
+        gather(ix, cy + r);
+      }
+      for (int iy = cy - r + 1; iy <= cy + r - 1; ++iy) {
+        gather(cx - r, iy);
+        gather(cx + r, iy);
+      }
+    }
+    // Every feature that passes within r cells of x is listed in a cell of
+    // rings 0..r (a point that near x lies in a cell at most r steps from
+    // x's), so none is still unknown nearer than that.
+    const double complete = r >= last_ring ? INFINITY : r * cell - margin;
+    std::sort(pending.begin(), pending.end(), [](const Near& a, const Near& b) {
+      return a.distance > b.distance || (a.distance == b.distance && a.feature > b.feature);
+    });
+    while (!pending.empty() && pending.back().distance <= complete) {
+      const Near j = pending.back();
+      pending.pop_back();
+      // Every pair with j or a later feature is at least j's distance wide.
+      if (found && j.distance > best_width) return true;
+      for (const Near& i : known) {
+        if (found && i.distance + j.distance > best_width) break;
+        if (try_pair(i, j) && !strip) return true;
+      }
+      known.push_back(j);
+    }
+    if (complete >= h || (found && complete >= best_width)) return found;
   }
-  return found;
 }
 
 template <class Visit>
-void ThinParts::for_each_listed_near(const Vec2& a, const Vec2& b, Visit&& visit) const {
-  for (int iy = row(std::min(a.y, b.y)); iy <= row(std::max(a.y, b.y)); ++iy)
-    for (int ix = column(std::min(a.x, b.x)); ix <= column(std::max(a.x, b.x)); ++ix) {
-      const std::size_t cell_index = std::size_t(iy) * nx + ix;
-      for (int k = start[cell_index]; k < start[cell_index + 1]; ++k)
-        if (!visit(cells[std::size_t(k)])) return;
+void ThinParts::walk(const Vec2& q, const Vec2& e, const double* until, Visit&& visit) const {
+  // Cell by cell along the segment (J. Amanatides and A. Woo, "A fast voxel
+  // traversal algorithm for ray tracing", Eurographics 1987): the
+  // parameters at which it leaves the current column and row.
+  const double px = (q.x - lo.x) / cell, py = (q.y - lo.y) / cell;
+  const double dx = e.x / cell, dy = e.y / cell;
+  int ix = column(q.x), iy = row(q.y);
+  const int step_x = dx > 0 ? 1 : -1, step_y = dy > 0 ? 1 : -1;
+  double next_x = dx > 0 ? (ix + 1 - px) / dx : dx < 0 ? (ix - px) / dx : INFINITY;
+  double next_y = dy > 0 ? (iy + 1 - py) / dy : dy < 0 ? (iy - py) / dy : INFINITY;
+  const double delta_x = dx != 0 ? 1 / std::abs(dx) : INFINITY,
+               delta_y = dy != 0 ? 1 / std::abs(dy) : INFINITY;
+  // The margin as a parameter along the segment, with room for rounding.
+  const double slack = 4 * margin / std::max(length(e), margin);
+  double enter = 0;
+  for (;;) {
+    if (enter > *until + slack) return;
+    const std::size_t c = std::size_t(iy) * nx + ix;
+    for (int k = start[c]; k < start[c + 1]; ++k)
+      if (!visit(cells[std::size_t(k)])) return;
+    if (std::min(next_x, next_y) > 1 + slack) return;
+    if (next_x < next_y) {
+      enter = next_x;
+      next_x += delta_x;
+      ix += step_x;
+      if (ix < 0 || ix >= nx) return;
+    } else {
+      enter = next_y;
+      next_y += delta_y;
+      iy += step_y;
+      if (iy < 0 || iy >= ny) return;
     }
+  }
 }
 
 bool ThinParts::crosses(const Vec2& a, const Vec2& b) const {
   const Vec2 d = b - a;
   bool meets = false;
-  for_each_listed_near(a, b, [&](int gi) {
+  const double whole = 1;
+  walk(a, d, &whole, [&](int gi) {
     const auto& g = features[std::size_t(gi)];
     const Vec2 dg = g[1] - g[0];
     // Closed segments meet: each one's ends are not strictly on one side
@@ -352,15 +445,15 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
         const double to_end = std::min(goes_on[2 * std::size_t(fi)] ? INFINITY : t_along,
                                        goes_on[2 * std::size_t(fi) + 1] ? INFINITY : len - t_along);
         const Vec2 q = a + u * t_along;
-        const Vec2 end = q + e;
-        // The first feature the normal q -> end meets: every feature that
-        // crosses it is listed in a cell the segment passes through, and the
-        // segment spans at most 3 x 3 cells.
+        // The first feature the normal q -> q + e meets (the smallest
+        // parameter t along it, in (tiny / reach, 1]; of equal ones the
+        // lowest-numbered feature), walking the cells it passes through
+        // from q until they start beyond the best t found.
         double best = INFINITY;
         int hit = -1;
-        // Each feature once (it is listed in every cell within h of it).
+        // Each feature once (it is listed in every cell it passes near).
         ++stamp;
-        for_each_listed_near(q, end, [&](int gi) {
+        const auto test = [&](int gi) {
           if (gi == fi || seen[std::size_t(gi)] == stamp) return true;
           seen[std::size_t(gi)] = stamp;
           const Vec2 g0 = features[std::size_t(gi)][0], dg = features[std::size_t(gi)][1] - g0;
@@ -373,7 +466,8 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
             hit = gi;
           }
           return true;
-        });
+        };
+        walk(q, e, &best, test);
         const bool was = previous;
         previous = false;
         if (hit < fi) continue;  // none, or the strip is filled from the other side

@@ -242,8 +242,8 @@ class ThinParts {
   std::vector<Column> layer_columns(double max_edge, double diameter,
                                     const std::function<double(const Vec2&)>& light,
                                     double* light_scale, double background_miss = 0) const;
-  // Whether the closed segment a-b meets a feature (any within h of it is
-  // listed in the cells it passes through).
+  // Whether the closed segment a-b meets a feature (walking the cells it
+  // passes through; a must lie in the input points' bounding box).
   bool crosses(const Vec2& a, const Vec2& b) const;
 
  private:
@@ -252,18 +252,24 @@ class ThinParts {
   // Per feature end (2 f: its first point, 2 f + 1: its second): another
   // feature goes on straight from it, so no strip ends there.
   std::vector<bool> goes_on;
-  // A uniform grid listing, per cell, the features within h of it (CSR).
+  // A uniform grid listing, per cell, the features that pass within
+  // `margin` (rounding's scale) of it (CSR). Cells are about as wide as a
+  // feature is long, so that searches look at the features near their
+  // answer (ThinParts::find, layer_columns), not at all within h.
   Vec2 lo;
-  double cell = 1;
+  double cell = 1, margin = 0;
   int nx = 1, ny = 1;
   std::vector<int> start, cells;
   int column(double x) const;
   int row(double y) const;
-  // Calls visit(feature) for the features listed in the cells the bounding
-  // box of a-b overlaps (a feature may come more than once), until it
-  // returns false.
+  // Calls visit(feature) for the features listed in the cells the segment
+  // q -> q + e passes through, cell by cell from q (a feature may come more
+  // than once), until visit returns false or the next cell starts beyond
+  // the parameter *until (0 at q, 1 at q + e; visit may lower it). Every
+  // feature that meets the segment at a parameter up to *until is visited.
+  // q must lie in the input points' bounding box (the grid's).
   template <class Visit>
-  void for_each_listed_near(const Vec2& a, const Vec2& b, Visit&& visit) const;
+  void walk(const Vec2& q, const Vec2& e, const double* until, Visit&& visit) const;
 };
 
 struct RefinementStats {

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
 #include <tuple>
 #include <vector>
 
@@ -203,6 +204,123 @@ TEST(ThinParts, StripsAndTipsOfSmallAnglesButNotCrossingsOrStraightCurves) {
   EXPECT_FALSE(thin.contains({2.05, 8.05}));  // next to a right-angle crossing
   EXPECT_FALSE(thin.contains({7.02, 8.01}));  // next to the joint of a straight curve
   EXPECT_FALSE(thin.contains({5, 2}));        // nothing near
+}
+
+// The narrowest thin part at a point, by its definition (cdt.h, ThinParts):
+// every pair of features within h of x, nothing pruned. The oracle for
+// ThinParts::find's nearest-first search over its grid. Features: the
+// boundary edges of `in` (no edge points), then its segments.
+struct AllPairs {
+  bool found = false;
+  double width = 0;
+  Vec2 normal;
+};
+AllPairs all_pairs(const CdtInput& in, double h, const Vec2& x) {
+  std::vector<std::array<Vec2, 2>> features;
+  const std::size_t n = in.outer.size();
+  for (std::size_t k = 0; k < n; ++k) features.push_back({in.outer[k], in.outer[(k + 1) % n]});
+  for (const auto& s : in.segments)
+    features.push_back({in.interior_points[std::size_t(s[0]) - n], in.interior_points[std::size_t(s[1]) - n]});
+  AllPairs out;
+  const double sin_limit = std::sin(kThinAngleDegrees * kPi / 180);
+  for (std::size_t i = 0; i < features.size(); ++i)
+    for (std::size_t j = i + 1; j < features.size(); ++j) {
+      const auto &f = features[i], &g = features[j];
+      const double df_x = distance_to_segment(x, f[0], f[1]), dg_x = distance_to_segment(x, g[0], g[1]);
+      if (!(df_x < h && dg_x < h)) continue;
+      Vec2 df = f[1] - f[0], dg = g[1] - g[0];
+      df = df * (1 / length(df));
+      dg = dg * (1 / length(dg));
+      if (dot(df, dg) < 0) dg = dg * -1.0;
+      if (std::abs(cross(df, dg)) >= sin_limit) continue;
+      if (cross(df, x - f[0]) * cross(dg, x - g[0]) >= 0) continue;
+      const double width = df_x + dg_x;
+      // Pairs in (i, j) order: the first of equal width stays.
+      if (out.found && width >= out.width) continue;
+      const Vec2 d = df + dg;
+      out = {true, width, Vec2(-d.y, d.x) * (1 / length(d))};
+    }
+  return out;
+}
+
+TEST(ThinParts, FindAgreesWithAllPairsInADenseFan) {
+  // Three fans of 60 segments each, from points near one another to points
+  // spread along the unit square's sides: the fans cross, hundreds of
+  // features pass within h of most points, and many strips are far
+  // narrower than h (as the fan of a many-sided lamp's shadow makes them).
+  // No tolerance: the search must find the very pair the oracle does.
+  // Checked to fail when the rings are taken as complete one cell too far
+  // out (a pair of a feature not yet gathered is missed).
+  CdtInput in;
+  in.outer = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  const int n = 4;
+  const std::array<Vec2, 3> apex{Vec2(0.30, 0.40), Vec2(0.32, 0.41), Vec2(0.31, 0.43)};
+  for (const Vec2& a : apex) in.interior_points.push_back(a);
+  for (int fan = 0; fan < 3; ++fan)
+    for (int k = 0; k < 60; ++k) {
+      const double t = (k + 0.5) / 60;
+      const Vec2 end = fan == 0 ? Vec2(0.999, 0.05 + 0.9 * t)
+                       : fan == 1 ? Vec2(0.05 + 0.9 * t, 0.999)
+                                  : Vec2(0.05 + 0.9 * t, 0.001 + 0.01 * t);
+      in.segments.push_back({n + fan, n + int(in.interior_points.size())});
+      in.interior_points.push_back(end);
+    }
+  in.max_edge = 0.8;
+  const double h = 0.05;
+  const ThinParts thin(in, h);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  int found = 0;
+  for (int i = 0; i < 2000; ++i) {
+    // Half the points near the apices, where the features are densest.
+    const Vec2 x = i % 2 == 0 ? Vec2(u(rng), u(rng)) : Vec2(0.25 + 0.15 * u(rng), 0.35 + 0.15 * u(rng));
+    const AllPairs expected = all_pairs(in, h, x);
+    ThinParts::Strip strip;
+    const bool got = thin.find(x, &strip);
+    ASSERT_EQ(got, expected.found) << x.x << " " << x.y;
+    ASSERT_EQ(thin.contains(x), expected.found) << x.x << " " << x.y;
+    if (!got) continue;
+    ++found;
+    // Exact: the same distances added in the same order, the same pair.
+    ASSERT_EQ(strip.width, expected.width) << x.x << " " << x.y;
+    ASSERT_EQ(strip.normal.x, expected.normal.x) << x.x << " " << x.y;
+    ASSERT_EQ(strip.normal.y, expected.normal.y) << x.x << " " << x.y;
+  }
+  EXPECT_GT(found, 700);  // the fans make thin parts at many of the points
+}
+
+TEST(ThinParts, CrossesAgreesWithEverySegment) {
+  // Segments of random clutter against segments up to 0.3 long; the oracle
+  // tests every feature (the same closed-segment test). Checked to fail
+  // when the walk stops at 0.7 of the segment.
+  CdtInput in;
+  in.outer = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.01, 0.99), v(-0.02, 0.02);
+  for (int k = 0; k < 300; ++k) {
+    const Vec2 a(u(rng), u(rng));
+    in.interior_points.push_back(a);
+    in.interior_points.push_back(a + Vec2(v(rng), v(rng)));
+    in.segments.push_back({4 + 2 * k, 5 + 2 * k});
+  }
+  in.max_edge = 0.8;
+  const ThinParts thin(in, 0.05);
+  int met = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Vec2 a(u(rng), u(rng));
+    const Vec2 b = a + Vec2(0.3 * (u(rng) - 0.5), 0.3 * (u(rng) - 0.5));
+    bool expected = false;
+    for (std::size_t k = 0; k < 4 + in.segments.size(); ++k) {
+      const Vec2 g0 = k < 4 ? in.outer[k] : in.interior_points[std::size_t(in.segments[k - 4][0]) - 4];
+      const Vec2 g1 = k < 4 ? in.outer[(k + 1) % 4] : in.interior_points[std::size_t(in.segments[k - 4][1]) - 4];
+      const Vec2 d = b - a, dg = g1 - g0;
+      expected |= cross(d, g0 - a) * cross(d, g1 - a) <= 0 && cross(dg, a - g0) * cross(dg, b - g0) <= 0;
+    }
+    ASSERT_EQ(thin.crosses(a, b), expected) << a.x << " " << a.y << " " << b.x << " " << b.y;
+    met += expected;
+  }
+  EXPECT_GT(met, 200);
+  EXPECT_LT(met, 1800);
 }
 
 TEST(RefineOutsideThinParts, MeetsBothBoundsWithoutThinParts) {
