@@ -66,15 +66,15 @@ DEFAULT_BIN = os.path.join(ROOT, "build", "release", "src", "app", "penumbra")
 
 # family -> (sizes small to large, --max-edge in metres)
 # Largest sizes: the last one finishing in about a minute (binary of
-# 2026-12-18 19:40, --threads 1). Beyond them: ngon 255 took 139 s (lines);
-# rooms 566 took 98 s (lines), rooms 800 did not finish in 150 s. rooms
-# starts at 200 faces, generate's minimum.
+# 2026-12-24, --threads 1, on a loaded machine: ngon 255 12.5 s, rooms 800
+# 80 s of lines). The generator's n-gon stops at 255; rooms 1131 took 101 s.
+# rooms starts at 200 faces, generate's minimum.
 FAMILIES = {
     "waffle": ([1, 2, 4, 8, 12, 16, 20], 0.25),
     "comb": ([2, 4, 8, 16, 32, 63], 0.25),
-    "ngon": ([8, 16, 32, 64, 96, 128, 192], 0.25),
+    "ngon": ([8, 16, 32, 64, 96, 128, 192, 255], 0.25),
     "boxes": ([1, 2, 4, 8, 16, 32, 64, 128], 0.25),
-    "rooms": ([200, 283, 400], 1.0),
+    "rooms": ([200, 283, 400, 566, 800], 1.0),
 }
 
 MATERIALS = {
