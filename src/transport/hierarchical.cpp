@@ -557,11 +557,14 @@ ContributionScale contribution_scale(const scene::Scene& s, const mesh::Mesh& me
 }
 
 // The strata of a pair of unoccluded factor f whose share of the light is
-// weighted by w <= 1: adaptive_strata(f) at w = 1 but for the least shares,
-// and one ray (a single stratum) where the weighted share would not earn
-// one (1024 rays per unit of weighted factor, adaptive_strata's rate).
-int weighted_strata(double f, double w) {
-  if (1024 * f * w <= 1) return 1;
+// weighted by w <= 1: adaptive_strata(f w), and for constant elements one
+// ray (a single stratum) where the weighted share would not earn one (1024
+// rays per unit of weighted factor, adaptive_strata's rate). Linear and
+// quadratic elements keep at least 2 x 2: their 3 or 6 node moments from
+// one ray measured 0.209% from dense on the Cornell box (P2, max-edge
+// 0.07) against 0.124% before the weighting.
+int weighted_strata(double f, double w, int per_element) {
+  if (per_element == 1 && 1024 * f * w <= 1) return 1;
   return adaptive_strata(f * w);
 }
 
@@ -753,7 +756,7 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
             if (maybe_occluded.empty() ||
                 maybe_occluded[std::size_t(r.face) * s.faces.size() + std::size_t(el.face)]) {
               strata = fixed_strata ? fixed_strata
-                       : scale        ? weighted_strata(f, double(scale->element_weight[std::size_t(e)]))
+                       : scale        ? weighted_strata(f, double(scale->element_weight[std::size_t(e)]), h->per_element)
                                       : adaptive_strata(f);
               rays_used += std::uint64_t(strata) * std::uint64_t(strata);
             }

@@ -38,10 +38,12 @@ double difference(const scene::Scene& s, const pipeline::Solution& a, const pipe
 }
 
 // The bound is 0.2% for every basis. Measured at the default link
-// tolerance 0.15 on the default Cornell mesh: constant 0.084%, linear
-// 0.101%, quadratic 0.124% (on the default mesh; the test runs quadratic
-// at max-edge 0.07); two dense solutions with different seeds differ by
-// 0.056% (ray noise), the floor under any comparison.
+// tolerance 0.15 on the default Cornell mesh (quadratic at max-edge 0.07),
+// with contribution weighting: constant 0.117%, linear 0.107%, quadratic
+// 0.128% (0.084%, 0.101%, 0.124% by geometry alone; one ray per faint
+// near-field pair for P2 as well measured 0.209%); two dense solutions with
+// different seeds differ by 0.056% (ray noise), the floor under any
+// comparison.
 TEST(HierarchicalTransport, AgreesWithDenseOnTheCornellBoxWithinTwoTenthsOfAPercent) {
   const scene::Scene s = cornell();
   for (basis::Kind basis : {basis::Kind::kConstant, basis::Kind::kLinear, basis::Kind::kQuadratic}) {
@@ -54,7 +56,9 @@ TEST(HierarchicalTransport, AgreesWithDenseOnTheCornellBoxWithinTwoTenthsOfAPerc
     ASSERT_TRUE(h.converged);
     EXPECT_GT(h.hierarchy.links, 0u);
     EXPECT_GT(h.hierarchy.near_entries, 0u);
-    EXPECT_LT(difference(s, h, d), 0.002);
+    const double e = difference(s, h, d);
+    std::printf("%s: %.4f%% from dense\n", basis::kind_name(basis).c_str(), 100 * e);
+    EXPECT_LT(e, 0.002);
   }
 }
 
