@@ -124,6 +124,47 @@ using Arrangement = CGAL::Arrangement_2<Traits, Dcel>;
 
 constexpr int kMaxSnapRounds = 12;
 
+// Fans (the polar grid at a fan apex; docs/architecture.md, "The
+// discontinuity mesh"). At a point where curves of degree 2 end on a corner
+// of the degree-0 curves (the foot of a box's vertical edge on the floor:
+// the EV wedges of the edge with the emitter's vertices and the planes of
+// its two faces all contain the foot), the light has no limit: approached
+// along direction theta it tends to f(theta), the light past the edge's
+// image through the point straight above. Near the apex the light is
+// f(theta) + O(r), so its gradient grows as 1/r and an element touching the
+// apex, whose DOF there holds one value (f of its own direction:
+// basis/dofs.h), misses f across its whole angle, however small the
+// element; elements farther out miss f's curvature across theirs. Between
+// two consecutive curves at the apex f varies where one of them is of
+// degree 2 (an EV or VE event of the apex's edge: its image crosses the
+// emitter on both sides; measured on the Cornell floor, from 0.118 down to
+// 0 across the 22 degrees between a face plane and two EV curves behind the
+// tall block), and was measured constant to 0.5% (at 0.1 mm from the apex)
+// between two face planes or a plane and the footprint. So each angle at an
+// apex that has a degree-2 curve on one side is cut into equal sectors no
+// wider than kFanSectorDegrees by rays kFanRadius * max_edge long, and
+// kFanRings rings at radii halving from kFanRadius * max_edge join the rays
+// and the angle's sides: a polar grid whose cells are about as deep as they
+// are wide at every radius, so that only the innermost ring's elements touch
+// the apex. The grid's edges are constraints of the triangulation and no
+// discontinuity (degree kFanDegree, kNoCurve in the mesh): the function
+// stays continuous across them.
+// Why 5 degrees, a half max-edge and five rings (measured on the Cornell
+// box's floor, direct light at 434 points 3 to 12 mm around the blocks'
+// feet, RMS error of the quadratic solution relative to the floor's
+// brightest value, with the mesh's element count; without fans 2.3% and
+// 3,500): sectors of 3, 5 and 8 degrees 0.012%, 0.020% and 0.074% (6,679,
+// 5,535 and 4,666 elements); four rings instead of five 0.044%; rays a
+// quarter of max-edge long, the same, but linear elements 1.5 times the
+// error in front of the tall block; a whole max-edge, 0.045%
+// (tests/solve/discontinuity_pipeline_test.cpp, the blocks' feet).
+constexpr double kFanSectorDegrees = 5;
+constexpr double kFanRadius = 0.5;
+constexpr int kFanRings = 5;
+// The degree of a fan grid curve: above every critical curve's, so that
+// where one coincides with a critical curve the critical degree wins.
+constexpr int kFanDegree = 3;
+
 // Vertex classes, in their order of priority to represent a cluster.
 enum VertexClass : int {
   kFixed = 0,       // a point of the boundary polyline: corner, shared split, earlier snap
@@ -390,6 +431,130 @@ class FaceMesher {
       c.degree = s->degree;
       c.points = {s->a, s->b};
       curves.push_back(std::move(c));
+    }
+    add_fan_curves();
+  }
+
+  // The polar grids at the face's fan apices (kFanSectorDegrees above).
+  void add_fan_curves() {
+    if (max_edge <= 0) return;
+    const double near = 16 * tol;  // an end on a curve: snap_to_contacts put it there
+    struct Direction {
+      double angle;
+      Vec2 unit;
+      bool degree_two;
+    };
+    // Apices: a corner of the degree-0 curves (two of them end there and
+    // none goes on straight: the contact outline of an object standing on
+    // the face turns there, at the foot of its edge) at which two or more
+    // curves of degree 1 or 2 end, one of them of degree 2. Where a shadow
+    // edge meets a straight degree-0 curve (a T-junction) the light on
+    // either side has a limit: no fan.
+    std::vector<Vec2> apices;
+    for (const CriticalSegment* s : segments) {
+      if (s->degree == 0) continue;
+      for (const Vec2& end : {s->a, s->b}) {
+        std::vector<Vec2> jumps;  // unit directions of the degree-0 curves from `end`
+        bool through = false;
+        for (const CriticalSegment* z : segments) {
+          if (z->degree != 0 || distance_to_segment(end, z->a, z->b) > near) continue;
+          const bool at_a = length(z->a - end) <= near, at_b = length(z->b - end) <= near;
+          if (!at_a && !at_b) through = true;
+          if (!at_a) jumps.push_back((z->a - end) * (1 / length(z->a - end)));
+          if (!at_b) jumps.push_back((z->b - end) * (1 / length(z->b - end)));
+        }
+        if (jumps.size() < 2 || through) continue;
+        for (std::size_t i = 0; i < jumps.size(); ++i)
+          for (std::size_t j = 0; j < i; ++j) through = through || dot(jumps[i], jumps[j]) < -1 + 1e-12;
+        if (through) continue;
+        int ending = 0, ending_two = 0;
+        for (const CriticalSegment* z : segments)
+          if (z->degree > 0 && (length(z->a - end) <= near || length(z->b - end) <= near)) {
+            ++ending;
+            ending_two += z->degree == 2;
+          }
+        if (ending < 2 || ending_two < 1) continue;
+        bool known = false;
+        for (const Vec2& q : apices) known = known || length(q - end) <= near;
+        if (!known) apices.push_back(end);
+      }
+    }
+    const double radius = kFanRadius * max_edge;
+    const double pi = std::acos(-1.0);
+    for (const Vec2& apex : apices) {
+      std::vector<Direction> dirs;
+      auto add = [&](const Vec2& towards, bool degree_two) {
+        const Vec2 d = towards - apex;
+        const double len = length(d);
+        if (!(len > near)) return;
+        dirs.push_back({std::atan2(d.y, d.x), d * (1 / len), degree_two});
+      };
+      for (const CriticalSegment* s : segments) {
+        const bool at_a = length(s->a - apex) <= near, at_b = length(s->b - apex) <= near;
+        if (at_a) add(s->b, s->degree == 2);
+        if (at_b) add(s->a, s->degree == 2);
+        if (!at_a && !at_b && distance_to_segment(apex, s->a, s->b) <= near) {
+          add(s->a, s->degree == 2);  // passing through: both ways
+          add(s->b, s->degree == 2);
+        }
+      }
+      const int n = corner_count();
+      for (int k = 0; k < n; ++k) {
+        const Vec2 &a = face.local[k], &b = face.local[(k + 1) % n];
+        if (distance_to_segment(apex, a, b) > near) continue;
+        add(a, false);
+        add(b, false);
+      }
+      if (dirs.size() < 2) continue;
+      std::sort(dirs.begin(), dirs.end(),
+                [](const Direction& x, const Direction& y) { return x.angle < y.angle; });
+      // Coincident curves (to 1e-9 rad): one side, of degree 2 if any is.
+      std::vector<Direction> sides;
+      for (const Direction& d : dirs) {
+        if (!sides.empty() && d.angle - sides.back().angle < 1e-9) {
+          sides.back().degree_two = sides.back().degree_two || d.degree_two;
+          continue;
+        }
+        sides.push_back(d);
+      }
+      if (sides.size() > 1 && sides.front().angle + 2 * pi - sides.back().angle < 1e-9) {
+        sides.front().degree_two = sides.front().degree_two || sides.back().degree_two;
+        sides.pop_back();
+      }
+      if (sides.size() < 2) continue;
+      for (std::size_t i = 0; i < sides.size(); ++i) {
+        const Direction& lo = sides[i];
+        const Direction& hi = sides[(i + 1) % sides.size()];
+        if (!lo.degree_two && !hi.degree_two) continue;
+        double gap = hi.angle - lo.angle;
+        if (gap <= 0) gap += 2 * pi;
+        if (gap >= pi) continue;  // no fan: a straight curve through the apex on one side
+        // Inside the face only (the apex may be on its boundary).
+        const Vec2 mid = apex + (lo.unit + hi.unit) * (0.25 * radius / std::max(1e-3, length(lo.unit + hi.unit)));
+        if (!point_in_polygon(face.local, mid)) continue;
+        const int sectors = int(std::ceil(gap / (kFanSectorDegrees * pi / 180) - 1e-9));
+        if (sectors < 2) continue;
+        std::vector<Vec2> units{lo.unit};
+        for (int j = 1; j < sectors; ++j) {
+          const double t = lo.angle + gap * j / sectors;
+          units.push_back(Vec2(std::cos(t), std::sin(t)));
+        }
+        units.push_back(hi.unit);
+        // Rays (the sides are curves already), from the innermost ring out.
+        for (int j = 1; j < sectors; ++j) {
+          Curve c;
+          c.degree = kFanDegree;
+          c.points.push_back(apex);
+          for (int r = kFanRings - 1; r >= 0; --r) c.points.push_back(apex + units[j] * std::ldexp(radius, -r));
+          curves.push_back(std::move(c));
+        }
+        for (int r = 0; r < kFanRings; ++r) {
+          Curve c;
+          c.degree = kFanDegree;
+          for (const Vec2& u : units) c.points.push_back(apex + u * std::ldexp(radius, -r));
+          curves.push_back(std::move(c));
+        }
+      }
     }
   }
 
@@ -726,7 +891,7 @@ class FaceMesher {
     std::vector<int> curve_degree;                // per such edge: its degree,
     std::vector<std::array<int, 2>> curve_edges;  //   its end points' numbers,
     std::vector<char> curve_on_boundary;          //   whether it lies on the boundary
-    for (int d = 0; d <= 2; ++d)
+    for (int d = 0; d <= kFanDegree; ++d)
       for (const SnapEdge& e : s.edges)
         if (e.inside && e.degree == d) {
           curve_edges.push_back({number[e.a], number[e.b]});
@@ -830,9 +995,11 @@ class FaceMesher {
       e.face = face_index;
       for (int k = 0; k < 3; ++k) {
         e.v[k] = t.v[k];
-        e.edge_degree[k] = t.segment[k] >= 0      ? std::int8_t(degree[t.segment[k]])
-                           : t.outer_edge[k] >= 0 ? kBoundary
-                                                  : kNoCurve;
+        const int d = t.segment[k] >= 0 ? degree[t.segment[k]] : -1;
+        // A fan grid edge (kFanDegree) is a constraint but no curve.
+        e.edge_degree[k] = d >= 0 && d < kFanDegree ? std::int8_t(d)
+                           : t.outer_edge[k] >= 0   ? kBoundary
+                                                    : kNoCurve;
       }
       result.elements.push_back(e);
     }

@@ -188,6 +188,20 @@ MUTATIONS = [
         "for (double offset : {0.0}) {",
         "test_output", "ProximityCurves.*",
         "the outline alone, without the rings that keep DOFs off its steep part"),
+    Mutation(
+        "ev-wedges-of-emitter-vertex-0-dropped",
+        "src/discontinuity/critical.cpp",
+        "for (int j = 0; j < n; ++j) {\n      const Vec3& apex = e.vertices[std::size_t(j)];",
+        "for (int j = 1; j < n; ++j) {\n      const Vec3& apex = e.vertices[std::size_t(j)];",
+        "test_solve", "DiscontinuityPipeline.OneViewPerCellOnEveryFaceOfTheShippedScenes",
+        "the EV wedges of one emitter vertex are left out of the critical curves"),
+    Mutation(
+        "fan-grids-off",
+        "src/mesh/discontinuity_mesher.cpp",
+        "constexpr double kFanSectorDegrees = 5;",
+        "constexpr double kFanSectorDegrees = 360;",
+        "test_solve", "DiscontinuityPipeline.CornellBoxDirectLightAtTheBlocksFeet",
+        "no polar grid at the fan apices (the feet of the blocks' vertical edges)"),
 ]
 
 

@@ -269,14 +269,37 @@ TEST(ContactLeak, ContactCurvesDoNotDegradeTheMesh) {
   for (const LeakScene& l : leak_scenes()) {
     const Solution with = solve_direct(l.scene, true);
     const Solution without = solve_direct(l.scene, false);
-    const std::size_t fw = with.mesh.face_elements[std::size_t(l.floor)].size();
-    const std::size_t fo = without.mesh.face_elements[std::size_t(l.floor)].size();
-    std::cout << "[ contact  ] " << l.name << ": floor elements " << fw << " with contact curves, "
-              << fo << " without; smallest angle " << with.mesh.min_angle_degrees << " and "
+    // The contact lines' corners on the floor (the feet of the box's or the
+    // wall's vertical edges) are fan apices, where the mesher puts a polar
+    // grid max-edge / 2 in radius by design (discontinuity_mesher.cpp,
+    // kFanRadius): the elements within that radius of a contact segment's
+    // end (and a 10% margin) are not counted in either mesh.
+    std::vector<Vec3> feet;
+    for (const auto& c : with.critical)
+      if (c.face == l.floor && c.kind == discontinuity::CurveKind::kContact) {
+        const auto& frame = l.scene.faces[std::size_t(l.floor)].frame;
+        feet.push_back(frame.to_world(c.a));
+        feet.push_back(frame.to_world(c.b));
+      }
+    const double fan = 0.55 * with.max_edge;
+    auto count = [&](const Solution& sol) {
+      std::size_t n = 0;
+      for (int i : sol.mesh.face_elements[std::size_t(l.floor)]) {
+        const Vec3& c = sol.mesh.elements[std::size_t(i)].centroid;
+        n += std::none_of(feet.begin(), feet.end(), [&](const Vec3& q) { return length(c - q) < fan; });
+      }
+      return n;
+    };
+    const std::size_t fw = count(with), fo = count(without);
+    std::cout << "[ contact  ] " << l.name << ": floor elements away from the feet " << fw
+              << " with contact curves, " << fo << " without ("
+              << with.mesh.face_elements[std::size_t(l.floor)].size() << " and "
+              << without.mesh.face_elements[std::size_t(l.floor)].size()
+              << " in all); smallest angle " << with.mesh.min_angle_degrees << " and "
               << without.mesh.min_angle_degrees << " degrees\n";
     // A few lines more on the floor add some elements along them (measured:
-    // 1% here); a quarter more is far below the twofold to threefold growth
-    // of the bug.
+    // 1% here, before the fans); a quarter more is far below the twofold to
+    // threefold growth of the bug.
     EXPECT_LE(double(fw), 1.25 * double(fo)) << l.name;
     // The contact lines meet the shadow edges at angles no smaller than the
     // shadow edges make with each other here; half the angle of the mesh

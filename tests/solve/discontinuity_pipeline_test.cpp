@@ -391,13 +391,27 @@ class ViewOracle {
       EXPECT_GT(cross(this->emitter.local[(k + 1) % n] - this->emitter.local[k],
                       this->emitter.local[(k + 2) % n] - this->emitter.local[k]),
                 0);
+    // What of the emitter lies in front of the receiver's plane (the same
+    // for every point of the receiver): light from behind it does not reach
+    // its front. Its edges keep their emitter edge (-1: the receiver's
+    // horizon), its vertices their emitter vertex (-1: made by the clip).
+    std::vector<Vec3> poly = this->emitter.vertices;
+    lit_edge.resize(n);
+    lit_vertex.resize(n);
+    for (std::size_t k = 0; k < n; ++k) lit_edge[k] = lit_vertex[k] = int(k);
+    const Face& r = s.faces[std::size_t(receiver)];
+    receiver_frame = r.frame;
+    receiver_margin = 1e-9 * s.diameter();
+    clip(poly, lit_edge, lit_vertex, [&](const Vec3& p) { return r.frame.height(p); }, 0);
+    for (const Vec3& p : poly) lit.push_back(this->emitter.frame.to_local(p));
   }
 
   using Feature = std::array<int, 3>;
 
   std::vector<Feature> signature(const Vec3& x) const {
     const double hx = emitter.frame.height(x);
-    EXPECT_GT(hx, 0) << x << " behind the emitter";
+    // At or behind the emitter's plane: nothing of it seen.
+    if (!(hx > 0) || lit.size() < 3) return {{5, 0, 0}};
     // Each occluder's part strictly between the emitter's plane and x's
     // height, projected; every edge keeps the index of the face edge it is
     // part of (-1: made by the clipping), every vertex its face vertex (-1).
@@ -421,6 +435,12 @@ class ViewOracle {
       // below still resolve the offsets `delta`.
       clip(poly, edge, vertex, [&](const Vec3& p) { return emitter.frame.height(p); }, 0);
       clip(poly, edge, vertex, [&](const Vec3& p) { return hx * (1 - 1e-6) - emitter.frame.height(p); }, 0);
+      // And in front of the receiver's plane, by more than the loader's
+      // weld tolerance (1e-9 of the scene): light reaching the receiver's
+      // front passes nothing behind it, and an edge the receiver shares
+      // with a neighbouring face projects onto the horizon itself, where
+      // rounding alone would decide whether it bounds the visible part.
+      clip(poly, edge, vertex, [&](const Vec3& p) { return receiver_frame.height(p); }, receiver_margin);
       if (poly.size() < 3) continue;
       Projected pr{f, {}, edge, vertex};
       for (const Vec3& p : poly) {
@@ -437,7 +457,7 @@ class ViewOracle {
       shadows.push_back(std::move(pr));
     }
     std::vector<Feature> out;
-    const std::vector<Vec2>& em = emitter.local;
+    const std::vector<Vec2>& em = lit;
     // Has segment a-b a part inside the emitter that no projection covers?
     auto uncovered = [&](const Vec2& a, const Vec2& b) {
       double lo = 0, hi = 1;
@@ -483,10 +503,10 @@ class ViewOracle {
     for (std::size_t j = 0; j < em.size(); ++j) {
       const Vec2 a = em[j], b = em[(j + 1) % em.size()], d = b - a;
       const Vec2 in_side = Vec2{-d.y, d.x} * (delta / std::sqrt(dot(d, d)));
-      if (uncovered(a + in_side, b + in_side)) out.push_back({1, int(j), 0});
+      if (uncovered(a + in_side, b + in_side)) out.push_back({lit_edge[j] >= 0 ? 1 : 4, std::max(0, lit_edge[j]), 0});
       const Vec2 towards = centre - a;
       const Vec2 q = a + towards * (delta / std::sqrt(dot(towards, towards)));
-      if (uncovered(q, q)) out.push_back({2, int(j), 0});
+      if (lit_vertex[j] >= 0 && uncovered(q, q)) out.push_back({2, lit_vertex[j], 0});
     }
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -559,6 +579,10 @@ class ViewOracle {
 
   const Scene& scene;
   const Face& emitter;
+  Frame receiver_frame;
+  double receiver_margin = 0;
+  std::vector<Vec2> lit;                // the emitter in front of the receiver, its frame
+  std::vector<int> lit_edge, lit_vertex;  // their emitter edge and vertex, or -1
   std::vector<int> occluders;
   std::map<std::pair<Key, Key>, Feature> first_edge;
   std::map<Key, Feature> first_vertex;
@@ -583,7 +607,7 @@ struct Homogeneity {
 };
 
 std::string describe(const std::vector<ViewOracle::Feature>& features) {
-  static const char* kind[] = {"edge", "emitter edge", "emitter vertex", "vertex"};
+  static const char* kind[] = {"edge", "emitter edge", "emitter vertex", "vertex", "horizon", "behind"};
   std::ostringstream out;
   for (const auto& f : features) {
     out << " " << kind[f[0]] << " ";
@@ -740,6 +764,59 @@ TEST(DiscontinuityPipeline, VisibilityIsHomogeneousInsideEachElementOnTheCornell
   EXPECT_LE(d.eee, 8);
 }
 
+// One view per cell, on every face of every shipped scene (scenes/: the
+// Cornell box and the paper's three), for both meshes solve makes: the one
+// for quadratic elements (the default; no light, no layers) and the lit one
+// for linear elements (layers). For each element, 36 points strictly inside
+// (barycentric coordinates 0.1 to 0.8) are classified by the
+// back-projection oracle above, for every emitter of the scene against
+// every other face; the element must show one view. Tolerance band: the
+// samples stay a tenth of the element's altitudes away from its edges, far
+// more than the 1e-9 of the face within which the mesher keeps every
+// critical curve on element edges (mesh.h) and than the oracle's own probes
+// (1e-5 of the emitter's size), so no sample lies where rounding could put
+// it on the wrong side of a curve that is there. EEE events (three skew
+// edges: no critical curve of ours) are counted apart, as in the floor
+// test, and pinned at what was measured. The parts of a face under a
+// footprint (inside a block standing on it) are left out, as on the floor
+// above.
+// The deliberate bug tried: the EV wedges of emitter vertex 0 left out
+// (enumerate_polygon_emitter); the Cornell floor then shows mixed elements
+// and this test fails (docs/testing.md).
+TEST(DiscontinuityPipeline, OneViewPerCellOnEveryFaceOfTheShippedScenes) {
+  int eee = 0, elements = 0;
+  for (const char* name : {"scenes/cornell_box.json", "scenes/paper_a_square_light.json",
+                           "scenes/paper_b_distant_light.json", "scenes/paper_c_touching.json"}) {
+    const Scene s = load(name);
+    const auto segments = discontinuity::critical_segments(s, {});
+    for (const bool lit : {false, true}) {
+      const mesh::Mesh m = lit_discontinuity_mesh(s, segments, mesh::default_max_edge(s), nullptr, lit);
+      for (std::size_t e = 0; e < s.faces.size(); ++e) {
+        if (!s.material_of(int(e)).emits()) continue;
+        for (std::size_t f = 0; f < s.faces.size(); ++f) {
+          if (f == e) continue;
+          const Homogeneity h =
+              check_homogeneity(m, int(f), ViewOracle(s, int(e), int(f)), footprints(s, int(f)));
+          elements += h.elements;
+          eee += h.eee;
+          EXPECT_EQ(h.mixed, 0) << name << (lit ? ", lit mesh" : ", mesh for quadratic elements")
+                                << ", face " << f << " ("
+                                << s.object_names[std::size_t(s.faces[f].object)] << ")"
+                                << h.first_mixed;
+        }
+      }
+    }
+  }
+  std::cout << "[ pipeline ] one view per cell, shipped scenes: " << elements
+            << " elements checked, " << eee << " mixed by an EEE event only\n";
+  EXPECT_GT(elements, 10000);
+  // Measured: 19. The Cornell floor, 3 and 6 (where the short block's back
+  // foot, the lamp's right edge and the tall block's left vertical edge meet
+  // in projection, as above), and the short block's face towards the tall
+  // one, 5 and 5.
+  EXPECT_LE(eee, 19);
+}
+
 // The stored solution next to the blocks' feet on the Cornell box, direct
 // light only, against the exact back-projection (produced by none of the
 // mesh, basis or solve code): rings of points 3, 6 and 12 mm around every
@@ -775,33 +852,44 @@ TEST(DiscontinuityPipeline, CornellBoxDirectLightAtTheBlocksFeet) {
     o.transport.direct_only = true;
     const Solution sol = run(s, o);
     const basis::Locator locator(sol.mesh, s.faces.size());
-    double sum2 = 0, worst = 0, reported[2] = {0, 0};
+    double sum2 = 0, worst = 0, reported[2] = {0, 0}, own[2] = {0, 0};
     for (std::size_t i = 0; i < points.size(); ++i) {
       const basis::Location at = locator.locate(floor, f.frame.to_local(points[i]));
       const double b = basis::evaluate(kind, sol.dofs, {}, sol.radiosity, at)[1];
       const double err = std::abs(b - truth[i]) / brightest;
       sum2 += err * err;
       worst = std::max(worst, err);
-      if (i < 2) reported[i] = err;
+      if (i < 2) {
+        reported[i] = err;
+        own[i] = std::abs(b - truth[i]) / truth[i];
+      }
     }
     const double rms = std::sqrt(sum2 / double(points.size()));
     std::cout << "[ pipeline ] Cornell box feet, " << basis::kind_name(kind) << ", " << points.size()
               << " points: RMS " << rms << ", worst " << worst << ", at the two points " << reported[0]
-              << " and " << reported[1] << " of the brightest floor value " << brightest << "\n";
-    // Measured (linear, quadratic): RMS 0.031, 0.023; the point behind the
-    // tall block 0.027, 0.029; the one in front 0.0044, 0.0003. Before the
-    // face planes and the split DOFs at the feet: RMS 0.13, 0.12; 0.28,
-    // 0.18; 0.14, 0.042. The bounds are the measured values with a margin
-    // of about 40% (meshing moves them by rounding only; the margin is for
-    // changes in refinement), far below the old values. What remains is
-    // the fan sectors at the feet: the light changes from ray to ray there,
-    // which a sector a few degrees wide and one element deep resolves only
-    // to the worst point's 0.26 at 3 mm.
+              << " and " << reported[1] << " of the brightest floor value " << brightest
+              << " (" << own[0] << " and " << own[1] << " of their own exact values " << truth[0]
+              << " and " << truth[1] << ")\n";
+    // Measured (linear, quadratic), with the fans at the feet (polar grids,
+    // discontinuity_mesher.cpp, kFanSectorDegrees): RMS 0.0051, 0.00020;
+    // worst 0.032, 0.0013; the point behind the tall block 0.00016, 0.00024
+    // of the brightest value (2.5% and 3.6% of its own 0.00224), the one in
+    // front 0.0050, 0.00016 (0.88%, 0.028% of its own 0.190). Before the
+    // fans: RMS 0.031, 0.023; worst 0.26; behind the block 0.027, 0.029
+    // (the stored value 5.1 and 5.4 times the exact one: the elements at
+    // the apex span the fan's 15-degree sectors, across which the light's
+    // limit at the apex goes from 0.056 to 0). Before the face planes and
+    // the split DOFs at the feet: RMS 0.13, 0.12; behind the block 43 and
+    // 28 times the exact value. The bounds are the measured values with a
+    // margin of about 50% (meshing moves them by rounding only; the margin
+    // is for changes in refinement), far below the values before the fans.
+    // The linear worst, 0.032 at 3 mm, is in the innermost ring, where an
+    // element touching the apex still spans a 5-degree sector.
     const bool linear = kind == basis::Kind::kLinear;
-    EXPECT_LT(rms, linear ? 0.045 : 0.033);
-    EXPECT_LT(reported[0], 0.04);
-    EXPECT_LT(reported[1], linear ? 0.0065 : 0.001);
-    EXPECT_LT(worst, 0.4);
+    EXPECT_LT(rms, linear ? 0.0075 : 0.0003);
+    EXPECT_LT(own[0], 0.055);
+    EXPECT_LT(own[1], linear ? 0.013 : 0.0005);
+    EXPECT_LT(worst, linear ? 0.048 : 0.002);
   }
 }
 
@@ -1542,5 +1630,7 @@ TEST(DiscontinuityPipeline, RandomSmallScenesMeshValidlyWithLayers) {
   random_scenes_mesh_validly(200, true);
 }
 
+
 }  // namespace
 }  // namespace penumbra::solve
+
