@@ -144,9 +144,11 @@ constexpr int kMaxSnapRounds = 12;
 // apex that has a degree-2 curve on one side is cut into equal sectors no
 // wider than kFanSectorDegrees by rays kFanRadius * max_edge long, and
 // kFanRings rings at radii halving from kFanRadius * max_edge join the rays
-// and the angle's sides: a polar grid whose cells are about as deep as they
-// are wide at every radius, so that only the innermost ring's elements touch
-// the apex. The grid's edges are constraints of the triangulation and no
+// and the angle's sides: a polar grid whose cells have the same shape at
+// every radius (a sector's width and a ring's depth both grow as r; cells
+// about six times deeper than wide, as the light varies far less along a
+// ray than across), so that only the innermost ring's elements touch the
+// apex. The grid's edges are constraints of the triangulation and no
 // discontinuity (degree kFanDegree, kNoCurve in the mesh): the function
 // stays continuous across them.
 // Why 5 degrees, a half max-edge and five rings (measured on the Cornell
