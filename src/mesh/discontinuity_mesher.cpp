@@ -155,8 +155,8 @@ constexpr int kMaxSnapRounds = 12;
 // box's floor, direct light at 434 points 3 to 12 mm around the blocks'
 // feet, RMS error of the quadratic solution relative to the floor's
 // brightest value, with the mesh's element count; without fans 2.3% and
-// 3,500): sectors of 3, 5 and 8 degrees 0.012%, 0.020% and 0.074% (6,679,
-// 5,535 and 4,666 elements); four rings instead of five 0.044%; rays a
+// 3,500): sectors of 3, 5 and 8 degrees 0.012%, 0.020% and 0.074% (about
+// 6,680, 5,530 and 4,670 elements); four rings instead of five 0.044%; rays a
 // quarter of max-edge long, the same, but linear elements 1.5 times the
 // error in front of the tall block; a whole max-edge, 0.045%
 // (tests/solve/discontinuity_pipeline_test.cpp, the blocks' feet).
@@ -450,36 +450,65 @@ class FaceMesher {
     // none goes on straight: the contact outline of an object standing on
     // the face turns there, at the foot of its edge) at which two or more
     // curves of degree 1 or 2 end, one of them of degree 2. Where a shadow
-    // edge meets a straight degree-0 curve (a T-junction) the light on
-    // either side has a limit: no fan.
-    std::vector<Vec2> apices;
-    for (const CriticalSegment* s : segments) {
-      if (s->degree == 0) continue;
-      for (const Vec2& end : {s->a, s->b}) {
-        std::vector<Vec2> jumps;  // unit directions of the degree-0 curves from `end`
-        bool through = false;
-        for (const CriticalSegment* z : segments) {
-          if (z->degree != 0 || distance_to_segment(end, z->a, z->b) > near) continue;
-          const bool at_a = length(z->a - end) <= near, at_b = length(z->b - end) <= near;
-          if (!at_a && !at_b) through = true;
-          if (!at_a) jumps.push_back((z->a - end) * (1 / length(z->a - end)));
-          if (!at_b) jumps.push_back((z->b - end) * (1 / length(z->b - end)));
-        }
-        if (jumps.size() < 2 || through) continue;
-        for (std::size_t i = 0; i < jumps.size(); ++i)
-          for (std::size_t j = 0; j < i; ++j) through = through || dot(jumps[i], jumps[j]) < -1 + 1e-12;
-        if (through) continue;
-        int ending = 0, ending_two = 0;
-        for (const CriticalSegment* z : segments)
-          if (z->degree > 0 && (length(z->a - end) <= near || length(z->b - end) <= near)) {
-            ++ending;
-            ending_two += z->degree == 2;
-          }
-        if (ending < 2 || ending_two < 1) continue;
-        bool known = false;
-        for (const Vec2& q : apices) known = known || length(q - end) <= near;
-        if (!known) apices.push_back(end);
+    // edge meets a straight degree-0 curve (a T-junction, or the point
+    // between two pieces of one line) the light on either side has a
+    // limit: no fan. Ends are found through a list sorted by x, so a face
+    // with many curves costs O(n log n) here, and one without degree-0
+    // curves nothing.
+    struct End {
+      double x;
+      int segment;  // index into segments
+      bool first;   // its end a (else b)
+    };
+    std::vector<End> ends;
+    bool any_jump = false;
+    for (std::size_t i = 0; i < segments.size(); ++i) {
+      any_jump = any_jump || segments[i]->degree == 0;
+      ends.push_back({segments[i]->a.x, int(i), true});
+      ends.push_back({segments[i]->b.x, int(i), false});
+    }
+    if (!any_jump) return;
+    std::sort(ends.begin(), ends.end(), [](const End& p, const End& q) {
+      return p.x < q.x || (p.x == q.x && (p.segment < q.segment || (p.segment == q.segment && p.first > q.first)));
+    });
+    // Calls visit(segment, its end at p?, the other end) for every segment
+    // with an end within `near` of p.
+    auto for_each_end_at = [&](const Vec2& p, auto&& visit) {
+      auto it = std::lower_bound(ends.begin(), ends.end(), p.x - near,
+                                 [](const End& e, double x) { return e.x < x; });
+      for (; it != ends.end() && it->x <= p.x + near; ++it) {
+        const CriticalSegment* z = segments[std::size_t(it->segment)];
+        const Vec2& here = it->first ? z->a : z->b;
+        if (length(here - p) <= near) visit(*z, it->first ? z->b : z->a);
       }
+    };
+    std::vector<Vec2> apices;
+    for (const End& e : ends) {
+      const CriticalSegment* s0 = segments[std::size_t(e.segment)];
+      if (s0->degree != 0) continue;
+      const Vec2 p = e.first ? s0->a : s0->b;
+      std::vector<Vec2> jumps;  // unit directions of the degree-0 curves from p
+      int ending = 0, ending_two = 0;
+      for_each_end_at(p, [&](const CriticalSegment& z, const Vec2& other) {
+        const double len = length(other - p);
+        if (!(len > near)) return;
+        if (z.degree == 0) {
+          jumps.push_back((other - p) * (1 / len));
+        } else {
+          ++ending;
+          ending_two += z.degree == 2;
+        }
+      });
+      if (jumps.size() < 2 || ending < 2 || ending_two < 1) continue;
+      bool straight = false;
+      for (std::size_t i = 0; i < jumps.size(); ++i)
+        for (std::size_t j = 0; j < i; ++j) straight = straight || dot(jumps[i], jumps[j]) < -1 + 1e-12;
+      if (straight) continue;
+      // In order of x: a point found before is among the last ones.
+      bool known = false;
+      for (auto q = apices.rbegin(); q != apices.rend() && q->x >= p.x - near && !known; ++q)
+        known = length(*q - p) <= near;
+      if (!known) apices.push_back(p);
     }
     const double radius = kFanRadius * max_edge;
     const double pi = std::acos(-1.0);
@@ -491,15 +520,7 @@ class FaceMesher {
         if (!(len > near)) return;
         dirs.push_back({std::atan2(d.y, d.x), d * (1 / len), degree_two});
       };
-      for (const CriticalSegment* s : segments) {
-        const bool at_a = length(s->a - apex) <= near, at_b = length(s->b - apex) <= near;
-        if (at_a) add(s->b, s->degree == 2);
-        if (at_b) add(s->a, s->degree == 2);
-        if (!at_a && !at_b && distance_to_segment(apex, s->a, s->b) <= near) {
-          add(s->a, s->degree == 2);  // passing through: both ways
-          add(s->b, s->degree == 2);
-        }
-      }
+      for_each_end_at(apex, [&](const CriticalSegment& z, const Vec2& other) { add(other, z.degree == 2); });
       const int n = corner_count();
       for (int k = 0; k < n; ++k) {
         const Vec2 &a = face.local[k], &b = face.local[(k + 1) % n];
