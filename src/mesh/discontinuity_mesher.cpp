@@ -142,8 +142,11 @@ constexpr int kMaxSnapRounds = 12;
 // tall block), and was measured constant to 0.5% (at 0.1 mm from the apex)
 // between two face planes or a plane and the footprint. So each angle at an
 // apex that has a degree-2 curve on one side is cut into equal sectors no
-// wider than kFanSectorDegrees by rays kFanRadius * max_edge long, and
-// kFanRings rings at radii halving from kFanRadius * max_edge join the rays
+// wider than kFanSectorDegrees by rays kFanRadius * max_edge long (at
+// most half the shortest degree-0 curve at the apex: in a furnished office,
+// rays half a max-edge long from every foot crossed the other legs' grids,
+// six times the elements), and kFanRings rings at radii halving from there
+// join the rays
 // and the angle's sides: a polar grid whose cells have the same shape at
 // every radius (a sector's width and a ring's depth both grow as r; cells
 // about six times deeper than wide, as the light varies far less along a
@@ -483,6 +486,7 @@ class FaceMesher {
       }
     };
     std::vector<Vec2> apices;
+    std::vector<double> reaches;  // per apex: its grid's radius
     for (const End& e : ends) {
       const CriticalSegment* s0 = segments[std::size_t(e.segment)];
       if (s0->degree != 0) continue;
@@ -500,6 +504,12 @@ class FaceMesher {
         }
       });
       if (jumps.size() < 2 || ending < 2 || ending_two < 1) continue;
+      // The grid stays within half the shortest degree-0 curve from p (the
+      // object's own outline), so that it does not reach other objects.
+      double reach = kFanRadius * max_edge;
+      for_each_end_at(p, [&](const CriticalSegment& z, const Vec2& other) {
+        if (z.degree == 0) reach = std::min(reach, 0.5 * length(other - p));
+      });
       bool straight = false;
       for (std::size_t i = 0; i < jumps.size(); ++i)
         for (std::size_t j = 0; j < i; ++j) straight = straight || dot(jumps[i], jumps[j]) < -1 + 1e-12;
@@ -508,11 +518,15 @@ class FaceMesher {
       bool known = false;
       for (auto q = apices.rbegin(); q != apices.rend() && q->x >= p.x - near && !known; ++q)
         known = length(*q - p) <= near;
-      if (!known) apices.push_back(p);
+      if (!known) {
+        apices.push_back(p);
+        reaches.push_back(reach);
+      }
     }
-    const double radius = kFanRadius * max_edge;
     const double pi = std::acos(-1.0);
-    for (const Vec2& apex : apices) {
+    for (std::size_t a = 0; a < apices.size(); ++a) {
+      const Vec2& apex = apices[a];
+      const double radius = reaches[a];
       std::vector<Direction> dirs;
       auto add = [&](const Vec2& towards, bool degree_two) {
         const Vec2 d = towards - apex;
