@@ -162,7 +162,7 @@ constexpr int kMaxSnapRounds = 12;
 // 6,680, 5,530 and 4,670 elements); four rings instead of five 0.044%; rays a
 // quarter of max-edge long, the same, but linear elements 1.5 times the
 // error in front of the tall block; a whole max-edge, 0.045%
-// (tests/solve/discontinuity_pipeline_test.cpp, the blocks' feet).
+// (tests/pipeline/discontinuity_pipeline_test.cpp, the blocks' feet).
 constexpr double kFanSectorDegrees = 5;
 constexpr double kFanRadius = 0.5;
 constexpr int kFanRings = 5;

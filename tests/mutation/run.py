@@ -207,14 +207,14 @@ MUTATIONS = [
         "src/discontinuity/critical.cpp",
         "for (int j = 0; j < n; ++j) {\n      const Vec3& apex = e.vertices[std::size_t(j)];",
         "for (int j = 1; j < n; ++j) {\n      const Vec3& apex = e.vertices[std::size_t(j)];",
-        "test_solve", "DiscontinuityPipeline.OneViewPerCellOnEveryFaceOfTheShippedScenes",
+        "test_pipeline", "DiscontinuityPipeline.OneViewPerCellOnEveryFaceOfTheShippedScenes",
         "the EV wedges of one emitter vertex are left out of the critical curves"),
     Mutation(
         "fan-grids-off",
         "src/mesh/discontinuity_mesher.cpp",
         "constexpr double kFanSectorDegrees = 5;",
         "constexpr double kFanSectorDegrees = 360;",
-        "test_solve", "DiscontinuityPipeline.CornellBoxDirectLightAtTheBlocksFeet",
+        "test_pipeline", "DiscontinuityPipeline.CornellBoxDirectLightAtTheBlocksFeet",
         "no polar grid at the fan apices (the feet of the blocks' vertical edges)"),
 ]
 
