@@ -85,7 +85,7 @@ void BM_Transport(benchmark::State& state) {
     transport::Transport t = transport::compute_transport(cornell(), m, rays(), o);
     ray_count = t.matrix_rays + t.direct_rays;
     checksum = 0;
-    for (float f : t.form_factors) checksum += f;
+    for (float f : t.dense_matrix) checksum += f;
     benchmark::DoNotOptimize(checksum);
   }
   state.counters["elements"] = double(m.elements.size());
@@ -151,7 +151,7 @@ void BM_DefaultMesh(benchmark::State& state) {
     direct_rays = t.direct_rays;
     seconds_matrix = t.seconds_matrix;
     checksum = 0;
-    for (float f : t.form_factors) checksum += f;
+    for (float f : t.dense_matrix) checksum += f;
     benchmark::DoNotOptimize(checksum);
   }
   state.counters["elements"] = double(m.elements.size());

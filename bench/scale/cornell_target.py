@@ -12,7 +12,9 @@ memory. The reference is `penumbra reference --total` output (CSV with
 B_r.. and B_se_r..); its own RMS relative standard error is printed too: an
 error near it is not resolved.
 
-    /usr/bin/python3 bench/scale/cornell_target.py REFERENCE.csv POINTS.csv [--exclude-lamp-band M]
+    /usr/bin/python3 bench/scale/cornell_target.py REFERENCE.csv POINTS.csv [--exclude-lamp-band M] [--only LABEL]
+
+--only LABEL runs the one method of that label.
 
 --exclude-lamp-band M leaves out the ceiling points within M metres of the
 lamp's outline, where the lamp (1 mm under the ceiling) casts a sharp
@@ -42,6 +44,7 @@ METHODS = [
     ("discontinuity linear 0.035", ["--mesh", "discontinuity", "--basis", "linear", "--max-edge", "0.035"]),
     ("discontinuity quadratic", ["--mesh", "discontinuity", "--basis", "quadratic"]),
     ("discontinuity quadratic, t 0.3", ["--mesh", "discontinuity", "--basis", "quadratic", "--link-tolerance", "0.3"]),
+    ("discontinuity quadratic 0.08, t 0.3", ["--mesh", "discontinuity", "--basis", "quadratic", "--max-edge", "0.08", "--link-tolerance", "0.3"]),
     ("discontinuity quadratic 0.05", ["--mesh", "discontinuity", "--basis", "quadratic", "--max-edge", "0.05"]),
     ("discontinuity linear, dense", ["--mesh", "discontinuity", "--basis", "linear", "--transport", "dense"]),
 ]
@@ -71,6 +74,11 @@ def main():
         band = float(sys.argv[k + 1])
         del sys.argv[k:k + 2]
         print(f"(diagnostic: ceiling points within {band} m of the lamp's outline left out)")
+    only = None
+    if "--only" in sys.argv:
+        k = sys.argv.index("--only")
+        only = sys.argv[k + 1]
+        del sys.argv[k:k + 2]
     ref = read(sys.argv[1])
     src = [r for r in ref if r["face"] != "-1"]
     se = []
@@ -85,6 +93,8 @@ def main():
     print("| method | unknowns | CPU s | peak MB | RMS of relative error | relative RMS | median | 90th pct |")
     print("|---|---|---|---|---|---|---|---|")
     for label, args in METHODS:
+        if only is not None and label != only:
+            continue
         out = tempfile.mkdtemp(prefix="penumbra_target_")
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         p = subprocess.run([BIN, "solve", SCENE, "-o", out, "--no-image"] + args, capture_output=True, text=True)

@@ -89,7 +89,7 @@ SolveResult solve(const transport::Transport& t, const std::vector<Rgb>& rho,
     // 1989, section 10.1): M - K has unit diagonal (F_ii = 0).
     for (int it = 1; it <= o.max_iterations; ++it) {
       for (int i = 0; i < n; ++i) {
-        const float* row = &t.form_factors[std::size_t(i) * n];
+        const float* row = &t.dense_matrix[std::size_t(i) * n];
         Rgb g;
         for (int j = 0; j < n; ++j)
           if (row[j] != 0) g += r[j] * double(row[j]);
@@ -124,7 +124,7 @@ SolveResult solve(const transport::Transport& t, const std::vector<Rgb>& rho,
   std::vector<Rgb> unshot = e;
   std::vector<double> col_weight(n, 0);
   for (int i = 0; i < n; ++i) {
-    const float* row = &t.form_factors[std::size_t(i) * n];
+    const float* row = &t.dense_matrix[std::size_t(i) * n];
     for (int j = 0; j < n; ++j) col_weight[j] += std::abs(row[j]);
   }
   auto current_residual = [&] {
@@ -154,7 +154,7 @@ SolveResult solve(const transport::Transport& t, const std::vector<Rgb>& rho,
     Rgb d = unshot[best];
     unshot[best] = Rgb{};
     for (int i = 0; i < n; ++i) {
-      float f = t.form_factors[std::size_t(i) * n + best];
+      float f = t.dense_matrix[std::size_t(i) * n + best];
       if (f == 0) continue;
       Rgb add = rho[i] * d * double(f);
       r[i] += add;

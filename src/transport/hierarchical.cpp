@@ -35,9 +35,9 @@ void gather(const Transport& t, const std::vector<Rgb>& r, std::vector<Rgb>& g) 
     t.hierarchy->gather(r, g);
     return;
   }
-  if (t.form_factors.empty()) return;
+  if (t.dense_matrix.empty()) return;
   tbb::parallel_for(0, n, [&](int i) {
-    const float* row = &t.form_factors[std::size_t(i) * n];
+    const float* row = &t.dense_matrix[std::size_t(i) * n];
     Rgb s;
     for (int j = 0; j < n; ++j)
       if (row[j] != 0) s += r[j] * double(row[j]);

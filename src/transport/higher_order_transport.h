@@ -120,13 +120,13 @@ std::array<double, 6> node_moments(const raytrace::RayScene& rays, const Vec3& x
                                    int face_x, const std::array<Vec3, 3>& tri, const Vec3& tn,
                                    int face_t, double factor, int nodes, int strata, Rng& rng);
 
-// Builds K (in Transport::form_factors, n = dofs.count(), row-major) and
+// Builds K (in Transport::dense_matrix, n = dofs.count(), row-major) and
 // H_direct at the DOF collocation points. Visibility as compute_transport:
 // face pairs culled by face_pairs_facing and face_pairs_maybe_occluded,
 // stratified rays per (row, element) with adaptive_strata of the element's
 // unoccluded factor (or options.visibility_samples). Rows run in parallel
 // (oneTBB), each with its own seed, so the result does not depend on the
-// thread count. options.direct_only leaves form_factors empty.
+// thread count. options.direct_only leaves dense_matrix empty.
 // `dofs` from basis::linear_dofs.
 Transport compute_linear_transport(const scene::Scene& scene, const mesh::Mesh& mesh,
                                    const basis::Dofs& dofs, const raytrace::RayScene& rays,

@@ -141,7 +141,7 @@ void for_each_seen_element(const MatrixCulling& culling, const mesh::Mesh& mesh,
   }
 }
 
-// Fills t.form_factors (t.n x t.n, zero first), t.matrix_rays and
+// Fills t.dense_matrix (t.n x t.n, zero first), t.matrix_rays and
 // t.seconds_matrix: row(i, out, culling, rays) writes the t.n entries `out`
 // of row i, counting the visibility rays it traces in `rays`. Rows run in
 // parallel with a progress line; their rays are seeded per element pair
@@ -152,12 +152,12 @@ void compute_matrix(const scene::Scene& s, const TransportOptions& o, Transport&
   auto t0 = clock::now();
   const int n = t.n;
   const MatrixCulling culling(s, o);
-  t.form_factors.assign(std::size_t(n) * n, 0.0f);
+  t.dense_matrix.assign(std::size_t(n) * n, 0.0f);
   std::vector<std::uint64_t> used(n, 0);
   Progress progress("form factors", std::size_t(n));
   tbb::parallel_for(0, n, [&](int i) {
     raytrace::set_ray_thread_flags();
-    row(i, &t.form_factors[std::size_t(i) * n], culling, used[i]);
+    row(i, &t.dense_matrix[std::size_t(i) * n], culling, used[i]);
     progress.advance();
   });
   for (auto u : used) t.matrix_rays += u;

@@ -77,14 +77,17 @@ class Hierarchy;
 
 struct Transport {
   int n = 0;
-  std::vector<float> form_factors;  // dense: n*n row-major F_ij (visibility included)
+  // Dense transport: the n x n row-major matrix K_ij, visibility included:
+  // form factors F_ij for constant elements, occluded kernel moments for P1
+  // and P2 (higher_order_transport.h); empty for the hierarchical one.
+  std::vector<float> dense_matrix;
   std::shared_ptr<const Hierarchy> hierarchy;  // hierarchical: the operator
   HierarchyStats hierarchy_stats;
   std::vector<Rgb> direct;          // H_direct at each collocation point
   std::uint64_t matrix_rays = 0, direct_rays = 0;
   double seconds_matrix = 0, seconds_direct = 0;
-  float factor(int i, int j) const { return form_factors[std::size_t(i) * n + j]; }
-  bool has_interreflection() const { return !form_factors.empty() || hierarchy != nullptr; }
+  float factor(int i, int j) const { return dense_matrix[std::size_t(i) * n + j]; }
+  bool has_interreflection() const { return !dense_matrix.empty() || hierarchy != nullptr; }
 };
 
 // g_i = sum_j K_ij r_j for every row (dense or hierarchical); zeros if the

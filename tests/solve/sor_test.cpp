@@ -22,7 +22,7 @@ namespace {
 transport::Transport two_unknowns() {
   transport::Transport t;
   t.n = 2;
-  t.form_factors = {0.0f, 0.375f, 0.25f, 0.0f};
+  t.dense_matrix = {0.0f, 0.375f, 0.25f, 0.0f};
   return t;
 }
 

@@ -54,7 +54,7 @@ inline PatchResult patch_test(const scene::Scene& s, const mesh::Mesh& mesh,
                               double (*emission)(const Vec3&)) {
   transport::Transport t;
   t.n = dofs.count();
-  t.form_factors.assign(std::size_t(t.n) * t.n, 0.0f);
+  t.dense_matrix.assign(std::size_t(t.n) * t.n, 0.0f);
   t.direct.assign(t.n, Rgb());
   std::vector<Rgb> rho(t.n, Rgb::all(0.5)), e(t.n);
   for (int j = 0; j < t.n; ++j) e[j] = Rgb::all(emission(dofs.point[j]));

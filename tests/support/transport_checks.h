@@ -52,7 +52,7 @@ inline void expect_identical_for_any_thread_count(DofsOf dofs_of, NodalTransport
     tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
     b = compute(sc.s, m, dofs, rays, o);
   }
-  EXPECT_EQ(a.form_factors, b.form_factors);
+  EXPECT_EQ(a.dense_matrix, b.dense_matrix);
   EXPECT_EQ(a.matrix_rays, b.matrix_rays);
   EXPECT_GT(a.matrix_rays, 0u);
   for (int i = 0; i < a.n; ++i) EXPECT_EQ(a.direct[i], b.direct[i]);

@@ -149,7 +149,7 @@ TEST(FormFactor, IdenticalForAnyThreadCount) {
     tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
     b = compute_transport(s, m, rays, {});
   }
-  EXPECT_EQ(a.form_factors, b.form_factors);
+  EXPECT_EQ(a.dense_matrix, b.dense_matrix);
   for (int i = 0; i < a.n; ++i) EXPECT_EQ(a.direct[i], b.direct[i]);
 }
 

@@ -175,7 +175,7 @@ LinearSolved linear_transport_of(const scene::Scene& s, double max_edge, Transpo
 TEST(LinearTransport, ClosedCubeRowsSumToOne) {
   LinearSolved r = linear_transport_of(test::furnace_cube(false), 0.25);
   ASSERT_EQ(r.t.n, r.dofs.count());
-  ASSERT_EQ(r.t.form_factors.size(), std::size_t(r.t.n) * r.t.n);
+  ASSERT_EQ(r.t.dense_matrix.size(), std::size_t(r.t.n) * r.t.n);
   int at[4] = {0, 0, 0, 0};
   for (int i = 0; i < r.t.n; ++i) {
     double sum = 0;
@@ -294,7 +294,7 @@ TEST(LinearTransport, DirectOnlyAtCollocationPoints) {
   TransportOptions o;
   o.direct_only = true;
   LinearSolved r = linear_transport_of(s, 0.25, o);
-  EXPECT_TRUE(r.t.form_factors.empty());
+  EXPECT_TRUE(r.t.dense_matrix.empty());
   ASSERT_EQ(int(r.t.direct.size()), r.dofs.count());
   for (int i = 0; i < r.dofs.count(); ++i) {
     if (r.dofs.face[i] != 0) continue;
