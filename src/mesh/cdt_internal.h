@@ -1,8 +1,8 @@
 // Pieces shared by the two meshers built on CGAL's constrained Delaunay
 // triangulation, the uniform mesher (uniform_mesher.cpp) and the
-// discontinuity mesher's own Ruppert loop (cdt.cpp): the key of an edge, the
-// smallest angle of a triangle, and the walk along an input constraint once
-// insertion and refinement have split it. Internal to the mesh module;
+// discontinuity mesher's own Ruppert loop (cdt.cpp, refinement_loop.cpp): the
+// key of an edge, the smallest angle of a triangle, and the walk along an
+// input constraint once insertion and refinement have split it. Internal to the mesh module;
 // include it only from .cpp files that include CGAL's triangulation headers
 // already (the walk is a template over the triangulation).
 #pragma once

@@ -4,6 +4,7 @@
 // thin parts that critical curves make: strips between nearly parallel
 // segments and small angles between segments from one point.
 #include "mesh/cdt.h"
+#include "mesh/thin_parts.h"
 
 #include <gtest/gtest.h>
 

@@ -80,14 +80,14 @@ MUTATIONS = [
         "hierarchical (Jacobi) sweep: the relaxation factor is ignored"),
     Mutation(
         "strip-layers-halved",
-        "src/mesh/cdt.cpp",
+        "src/mesh/thin_parts.cpp",
         "return int(std::min(double(kMaxLayers), std::ceil(wanted)));",
         "return int(std::min(double(kMaxLayers), std::ceil(wanted / 2)));",
         "test_output", "Convergence.LinearDirectErrorOnTheDistantLight*",
         "half the layers across penumbra strips"),
     Mutation(
         "strip-layers-quartered",
-        "src/mesh/cdt.cpp",
+        "src/mesh/thin_parts.cpp",
         "return int(std::min(double(kMaxLayers), std::ceil(wanted)));",
         "return int(std::min(double(kMaxLayers), std::ceil(wanted / 4)));",
         "test_output", "Convergence.LinearDirectErrorOnTheDistantLight*",
