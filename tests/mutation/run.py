@@ -122,18 +122,18 @@ MUTATIONS = [
         "the bound on what an occluder can take away 20 times too small"),
     Mutation(
         "mesher-fallback-aborts",
-        "src/mesh/discontinuity_mesher.cpp",
-        "      ++result.stats.faces_without_constraint_splitting;",
-        "      PENUMBRA_CHECK(false);",
+        "src/mesh/face_triangulation.cpp",
+        "    ++result.stats.faces_without_constraint_splitting;",
+        "    PENUMBRA_CHECK(false);",
         "test_mesh", "*",
         "discontinuity mesher: meshing a face again without splitting constraints aborts",
         timeout=900),
     Mutation(
         "mesher-fallback-retry-aborts",
-        "src/mesh/discontinuity_mesher.cpp",
-        "        if (cdt.size_bound_met || piece < 0.05 * max_edge) break;\n",
-        "        if (cdt.size_bound_met || piece < 0.05 * max_edge) break;\n"
-        "        PENUMBRA_CHECK(false);\n",
+        "src/mesh/face_triangulation.cpp",
+        "      if (cdt.size_bound_met || piece < 0.05 * max_edge) break;\n",
+        "      if (cdt.size_bound_met || piece < 0.05 * max_edge) break;\n"
+        "      PENUMBRA_CHECK(false);\n",
         "test_mesh", "*",
         "discontinuity mesher: the fallback's retry with shorter constraint pieces aborts",
         timeout=900),
@@ -211,7 +211,7 @@ MUTATIONS = [
         "the EV wedges of one emitter vertex are left out of the critical curves"),
     Mutation(
         "fan-grids-off",
-        "src/mesh/discontinuity_mesher.cpp",
+        "src/mesh/face_mesher_internal.h",
         "constexpr double kFanSectorDegrees = 5;",
         "constexpr double kFanSectorDegrees = 360;",
         "test_pipeline", "DiscontinuityPipeline.CornellBoxDirectLightAtTheBlocksFeet",
