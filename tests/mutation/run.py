@@ -162,8 +162,8 @@ MUTATIONS = [
     Mutation(
         "faint-pairs-traced-with-no-rays",
         "src/transport/hierarchical.cpp",
-        "if (1024 * f * w <= 1) return 1;",
-        "if (1024 * f * w <= 1) return 0;",
+        "if (per_element == 1 && 1024 * f * w <= 1) return 1;",
+        "if (per_element == 1 && 1024 * f * w <= 1) return 0;",
         "test_output", "HierarchicalTransport.FaintLight*",
         "near-field pairs whose weighted share is under one ray are taken as unoccluded"),
     Mutation(
