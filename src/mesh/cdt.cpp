@@ -13,7 +13,7 @@
 // refinement loop is ours, because CGAL's Delaunay_mesher_2 cannot be told
 // where not to refine.
 //
-// Why not CGAL's Delaunay_mesher_2 (mesh_polygon in uniform_mesher.cpp) for
+// Why not CGAL's Delaunay_mesher_2 (mesh_polygon in polygon_cdt.cpp) for
 // the discontinuity mesher. Its edge level keeps every constrained edge
 // Gabriel, whatever the face criteria: two constraints nearly parallel at a
 // distance w (the penumbra between two shadow edges, the shadow strip of a box

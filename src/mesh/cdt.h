@@ -6,7 +6,7 @@
 //    quality 2-dimensional mesh generation", J. Algorithms 18(3), 1995;
 //    CGAL's variant with clusters at small input angles follows Shewchuk,
 //    "Delaunay refinement algorithms for triangular mesh generation", Comput.
-//    Geom. 22, 2002, section 3.6), in uniform_mesher.cpp. The uniform mesher's,
+//    Geom. 22, 2002, section 3.6), in polygon_cdt.cpp. The uniform mesher's,
 //    and the discontinuity mesher's fallback.
 //  - refine_outside_thin_parts: Ruppert's refinement that leaves thin parts
 //    of the domain (narrow strips between nearly parallel constraints, tips
@@ -54,7 +54,7 @@ struct CdtInput {
   // constrained edges that refinement points encroach; the size and angle
   // bounds hold (angle: away from small input angles). False: constrained
   // edges are never split (as CGAL's Delaunay_mesher_no_edge_refinement_2,
-  // with a fix: KeepConstrainedEdges in uniform_mesher.cpp); a bad triangle
+  // with a fix: KeepConstrainedEdges in polygon_cdt.cpp); a bad triangle
   // whose refinement point would encroach one stays as it is. The
   // caller then keeps the constraints' pieces at most max_edge / sqrt(2) long,
   // which leaves only too-skinny triangles unrefined, not too-large ones (see
@@ -70,7 +70,7 @@ struct CdtInput {
   // With split_constraints: stop as soon as refinement makes an edge shorter
   // than this (0: never), and set CdtMesh::refinement_stopped. Refinement
   // that collapses towards rounding scale would end in CGAL corrupting its
-  // triangulation (uniform_mesher.cpp, RefinementGuard).
+  // triangulation (polygon_cdt.cpp, RefinementGuard).
   double min_edge_length = 0;
 };
 

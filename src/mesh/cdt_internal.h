@@ -1,5 +1,5 @@
 // Pieces shared by the two meshers built on CGAL's constrained Delaunay
-// triangulation, the uniform mesher (uniform_mesher.cpp) and the
+// triangulation, mesh_polygon (polygon_cdt.cpp, used by the uniform mesher) and the
 // discontinuity mesher's own Ruppert loop (cdt.cpp, refinement_loop.cpp): the
 // key of an edge, the smallest angle of a triangle, and the walk along an
 // input constraint once insertion and refinement have split it. Internal to the mesh module;
