@@ -118,6 +118,15 @@ bool point_in_polygon(const std::vector<Vec2>& poly, const Vec2& p) {
   return inside;
 }
 
+std::pair<double, double> segment_y_range(const Vec2& a, const Vec2& b, double x0, double x1) {
+  if (a.x == b.x) return {std::min(a.y, b.y), std::max(a.y, b.y)};
+  const double xa = std::max(std::min(a.x, b.x), x0), xb = std::min(std::max(a.x, b.x), x1);
+  const double ta = std::clamp((xa - a.x) / (b.x - a.x), 0.0, 1.0),
+               tb = std::clamp((xb - a.x) / (b.x - a.x), 0.0, 1.0);
+  const double ya = a.y + (b.y - a.y) * ta, yb = a.y + (b.y - a.y) * tb;
+  return {std::min(ya, yb), std::max(ya, yb)};
+}
+
 double distance_to_segment(const Vec2& p, const Vec2& a, const Vec2& b) {
   Vec2 ab = b - a;
   double len2 = dot(ab, ab);

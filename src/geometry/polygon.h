@@ -2,6 +2,7 @@
 // clipping against a plane.
 #pragma once
 
+#include <utility>
 #include <vector>
 
 #include "geometry/vec.h"
@@ -40,6 +41,11 @@ std::vector<Vec3> clip_polygon(const std::vector<Vec3>& poly, const Vec3& point,
 double signed_area(const std::vector<Vec2>& poly);
 bool point_in_polygon(const std::vector<Vec2>& poly, const Vec2& p);  // even-odd
 double distance_to_segment(const Vec2& p, const Vec2& a, const Vec2& b);
+
+// The y range of segment a-b over the x range [x0, x1] (its ends clamped to
+// the segment; a vertical segment: its whole y range): the rows a segment
+// passes in one column of a grid walked column by column.
+std::pair<double, double> segment_y_range(const Vec2& a, const Vec2& b, double x0, double x1);
 double distance_to_boundary(const std::vector<Vec2>& poly, const Vec2& p);
 
 }  // namespace penumbra

@@ -28,6 +28,7 @@
 #include "util/check.h"
 #include "util/error.h"
 #include "util/rng.h"
+#include "util/union_find.h"
 
 namespace penumbra::mesh::detail {
 
@@ -78,20 +79,8 @@ class VertexGrid {
     const double x_min = std::min(a.x, b.x), x_max = std::max(a.x, b.x);
     const int ix0 = cx(x_min - r), ix1 = cx(x_max + r);
     for (int ix = ix0; ix <= ix1; ++ix) {
-      double y0, y1;
-      if (a.x == b.x) {
-        y0 = std::min(a.y, b.y);
-        y1 = std::max(a.y, b.y);
-      } else {
-        // The segment's y over the column's x range, widened by r.
-        const double xa = std::max(x_min, lo.x + ix * h - r),
-                     xb = std::min(x_max, lo.x + (ix + 1) * h + r);
-        const double ta = std::clamp((xa - a.x) / (b.x - a.x), 0.0, 1.0),
-                     tb = std::clamp((xb - a.x) / (b.x - a.x), 0.0, 1.0);
-        const double ya = a.y + (b.y - a.y) * ta, yb = a.y + (b.y - a.y) * tb;
-        y0 = std::min(ya, yb);
-        y1 = std::max(ya, yb);
-      }
+      // The segment's y over the column's x range, widened by r.
+      const auto [y0, y1] = segment_y_range(a, b, lo.x + ix * h - r, lo.x + (ix + 1) * h + r);
       visit_column(ix, cy(y0 - r), cy(y1 + r), visit);
     }
   }
@@ -102,20 +91,6 @@ class VertexGrid {
   int nx = 1, ny = 1;
   std::vector<int> start, cells;
   std::size_t cell(const Vec2& p) const { return std::size_t(cy(p.y)) * nx + cx(p.x); }
-};
-
-struct UnionFind {
-  std::vector<int> parent;
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int i) {
-    while (parent[i] != i) i = parent[i] = parent[parent[i]];
-    return i;
-  }
-  void join(int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
 };
 
 }  // namespace
@@ -247,7 +222,7 @@ FaceMesher::SnapResult FaceMesher::snap_once(const Snapshot& s, DiscontinuityMes
         if (s.vertices[i].cls == kFixed && s.vertices[j].cls == kFixed &&
             s.vertices[i].p != s.vertices[j].p)
           return;
-        clusters.join(i, j);
+        clusters.unite(std::size_t(i), std::size_t(j));
         any_pair = true;
       });
   }
@@ -257,7 +232,7 @@ FaceMesher::SnapResult FaceMesher::snap_once(const Snapshot& s, DiscontinuityMes
   std::size_t moved = 0;
   if (any_pair) {
     std::unordered_map<int, std::vector<int>> members;
-    for (int i : relevant) members[clusters.find(i)].push_back(i);
+    for (int i : relevant) members[int(clusters.find(std::size_t(i)))].push_back(i);
     for (int root : relevant) {
       auto it = members.find(root);
       if (it == members.end() || it->second.size() < 2) continue;

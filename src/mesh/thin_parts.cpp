@@ -109,16 +109,7 @@ ThinParts::ThinParts(const CdtInput& in, double h) : h(h) {
     const Vec2 a = features[std::size_t(f)][0], b = features[std::size_t(f)][1];
     const double x0 = std::min(a.x, b.x), x1 = std::max(a.x, b.x);
     for (int ix = column(x0 - margin); ix <= column(x1 + margin); ++ix) {
-      double y0 = std::min(a.y, b.y), y1 = std::max(a.y, b.y);
-      if (a.x != b.x) {
-        const double xa = std::max(x0, lo.x + ix * cell - margin),
-                     xb = std::min(x1, lo.x + (ix + 1) * cell + margin);
-        const double ta = std::clamp((xa - a.x) / (b.x - a.x), 0.0, 1.0),
-                     tb = std::clamp((xb - a.x) / (b.x - a.x), 0.0, 1.0);
-        const double ya = a.y + (b.y - a.y) * ta, yb = a.y + (b.y - a.y) * tb;
-        y0 = std::min(ya, yb);
-        y1 = std::max(ya, yb);
-      }
+      const auto [y0, y1] = segment_y_range(a, b, lo.x + ix * cell - margin, lo.x + (ix + 1) * cell + margin);
       for (int iy = row(y0 - margin); iy <= row(y1 + margin); ++iy)
         entries.emplace_back(std::uint32_t(iy * nx + ix), f);
     }

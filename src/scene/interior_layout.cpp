@@ -7,31 +7,13 @@
 #include <numeric>
 
 #include "scene/interior_materials.h"
+#include "util/union_find.h"
 
 namespace penumbra::scene::interior {
 
 namespace {
 
 double half_wall(int k, int n) { return (k == 0 || k == n ? kOuterWall : kPartition) / 2; }
-
-class UnionFind {
- public:
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  std::size_t find(std::size_t i) {
-    while (parent[i] != i) i = parent[i] = parent[parent[i]];
-    return i;
-  }
-  bool unite(std::size_t a, std::size_t b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return false;
-    parent[std::max(a, b)] = std::min(a, b);
-    return true;
-  }
-
- private:
-  std::vector<std::size_t> parent;
-};
 
 // The wall frame of side `k` of the interior [x0, x1] x [z0, z1]: the normal
 // n points into the room and local x = u with u x up = n.

@@ -27,6 +27,7 @@
 #include "scene/loaders.h"
 
 #include "geometry/point_welder.h"
+#include "util/union_find.h"
 
 namespace penumbra::scene {
 namespace {
@@ -51,26 +52,6 @@ bool inside_segment(const Vec3& p, const Vec3& a, const Vec3& b, double toleranc
   if (!(t > 0 && t < 1)) return false;
   return length(p - (a + ab * t)) <= tolerance;
 }
-
-class UnionFind {
- public:
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  std::size_t find(std::size_t i) {
-    while (parent[i] != i) i = parent[i] = parent[parent[i]];
-    return i;
-  }
-  // The smaller index becomes the root, so a group's root is its first face.
-  void unite(std::size_t a, std::size_t b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return;
-    if (b < a) std::swap(a, b);
-    parent[b] = a;
-  }
-
- private:
-  std::vector<std::size_t> parent;
-};
 
 struct Plane {
   Vec3 normal;  // unit
