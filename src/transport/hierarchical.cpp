@@ -346,7 +346,7 @@ class Walker {
     std::uint64_t hidden = 0, rays = 0;
   };
   // The largest ratio of radius to distance at which node b is linked: the
-  // tolerance, widened for nodes whose light is faint (contribution_reach).
+  // tolerance, widened for nodes whose light is faint (contribution_scale).
   double ratio(int b) const { return reach ? tolerance * double((*reach)[std::size_t(b)]) : tolerance; }
 
   template <class OnLink, class OnNear>
@@ -512,17 +512,18 @@ ContributionScale contribution_scale(const scene::Scene& s, const mesh::Mesh& me
                                      const std::vector<Rgb>& direct) {
   const std::size_t elements = h.element_area.size();
   const std::size_t per = std::size_t(h.per_element);
-  std::vector<Rgb> peak(elements), mean(elements);
+  std::vector<Rgb> peak(elements);
   Rgb reflected, reflectance;
   double area = 0;
   for (std::size_t e = 0; e < elements; ++e) {
+    Rgb mean;
     for (std::size_t k = 0; k < per; ++k) {
       const Rgb& d = direct[std::size_t(h.element_unknowns[e * per + k])];
-      mean[e] += d * (1.0 / double(per));
+      mean += d * (1.0 / double(per));
       for (int c = 0; c < 3; ++c) peak[e][c] = std::max(peak[e][c], d[c]);
     }
     const Rgb& rho = s.material_of(mesh.elements[e].face).reflectance;
-    reflected += rho * mean[e] * h.element_area[e];
+    reflected += rho * mean * h.element_area[e];
     reflectance += rho * h.element_area[e];
     area += h.element_area[e];
   }
@@ -823,8 +824,8 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
   const ContributionScale scale = o.contribution_weighted
                                       ? contribution_scale(s, mesh, *h, t.direct)
                                       : ContributionScale{};
-  const Walker weighted(s, *h, rays, o.link_tolerance,
-                        o.contribution_weighted ? &scale.reach : nullptr);
+  const ContributionScale* weights = o.contribution_weighted ? &scale : nullptr;
+  const Walker weighted(s, *h, rays, o.link_tolerance, weights ? &weights->reach : nullptr);
   h->links.resize(std::size_t(n));
   h->entries.resize(std::size_t(n));
   std::vector<Walker::Counts> used(static_cast<std::size_t>(n));
@@ -832,8 +833,7 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
     Progress progress("links", std::size_t(n));
     tbb::parallel_for(0, n, [&](int i) {
       used[std::size_t(i)] =
-          build_row(i, weighted, o.contribution_weighted ? &scale : nullptr, h->links[std::size_t(i)],
-                    h->entries[std::size_t(i)]);
+          build_row(i, weighted, weights, h->links[std::size_t(i)], h->entries[std::size_t(i)]);
       progress.advance();
     });
   }
