@@ -39,8 +39,10 @@ void FaceMesher::add_fan_curves() {
   };
   // Apices: a corner of the degree-0 curves (two of them end there and
   // none goes on straight: the contact outline of an object standing on
-  // the face turns there, at the foot of its edge) at which two or more
-  // curves of degree 1 or 2 end, one of them of degree 2. Where a shadow
+  // the face turns there, at the foot of its edge), or the free end of one
+  // (the foot of a panel standing on the face: its contact line ends at
+  // the foot of its edge), at which two or more curves of degree 1 or 2
+  // end, one of them of degree 2. Where a shadow
   // edge meets a straight degree-0 curve (a T-junction, or the point
   // between two pieces of one line) the light on either side has a
   // limit: no fan. Ends are found through a list sorted by x, so a face
@@ -91,7 +93,7 @@ void FaceMesher::add_fan_curves() {
         ending_two += z.degree == 2;
       }
     });
-    if (jumps.size() < 2 || ending < 2 || ending_two < 1) continue;
+    if (jumps.empty() || ending < 2 || ending_two < 1) continue;
     // The grid stays within half the shortest degree-0 curve from p (the
     // object's own outline), so that it does not reach other objects.
     double reach = kFanRadius * max_edge;

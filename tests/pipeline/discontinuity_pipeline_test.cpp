@@ -893,6 +893,63 @@ TEST(DiscontinuityPipeline, CornellBoxDirectLightAtTheBlocksFeet) {
   }
 }
 
+// A single panel (one polygon, no thickness) standing on the floor under a
+// square lamp, at 25 degrees to the lamp's edges: its foot is one straight
+// contact line whose two ends are fan apices (the EV wedges of the panel's
+// vertical edges all pass through them). The stored solution, direct light
+// only, against the exact back-projection on rings of points 3, 6 and 12 mm
+// around both ends, on both sides of the panel; errors relative to the
+// floor's brightest exact value there.
+TEST(DiscontinuityPipeline, PanelStandingOnTheFloorDirectLightAtItsEnds) {
+  Scene s = floor_and_lamp(0.3, 1.5);
+  const double c = std::cos(25 * kPi / 180), sn = std::sin(25 * kPi / 180);
+  const Vec3 foot0{-0.4 * c - 0.25 * sn, -0.4 * sn + 0.25 * c, 0}, foot1{0.4 * c - 0.25 * sn, 0.4 * sn + 0.25 * c, 0};
+  test::add_face(s, {foot0, foot1, foot1 + Vec3{0, 0, 0.6}, foot0 + Vec3{0, 0, 0.6}}, 0, 2);
+  const int floor = 0;
+  const Face& f = s.faces[std::size_t(floor)];
+  std::vector<Vec3> points;
+  for (const Vec3& foot : {foot0, foot1})
+    for (double r : {0.003, 0.006, 0.012})
+      for (int k = 0; k < 24; ++k)
+        points.push_back(foot + Vec3{std::cos((k + 0.5) * kPi / 12), std::sin((k + 0.5) * kPi / 12), 0} * r);
+  const transport::ExactDirect exact(s);
+  std::vector<double> truth;
+  double brightest = 0;
+  for (const Vec3& p : points) {
+    truth.push_back(s.material_of(floor).reflectance[1] * exact.irradiance(p, f.normal, floor)[1]);
+    brightest = std::max(brightest, truth.back());
+  }
+  for (const basis::Kind kind : {basis::Kind::kLinear, basis::Kind::kQuadratic}) {
+    RunOptions o;
+    o.basis = kind;
+    o.mesh = "discontinuity";
+    o.transport.direct_only = true;
+    const Solution sol = run(s, o);
+    const basis::Locator locator(sol.mesh, s.faces.size());
+    double sum2 = 0, worst = 0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const basis::Location at = locator.locate(floor, f.frame.to_local(points[i]));
+      const double b = basis::evaluate(kind, sol.dofs, {}, sol.radiosity, at)[1];
+      const double err = std::abs(b - truth[i]) / brightest;
+      sum2 += err * err;
+      worst = std::max(worst, err);
+    }
+    const double rms = std::sqrt(sum2 / double(points.size()));
+    std::cout << "[ pipeline ] panel's ends, " << basis::kind_name(kind) << ", " << points.size()
+              << " points: RMS " << rms << ", worst " << worst << " of the brightest value " << brightest
+              << ", " << sol.mesh.elements.size() << " elements\n";
+    // Measured (linear, quadratic): RMS 0.0030, 0.0012; worst 0.018, 0.0086
+    // (innermost ring). Before the free end of a contact line was an apex
+    // (fan_grids.cpp): RMS 0.066, 0.052; worst 0.33, 0.28, the elements at
+    // each end spanning the fan of the panel edge's wedges. The bounds are
+    // the measured values with a margin of 50%, as in the test above, and
+    // fifteen times under the values without the fans.
+    const bool linear = kind == basis::Kind::kLinear;
+    EXPECT_LT(rms, linear ? 0.0045 : 0.0018);
+    EXPECT_LT(worst, linear ? 0.027 : 0.013);
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Solving on the discontinuity mesh.
 
