@@ -28,15 +28,45 @@ Rgb RadiosityField::radiosity(int face, const Vec3& point) const {
 }
 
 double auto_exposure(const scene::Scene& scene, const pipeline::Solution& s) {
-  std::vector<double> v;
-  for (int i = 0; i < pipeline::unknown_count(s); ++i)
-    if (!scene.material_of(pipeline::unknown_face(s, i)).emits())
-      v.push_back(s.radiosity[i].max_component());
-  if (v.empty())
-    for (const Rgb& b : s.radiosity) v.push_back(b.max_component());
+  // Per element: its largest value (over its nodes for P1 and P2, whose
+  // peaks lie there) and its area, so that the percentile is one of the
+  // surface, whatever the mesh's density: a fine mesh at the blocks' feet
+  // or along a shadow must not change the whole picture. The 97th: on the
+  // Cornell box the brightest 1% of the surface (the tall block's top, the
+  // nearest to the lamp) is twice as bright as the next 2%, and mapping it to white made
+  // the picture dim (exposure 0.38); the 97th percentile gives 0.82 on the
+  // default mesh and 0.82 on the uniform one (by elements instead, the
+  // default mesh's fine fans at the blocks' feet moved it from 0.60 to 0.75).
+  const bool on_dofs = basis::solves_on_dofs(s.options.basis) && s.dofs.count() > 0;
+  std::vector<std::pair<double, double>> v;  // value, area
+  auto collect = [&](bool emitters_too) {
+    for (std::size_t e = 0; e < s.mesh.elements.size(); ++e) {
+      const mesh::Element& el = s.mesh.elements[e];
+      if (!emitters_too && scene.material_of(el.face).emits()) continue;
+      double b = 0;
+      if (on_dofs) {
+        for (int k = 0; k < s.dofs.nodes_per_element(); ++k)
+          b = std::max(b, s.radiosity[std::size_t(s.dofs.dof_of(e, k))].max_component());
+      } else if (e < s.radiosity.size()) {
+        b = s.radiosity[e].max_component();
+      }
+      v.push_back({b, el.area});
+    }
+  };
+  collect(false);
+  if (v.empty()) collect(true);
   if (v.empty()) return 1;
   std::sort(v.begin(), v.end());
-  double p = v[std::min(v.size() - 1, std::size_t(0.99 * double(v.size())))];
+  double total = 0;
+  for (const auto& [b, a] : v) total += a;
+  double p = v.back().first, sum = 0;
+  for (const auto& [b, a] : v) {
+    sum += a;
+    if (sum >= 0.97 * total) {
+      p = b;
+      break;
+    }
+  }
   return p > 0 ? 0.85 / p : 1.0;
 }
 

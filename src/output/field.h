@@ -24,8 +24,10 @@ class RadiosityField {
   basis::Locator locator;
 };
 
-// Exposure that maps the 99th percentile of the non-emitting elements'
-// radiosity (largest channel) to 0.85 of white.
+// Exposure that maps the 97th percentile by area of the non-emitting
+// elements' radiosity (largest channel; an element's largest over its
+// nodes for linear and quadratic elements) to 0.85 of white: the same
+// picture however finely the mesh is refined in places.
 double auto_exposure(const scene::Scene& scene, const pipeline::Solution& s);
 // The tone mapping of every picture (image.png, the PLY's and the glTF's
 // colours): radiosity times the exposure is a linear display value,

@@ -216,6 +216,20 @@ MUTATIONS = [
         "constexpr double kFanSectorDegrees = 360;",
         "test_pipeline", "DiscontinuityPipeline.CornellBoxDirectLightAtTheBlocksFeet",
         "no polar grid at the fan apices (the feet of the blocks' vertical edges)"),
+    Mutation(
+        "free-ends-of-contact-lines-not-apices",
+        "src/mesh/fan_grids.cpp",
+        "if (jumps.empty() || ending < 2 || ending_two < 1) continue;",
+        "if (jumps.size() < 2 || ending < 2 || ending_two < 1) continue;",
+        "test_pipeline", "DiscontinuityPipeline.PanelStandingOnTheFloorDirectLightAtItsEnds",
+        "no polar grid where the contact line of a panel standing on the floor ends"),
+    Mutation(
+        "exposure-percentile-by-element-count",
+        "src/output/field.cpp",
+        "      v.push_back({b, el.area});",
+        "      v.push_back({b, 1.0});",
+        "test_output", "Srgb.AutomaticExposureIsAPercentileByArea",
+        "the automatic exposure counts elements instead of area"),
 ]
 
 

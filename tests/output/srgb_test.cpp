@@ -138,5 +138,36 @@ TEST(Png, PixelsAreTheEncodedClosedFormRadiosityTimesTheExposure) {
   }
 }
 
+// The automatic exposure is a percentile of the surface, not of the mesh's
+// elements: a wall of 99 m^2 at B = 1 W/m^2 with a hundred 1 cm^2 elements
+// at 10 W/m^2 in a corner is a picture of the wall (0.85 / 1); counted by
+// elements, the 97th percentile would be the corner's 10 and the wall a
+// tenth as bright. The lamp's own elements (brighter still) are left out.
+TEST(Srgb, AutomaticExposureIsAPercentileByArea) {
+  scene::Scene scene;
+  test::add_material(scene, "white", Rgb::all(0.5));
+  test::add_material(scene, "lamp", Rgb::all(0), Rgb::all(10));
+  test::add_rect_z(scene, 0, 10, 0, 10, 0, true, 0, 0);
+  test::add_rect_z(scene, 0, 1, 0, 1, 3, false, 1, 1);
+  pipeline::Solution s;
+  s.options.basis = basis::Kind::kConstant;
+  auto element = [&](int face, double area, double b) {
+    mesh::Element e;
+    e.face = face;
+    e.area = area;
+    s.mesh.elements.push_back(e);
+    s.radiosity.push_back(Rgb::all(b));
+  };
+  element(0, 99.0, 1.0);
+  for (int k = 0; k < 100; ++k) element(0, 1e-4, 10.0);
+  for (int k = 0; k < 50; ++k) element(1, 0.02, 1000.0);
+  EXPECT_DOUBLE_EQ(auto_exposure(scene, s), 0.85);
+  // And the other way round: when the bright part is 4% of the area it sets
+  // the exposure (the 97th percentile lies in it).
+  s.mesh.elements[0].area = 96;
+  for (int k = 1; k <= 100; ++k) s.mesh.elements[std::size_t(k)].area = 0.04;
+  EXPECT_DOUBLE_EQ(auto_exposure(scene, s), 0.085);
+}
+
 }  // namespace
 }  // namespace penumbra::output
