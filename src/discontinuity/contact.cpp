@@ -278,18 +278,22 @@ void clip_to_interior(const scene::Face& a, int receiver, int other, const Vec2&
   }
 }
 
-// The polygon `poly` offset by `delta` (outwards for delta > 0, inwards
-// for delta < 0) with mitred corners: the intersections of the offset lines
-// of adjacent edges. Empty if `delta` exceeds a quarter of the shortest
-// edge, where mitres could fold.
-std::vector<Vec2> offset_polygon(const std::vector<Vec2>& poly, double delta) {
+// The polygon `poly` offset by delta[k] at vertex k (outwards for delta > 0,
+// inwards for delta < 0; one sign for all) with mitred corners: each edge's
+// offset line runs at distance delta[k] from it at vertex k and delta[k+1]
+// at vertex k+1, and at vertex k both adjacent lines pass through
+// poly[k] + bisector * delta[k] / c, at distance delta[k] from both edges.
+// With one delta for every vertex these are the intersections of the offset
+// lines of adjacent edges. Empty if some |delta| exceeds a quarter of an
+// edge it ends, where mitres could fold.
+std::vector<Vec2> offset_polygon(const std::vector<Vec2>& poly, const std::vector<double>& delta) {
   const std::size_t n = poly.size();
   const double orientation = signed_area(poly) > 0 ? 1 : -1;
   std::vector<Vec2> normal(n);  // outward unit normal of edge k -> k+1
   for (std::size_t k = 0; k < n; ++k) {
     const Vec2 e = poly[(k + 1) % n] - poly[k];
     const double len = length(e);
-    if (!(std::abs(delta) <= 0.25 * len)) return {};
+    if (!(std::abs(delta[k]) <= 0.25 * len && std::abs(delta[(k + 1) % n]) <= 0.25 * len)) return {};
     normal[k] = Vec2{e.y, -e.x} * (orientation / len);
   }
   std::vector<Vec2> out(n);
@@ -299,7 +303,7 @@ std::vector<Vec2> offset_polygon(const std::vector<Vec2>& poly, double delta) {
     const double c = dot(bisector, m1);
     // The mitre point p + t b with (t b) . m1 = delta; collinear edges (or
     // a corner too sharp to mitre) take the plain offset of the vertex.
-    out[k] = c > 0.5 ? poly[k] + bisector * (delta / c) : poly[k] + m1 * delta;
+    out[k] = c > 0.5 ? poly[k] + bisector * (delta[k] / c) : poly[k] + m1 * delta[k];
   }
   return out;
 }
@@ -314,20 +318,38 @@ std::vector<CriticalSegment> proximity_segments(const scene::Scene& scene, const
       scene, bvh, [](const scene::Face& a) { return kProximityRatio * polygon_diameter(a.vertices); }, 0.0,
       [&](int f, int g, std::vector<CriticalSegment>& out) {
         const scene::Face &a = scene.faces[std::size_t(f)], &b = scene.faces[std::size_t(g)];
-        if (!(length(cross(a.frame.n, b.frame.n)) < kProximityParallelSine)) return;
-        const double gap = a.frame.height(b.vertices[0]);
+        if (!(length(cross(a.frame.n, b.frame.n)) <= kProximityTiltSine)) return;
+        // The gap at each of B's vertices: all in front of A, none touching
+        // (contact_segments takes those), none farther than the limit.
         const double limit =
             kProximityRatio * std::min(polygon_diameter(a.vertices), polygon_diameter(b.vertices));
-        if (!(gap > tolerance && gap <= limit)) return;
-        // The outline and its offsets a few gaps out and in: the strips
-        // between them hold the steep part of the light, so that the
-        // elements beyond have their DOFs where it is level again.
+        std::vector<double> gap(b.vertices.size());
+        double lo = INFINITY, hi = -INFINITY;
+        for (std::size_t k = 0; k < gap.size(); ++k) {
+          gap[k] = a.frame.height(b.vertices[k]);
+          lo = std::min(lo, gap[k]);
+          hi = std::max(hi, gap[k]);
+        }
+        if (!(lo > tolerance && hi <= limit)) return;
+        // Parallel within the tolerance: one gap (B's first vertex's), so
+        // that rounding in the heights does not bend the rings.
+        if (hi - lo <= tolerance) std::fill(gap.begin(), gap.end(), gap[0]);
+        // The outline and its offsets a few local gaps out and in: the
+        // strips between them hold the steep part of the light, so that the
+        // elements beyond have their DOFs where it is level again. Under a
+        // tilted B the gap, and the strip, grow linearly along B's edges.
         const std::vector<Vec2> outline = to_local(a.frame, b.vertices);
-        for (double offset : {0.0, kProximityStrip * gap, -kProximityStrip * gap}) {
-          const std::vector<Vec2> ring = offset == 0 ? outline : offset_polygon(outline, offset);
+        auto add_ring = [&](const std::vector<Vec2>& ring) {
           for (std::size_t k = 0; k < ring.size(); ++k)
             clip_to_interior(a, f, g, ring[k], ring[(k + 1) % ring.size()], tolerance, out);
-        }
+        };
+        add_ring(outline);
+        std::vector<double> delta(gap.size());
+        for (double gaps = kProximityStrip; gaps >= kProximityInnermostRing; gaps /= 2)
+          for (double side : {1.0, -1.0}) {
+            for (std::size_t k = 0; k < gap.size(); ++k) delta[k] = side * gaps * gap[k];
+            add_ring(offset_polygon(outline, delta));
+          }
       },
       stats);
 }

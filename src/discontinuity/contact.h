@@ -62,36 +62,55 @@ double contact_tolerance(const scene::Scene& scene);
 std::vector<CriticalSegment> contact_segments(const scene::Scene& scene, const FaceBvh& bvh,
                                               double tolerance, ContactStats* stats = nullptr);
 
-// A face B parallel to a receiver A (normals within kProximityParallelSine),
-// wholly in front of A and at most kProximityRatio times the smaller of the
-// two faces' diameters from A's plane (more than the contact tolerance:
-// closer it touches, and contact_segments takes it) hovers over A: light
-// that A reflects and receives reaches under B only at grazing angles
-// through a gap that narrow, so the light on A falls from its level outside
-// B's outline to nearly nothing inside it across a strip a few gaps wide.
-// (The Cornell box's lamp, 1 mm under the ceiling, makes such a strip of
-// reflected light on it, which elements larger than the gap smear into a
-// dark halo.) No wedge of an emitter lies along the outline, since the
-// light that makes the step is reflected; so B's outline, projected onto A,
-// and the same outline offset kProximityStrip gaps out and in, are given to
-// the mesher as degree-1 segments (CurveKind::kProximity) on A where they
-// lie inside A's interior: the light is continuous but steep across the
-// outline, and the rings keep the DOFs of the elements beyond the strips
-// off its steep part. docs/contact-curves.md, "Proximity".
+// A face B nearly parallel to a receiver A (normals within
+// kProximityTiltSine), wholly in front of A, every vertex of B farther from
+// A's plane than the contact tolerance (closer it touches, and
+// contact_segments takes it) and none farther than kProximityRatio times the
+// smaller of the two faces' diameters, hovers over A: light that A reflects
+// and receives reaches under B only at grazing angles through a gap that
+// narrow, so the light on A falls from its level outside B's outline to
+// nearly nothing inside it across a strip a few gaps wide. (The Cornell
+// box's lamp, 1 mm under the ceiling, makes such a strip of reflected light
+// on it, which elements larger than the gap smear into a dark halo.) No
+// wedge of an emitter lies along the outline, since the light that makes the
+// step is reflected; so B's outline, projected onto A, and the same outline
+// offset kProximityStrip local gaps out and in (B's height over A at each
+// vertex: under a tilted B the strip widens along its edges as the gap
+// does), are given to the mesher as degree-1 segments (CurveKind::kProximity)
+// on A where they lie inside A's interior: the light is continuous but steep
+// across the outline, and the rings keep the DOFs of the elements beyond the
+// strips off its steep part. docs/contact-curves.md, "Proximity".
 constexpr double kProximityRatio = 0.02;
-// The strips on either side of the outline, in gaps: at 4 gaps outside the
-// outline B blocks light only below 14 degrees of elevation, about 3% of
-// what a Lambertian receiver gathers from a uniform half-space.
+// The strips on either side of the outline, in gaps: at 4 gaps outside a
+// long edge of B, B blocks light only below 14 degrees of elevation on its
+// side, 1.5% of what a Lambertian receiver gathers from a uniform
+// half-space (1 - f(4 g), f below).
 constexpr double kProximityStrip = 4;
-constexpr double kProximityParallelSine = 1e-6;
+// Rings also at half and a quarter of the strip (2 and 1 gaps out and in):
+// the light across the outline is about that of a half-plane at height g,
+// f(x) = (1 + x / sqrt(x^2 + g^2)) / 2 of its level at distance x outside
+// (1 - f inside), which goes from 0.5 to 0.85 in the first gap and to 0.95
+// in the second; a linear element across the whole strip missed it by up to
+// 24% of the level, across these three layers by at most 4.7%
+// (docs/contact-curves.md, "Proximity").
+constexpr double kProximityInnermostRing = 1;
+// The largest tilt of B over A (sine of the angle between their normals,
+// 2.9 degrees): across a strip of 4 gaps the gap then changes by at most
+// 4 * 0.05 = 20%, so a strip sized by the gap at its own place still holds
+// the steep part; and a narrow face standing steeply over A (a sliver whose
+// heights stay under the limit only because it is narrow) is left out.
+constexpr double kProximityTiltSine = 0.05;
 
 // The proximity segments of every face A, in A's local frame: B's outline
-// edges projected onto A's plane, clipped to A's open interior, less pieces
-// no longer than `tolerance` (the contact tolerance); kind kProximity,
-// degree 0, emitter kNoEmitter, occluder = B, vertex = edge = -1; sorted by
-// A, then B, then B's edges in order. stats->pairs counts the faces the BVH
-// query returned, stats->segments the segments. Deterministic for any
-// thread count.
+// and the two rings (offset by kProximityStrip times the gap at each of B's
+// vertices, mitred; a ring is left out where an offset passes a quarter of
+// an edge), clipped to A's open interior, less pieces no longer than
+// `tolerance` (the contact tolerance); kind kProximity, degree 1, emitter
+// kNoEmitter, occluder = B, vertex = edge = -1; sorted by A, then B, then
+// outline, outer ring, inner ring, each in B's edge order. When B's heights
+// over A differ by no more than `tolerance`, B's first vertex's height is
+// the gap everywhere. stats->pairs counts the faces the BVH query returned,
+// stats->segments the segments. Deterministic for any thread count.
 std::vector<CriticalSegment> proximity_segments(const scene::Scene& scene, const FaceBvh& bvh,
                                                 double tolerance, ContactStats* stats = nullptr);
 

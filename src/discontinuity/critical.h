@@ -18,7 +18,7 @@ enum class CurveKind : std::uint8_t {
   kVE,       // wedge of an occluder vertex and an emitter edge
   kContact,  // a face touching or crossing another (degree 0)
   kPlane,    // the plane of an occluder face, where the face is seen edge-on (degree 1)
-  kProximity,  // the outline of a face hovering parallel close over another (degree 0)
+  kProximity,  // the outline of a face hovering close over another, and its rings (degree 1)
 };
 
 // "EV", "VE", "contact", "plane", "proximity": the names lines.json and solution.json use.

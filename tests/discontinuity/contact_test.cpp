@@ -485,8 +485,9 @@ TEST(Contact, CandidatePairsPerBoxStayConstantAsTheSceneGrows) {
 }
 
 // Proximity curves (proximity_segments): a face hovering parallel close over
-// another gives its outline on it, and the outline offset 4 gaps out and
-// in (kProximityStrip), clipped to the receiver's interior. Expected
+// another gives its outline on it, and the outline offset 4, 2 and 1 gaps
+// out and in (kProximityStrip, halved down to kProximityInnermostRing),
+// clipped to the receiver's interior. Expected
 // segments from the scene's parameters.
 std::vector<std::pair<Vec3, Vec3>> square_ring(double half, double z) {
   const Vec3 k[4] = {{-half, -half, z}, {half, -half, z}, {half, half, z}, {-half, half, z}};
@@ -499,7 +500,7 @@ std::vector<CriticalSegment> proximity_of(const Scene& s) {
   return proximity_segments(s, FaceBvh(s), contact_tolerance(s));
 }
 
-TEST(Proximity, HoveringSquareGivesItsOutlineAndRingsFourGapsOutAndIn) {
+TEST(Proximity, HoveringSquareGivesItsOutlineAndRingsOneTwoAndFourGapsOutAndIn) {
   for (bool facing_down : {true, false}) {
     SCOPED_TRACE(facing_down ? "facing down" : "facing up");
     int white = 0, floor = 0;
@@ -508,7 +509,7 @@ TEST(Proximity, HoveringSquareGivesItsOutlineAndRingsFourGapsOutAndIn) {
     test::add_rect_z(s, -0.5, 0.5, -0.5, 0.5, gap, !facing_down, white, 1);
     const auto segs = proximity_of(s);
     std::vector<std::pair<Vec3, Vec3>> expected;
-    for (double half : {0.5, 0.5 + 4 * gap, 0.5 - 4 * gap})
+    for (double half : {0.5, 0.5 + 4 * gap, 0.5 - 4 * gap, 0.5 + 2 * gap, 0.5 - 2 * gap, 0.5 + gap, 0.5 - gap})
       for (const auto& e : square_ring(half, 0)) expected.push_back(e);
     expect_segments(s, on_face(segs, floor), expected, kExact, "floor");
     EXPECT_TRUE(on_face(segs, 1).empty());  // the floor is behind the square's back or front
@@ -520,7 +521,8 @@ TEST(Proximity, HoveringSquareGivesItsOutlineAndRingsFourGapsOutAndIn) {
 }
 
 // Too far (the limit is 2% of the smaller face's diameter, here 1.414 m:
-// 2.8 cm), tilted, behind the receiver or lying on it: nothing.
+// 2.8 cm) at some vertex, tilted too steeply, touching, behind the receiver
+// or lying on it: nothing.
 TEST(Proximity, FarTiltedBehindOrTouchingGivesNothing) {
   int white = 0, floor = 0;
   {
@@ -531,12 +533,30 @@ TEST(Proximity, FarTiltedBehindOrTouchingGivesNothing) {
   {
     Scene s = floor_scene(white, floor);
     test::add_rect_z(s, -0.5, 0.5, -0.5, 0.5, 0.02, false, white, 1);
-    EXPECT_EQ(proximity_of(s).size(), 12u) << "2 cm up";
+    EXPECT_EQ(proximity_of(s).size(), 28u) << "2 cm up";  // the outline and six rings
   }
   {
+    // Tilted within kProximityTiltSine (0.05) and under the limit
+    // everywhere but one corner: 3 cm up at x = 0.5.
     Scene s = floor_scene(white, floor);
-    test::add_face(s, {{-0.5, -0.5, 0.005}, {0.5, -0.5, 0.006}, {0.5, 0.5, 0.006}, {-0.5, 0.5, 0.005}}, white, 1);
-    EXPECT_TRUE(proximity_of(s).empty()) << "tilted by 1 mm over 1 m";
+    test::add_face(s, {{-0.5, -0.5, 0.005}, {0.5, -0.5, 0.03}, {0.5, 0.5, 0.03}, {-0.5, 0.5, 0.005}}, white, 1);
+    EXPECT_TRUE(proximity_of(s).empty()) << "tilted, 3 cm up at one end";
+  }
+  {
+    // A strip 1 m long and 0.2 m wide, tilted across its width by a sine
+    // of 0.08: its heights (2 mm to 1.8 cm) stay under the limit (2% of its
+    // diameter, 2.04 cm), but it stands too steeply (kProximityTiltSine).
+    Scene s = floor_scene(white, floor);
+    const double c = std::sqrt(1 - 0.08 * 0.08), h = 0.002 + 0.2 * 0.08;
+    test::add_face(s, {{-0.5, -0.1, 0.002}, {0.5, -0.1, 0.002}, {0.5, -0.1 + 0.2 * c, h}, {-0.5, -0.1 + 0.2 * c, h}},
+                   white, 1);
+    EXPECT_TRUE(proximity_of(s).empty()) << "tilted by a sine of 0.08";
+  }
+  {
+    // One corner touching the floor: contact, not proximity.
+    Scene s = floor_scene(white, floor);
+    test::add_face(s, {{-0.5, -0.5, 0}, {0.5, -0.5, 0.01}, {0.5, 0.5, 0.02}, {-0.5, 0.5, 0.01}}, white, 1);
+    EXPECT_TRUE(proximity_of(s).empty()) << "one corner on the floor";
   }
   {
     Scene s = floor_scene(white, floor);
@@ -550,6 +570,37 @@ TEST(Proximity, FarTiltedBehindOrTouchingGivesNothing) {
   }
 }
 
+// A square tilted about the y axis, its gap g0 = 2 mm at x = -0.5 and
+// g1 = 6 mm at x = 0.5 (a sine of 0.004): the outline is the square, and
+// each ring vertex is its corner moved m local gaps out (or in) along both
+// axes, since a mitred corner of a square lies at the offset from both
+// edges. So the rings are the trapezoids with corners
+// (-(0.5 + m g0), +-(0.5 + m g0)) and (0.5 + m g1, +-(0.5 + m g1)),
+// m = 4, 2, 1 outside and -4, -2, -1 inside: the strip widens along the
+// edges as the gap does.
+TEST(Proximity, TiltedSquareGivesRingsFourLocalGapsOutAndIn) {
+  int white = 0, floor = 0;
+  Scene s = floor_scene(white, floor);
+  const double g0 = 0.002, g1 = 0.006;
+  test::add_face(s, {{-0.5, -0.5, g0}, {0.5, -0.5, g1}, {0.5, 0.5, g1}, {-0.5, 0.5, g0}}, white, 1);
+  const auto segs = proximity_of(s);
+  std::vector<std::pair<Vec3, Vec3>> expected;
+  for (double gaps : {0.0, 4.0, -4.0, 2.0, -2.0, 1.0, -1.0}) {
+    const double l = 0.5 + gaps * g0, r = 0.5 + gaps * g1;
+    const Vec3 k[4] = {{-l, -l, 0}, {r, -r, 0}, {r, r, 0}, {-l, l, 0}};
+    for (int i = 0; i < 4; ++i) expected.push_back({k[i], k[(i + 1) % 4]});
+  }
+  // Rounding only: the ring corners are a few operations on coordinates of
+  // order 1 (the face's frame, the mitre), so 1e-12 of the scene.
+  expect_segments(s, on_face(segs, floor), expected, kExact, "floor");
+  EXPECT_TRUE(on_face(segs, 1).empty());
+  for (const CriticalSegment& c : segs) {
+    EXPECT_EQ(c.kind, CurveKind::kProximity);
+    EXPECT_EQ(c.degree, 1);
+    EXPECT_EQ(c.occluder, 1);
+  }
+}
+
 // A square hanging over the receiver's edge: only the parts inside it.
 TEST(Proximity, RingsAreClippedToTheReceiversInterior) {
   Scene s;
@@ -559,7 +610,7 @@ TEST(Proximity, RingsAreClippedToTheReceiversInterior) {
   test::add_rect_z(s, 1.5, 2.5, -0.5, 0.5, gap, false, white, 1);
   const auto segs = on_face(proximity_of(s), floor);
   std::vector<std::pair<Vec3, Vec3>> expected;
-  for (double d : {0.0, 4 * gap, -4 * gap}) {
+  for (double d : {0.0, 4 * gap, -4 * gap, 2 * gap, -2 * gap, gap, -gap}) {
     const double x0 = 1.5 - d, y0 = -0.5 - d, y1 = 0.5 + d;
     expected.push_back({{x0, y0, 0}, {2, y0, 0}});
     expected.push_back({{x0, y0, 0}, {x0, y1, 0}});
