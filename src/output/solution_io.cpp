@@ -244,6 +244,13 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
     std::size_t by_degree[3] = {0, 0, 0};
     for (const auto& c : s.critical)
       if (c.degree >= 0 && c.degree <= 2) ++by_degree[c.degree];
+    // The segments of each source class, by the names lines.json uses.
+    json by_kind = json::object();
+    for (discontinuity::CurveKind k : {discontinuity::CurveKind::kEV, discontinuity::CurveKind::kVE,
+                                       discontinuity::CurveKind::kPlane, discontinuity::CurveKind::kContact,
+                                       discontinuity::CurveKind::kProximity})
+      by_kind[discontinuity::curve_kind_name(k)] =
+          std::count_if(s.critical.begin(), s.critical.end(), [k](const auto& c) { return c.kind == k; });
     const auto& dc = s.discontinuity.curves;
     const auto& dm = s.discontinuity.mesh;
     j["discontinuity"] = {{"wedges", dc.wedges},
@@ -253,6 +260,7 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
                           {"candidate_pairs", dc.candidate_pairs},
                           {"culled_pairs", dc.culled_pairs},
                           {"segments_by_degree", {by_degree[0], by_degree[1], by_degree[2]}},
+                          {"segments_by_kind", by_kind},
                           {"snapped_points", dm.snapped_points},
                           {"steiner_points", dm.steiner_points},
                           {"layer_points", dm.layer_points},

@@ -89,6 +89,27 @@ TEST(Cli, NoLayersLeavesThePenumbraStripsUnlayered) {
   EXPECT_GT(points[1], 0u);
 }
 
+// stats.json counts the critical segments by source class. The Cornell
+// lamp hangs 1 mm under the ceiling: its 4 edges give the outline and six
+// rings (1, 2 and 4 mm out and in), all inside the ceiling, so 28 proximity
+// segments; the classes add up to critical_segments.
+TEST(Cli, StatsCountTheCriticalSegmentsByKind) {
+  fs::path dir = scratch("by_kind");
+  const fs::path out = dir / "out";
+  RunResult r = run_cli("solve " + (kSource / "scenes/cornell_box.json").string() + " -o " + out.string() +
+                            " --basis constant --direct-only --max-edge 0.2 --no-image",
+                        dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto stats = nlohmann::json::parse(test::slurp(out / "stats.json"));
+  const auto& by_kind = stats["discontinuity"]["segments_by_kind"];
+  EXPECT_EQ(by_kind["proximity"].get<std::size_t>(), 28u);
+  EXPECT_EQ(by_kind["contact"].get<std::size_t>(), stats["contact_segments"].get<std::size_t>());
+  std::size_t total = 0;
+  for (const char* kind : {"EV", "VE", "plane", "contact", "proximity"}) total += by_kind[kind].get<std::size_t>();
+  EXPECT_EQ(total, stats["critical_segments"].get<std::size_t>());
+  EXPECT_GT(by_kind["EV"].get<std::size_t>(), 0u);
+}
+
 TEST(Cli, ProbeIsIdenticalForOneAndTwoThreads) {
   fs::path dir = scratch("threads");
   std::string scene = (kSource / "scenes/cornell_box.json").string();
