@@ -198,10 +198,24 @@ MUTATIONS = [
     Mutation(
         "proximity-rings-dropped",
         "src/discontinuity/contact.cpp",
-        "for (double offset : {0.0, kProximityStrip * gap, -kProximityStrip * gap}) {",
-        "for (double offset : {0.0}) {",
+        "for (double gaps = kProximityStrip; gaps >= kProximityInnermostRing; gaps /= 2)",
+        "for (double gaps = kProximityStrip; gaps < 0; gaps /= 2)",
         "test_output", "ProximityCurves.*",
         "the outline alone, without the rings that keep DOFs off its steep part"),
+    Mutation(
+        "proximity-inner-rings-dropped",
+        "src/discontinuity/contact.cpp",
+        "for (double gaps = kProximityStrip; gaps >= kProximityInnermostRing; gaps /= 2)",
+        "for (double gaps = kProximityStrip; gaps >= kProximityStrip; gaps /= 2)",
+        "test_output", "ProximityCurves.Rings*",
+        "the rings 4 gaps out and in alone, without those at 2 and 1 gaps that follow the light's bend"),
+    Mutation(
+        "proximity-tilt-ignored",
+        "src/discontinuity/contact.cpp",
+        "if (hi - lo <= tolerance) std::fill(gap.begin(), gap.end(), gap[0]);",
+        "std::fill(gap.begin(), gap.end(), gap[0]);",
+        "test_output", "ProximityCurves.RingsAroundATiltedLamp*",
+        "under a tilted face the rings are offset by the gap at its first vertex everywhere"),
     Mutation(
         "ev-wedges-of-emitter-vertex-0-dropped",
         "src/discontinuity/critical.cpp",
