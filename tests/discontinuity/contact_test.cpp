@@ -578,7 +578,7 @@ TEST(Proximity, FarTiltedBehindOrTouchingGivesNothing) {
 // (-(0.5 + m g0), +-(0.5 + m g0)) and (0.5 + m g1, +-(0.5 + m g1)),
 // m = 4, 2, 1 outside and -4, -2, -1 inside: the strip widens along the
 // edges as the gap does.
-TEST(Proximity, TiltedSquareGivesRingsFourLocalGapsOutAndIn) {
+TEST(Proximity, TiltedSquareGivesRingsOneTwoAndFourLocalGapsOutAndIn) {
   int white = 0, floor = 0;
   Scene s = floor_scene(white, floor);
   const double g0 = 0.002, g1 = 0.006;
