@@ -817,6 +817,33 @@ TEST(DiscontinuityPipeline, OneViewPerCellOnEveryFaceOfTheShippedScenes) {
   EXPECT_LE(eee, 19);
 }
 
+// The exact direct B (green) at points of face `face`, by back-projection.
+std::vector<double> exact_direct_green(const Scene& s, int face, const std::vector<Vec3>& points) {
+  const transport::ExactDirect exact(s);
+  const Face& f = s.faces[std::size_t(face)];
+  std::vector<double> truth;
+  for (const Vec3& p : points)
+    truth.push_back(s.material_of(face).reflectance[1] * exact.irradiance(p, f.normal, face)[1]);
+  return truth;
+}
+
+// The stored B (green) of the direct-only discontinuity-mesh solution with
+// elements `kind` at points of face `face`, and its element count.
+std::pair<std::vector<double>, std::size_t> stored_direct_green(const Scene& s, int face, basis::Kind kind,
+                                                                const std::vector<Vec3>& points) {
+  RunOptions o;
+  o.basis = kind;
+  o.mesh = "discontinuity";
+  o.transport.direct_only = true;
+  const Solution sol = run(s, o);
+  const basis::Locator locator(sol.mesh, s.faces.size());
+  const Face& f = s.faces[std::size_t(face)];
+  std::vector<double> b;
+  for (const Vec3& p : points)
+    b.push_back(basis::evaluate(kind, sol.dofs, {}, sol.radiosity, locator.locate(face, f.frame.to_local(p)))[1]);
+  return {b, sol.mesh.elements.size()};
+}
+
 // The stored solution next to the blocks' feet on the Cornell box, direct
 // light only, against the exact back-projection (produced by none of the
 // mesh, basis or solve code): rings of points 3, 6 and 12 mm around every
@@ -838,24 +865,13 @@ TEST(DiscontinuityPipeline, CornellBoxDirectLightAtTheBlocksFeet) {
           if (!point_in_polygon(hull, q)) points.push_back(f.frame.to_world(q));
         }
   ASSERT_GT(points.size(), 300u);
-  const transport::ExactDirect exact(s);
-  std::vector<double> truth;
-  double brightest = 0;
-  for (const Vec3& p : points) {
-    truth.push_back(s.material_of(floor).reflectance[1] * exact.irradiance(p, f.normal, floor)[1]);
-    brightest = std::max(brightest, truth.back());
-  }
+  const std::vector<double> truth = exact_direct_green(s, floor, points);
+  const double brightest = *std::max_element(truth.begin(), truth.end());
   for (const basis::Kind kind : {basis::Kind::kLinear, basis::Kind::kQuadratic}) {
-    RunOptions o;
-    o.basis = kind;
-    o.mesh = "discontinuity";
-    o.transport.direct_only = true;
-    const Solution sol = run(s, o);
-    const basis::Locator locator(sol.mesh, s.faces.size());
+    const std::vector<double> stored = stored_direct_green(s, floor, kind, points).first;
     double sum2 = 0, worst = 0, reported[2] = {0, 0}, own[2] = {0, 0};
     for (std::size_t i = 0; i < points.size(); ++i) {
-      const basis::Location at = locator.locate(floor, f.frame.to_local(points[i]));
-      const double b = basis::evaluate(kind, sol.dofs, {}, sol.radiosity, at)[1];
+      const double b = stored[i];
       const double err = std::abs(b - truth[i]) / brightest;
       sum2 += err * err;
       worst = std::max(worst, err);
@@ -906,38 +922,25 @@ TEST(DiscontinuityPipeline, PanelStandingOnTheFloorDirectLightAtItsEnds) {
   const Vec3 foot0{-0.4 * c - 0.25 * sn, -0.4 * sn + 0.25 * c, 0}, foot1{0.4 * c - 0.25 * sn, 0.4 * sn + 0.25 * c, 0};
   test::add_face(s, {foot0, foot1, foot1 + Vec3{0, 0, 0.6}, foot0 + Vec3{0, 0, 0.6}}, 0, 2);
   const int floor = 0;
-  const Face& f = s.faces[std::size_t(floor)];
   std::vector<Vec3> points;
   for (const Vec3& foot : {foot0, foot1})
     for (double r : {0.003, 0.006, 0.012})
       for (int k = 0; k < 24; ++k)
         points.push_back(foot + Vec3{std::cos((k + 0.5) * kPi / 12), std::sin((k + 0.5) * kPi / 12), 0} * r);
-  const transport::ExactDirect exact(s);
-  std::vector<double> truth;
-  double brightest = 0;
-  for (const Vec3& p : points) {
-    truth.push_back(s.material_of(floor).reflectance[1] * exact.irradiance(p, f.normal, floor)[1]);
-    brightest = std::max(brightest, truth.back());
-  }
+  const std::vector<double> truth = exact_direct_green(s, floor, points);
+  const double brightest = *std::max_element(truth.begin(), truth.end());
   for (const basis::Kind kind : {basis::Kind::kLinear, basis::Kind::kQuadratic}) {
-    RunOptions o;
-    o.basis = kind;
-    o.mesh = "discontinuity";
-    o.transport.direct_only = true;
-    const Solution sol = run(s, o);
-    const basis::Locator locator(sol.mesh, s.faces.size());
+    const auto [stored, elements] = stored_direct_green(s, floor, kind, points);
     double sum2 = 0, worst = 0;
     for (std::size_t i = 0; i < points.size(); ++i) {
-      const basis::Location at = locator.locate(floor, f.frame.to_local(points[i]));
-      const double b = basis::evaluate(kind, sol.dofs, {}, sol.radiosity, at)[1];
-      const double err = std::abs(b - truth[i]) / brightest;
+      const double err = std::abs(stored[i] - truth[i]) / brightest;
       sum2 += err * err;
       worst = std::max(worst, err);
     }
     const double rms = std::sqrt(sum2 / double(points.size()));
     std::cout << "[ pipeline ] panel's ends, " << basis::kind_name(kind) << ", " << points.size()
               << " points: RMS " << rms << ", worst " << worst << " of the brightest value " << brightest
-              << ", " << sol.mesh.elements.size() << " elements\n";
+              << ", " << elements << " elements\n";
     // Measured (linear, quadratic): RMS 0.0030, 0.0012; worst 0.018, 0.0086
     // (innermost ring). Before the free end of a contact line was an apex
     // (fan_grids.cpp): RMS 0.066, 0.052; worst 0.33, 0.28, the elements at
