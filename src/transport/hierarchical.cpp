@@ -45,16 +45,10 @@ void gather(const Transport& t, const std::vector<Rgb>& r, std::vector<Rgb>& g) 
   });
 }
 
-void Hierarchy::gather(const std::vector<Rgb>& r, std::vector<Rgb>& g) const {
+std::vector<Hierarchy::Sums> Hierarchy::node_sums(const std::vector<Rgb>& r) const {
   const std::size_t elements = order.size();
   // Element means of R in the basis, then every node's sums from the leaves
-  // up (nodes are numbered parents before children): per channel, the power
-  // S_b = sum A_e Rbar_e, its first moment Q_b = sum A_e Rbar_e c_e and the
-  // vector power P_b = sum A_e Rbar_e n_e.
-  struct Sums {
-    Rgb s;
-    std::array<Vec3, 3> q, p;
-  };
+  // up (nodes are numbered parents before children).
   std::vector<Sums> sums(nodes.size());
   std::vector<Rgb> mean(elements);
   tbb::parallel_for(std::size_t(0), elements, [&](std::size_t e) {
@@ -85,25 +79,35 @@ void Hierarchy::gather(const std::vector<Rgb>& r, std::vector<Rgb>& g) const {
       }
     }
   }
-  const int n = int(links.size());
-  tbb::parallel_for(0, n, [&](int i) {
-    Rgb total;
-    for (const Entry& en : entries[std::size_t(i)]) total += r[en.column] * double(en.k);
-    for (const Link& l : links[std::size_t(i)]) {
-      const Node& node = nodes[l.node];
-      const Sums& sb = sums[l.node];
-      const Vec3 w{l.w[1], l.w[2], l.w[3]};
-      for (std::size_t c = 0; c < 3; ++c) {
-        if (node.face >= 0) {
-          // g(c_b) S_b + grad g(c_b) . (Q_b - S_b c_b)
-          const Vec3 moment = sb.q[c] - node.centroid * sb.s[int(c)];
-          total[int(c)] += double(l.w[0]) * sb.s[int(c)] + dot(w, moment);
-        } else {
-          total[int(c)] += dot(w, sb.p[c]);
-        }
+  return sums;
+}
+
+Rgb Hierarchy::row_value(const std::vector<Link>& row_links, const std::vector<Entry>& row_entries,
+                         const std::vector<Rgb>& r, const std::vector<Sums>& sums) const {
+  Rgb total;
+  for (const Entry& en : row_entries) total += r[en.column] * double(en.k);
+  for (const Link& l : row_links) {
+    const Node& node = nodes[l.node];
+    const Sums& sb = sums[l.node];
+    const Vec3 w{l.w[1], l.w[2], l.w[3]};
+    for (std::size_t c = 0; c < 3; ++c) {
+      if (node.face >= 0) {
+        // g(c_b) S_b + grad g(c_b) . (Q_b - S_b c_b)
+        const Vec3 moment = sb.q[c] - node.centroid * sb.s[int(c)];
+        total[int(c)] += double(l.w[0]) * sb.s[int(c)] + dot(w, moment);
+      } else {
+        total[int(c)] += dot(w, sb.p[c]);
       }
     }
-    g[std::size_t(i)] = total;
+  }
+  return total;
+}
+
+void Hierarchy::gather(const std::vector<Rgb>& r, std::vector<Rgb>& g) const {
+  const std::vector<Sums> sums = node_sums(r);
+  const int n = int(links.size());
+  tbb::parallel_for(0, n, [&](int i) {
+    g[std::size_t(i)] = row_value(links[std::size_t(i)], entries[std::size_t(i)], r, sums);
   });
 }
 
@@ -575,6 +579,210 @@ constexpr std::size_t kOcclusionTableFaces = 512;
 
 }  // namespace
 
+namespace {
+// The hierarchy over the mesh's elements (its tree only if `with_tree`):
+// what the operator and the gathers at other points walk.
+std::shared_ptr<Hierarchy> build_hierarchy(const scene::Scene& s, const mesh::Mesh& mesh,
+                                           const basis::Dofs* dofs, bool with_tree) {
+  const std::size_t elements = mesh.elements.size();
+  auto hp = std::make_shared<Hierarchy>();
+  Hierarchy& h = *hp;
+  if (!dofs) {
+    h.per_element = 1;
+    h.element_weights = {1.0};
+    h.element_unknowns.resize(elements);
+    for (std::size_t e = 0; e < elements; ++e) h.element_unknowns[e] = int(e);
+  } else {
+    h.per_element = dofs->nodes_per_element();
+    h.element_weights = h.per_element == 3 ? std::vector<double>{1.0 / 3, 1.0 / 3, 1.0 / 3}
+                                           : std::vector<double>{0, 0, 0, 1.0 / 3, 1.0 / 3, 1.0 / 3};
+    h.element_unknowns.resize(elements * std::size_t(h.per_element));
+    for (std::size_t e = 0; e < elements; ++e)
+      for (int k = 0; k < h.per_element; ++k)
+        h.element_unknowns[e * std::size_t(h.per_element) + std::size_t(k)] = dofs->dof_of(e, k);
+  }
+  h.element_normal.resize(elements);
+  h.element_area.resize(elements);
+  h.element_centroid.resize(elements);
+  for (std::size_t e = 0; e < elements; ++e) {
+    h.element_centroid[e] = mesh.elements[e].centroid;
+    h.element_normal[e] = s.faces[std::size_t(mesh.elements[e].face)].normal;
+    h.element_area[e] = mesh.elements[e].area;
+  }
+
+  if (elements > 0 && with_tree) {
+    h.order.resize(elements);
+    for (std::size_t e = 0; e < elements; ++e) h.order[e] = int(e);
+    h.nodes.reserve(2 * elements);
+    TreeBuilder(s, mesh, h).build(0, int(elements));
+    build_boundaries(mesh, h);
+    h.area_prefix.assign(elements + 1, 0.0);
+    for (std::size_t k = 0; k < elements; ++k)
+      h.area_prefix[k + 1] = h.area_prefix[k] + mesh.elements[std::size_t(h.order[k])].area;
+  }
+  return hp;
+}
+
+// Builds the links and near entries of one receiver point: a row of the
+// operator, or the gather at any other point (PointGather). Returns the
+// rays it traced and the nodes it found hidden. A function of the point
+// and `i` alone (its seeds are the row's and the pairs'), so a row built
+// twice comes out the same.
+class RowBuilder {
+ public:
+  RowBuilder(const scene::Scene& s, const mesh::Mesh& mesh, const Hierarchy& h,
+             const raytrace::RayScene& rays, const TransportOptions& o)
+      : s(s),
+        mesh(mesh),
+        h(h),
+        rays(rays),
+        o(o),
+        fixed_strata(detail::fixed_strata(o)),
+        // Scenes of few faces: the dense transport's table of face pairs
+        // that nothing can come between (no rays for those), so that both
+        // integrate the near field identically; it costs faces^3, so larger
+        // scenes trace.
+        maybe_occluded(s.faces.size() <= kOcclusionTableFaces ? face_pairs_maybe_occluded(s)
+                                                              : std::vector<std::uint8_t>{}) {}
+
+  Walker::Counts build(int i, const Receiver& r, const Walker& walker, const ContributionScale* scale,
+                       std::vector<Hierarchy::Link>& row_links,
+                       std::vector<Hierarchy::Entry>& row_entries) const {
+    raytrace::set_ray_thread_flags();
+    Rng rng(detail::matrix_row_seed(o.seed, i));
+    std::vector<std::pair<std::uint32_t, double>> near;
+    std::uint64_t rays_used = 0;
+    const Walker::Counts counts = walker.walk(
+        r,
+        [&](int b) {
+          const Hierarchy::Node& node = h.nodes[std::size_t(b)];
+          Vec3 d = node.centroid - r.x;
+          const double dist2 = length_squared(d);
+          d = d / std::sqrt(dist2);
+          // The node's unoccluded factor: exact (the contour sum over its
+          // boundary, which lies wholly in front of the receiver's plane)
+          // for a planar node, to first order otherwise.
+          double f_est = 0;
+          for (std::uint32_t k = node.edge_begin; k < node.edge_end; ++k)
+            f_est += lambert_edge_term(r.x, r.n, mesh.vertices[std::size_t(h.edges[k][0])].position,
+                                       mesh.vertices[std::size_t(h.edges[k][1])].position);
+          f_est = std::max(0.0, f_est);
+          double weight = 0, visible = 0;
+          const double base = h.area_prefix[std::size_t(node.begin)];
+          // m stratified samples by area over the node's elements.
+          auto sample = [&](int m) {
+            for (int q = 0; q < m; ++q) {
+              const double target = base + (q + rng.uniform()) / m * node.area;
+              auto it = std::upper_bound(h.area_prefix.begin() + node.begin + 1,
+                                         h.area_prefix.begin() + node.end + 1, target);
+              const std::size_t k = std::min<std::size_t>(
+                  std::size_t(it - h.area_prefix.begin()) - 1, std::size_t(node.end - 1));
+              const int e = h.order[k];
+              const mesh::Element& el = mesh.elements[std::size_t(e)];
+              const Vec3 y = square_to_triangle(rng.uniform(), rng.uniform(),
+                                                mesh.vertices[std::size_t(el.v[0])].position,
+                                                mesh.vertices[std::size_t(el.v[1])].position,
+                                                mesh.vertices[std::size_t(el.v[2])].position);
+              const double w =
+                  detail::kernel_weight(r.x, r.n, y, h.element_normal[std::size_t(e)]);
+              ++rays_used;
+              if (w == 0) continue;
+              weight += w;
+              if (!rays.occluded(r.x, y, r.face, el.face)) visible += w;
+            }
+          };
+          const int strata =
+              fixed_strata ? fixed_strata
+                           : adaptive_strata(scale ? f_est * double(scale->node_weight[std::size_t(b)]) : f_est);
+          sample(strata * strata);
+          double v = weight > 0 ? visible / weight : 0.0;
+          // Refused before any more rays are spent on it: its children
+          // trace their own.
+          if (v > 0 && v < 1 && node.radius > kPartialRatio * walker.ratio(b) * std::sqrt(dist2))
+            return false;
+          if (v > 0 && v < 1 && !fixed_strata) {
+            // Partly hidden: kPartialRays times the rays, so that a link
+            // of few rays does not carry a coarse fraction of a whole node.
+            sample(kPartialRays * strata * strata);
+            v = weight > 0 ? visible / weight : 0.0;
+          }
+          if (v == 0) return true;
+          Hierarchy::Link link{std::uint32_t(b), {0, 0, 0, 0}};
+          if (node.face >= 0) {
+            // A planar node (normal m): the kernel g(y) = (n . u)(-m . u) /
+            // (pi |u|^4), u = y - x, and its gradient at the centroid, so
+            // that g S + grad g . M is exact to first order in the node's
+            // size whatever the variation of R over it.
+            const Vec3 u = node.centroid - r.x;
+            const Vec3& m = h.element_normal[std::size_t(h.order[std::size_t(node.begin)])];
+            const double a = dot(r.n, u), bb = -dot(m, u), q = length_squared(u);
+            const Vec3 grad = (r.n * bb - m * a) / (kPi * q * q) - u * (4 * a * bb / (kPi * q * q * q));
+            link.w[0] = float(v * f_est / node.area);
+            link.w[1] = float(v * grad.x);
+            link.w[2] = float(v * grad.y);
+            link.w[3] = float(v * grad.z);
+          } else {
+            // The exact factor F shared among the node's faces as their
+            // projected areas towards x: v F (-d . P) / (-d . A).
+            const double projected = -dot(d, node.vector_area);
+            if (!(projected > 0)) return false;
+            const Vec3 w = d * (-v * f_est / projected);
+            link.w[1] = float(w.x);
+            link.w[2] = float(w.y);
+            link.w[3] = float(w.z);
+          }
+          row_links.push_back(link);
+          return true;
+        },
+        [&](int e) {
+          const mesh::Element& el = mesh.elements[std::size_t(e)];
+          const std::array<Vec3, 3> tri{mesh.vertices[std::size_t(el.v[0])].position,
+                                        mesh.vertices[std::size_t(el.v[1])].position,
+                                        mesh.vertices[std::size_t(el.v[2])].position};
+          const double f = point_polygon_form_factor(r.x, r.n, {tri[0], tri[1], tri[2]});
+          if (f <= 0) return;
+          int strata = 0;
+          if (maybe_occluded.empty() ||
+              maybe_occluded[std::size_t(r.face) * s.faces.size() + std::size_t(el.face)]) {
+            strata = fixed_strata ? fixed_strata
+                     : scale        ? weighted_strata(f, double(scale->element_weight[std::size_t(e)]), h.per_element)
+                                    : adaptive_strata(f);
+            rays_used += std::uint64_t(strata) * std::uint64_t(strata);
+          }
+          const std::array<double, 6> m = detail::occluded_element_values(
+              rays, r.x, r.n, r.face, tri, h.element_normal[std::size_t(e)], el.face, f,
+              h.per_element, strata, o.seed, i, std::size_t(e));
+          for (int c = 0; c < h.per_element; ++c)
+            near.push_back({std::uint32_t(h.element_unknowns[std::size_t(e) * std::size_t(h.per_element) +
+                                                               std::size_t(c)]),
+                            m[std::size_t(c)]});
+        });
+    std::sort(near.begin(), near.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (std::size_t k = 0; k < near.size();) {
+      double sum = 0;
+      std::size_t j = k;
+      for (; j < near.size() && near[j].first == near[k].first; ++j) sum += near[j].second;
+      if (sum != 0) row_entries.push_back({near[k].first, float(sum)});
+      k = j;
+    }
+    row_entries.shrink_to_fit();
+    row_links.shrink_to_fit();
+    return Walker::Counts{counts.hidden, rays_used + counts.rays};
+  }
+
+ private:
+  const scene::Scene& s;
+  const mesh::Mesh& mesh;
+  const Hierarchy& h;
+  const raytrace::RayScene& rays;
+  const TransportOptions& o;
+  int fixed_strata;
+  std::vector<std::uint8_t> maybe_occluded;
+};
+
+}  // namespace
+
 Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh& mesh,
                                          const basis::Dofs* dofs, const raytrace::RayScene& rays,
                                          const TransportOptions& o) {
@@ -595,44 +803,11 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
   if (!(o.link_tolerance > 0) || !(o.link_tolerance < 1))
     throw InputError("--link-tolerance", "must lie strictly between 0 and 1");
 
-  auto h = std::make_shared<Hierarchy>();
-  if (!dofs) {
-    h->per_element = 1;
-    h->element_weights = {1.0};
-    h->element_unknowns.resize(elements);
-    for (std::size_t e = 0; e < elements; ++e) h->element_unknowns[e] = int(e);
-  } else {
-    h->per_element = dofs->nodes_per_element();
-    h->element_weights = h->per_element == 3 ? std::vector<double>{1.0 / 3, 1.0 / 3, 1.0 / 3}
-                                             : std::vector<double>{0, 0, 0, 1.0 / 3, 1.0 / 3, 1.0 / 3};
-    h->element_unknowns.resize(elements * std::size_t(h->per_element));
-    for (std::size_t e = 0; e < elements; ++e)
-      for (int k = 0; k < h->per_element; ++k)
-        h->element_unknowns[e * std::size_t(h->per_element) + std::size_t(k)] = dofs->dof_of(e, k);
-  }
-  h->element_normal.resize(elements);
-  h->element_area.resize(elements);
-  h->element_centroid.resize(elements);
-  for (std::size_t e = 0; e < elements; ++e) {
-    h->element_centroid[e] = mesh.elements[e].centroid;
-    h->element_normal[e] = s.faces[std::size_t(mesh.elements[e].face)].normal;
-    h->element_area[e] = mesh.elements[e].area;
-  }
+  auto h = build_hierarchy(s, mesh, dofs, !o.direct_only);
 
   // Memory of the tree, known before it is built, and per row.
   const double node_bytes = double(2 * elements) * (sizeof(Hierarchy::Node) + 3 * sizeof(Vec3));
   const double per_row_bytes = 2 * sizeof(std::vector<int>) + sizeof(Rgb) * 4;
-
-  if (elements > 0 && !o.direct_only) {
-    h->order.resize(elements);
-    for (std::size_t e = 0; e < elements; ++e) h->order[e] = int(e);
-    h->nodes.reserve(2 * elements);
-    TreeBuilder(s, mesh, *h).build(0, int(elements));
-    build_boundaries(mesh, *h);
-    h->area_prefix.assign(elements + 1, 0.0);
-    for (std::size_t k = 0; k < elements; ++k)
-      h->area_prefix[k + 1] = h->area_prefix[k] + mesh.elements[std::size_t(h->order[k])].area;
-  }
 
   const Walker walker(s, *h, rays, o.link_tolerance, nullptr);
   auto receiver = [&](int i) {
@@ -645,142 +820,10 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
     return t;
   }
 
-  const int fixed_strata = detail::fixed_strata(o);
-  // Scenes of few faces: the dense transport's table of face pairs that
-  // nothing can come between (no rays for those), so that both integrate
-  // the near field identically; it costs faces^3, so larger scenes trace.
-  const std::vector<std::uint8_t> maybe_occluded =
-      s.faces.size() <= kOcclusionTableFaces ? face_pairs_maybe_occluded(s)
-                                             : std::vector<std::uint8_t>{};
-  // Row i's links and near entries; returns the rays it traced and the
-  // nodes it found hidden. A function
-  // of i alone (its seeds are the row's and the pairs'), so a row built
-  // twice comes out the same.
+  const RowBuilder rows(s, mesh, *h, rays, o);
   auto build_row = [&](int i, const Walker& walker, const ContributionScale* scale,
-                       std::vector<Hierarchy::Link>& row_links,
-                       std::vector<Hierarchy::Entry>& row_entries) {
-      raytrace::set_ray_thread_flags();
-      Rng rng(detail::matrix_row_seed(o.seed, i));
-      const Receiver r = receiver(i);
-      std::vector<std::pair<std::uint32_t, double>> near;
-      std::uint64_t rays_used = 0;
-      const Walker::Counts counts = walker.walk(
-          r,
-          [&](int b) {
-            const Hierarchy::Node& node = h->nodes[std::size_t(b)];
-            Vec3 d = node.centroid - r.x;
-            const double dist2 = length_squared(d);
-            d = d / std::sqrt(dist2);
-            // The node's unoccluded factor: exact (the contour sum over its
-            // boundary, which lies wholly in front of the receiver's plane)
-            // for a planar node, to first order otherwise.
-            double f_est = 0;
-            for (std::uint32_t k = node.edge_begin; k < node.edge_end; ++k)
-              f_est += lambert_edge_term(r.x, r.n, mesh.vertices[std::size_t(h->edges[k][0])].position,
-                                         mesh.vertices[std::size_t(h->edges[k][1])].position);
-            f_est = std::max(0.0, f_est);
-            double weight = 0, visible = 0;
-            const double base = h->area_prefix[std::size_t(node.begin)];
-            // m stratified samples by area over the node's elements.
-            auto sample = [&](int m) {
-              for (int q = 0; q < m; ++q) {
-                const double target = base + (q + rng.uniform()) / m * node.area;
-                auto it = std::upper_bound(h->area_prefix.begin() + node.begin + 1,
-                                           h->area_prefix.begin() + node.end + 1, target);
-                const std::size_t k = std::min<std::size_t>(
-                    std::size_t(it - h->area_prefix.begin()) - 1, std::size_t(node.end - 1));
-                const int e = h->order[k];
-                const mesh::Element& el = mesh.elements[std::size_t(e)];
-                const Vec3 y = square_to_triangle(rng.uniform(), rng.uniform(),
-                                                  mesh.vertices[std::size_t(el.v[0])].position,
-                                                  mesh.vertices[std::size_t(el.v[1])].position,
-                                                  mesh.vertices[std::size_t(el.v[2])].position);
-                const double w =
-                    detail::kernel_weight(r.x, r.n, y, h->element_normal[std::size_t(e)]);
-                ++rays_used;
-                if (w == 0) continue;
-                weight += w;
-                if (!rays.occluded(r.x, y, r.face, el.face)) visible += w;
-              }
-            };
-            const int strata =
-                fixed_strata ? fixed_strata
-                             : adaptive_strata(scale ? f_est * double(scale->node_weight[std::size_t(b)]) : f_est);
-            sample(strata * strata);
-            double v = weight > 0 ? visible / weight : 0.0;
-            // Refused before any more rays are spent on it: its children
-            // trace their own.
-            if (v > 0 && v < 1 && node.radius > kPartialRatio * walker.ratio(b) * std::sqrt(dist2))
-              return false;
-            if (v > 0 && v < 1 && !fixed_strata) {
-              // Partly hidden: kPartialRays times the rays, so that a link
-              // of few rays does not carry a coarse fraction of a whole node.
-              sample(kPartialRays * strata * strata);
-              v = weight > 0 ? visible / weight : 0.0;
-            }
-            if (v == 0) return true;
-            Hierarchy::Link link{std::uint32_t(b), {0, 0, 0, 0}};
-            if (node.face >= 0) {
-              // A planar node (normal m): the kernel g(y) = (n . u)(-m . u) /
-              // (pi |u|^4), u = y - x, and its gradient at the centroid, so
-              // that g S + grad g . M is exact to first order in the node's
-              // size whatever the variation of R over it.
-              const Vec3 u = node.centroid - r.x;
-              const Vec3& m = h->element_normal[std::size_t(h->order[std::size_t(node.begin)])];
-              const double a = dot(r.n, u), bb = -dot(m, u), q = length_squared(u);
-              const Vec3 grad = (r.n * bb - m * a) / (kPi * q * q) - u * (4 * a * bb / (kPi * q * q * q));
-              link.w[0] = float(v * f_est / node.area);
-              link.w[1] = float(v * grad.x);
-              link.w[2] = float(v * grad.y);
-              link.w[3] = float(v * grad.z);
-            } else {
-              // The exact factor F shared among the node's faces as their
-              // projected areas towards x: v F (-d . P) / (-d . A).
-              const double projected = -dot(d, node.vector_area);
-              if (!(projected > 0)) return false;
-              const Vec3 w = d * (-v * f_est / projected);
-              link.w[1] = float(w.x);
-              link.w[2] = float(w.y);
-              link.w[3] = float(w.z);
-            }
-            row_links.push_back(link);
-            return true;
-          },
-          [&](int e) {
-            const mesh::Element& el = mesh.elements[std::size_t(e)];
-            const std::array<Vec3, 3> tri{mesh.vertices[std::size_t(el.v[0])].position,
-                                          mesh.vertices[std::size_t(el.v[1])].position,
-                                          mesh.vertices[std::size_t(el.v[2])].position};
-            const double f = point_polygon_form_factor(r.x, r.n, {tri[0], tri[1], tri[2]});
-            if (f <= 0) return;
-            int strata = 0;
-            if (maybe_occluded.empty() ||
-                maybe_occluded[std::size_t(r.face) * s.faces.size() + std::size_t(el.face)]) {
-              strata = fixed_strata ? fixed_strata
-                       : scale        ? weighted_strata(f, double(scale->element_weight[std::size_t(e)]), h->per_element)
-                                      : adaptive_strata(f);
-              rays_used += std::uint64_t(strata) * std::uint64_t(strata);
-            }
-            const std::array<double, 6> m = detail::occluded_element_values(
-                rays, r.x, r.n, r.face, tri, h->element_normal[std::size_t(e)], el.face, f,
-                h->per_element, strata, o.seed, i, std::size_t(e));
-            for (int c = 0; c < h->per_element; ++c)
-              near.push_back({std::uint32_t(h->element_unknowns[std::size_t(e) * std::size_t(h->per_element) +
-                                                                 std::size_t(c)]),
-                              m[std::size_t(c)]});
-          });
-      std::sort(near.begin(), near.end(),
-                [](const auto& a, const auto& b) { return a.first < b.first; });
-      for (std::size_t k = 0; k < near.size();) {
-        double sum = 0;
-        std::size_t j = k;
-        for (; j < near.size() && near[j].first == near[k].first; ++j) sum += near[j].second;
-        if (sum != 0) row_entries.push_back({near[k].first, float(sum)});
-        k = j;
-      }
-      row_entries.shrink_to_fit();
-      row_links.shrink_to_fit();
-      return Walker::Counts{counts.hidden, rays_used + counts.rays};
+                       std::vector<Hierarchy::Link>& row_links, std::vector<Hierarchy::Entry>& row_entries) {
+    return rows.build(i, receiver(i), walker, scale, row_links, row_entries);
   };
 
   // Memory: the tree's is known; that of the links and entries is

@@ -107,6 +107,18 @@ class Hierarchy {
 
   // g_i = sum_j K_ij r_j for every row i.
   void gather(const std::vector<Rgb>& r, std::vector<Rgb>& g) const;
+
+  // Per node, for R: the power S_b = sum A_e Rbar_e, its first moment
+  // Q_b = sum A_e Rbar_e c_e and the vector power P_b = sum A_e Rbar_e n_e
+  // (per channel), summed from the leaves up.
+  struct Sums {
+    Rgb s;
+    std::array<Vec3, 3> q, p;
+  };
+  std::vector<Sums> node_sums(const std::vector<Rgb>& r) const;
+  // One row's gather from its links and near entries.
+  Rgb row_value(const std::vector<Link>& row_links, const std::vector<Entry>& row_entries,
+                const std::vector<Rgb>& r, const std::vector<Sums>& sums) const;
 };
 
 // Builds the hierarchical operator and H_direct at the collocation points:
