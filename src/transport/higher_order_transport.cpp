@@ -237,6 +237,20 @@ VisibilitySums sample_visibility(const raytrace::RayScene& rays, const Vec3& x, 
         if (seen) sums.visible[k] += w * phi[k];
       }
     }
+  Vec3 y;
+  if (sums.weight_all == 0 && detail::point_in_front(x, n, a, b, c, y)) {
+    const double w = detail::kernel_weight(x, n, y, tn);
+    if (w > 0) {
+      shape_values(nodes, barycentric(y, a, b, c), phi);
+      const bool seen = !rays.occluded(x, y, face_x, face_t);
+      sums.weight_all = w;
+      if (seen) sums.visible_all = w;
+      for (int k = 0; k < nodes; ++k) {
+        sums.weight[k] = w * phi[k];
+        if (seen) sums.visible[k] = w * phi[k];
+      }
+    }
+  }
   return sums;
 }
 

@@ -38,6 +38,9 @@ double visible_fraction(const raytrace::RayScene& rays, const Vec3& x, const Vec
       weight_sum += w;
       if (!rays.occluded(x, y, face_x, face_t)) visible_sum += w;
     }
+  Vec3 y;
+  if (weight_sum == 0 && detail::point_in_front(x, n, a, b, c, y) && detail::kernel_weight(x, n, y, tn) > 0)
+    return rays.occluded(x, y, face_x, face_t) ? 0.0 : 1.0;
   return weight_sum > 0 ? visible_sum / weight_sum : 0.0;
 }
 
@@ -88,6 +91,12 @@ double adaptive_visible_fraction(const raytrace::RayScene& rays, const Vec3& x, 
           if (!rays.occluded(x, y, face_x, face_t)) visible_sum += ws;
         }
     }
+  Vec3 y;
+  if (weight_sum == 0 && detail::point_in_front(x, n, a, b, c, y) && weight(y) > 0) {
+    ++used;
+    weight_sum = 1;
+    visible_sum = rays.occluded(x, y, face_x, face_t) ? 0 : 1;
+  }
   if (rays_used) *rays_used += used;
   return weight_sum > 0 ? visible_sum / weight_sum : 0.0;
 }
