@@ -13,6 +13,7 @@
 #include "output/field.h"
 #include "output/photometric.h"
 #include "transport/exact_direct.h"
+#include "transport/hierarchical.h"
 #include "transport/higher_order_transport.h"
 #include "transport/transport.h"
 #include "util/atomic_file.h"
@@ -112,13 +113,38 @@ bool place_on_face(const scene::Scene& scene, const ProbePoint& p, ProbeResult& 
 }
 }  // namespace
 
+// The link tolerance of the hierarchical gather at probe and grid points,
+// relative to the solve's. Measured on the Cornell box's default solution
+// at the 679 points of bench/scale/cornell_points.csv, H against the
+// path-traced reference (bench/scale/cornell_reference.csv): relative RMS
+// 0.33% at the solve's tolerance (0.55 CPU s), 0.28% at half (1.10 s),
+// 0.25% at a quarter (1.55 s); the sum over every element 0.23% (1.55 s).
+// On the generated 1,000-face office a work-plane grid of 40,167 points
+// took 34 CPU s at half against 156 s for the sum, whose cost per point
+// grows with the mesh.
+constexpr double kGatherToleranceScale = 0.5;
+
 struct IrradianceGather::Impl {
   Impl(const scene::Scene& sc, const pipeline::Solution& so)
-      : scene(sc), s(so), rays(sc), direct(sc, rays, so.options.transport) {}
+      : scene(sc), s(so), rays(sc), direct(sc, rays, so.options.transport) {
+    // A solution of the hierarchical transport is gathered through the
+    // same hierarchy, at kGatherToleranceScale times its link tolerance: a
+    // point costs about a row of the operator instead of a sum over every
+    // element. The dense transport's solutions by that sum, as its rows are.
+    if (so.options.transport.kind == transport::TransportKind::kHierarchical &&
+        !so.options.transport.direct_only && !so.mesh.elements.empty()) {
+      transport::TransportOptions o = so.options.transport;
+      o.link_tolerance *= kGatherToleranceScale;
+      hierarchical = std::make_unique<transport::PointGather>(
+          sc, so.mesh, basis::solves_on_dofs(so.options.basis) ? &so.dofs : nullptr, rays, o,
+          so.reflected);
+    }
+  }
   const scene::Scene& scene;
   const pipeline::Solution& s;
   raytrace::RayScene rays;
   transport::DirectLight direct;
+  std::unique_ptr<transport::PointGather> hierarchical;
 };
 
 IrradianceGather::IrradianceGather(const scene::Scene& scene, const pipeline::Solution& solution)
@@ -134,6 +160,7 @@ Rgb IrradianceGather::irradiance(const Vec3& x, const Vec3& n, int face,
   std::uint64_t seed = Rng::mix(s.options.transport.seed * 0xA24BAED4963EE407ULL + row);
   Rgb h = impl->direct.irradiance(x, n, face, seed);
   if (s.options.transport.direct_only) return h;
+  if (impl->hierarchical) return h + impl->hierarchical->gather(x, n, face, row);
   Rng rng(seed ^ 0x5bd1e995ULL);
   std::vector<Vec3> tri(3);
   const auto& m = s.mesh;

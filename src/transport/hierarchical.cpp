@@ -421,7 +421,7 @@ class Walker {
   }
 
   Visit classify(const Receiver& r, const Hierarchy::Node& node, int b) const {
-    if (node.face == r.face) return Visit::kSkip;  // coplanar: no exchange
+    if (r.face >= 0 && node.face == r.face) return Visit::kSkip;  // coplanar: no exchange
     // The box's extent along the receiver's normal, relative to its plane.
     const Vec3 centre = (node.box.lo + node.box.hi) * 0.5, half = node.box.diagonal() * 0.5;
     const double mid = dot(r.n, centre - r.x);
@@ -742,7 +742,7 @@ class RowBuilder {
           const double f = point_polygon_form_factor(r.x, r.n, {tri[0], tri[1], tri[2]});
           if (f <= 0) return;
           int strata = 0;
-          if (maybe_occluded.empty() ||
+          if (maybe_occluded.empty() || r.face < 0 ||
               maybe_occluded[std::size_t(r.face) * s.faces.size() + std::size_t(el.face)]) {
             strata = fixed_strata ? fixed_strata
                      : scale        ? weighted_strata(f, double(scale->element_weight[std::size_t(e)]), h.per_element)
@@ -900,6 +900,40 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
   t.seconds_matrix = st.seconds_links;
   t.hierarchy = std::move(h);
   return t;
+}
+
+struct PointGather::Impl {
+  Impl(const scene::Scene& s, const mesh::Mesh& mesh, const basis::Dofs* dofs,
+       const raytrace::RayScene& rays, const TransportOptions& o, const std::vector<Rgb>& reflected)
+      : options(o),
+        hierarchy(build_hierarchy(s, mesh, dofs, !mesh.elements.empty())),
+        walker(s, *hierarchy, rays, o.link_tolerance, nullptr),
+        rows(s, mesh, *hierarchy, rays, options),
+        reflected(reflected),
+        sums(hierarchy->node_sums(reflected)) {}
+  TransportOptions options;  // the rows keep a reference
+  std::shared_ptr<Hierarchy> hierarchy;
+  Walker walker;
+  RowBuilder rows;
+  const std::vector<Rgb>& reflected;
+  std::vector<Hierarchy::Sums> sums;
+};
+
+PointGather::PointGather(const scene::Scene& scene, const mesh::Mesh& mesh, const basis::Dofs* dofs,
+                         const raytrace::RayScene& rays, const TransportOptions& options,
+                         const std::vector<Rgb>& reflected) {
+  if (!(options.link_tolerance > 0) || !(options.link_tolerance < 1))
+    throw InputError("--link-tolerance", "must lie strictly between 0 and 1");
+  impl = std::make_unique<Impl>(scene, mesh, dofs, rays, options, reflected);
+}
+PointGather::~PointGather() = default;
+
+Rgb PointGather::gather(const Vec3& x, const Vec3& n, int face, std::uint64_t row) const {
+  if (impl->hierarchy->nodes.empty()) return {};
+  std::vector<Hierarchy::Link> links;
+  std::vector<Hierarchy::Entry> entries;
+  impl->rows.build(int(row), Receiver{x, n, face}, impl->walker, nullptr, links, entries);
+  return impl->hierarchy->row_value(links, entries, impl->reflected, impl->sums);
 }
 
 }  // namespace penumbra::transport

@@ -132,4 +132,27 @@ Transport compute_hierarchical_transport(const scene::Scene& scene, const mesh::
                                          const raytrace::RayScene& rays,
                                          const TransportOptions& options);
 
+// The gather G(x) = integral of kappa(x, y) R(y) v(x, y) dy of a solution's
+// reflected radiosity R at any surface point x (normal n, on face `face`),
+// through the same hierarchy, links and near field as the operator's rows
+// (the geometric walk, without contribution weighting): what a row of the
+// operator would be at that point, applied to R. Its cost per point is a
+// row's (the walk), not the mesh's size as a sum over every element is.
+class PointGather {
+ public:
+  // `reflected` per unknown (elements, or the DOFs of `dofs`), kept by
+  // reference.
+  PointGather(const scene::Scene& scene, const mesh::Mesh& mesh, const basis::Dofs* dofs,
+              const raytrace::RayScene& rays, const TransportOptions& options,
+              const std::vector<Rgb>& reflected);
+  ~PointGather();
+  // `row` seeds the point's shadow rays, so the answer does not depend on
+  // the thread that computes it.
+  Rgb gather(const Vec3& x, const Vec3& n, int face, std::uint64_t row) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl;
+};
+
 }  // namespace penumbra::transport
