@@ -136,6 +136,13 @@ ExactDirect::ExactDirect(const scene::Scene& scene_, const ExactDirectOptions& o
     }
     d.lo_x = lo.x, d.lo_y = lo.y, d.hi_x = hi.x, d.hi_y = hi.y;
     d.convex_polygon = exactly_convex_ccw(face.local);
+    // As the subtraction in doubles makes its one piece of a convex emitter
+    // wholly in front of x (exact_direct.cpp, factor).
+    if (!d.convex_polygon.empty()) {
+      std::vector<Vec2> p = face.local;
+      if (signed_area(p) < 0) std::reverse(p.begin(), p.end());
+      if (p.size() >= 3 && signed_area(p) > 0) d.local_ccw = std::move(p);
+    }
     Vec2 centre{0, 0};
     for (const Vec2& q : hull) centre = centre + q * (1.0 / double(hull.size()));
     // Push every hull vertex away from the vertex mean: the mean is inside the
@@ -222,6 +229,41 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
   wholes.clear();
   if (counters) ++counters->pairs;
 
+  // A concave face wholly strictly between x's level and the emitter's
+  // plane, and in front of x, projects to one simple polygon: the boolean
+  // gets that instead of the union of its triangles' hulls (a comb's 81
+  // triangles share diagonals that rounding pulls a few ulps apart, and
+  // the sweep pays for every sliver between them), if the projected
+  // doubles still make a simple polygon (exact predicates). Appends it to
+  // shadow_points, counter-clockwise, and returns true; false (nothing
+  // appended) for a face of one piece or when it is not such a polygon. Its
+  // pieces are still projected for the umbra tests, which need convex hulls
+  // (the union of the hulls covers what the polygon covers, up to those
+  // slivers, so they answer 0 only where the polygon's boolean would).
+  auto whole_polygon = [&](int f) {
+    if (impl->faces[std::size_t(f)].pieces.size() <= 1) return false;
+    const std::vector<Vec3>& verts = scene.faces[std::size_t(f)].vertices;
+    for (const Vec3& p : verts) {
+      const Vec3 d = p - x;
+      if (!(dot(d, ef.n) + hx > 0 && dot(d, ef.n) < 0 && dot(d, n) > 0)) return false;
+    }
+    std::vector<FilteredPoint2>& check = scratch.simple_check;
+    check.clear();
+    for (const Vec3& p : verts) {
+      const Vec3 d = p - x;
+      const double s = hx / -dot(d, ef.n);
+      check.emplace_back(xl.x + dot(d, ef.u) * s, xl.y + dot(d, ef.v) * s);
+    }
+    if (!CGAL::is_simple_2(check.begin(), check.end(), Filtered())) return false;
+    const bool ccw =
+        CGAL::orientation_2(check.begin(), check.end(), Filtered()) == CGAL::COUNTERCLOCKWISE;
+    for (std::size_t i = 0; i < check.size(); ++i) {
+      const FilteredPoint2& q = check[ccw ? i : check.size() - 1 - i];
+      shadow_points.push_back({q.x(), q.y()});
+    }
+    return true;
+  };
+
   // Everything one face contributes: its pieces' projections, appended to
   // `shadows` in piece order. True if one of them covers the whole emitter
   // (and options.umbra_test): the answer is then exactly 0.
@@ -255,42 +297,11 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     if (outside) return false;
     if (counters) ++counters->faces_in_shaft;
 
-    // A concave face wholly strictly between x's level and the emitter's
-    // plane, and in front of x, projects to one simple polygon: the boolean
-    // gets that instead of the union of its triangles' hulls (a comb's 81
-    // triangles share diagonals that rounding pulls a few ulps apart, and
-    // the sweep pays for every sliver between them), if the projected
-    // doubles still make a simple polygon (exact predicates). Its pieces are
-    // still projected below for the umbra tests, which need convex hulls
-    // (the union of the hulls covers what the polygon covers, up to those
-    // slivers, so they answer 0 only where the polygon's boolean would).
+    // The subtraction in doubles takes the pieces' hulls only: there the
+    // polygon is wanted only if it gives up and the boolean decides, and it
+    // is made then (whole_polygon gives the same doubles at any time).
     const std::size_t whole_first = shadow_points.size();
-    bool whole = false;
-    if (fd.pieces.size() > 1) {
-      bool inside = true;
-      for (const Vec3& p : verts) {
-        const Vec3 d = p - x;
-        inside = inside && dot(d, ef.n) + hx > 0 && dot(d, ef.n) < 0 && dot(d, n) > 0;
-      }
-      if (inside) {
-        std::vector<FilteredPoint2>& check = scratch.simple_check;
-        check.clear();
-        for (const Vec3& p : verts) {
-          const Vec3 d = p - x;
-          const double s = hx / -dot(d, ef.n);
-          check.emplace_back(xl.x + dot(d, ef.u) * s, xl.y + dot(d, ef.v) * s);
-        }
-        if (CGAL::is_simple_2(check.begin(), check.end(), Filtered())) {
-          const bool ccw = CGAL::orientation_2(check.begin(), check.end(), Filtered()) ==
-                           CGAL::COUNTERCLOCKWISE;
-          for (std::size_t i = 0; i < check.size(); ++i) {
-            const FilteredPoint2& q = check[ccw ? i : check.size() - 1 - i];
-            shadow_points.push_back({q.x(), q.y()});
-          }
-          whole = true;
-        }
-      }
-    }
+    const bool whole = !in_doubles && whole_polygon(f);
     const std::size_t pieces_before = shadows.size();
     const std::uint32_t whole_count = std::uint32_t(shadow_points.size() - whole_first);
 
@@ -308,8 +319,14 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
       // on the emitter's side of its plane, in x's front half-space, in the cone
       clip_in_place(rel, scratch.clipped, scratch.dist, origin_rel, ef.n);
       if (rel.size() >= 3) clip_in_place(rel, scratch.clipped, scratch.dist, Vec3{}, n);
-      for (std::size_t i = 0; i < nb && rel.size() >= 3; ++i)
-        clip_in_place(rel, scratch.clipped, scratch.dist, Vec3{}, side[i]);
+      // Most pieces lie inside most side planes (a many-sided lamp's cone
+      // has as many): the test clip_in_place starts with, inline, and the
+      // call only for a plane that cuts (p - 0 is p, so the same doubles).
+      for (std::size_t i = 0; i < nb && rel.size() >= 3; ++i) {
+        bool all_in = true;
+        for (const Vec3& p : rel) all_in = all_in && dot(p, side[i]) >= 0;
+        if (!all_in) clip_in_place(rel, scratch.clipped, scratch.dist, Vec3{}, side[i]);
+      }
       if (rel.size() < 3) continue;
       // Central projection from x onto the emitter plane: d -> d * hx / depth,
       // with depth = hx - height(p) = -dot(d, n_e) in (0, hx]. Inside the cone
@@ -392,21 +409,30 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     // apart, multiplied): the exact path below decides.
     // The emitter's convex pieces: itself, or a concave one's triangles,
     // each clipped to x's front.
-    std::vector<std::vector<Vec3>> parts;
-    if (!ed.convex_polygon.empty()) {
-      parts.push_back(e_face.vertices);
+    std::vector<std::vector<Vec2>>& left = scratch.left;
+    std::vector<std::vector<Vec2>>& next = scratch.next;
+    left.clear();
+    // A convex emitter wholly in front of x is its own one piece: its
+    // local polygon, made by the same to_local once (scene.cpp), so the
+    // same doubles as converting its corners here.
+    if (!ed.convex_polygon.empty() && !any_behind) {
+      if (!ed.local_ccw.empty()) left.push_back(ed.local_ccw);
     } else {
-      for (const auto& t : e_face.triangles)
-        parts.push_back({e_face.vertices[std::size_t(t[0])], e_face.vertices[std::size_t(t[1])],
-                         e_face.vertices[std::size_t(t[2])]});
-    }
-    std::vector<std::vector<Vec2>> left, next;
-    for (std::vector<Vec3>& part : parts) {
-      if (any_behind) part = clip_polygon(part, x, n);
-      std::vector<Vec2> p;
-      for (const Vec3& q : part) p.push_back(ef.to_local(q));
-      if (signed_area(p) < 0) std::reverse(p.begin(), p.end());
-      if (p.size() >= 3 && signed_area(p) > 0) left.push_back(std::move(p));
+      std::vector<std::vector<Vec3>> parts;
+      if (!ed.convex_polygon.empty()) {
+        parts.push_back(e_face.vertices);
+      } else {
+        for (const auto& t : e_face.triangles)
+          parts.push_back({e_face.vertices[std::size_t(t[0])], e_face.vertices[std::size_t(t[1])],
+                           e_face.vertices[std::size_t(t[2])]});
+      }
+      for (std::vector<Vec3>& part : parts) {
+        if (any_behind) part = clip_polygon(part, x, n);
+        std::vector<Vec2> p;
+        for (const Vec3& q : part) p.push_back(ef.to_local(q));
+        if (signed_area(p) < 0) std::reverse(p.begin(), p.end());
+        if (p.size() >= 3 && signed_area(p) > 0) left.push_back(std::move(p));
+      }
     }
     const double scale = std::max(ed.hi_x - ed.lo_x, ed.hi_y - ed.lo_y);
     const double eps = 1e-13 * scale;
@@ -431,13 +457,22 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     }
     if (!gave_up) {
       double f = 0;
-      std::vector<Vec3> contour;
+      std::vector<Vec3>& contour = scratch.contour;
       for (const std::vector<Vec2>& p : left) {
         contour.clear();
         for (const Vec2& q : p) contour.push_back(ef.to_world(q));
         f += lambert_contour_sum(x, n, contour);
       }
       return std::max(0.0, f);
+    }
+    // Given up: the boolean decides, with the whole polygons project_face
+    // left out, of the faces that have a piece here (as it keeps them).
+    for (std::size_t i = 0; i < shadows.size(); ++i) {
+      if (i > 0 && shadows[i - 1].face == shadows[i].face) continue;
+      const std::size_t first = shadow_points.size();
+      if (whole_polygon(shadows[i].face))
+        wholes.push_back({shadows[i].face, std::uint32_t(first),
+                          std::uint32_t(shadow_points.size() - first)});
     }
   }
 

@@ -79,6 +79,11 @@ struct EmitterData {
   // when it is convex (exact orientations; its consecutive repeated vertices
   // dropped, as for the boolean); empty otherwise, and the test is skipped.
   std::vector<Vec2> convex_polygon;
+  // With convex_polygon: the emitter's local polygon as it is (repeated
+  // vertices kept), counter-clockwise, if of positive area (signed_area):
+  // the one piece the subtraction in doubles starts from when all of the
+  // emitter is in front of x; empty otherwise.
+  std::vector<Vec2> local_ccw;
   // Faces with some vertex strictly in front of the emitter's plane: the only
   // ones that can come between it and a point that sees it. Precomputed for
   // emitting faces only (O(emitters x faces) bits); for a face that does not
@@ -244,6 +249,8 @@ struct Scratch {
   std::vector<FilteredPoint2> simple_check;
   std::vector<FilteredPoint2> hull_in, hull_out;
   std::vector<HalfSpace> cone;
+  std::vector<std::vector<Vec2>> left, next;  // the subtraction in doubles' pieces
+  std::vector<Vec3> contour;
 };
 
 // ---- The union umbra test: is the emitter covered by the union of the

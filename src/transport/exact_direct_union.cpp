@@ -76,8 +76,11 @@ void subtract_hull(const ConvexPiece& p, const std::vector<ExactPoint2>& hull,
 
 void subtract_hull_doubles(const std::vector<Vec2>& p, const Vec2* hull, std::size_t count,
                            double eps, std::vector<std::vector<Vec2>>& out) {
-  std::vector<Vec2> rest = p, inside, outside;
-  std::vector<double> dist;
+  // The working polygons' buffers are kept between calls (one set per
+  // thread): a back-projection in a penumbra calls this for every hull.
+  thread_local std::vector<Vec2> rest, inside, outside;
+  thread_local std::vector<double> dist;
+  rest.assign(p.begin(), p.end());
   for (std::size_t e = 0; e < count; ++e) {
     const Vec2 a = hull[e], d = hull[(e + 1) % count] - a;
     const double len = length(d);
@@ -91,7 +94,7 @@ void subtract_hull_doubles(const std::vector<Vec2>& p, const Vec2* hull, std::si
     }
     if (!has_right) continue;
     if (!has_left) {
-      out.push_back(std::move(rest));
+      out.push_back(rest);
       return;
     }
     inside.clear();
