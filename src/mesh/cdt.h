@@ -161,6 +161,16 @@ constexpr double kThinAngleDegrees = 60;
 // scenes/paper_a_square_light.json) or across which the light is linear
 // gets none.
 constexpr double kStripLayerExponent = 0.75;
+// A column place whose light departs from linear at the middle by under
+// this fraction of the bend that would earn it a layer is given none
+// without the light at its quarter points (ThinParts::layer_columns, where
+// the background's miss is measured): two back-projections in five saved
+// where, as almost everywhere, the light across a strip is flat against
+// the rest of the face. Measured (bench/mesher's families and the shipped
+// scenes, docs/PERFORMANCE.md "Layers across penumbra strips"): of the
+// places so screened, the largest five-point bend was 0.36 of the bend
+// that earns a layer, so none would have had one.
+constexpr double kFlatScreen = 0.25;
 // Strips that get layers: between constraints meeting at under
 // kThinAngleDegrees, narrower than about 2 kStripFraction max_edge (a
 // ThinParts at h = kStripFraction max_edge), wider than thin parts: a strip
