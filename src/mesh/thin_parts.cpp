@@ -411,17 +411,24 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
   // In parallel over places (an exact back-projection per point; the light
   // is thread-safe); the results do not depend on the order.
   //
-  // With the background's miss measured (background_miss > 0, so M is known
-  // before any place is sampled), the ends and the middle come first: a
-  // place earns a layer (wanted > 1 in layers_of) only if its bend exceeds
+  // The ends and the middle come first: a place earns a layer (wanted > 1
+  // in layers_of) only if its bend exceeds
   //   T = M (D / w)^(2 (1 - kStripLayerExponent)),
   // and where the middle departs from the chord by under kFlatScreen T the
   // quarter points are not asked (the place gets no layer, its bend taken as
-  // the middle's). No feature crosses a column (it ends at the first one its
+  // the middle's). M is the measured background miss, or else the assumed
+  // one of the scale known before sampling (the largest light at the input
+  // points): the scale only grows, so that T is never above the final one.
+  // (The final scale may then be lower than with every point asked, where
+  // the largest light of the face was at a quarter point the screen left
+  // out.) No feature crosses a column (it ends at the first one its
   // normal meets), so the light across it is one smooth piece, on a strip at
   // most half max_edge wide close to a parabola, whose quarter points depart
   // 3/4 as much as its middle (cdt.h, kFlatScreen, says what was measured).
   std::vector<double> largest(places.size(), 0);
+  const double screen_miss = background_miss > 0
+                                 ? background_miss
+                                 : assumed_background_miss(scale, max_edge, diameter);
   const auto sample = [&](std::size_t i) {
     Place& p = places[i];
     constexpr double kAt[5] = {1e-3, 0.25, 0.5, 0.75, 1 - 1e-3};
@@ -435,9 +442,8 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
       return std::abs(value[k] - (value[0] + (value[4] - value[0]) * t));
     };
     for (const int k : {0, 2, 4}) at(k);
-    if (background_miss > 0) {
-      const double earns =
-          background_miss * std::pow(diameter / p.w, 2 * (1 - kStripLayerExponent));
+    if (screen_miss > 0) {
+      const double earns = screen_miss * std::pow(diameter / p.w, 2 * (1 - kStripLayerExponent));
       if (departure(2) < kFlatScreen * earns) {
         p.bend = departure(2);
         return;
