@@ -216,6 +216,20 @@ MUTATIONS = [
         "constexpr double kFanSectorDegrees = 360;",
         "test_pipeline", "DiscontinuityPipeline.CornellBoxDirectLightAtTheBlocksFeet",
         "no polar grid at the fan apices (the feet of the blocks' vertical edges)"),
+    Mutation(
+        "strip-layers-every-strip-skipped",
+        "src/mesh/thin_parts.cpp",
+        "    if (layers < 2) continue;",
+        "    if (layers < 2 || true) continue;",
+        "test_pipeline", "StripLayers.*",
+        "no strip gets layers (every one skipped as if its light were flat)"),
+    Mutation(
+        "strip-layers-screen-64x-loose",
+        "src/mesh/thin_parts.cpp",
+        "      if (departure(2) < kFlatScreen * earns) {\n        p.bend = departure(2);",
+        "      if (departure(2) < 16 * earns) {\n        p.bend = 0;",
+        "test_pipeline", "StripLayers.*",
+        "the flat-light screen 64 times too loose, the places it leaves out taken as flat"),
 ]
 
 
