@@ -161,20 +161,6 @@ constexpr double kThinAngleDegrees = 60;
 // scenes/paper_a_square_light.json) or across which the light is linear
 // gets none.
 constexpr double kStripLayerExponent = 0.75;
-// A column place whose light departs from linear at the middle by under
-// this fraction of the bend that would earn it a layer is given none
-// without the light at its quarter points (ThinParts::layer_columns): two
-// back-projections in five saved where, as almost everywhere, the light
-// across a strip is flat against the rest of the face. On a parabola the
-// middle departs most, so a place screened out would have had a bend under
-// a quarter of what earns a layer; what is left is the light's cubic part
-// across one strip. Measured with every place's five points asked (comb 63,
-// ngon 128, waffle 12, boxes 64, rooms 200 of bench/mesher): of the places
-// the screen would leave out, the largest five-point bend was 0.36 of the
-// bend that earns a layer (boxes 64; 0.008 on the n-gon), so none would
-// have had one; the meshes of those and of the shipped scenes are
-// unchanged (docs/PERFORMANCE.md, "Layers across penumbra strips").
-constexpr double kFlatScreen = 0.25;
 // Strips that get layers: between constraints meeting at under
 // kThinAngleDegrees, narrower than about 2 kStripFraction max_edge (a
 // ThinParts at h = kStripFraction max_edge), wider than thin parts: a strip

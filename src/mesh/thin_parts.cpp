@@ -410,47 +410,19 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
   // (a degree-0 curve has a value on each side), and its largest value.
   // In parallel over places (an exact back-projection per point; the light
   // is thread-safe); the results do not depend on the order.
-  //
-  // The ends and the middle come first: a place earns a layer (wanted > 1
-  // in layers_of) only if its bend exceeds
-  //   T = M (D / w)^(2 (1 - kStripLayerExponent)),
-  // and where the middle departs from the chord by under kFlatScreen T the
-  // quarter points are not asked (the place gets no layer, its bend taken as
-  // the middle's). M is the measured background miss, or else the assumed
-  // one of the scale known before sampling (the largest light at the input
-  // points): the scale only grows, so that T is never above the final one.
-  // (The final scale may then be lower than with every point asked, where
-  // the largest light of the face was at a quarter point the screen left
-  // out.) No feature crosses a column (it ends at the first one its
-  // normal meets), so the light across it is one smooth piece, on a strip at
-  // most half max_edge wide close to a parabola, whose quarter points depart
-  // 3/4 as much as its middle (cdt.h, kFlatScreen, says what was measured).
   std::vector<double> largest(places.size(), 0);
-  const double screen_miss = background_miss > 0
-                                 ? background_miss
-                                 : assumed_background_miss(scale, max_edge, diameter);
   const auto sample = [&](std::size_t i) {
     Place& p = places[i];
     constexpr double kAt[5] = {1e-3, 0.25, 0.5, 0.75, 1 - 1e-3};
     double value[5];
-    const auto at = [&](int k) {
+    for (int k = 0; k < 5; ++k) {
       value[k] = light(p.q + p.e * (p.best * kAt[k]));
       largest[i] = std::max(largest[i], value[k]);
-    };
-    const auto departure = [&](int k) {
-      const double t = (kAt[k] - kAt[0]) / (kAt[4] - kAt[0]);
-      return std::abs(value[k] - (value[0] + (value[4] - value[0]) * t));
-    };
-    for (const int k : {0, 2, 4}) at(k);
-    if (screen_miss > 0) {
-      const double earns = screen_miss * std::pow(diameter / p.w, 2 * (1 - kStripLayerExponent));
-      if (departure(2) < kFlatScreen * earns) {
-        p.bend = departure(2);
-        return;
-      }
     }
-    for (const int k : {1, 3}) at(k);
-    for (int k = 1; k < 4; ++k) p.bend = std::max(p.bend, departure(k));
+    for (int k = 1; k < 4; ++k) {
+      const double t = (kAt[k] - kAt[0]) / (kAt[4] - kAt[0]);
+      p.bend = std::max(p.bend, std::abs(value[k] - (value[0] + (value[4] - value[0]) * t)));
+    }
   };
   const auto sample_all = [&](const std::vector<std::size_t>& which) {
     tbb::parallel_for(std::size_t(0), which.size(), [&](std::size_t k) { sample(which[k]); });

@@ -223,13 +223,6 @@ MUTATIONS = [
         "    if (layers < 2 || true) continue;",
         "test_pipeline", "StripLayers.*",
         "no strip gets layers (every one skipped as if its light were flat)"),
-    Mutation(
-        "strip-layers-screen-64x-loose",
-        "src/mesh/thin_parts.cpp",
-        "      if (departure(2) < kFlatScreen * earns) {\n        p.bend = departure(2);",
-        "      if (departure(2) < 16 * earns) {\n        p.bend = 0;",
-        "test_pipeline", "StripLayers.*",
-        "the flat-light screen 64 times too loose, the places it leaves out taken as flat"),
 ]
 
 

@@ -2,11 +2,11 @@
 // the exact direct light: a strip whose layer count the rule demands, from
 // the exact back-projection (ExactDirect::irradiance, CGAL's exact boolean)
 // at the rule's five points, gets that count from ThinParts::layer_columns,
-// which asks the mesher's light (irradiance_in_doubles) and may leave out
-// the quarter points of a place whose light is flat across (kFlatScreen).
-// The oracle is the rule applied to the exact light, not the mesher's
-// shortcut: a screen that skipped a strip needing layers, or a skip of
-// every strip, leaves columns missing here.
+// which asks the mesher's light (irradiance_in_doubles, the subtraction in
+// doubles and its shortcuts). The oracle is the rule applied to the exact
+// light, not the mesher's code: a shortcut that skipped a strip needing
+// layers (fewer points asked, a bound that skips a strip, every strip
+// skipped) leaves columns missing here.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -113,9 +113,8 @@ TEST(StripLayers, EveryStripTheExactLightGivesLayersGetsThemUnderTheMeshersLight
 
   // The background's miss M, given as Refiner would measure it: chosen so
   // that the first strip wants 1.5 layers at its middle (x = 0.5) from the
-  // exact light: 2 layers, its bend 2.25 times what earns one, and its
-  // middle's departure from the chord (the bend, on a parabola) 9 times
-  // the screen's threshold (kFlatScreen 1/4).
+  // exact light: 2 layers, its bend 2.25 times what earns one (so a skip
+  // that errs by more than that factor shows).
   const Vec2 first_across{0, p.lines[1] - p.lines[0]};
   double wanted = 0;
   layers_demanded(exact_light, Vec2{0.5, p.lines[0]}, first_across, diameter, 1.0, &wanted);
