@@ -198,10 +198,24 @@ MUTATIONS = [
     Mutation(
         "proximity-rings-dropped",
         "src/discontinuity/contact.cpp",
-        "for (double offset : {0.0, kProximityStrip * gap, -kProximityStrip * gap}) {",
-        "for (double offset : {0.0}) {",
+        "for (double gaps = kProximityStrip; gaps >= kProximityInnermostRing; gaps /= 2)",
+        "for (double gaps = kProximityStrip; gaps < 0; gaps /= 2)",
         "test_output", "ProximityCurves.*",
         "the outline alone, without the rings that keep DOFs off its steep part"),
+    Mutation(
+        "proximity-inner-rings-dropped",
+        "src/discontinuity/contact.cpp",
+        "for (double gaps = kProximityStrip; gaps >= kProximityInnermostRing; gaps /= 2)",
+        "for (double gaps = kProximityStrip; gaps >= kProximityStrip; gaps /= 2)",
+        "test_output", "ProximityCurves.Rings*",
+        "the rings 4 gaps out and in alone, without those at 2 and 1 gaps that follow the light's bend"),
+    Mutation(
+        "proximity-tilt-ignored",
+        "src/discontinuity/contact.cpp",
+        "if (hi - lo <= tolerance) std::fill(gap.begin(), gap.end(), gap[0]);",
+        "std::fill(gap.begin(), gap.end(), gap[0]);",
+        "test_output", "ProximityCurves.RingsAroundATiltedLamp*",
+        "under a tilted face the rings are offset by the gap at its first vertex everywhere"),
     Mutation(
         "ev-wedges-of-emitter-vertex-0-dropped",
         "src/discontinuity/critical.cpp",
@@ -216,6 +230,20 @@ MUTATIONS = [
         "constexpr double kFanSectorDegrees = 360;",
         "test_pipeline", "DiscontinuityPipeline.CornellBoxDirectLightAtTheBlocksFeet",
         "no polar grid at the fan apices (the feet of the blocks' vertical edges)"),
+    Mutation(
+        "free-ends-of-contact-lines-not-apices",
+        "src/mesh/fan_grids.cpp",
+        "if (jumps.empty() || ending < 2 || ending_two < 1) continue;",
+        "if (jumps.size() < 2 || ending < 2 || ending_two < 1) continue;",
+        "test_pipeline", "DiscontinuityPipeline.PanelStandingOnTheFloorDirectLightAtItsEnds",
+        "no polar grid where the contact line of a panel standing on the floor ends"),
+    Mutation(
+        "exposure-percentile-by-element-count",
+        "src/output/field.cpp",
+        "      v.push_back({b, el.area});",
+        "      v.push_back({b, 1.0});",
+        "test_output", "Srgb.AutomaticExposureIsAPercentileByArea",
+        "the automatic exposure counts elements instead of area"),
     Mutation(
         "strip-layers-every-strip-skipped",
         "src/mesh/thin_parts.cpp",
