@@ -244,6 +244,13 @@ MUTATIONS = [
         "      v.push_back({b, 1.0});",
         "test_output", "Srgb.AutomaticExposureIsAPercentileByArea",
         "the automatic exposure counts elements instead of area"),
+    Mutation(
+        "strip-layers-every-strip-skipped",
+        "src/mesh/thin_parts.cpp",
+        "    if (layers < 2) continue;",
+        "    if (layers < 2 || true) continue;",
+        "test_pipeline", "StripLayers.*",
+        "no strip gets layers (every one skipped as if its light were flat)"),
 ]
 
 
