@@ -48,6 +48,7 @@
 #include <utility>
 
 #include "discontinuity/contact.h"
+#include "discontinuity/eee.h"
 #include "discontinuity/face_bvh.h"
 #include "discontinuity/significance.h"
 #include "discontinuity/topology.h"
@@ -89,29 +90,6 @@ struct UnitResult {
   std::vector<CriticalSegment> segments;
   CriticalStats stats;
 };
-
-// An edge is a silhouette edge for `apex` unless its faces all face it, or all
-// face away from it (2.1). A face whose plane holds the apex (within the
-// tolerance) sees it edge-on and votes for neither side; an edge with one
-// face, or with one face turned and the other edge-on, bounds the object's
-// outline. An edge whose faces are all edge-on casts a wedge lying in their
-// plane, with no shadow of positive area beside it: not a silhouette.
-bool is_silhouette(const scene::Scene& scene, const ObjectEdge& edge, const Vec3& apex,
-                   double tolerance) {
-  int front = 0, back = 0, edge_on = 0;
-  for (int f : edge.faces) {
-    const double h = scene.faces[std::size_t(f)].frame.height(apex);
-    if (h > tolerance)
-      ++front;
-    else if (h < -tolerance)
-      ++back;
-    else
-      ++edge_on;
-  }
-  if (front > 0 && back > 0) return true;
-  if (front + back == 0) return false;
-  return edge_on > 0 || edge.faces.size() == 1;
-}
 
 // The ranges of s in [0, 1] where occluder vertex v is on its object's
 // silhouette seen from D(s) = d0 + s (d1 - d0): where one of its edges is a
@@ -540,13 +518,14 @@ const char* curve_kind_name(CurveKind kind) {
     case CurveKind::kContact: return "contact";
     case CurveKind::kProximity: return "proximity";
     case CurveKind::kPlane: return "plane";
+    case CurveKind::kEEE: return "EEE";
   }
   return "contact";
 }
 
 bool parse_curve_kind(const std::string& name, CurveKind& kind) {
   for (CurveKind k : {CurveKind::kEV, CurveKind::kVE, CurveKind::kContact, CurveKind::kPlane,
-                      CurveKind::kProximity})
+                      CurveKind::kProximity, CurveKind::kEEE})
     if (name == curve_kind_name(k)) {
       kind = k;
       return true;
@@ -594,6 +573,7 @@ std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
     }
   };
 
+  std::vector<std::pair<int, std::vector<int>>> eee_inputs;  // (emitter, kept faces)
   std::vector<int> candidates;
   for (std::size_t e = 0; e < scene.faces.size(); ++e) {
     if (!scene.material_of(int(e)).emits()) continue;
@@ -618,6 +598,7 @@ std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
       kept.push_back(f);
     }
     add_units_for(int(e), kept);
+    if (options.eee) eee_inputs.push_back({int(e), kept});
   }
   for (std::size_t l = 0; l < scene.point_lights.size(); ++l) {
     const Vec3 x = scene.point_lights[l].position;
@@ -643,6 +624,20 @@ std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
     total.wedges += r.stats.wedges;
     total.face_visits += r.stats.face_visits;
     out.insert(out.end(), r.segments.begin(), r.segments.end());
+  }
+  // EEE events: per emitter, its edges with pairs of the edges of the faces
+  // kept for it (eee.h); after the VE and EV segments, so that contact
+  // snapping moves their ends too.
+  {
+    EeeStats eee;
+    const EeeTolerances tolerances{ctx.plane_tolerance, ctx.coplanar_tolerance, ctx.length_tolerance,
+                                   eee_deviation_bound(scene)};
+    for (const auto& [emitter, kept] : eee_inputs)
+      eee_segments(scene, ctx.topology, ctx.bvh, emitter, kept, tolerances, int(eee.curves), out, eee);
+    total.eee_pairs = eee.pairs;
+    total.eee_triples = eee.triples;
+    total.eee_curves = eee.curves;
+    total.eee_segments = eee.segments;
   }
   if (options.contact) {
     ContactStats contact;

@@ -19,9 +19,10 @@ enum class CurveKind : std::uint8_t {
   kContact,  // a face touching or crossing another (degree 0)
   kPlane,    // the plane of an occluder face, where the face is seen edge-on (degree 1)
   kProximity,  // the outline of a face hovering parallel close over another (degree 0)
+  kEEE,        // an emitter edge and two skew occluder edges (eee.h; degree 2)
 };
 
-// "EV", "VE", "contact", "plane", "proximity": the names lines.json and solution.json use.
+// "EV", "VE", "contact", "plane", "proximity", "EEE": the names lines.json and solution.json use.
 const char* curve_kind_name(CurveKind kind);
 // The kind of a name curve_kind_name gives; false for any other string.
 bool parse_curve_kind(const std::string& name, CurveKind& kind);
@@ -54,6 +55,13 @@ struct CriticalSegment {
   // coplanar (emitter edge, occluder edge) pair on one receiver; it names the
   // first of those wedges.
   int vertex = -1, edge = -1;
+  // EEE (eee.h): `occluder` and `edge` name occluder edge a (the one nearer
+  // the emitter along the lines), `occluder2` and `edge2` occluder edge b,
+  // `emitter_edge` the emitter edge (edge k = vertices k, k+1), and `vertex`
+  // is -1. `curve` numbers the polyline the segment is a piece of (its
+  // pieces are consecutive, in order along it, and share their ends). All
+  // four are -1 for the other kinds.
+  int occluder2 = -1, edge2 = -1, emitter_edge = -1, curve = -1;
 };
 
 struct CriticalOptions {
@@ -64,6 +72,8 @@ struct CriticalOptions {
   // Add the contact and intersection curves of faces touching or crossing
   // each other (contact.h, docs/contact-curves.md).
   bool contact = true;
+  // Add the EEE events of polygon emitters (eee.h).
+  bool eee = true;
 };
 
 struct CriticalStats {
@@ -82,6 +92,12 @@ struct CriticalStats {
   std::uint64_t contact_snapped_ends = 0;
   // Proximity curves (contact.h, proximity_segments): segments emitted.
   std::uint64_t proximity_segments = 0;
+  // EEE events (eee.h): (emitter edge, occluder edge) pairs whose shadow
+  // region was queried, triples traced, polylines and pieces emitted.
+  std::uint64_t eee_pairs = 0;
+  std::uint64_t eee_triples = 0;
+  std::uint64_t eee_curves = 0;
+  std::uint64_t eee_segments = 0;
   double seconds = 0;
 };
 

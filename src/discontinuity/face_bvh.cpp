@@ -67,6 +67,26 @@ bool may_meet(const Bounds3& b, const PreparedRegion& r, double tolerance) {
   return true;
 }
 
+// Does segment a + u (b - a), u in [0, 1], pass through box `bx` grown by
+// `tol`? (Slab test; a zero direction component is inside or outside its
+// slab for the whole segment.)
+bool segment_meets(const Bounds3& bx, const Vec3& a, const Vec3& b, double tol) {
+  double lo = 0, hi = 1;
+  for (int k = 0; k < 3; ++k) {
+    const double o = a[k], d = b[k] - a[k], l = bx.lo[k] - tol, h = bx.hi[k] + tol;
+    if (d == 0) {
+      if (o < l || o > h) return false;
+      continue;
+    }
+    double t0 = (l - o) / d, t1 = (h - o) / d;
+    if (t0 > t1) std::swap(t0, t1);
+    lo = std::max(lo, t0);
+    hi = std::min(hi, t1);
+    if (lo > hi) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 FaceBvh::FaceBvh(const scene::Scene& scene) {
@@ -159,6 +179,56 @@ void FaceBvh::query_half_space(const Vec3& point, const Vec3& normal, double tol
         const int f = order[std::size_t(i)];
         box_range(face_bounds[std::size_t(f)], point, normal, lo, hi);
         if (hi > tolerance) out.push_back(f);
+      }
+      continue;
+    }
+    stack[top++] = node.left;
+    stack[top++] = node.right;
+  }
+}
+
+void FaceBvh::query_half_spaces(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
+                                double tolerance, std::vector<int>& out) const {
+  if (nodes.empty()) return;
+  auto may_meet_all = [&](const Bounds3& b) {
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      double lo, hi;
+      box_range(b, points[i], normals[i], lo, hi);
+      if (hi < -tolerance) return false;
+    }
+    return true;
+  };
+  int stack[128];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes[std::size_t(stack[--top])];
+    if (!may_meet_all(node.bounds)) continue;
+    if (node.left < 0) {
+      for (int i = node.first; i < node.first + node.count; ++i) {
+        const int f = order[std::size_t(i)];
+        if (may_meet_all(face_bounds[std::size_t(f)])) out.push_back(f);
+      }
+      continue;
+    }
+    stack[top++] = node.left;
+    stack[top++] = node.right;
+  }
+}
+
+void FaceBvh::query_segment(const Vec3& a, const Vec3& b, double tolerance,
+                            std::vector<int>& out) const {
+  if (nodes.empty()) return;
+  int stack[128];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes[std::size_t(stack[--top])];
+    if (!segment_meets(node.bounds, a, b, tolerance)) continue;
+    if (node.left < 0) {
+      for (int i = node.first; i < node.first + node.count; ++i) {
+        const int f = order[std::size_t(i)];
+        if (segment_meets(face_bounds[std::size_t(f)], a, b, tolerance)) out.push_back(f);
       }
       continue;
     }

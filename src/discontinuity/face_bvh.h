@@ -35,6 +35,16 @@ class FaceBvh {
   void query_half_space(const Vec3& point, const Vec3& normal, double tolerance,
                         std::vector<int>& out) const;
 
+  // Appends the faces whose bounds may meet the convex intersection of the
+  // half-spaces dot(x - points[i], normals[i]) >= 0 (a box is left out only
+  // when it lies wholly beyond `tolerance` outside one of them).
+  void query_half_spaces(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
+                         double tolerance, std::vector<int>& out) const;
+
+  // Appends the faces whose bounds, grown by `tolerance`, the segment a-b
+  // passes through (slab test).
+  void query_segment(const Vec3& a, const Vec3& b, double tolerance, std::vector<int>& out) const;
+
  private:
   struct Node {
     Bounds3 bounds;

@@ -69,4 +69,27 @@ Topology build_topology(const scene::Scene& scene, double weld_tolerance) {
   return t;
 }
 
+// An edge is a silhouette edge for `apex` unless its faces all face it, or all
+// face away from it (2.1). A face whose plane holds the apex (within the
+// tolerance) sees it edge-on and votes for neither side; an edge with one
+// face, or with one face turned and the other edge-on, bounds the object's
+// outline. An edge whose faces are all edge-on casts a wedge lying in their
+// plane, with no shadow of positive area beside it: not a silhouette.
+bool is_silhouette(const scene::Scene& scene, const ObjectEdge& edge, const Vec3& apex,
+                   double tolerance) {
+  int front = 0, back = 0, edge_on = 0;
+  for (int f : edge.faces) {
+    const double h = scene.faces[std::size_t(f)].frame.height(apex);
+    if (h > tolerance)
+      ++front;
+    else if (h < -tolerance)
+      ++back;
+    else
+      ++edge_on;
+  }
+  if (front > 0 && back > 0) return true;
+  if (front + back == 0) return false;
+  return edge_on > 0 || edge.faces.size() == 1;
+}
+
 }  // namespace penumbra::discontinuity

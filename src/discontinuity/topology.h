@@ -37,6 +37,12 @@ struct Topology {
   std::vector<std::vector<int>> face_vertices;  // per face, per vertex k: ObjectVertex id
 };
 
+// An edge is a silhouette edge for `apex` unless its faces all face it, or
+// all face away from it (Heckbert 1992, 2.1); the rules for faces edge-on
+// to the apex are at the definition (topology.cpp).
+bool is_silhouette(const scene::Scene& scene, const ObjectEdge& edge, const Vec3& apex,
+                   double tolerance);
+
 // Welds the vertices of each object within `weld_tolerance` (absolute).
 Topology build_topology(const scene::Scene& scene, double weld_tolerance);
 

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "discontinuity/eee.h"
 #include "util/atomic_file.h"
 
 namespace penumbra::output {
@@ -12,21 +13,42 @@ namespace penumbra::output {
 std::string lines_json(const scene::Scene& scene,
                        const std::vector<discontinuity::CriticalSegment>& segments) {
   nlohmann::json segs = nlohmann::json::array();
-  for (const auto& c : segments) {
+  nlohmann::json eee = nlohmann::json::array();
+  const double bound = discontinuity::eee_deviation_bound(scene);
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const auto& c = segments[i];
     const auto& fr = scene.faces[c.face].frame;
     Vec3 a = fr.to_world(c.a), b = fr.to_world(c.b);
     // A contact curve has no emitter (discontinuity::kNoEmitter): null.
     nlohmann::json emitter = nullptr;
     if (c.emitter != discontinuity::kNoEmitter) emitter = c.emitter;
-    segs.push_back({{"face", c.face},
-                    {"a", {a.x, a.y, a.z}},
-                    {"b", {b.x, b.y, b.z}},
-                    {"degree", c.degree},
-                    {"emitter", emitter},
-                    {"kind", discontinuity::curve_kind_name(c.kind)}});
+    nlohmann::json seg = {{"face", c.face},
+                          {"a", {a.x, a.y, a.z}},
+                          {"b", {b.x, b.y, b.z}},
+                          {"degree", c.degree},
+                          {"emitter", emitter},
+                          {"kind", discontinuity::curve_kind_name(c.kind)}};
+    if (c.kind == discontinuity::CurveKind::kEEE) {
+      seg["emitter_edge"] = c.emitter_edge;
+      seg["occluder_edges"] = {{c.occluder, c.edge}, {c.occluder2, c.edge2}};
+      seg["curve"] = c.curve;
+      // A piece starts a polyline unless it continues the one before.
+      if (eee.empty() || eee.back()["curve"] != c.curve)
+        eee.push_back({{"curve", c.curve},
+                       {"face", c.face},
+                       {"emitter", c.emitter},
+                       {"emitter_edge", c.emitter_edge},
+                       {"occluder_edges", {{c.occluder, c.edge}, {c.occluder2, c.edge2}}},
+                       {"degree", c.degree},
+                       {"bound", bound},
+                       {"points", {{a.x, a.y, a.z}}}});
+      eee.back()["points"].push_back({b.x, b.y, b.z});
+    }
+    segs.push_back(seg);
   }
   nlohmann::json j;
   j["segments"] = segs;
+  j["eee_curves"] = eee;
   return j.dump(1) + "\n";
 }
 
@@ -71,12 +93,15 @@ std::string face_svg(const scene::Scene& scene, int face,
     out << buf;
   }
   out << "\"/>\n<g stroke-width=\"1.6\" stroke-linecap=\"round\">\n";
+  // EEE polylines (degree 2) in blue, so they stand apart from the planar
+  // events' red.
   const char* colour[3] = {"#d0d", "#f80", "#e00"};
   for (const auto& c : segments) {
     if (c.face != face) continue;
     std::snprintf(buf, sizeof buf,
                   "<line x1=\"%.3f\" y1=\"%.3f\" x2=\"%.3f\" y2=\"%.3f\" stroke=\"%s\"/>\n", X(c.a),
-                  Y(c.a), X(c.b), Y(c.b), colour[std::clamp(c.degree, 0, 2)]);
+                  Y(c.a), X(c.b), Y(c.b),
+                  c.kind == discontinuity::CurveKind::kEEE ? "#06f" : colour[std::clamp(c.degree, 0, 2)]);
     out << buf;
   }
   out << "</g>\n</svg>\n";

@@ -14,14 +14,22 @@
 namespace penumbra::output {
 
 // {"segments": [{"face": F, "a": [x,y,z], "b": [x,y,z], "degree": D,
-//   "emitter": E, "kind": "EV"|"VE"|"contact"|"plane"}]}; face and emitter are indices
-// in Scene::faces (a point light is emitter -1 - its index; a contact
-// segment, which no light made, has emitter null).
+//   "emitter": E, "kind": "EV"|"VE"|"contact"|"plane"|"proximity"|"EEE"}],
+//  "eee_curves": [{"curve": C, "face": F, "emitter": E, "emitter_edge": J,
+//   "occluder_edges": [[F, K], [F, K]], "degree": 2, "bound": B,
+//   "points": [[x,y,z], ...]}]}; face and emitter are indices in
+// Scene::faces (a point light is emitter -1 - its index; a contact segment,
+// which no light made, has emitter null). An EEE segment also carries
+// emitter_edge, occluder_edges (face, edge: a, then b) and curve; each
+// polyline of eee_curves is the chain of its curve's segments, within
+// `bound` metres of the exact conic at its chords' parameter midpoints
+// (discontinuity/eee.h).
 std::string lines_json(const scene::Scene& scene,
                        const std::vector<discontinuity::CriticalSegment>& segments);
 
 // An SVG of one face in its local frame: boundary in black, element edges in
-// grey, critical segments coloured by degree (0 magenta, 1 orange, 2 red).
+// grey, critical segments coloured by degree (0 magenta, 1 orange, 2 red;
+// EEE polylines blue).
 std::string face_svg(const scene::Scene& scene, int face,
                      const std::vector<discontinuity::CriticalSegment>& segments,
                      const mesh::Mesh& mesh);

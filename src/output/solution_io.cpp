@@ -101,9 +101,14 @@ void write_solution(const std::filesystem::path& path, const pipeline::Solution&
                {"faces", s.mesh.face_elements.size()},
                {"min_angle_degrees", s.mesh.min_angle_degrees}};
   json crit = json::array();
-  for (const auto& c : s.critical)
+  for (const auto& c : s.critical) {
     crit.push_back({c.face, c.a.x, c.a.y, c.b.x, c.b.y, c.degree, c.emitter, discontinuity::curve_kind_name(c.kind),
                     c.occluder, c.vertex, c.edge});
+    // An EEE segment adds its second occluder edge, its emitter edge and
+    // its polyline.
+    if (c.kind == discontinuity::CurveKind::kEEE)
+      for (int v : {c.occluder2, c.edge2, c.emitter_edge, c.curve}) crit.back().push_back(v);
+  }
   j["critical"] = crit;
   j["reflected"] = rgb_array(s.reflected);
   j["radiosity"] = rgb_array(s.radiosity);
@@ -203,6 +208,12 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
       seg.occluder = c[8].get<int>();
       seg.vertex = c[9].get<int>();
       seg.edge = c[10].get<int>();
+      if (seg.kind == discontinuity::CurveKind::kEEE) {
+        seg.occluder2 = c.at(11).get<int>();
+        seg.edge2 = c.at(12).get<int>();
+        seg.emitter_edge = c.at(13).get<int>();
+        seg.curve = c.at(14).get<int>();
+      }
       s.critical.push_back(seg);
     }
     s.reflected = read_rgb_array(j["reflected"]);
@@ -238,6 +249,9 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
   j["contact_segments"] = std::count_if(s.critical.begin(), s.critical.end(), [](const auto& c) {
     return c.kind == discontinuity::CurveKind::kContact;
   });
+  j["eee_segments"] = std::count_if(s.critical.begin(), s.critical.end(), [](const auto& c) {
+    return c.kind == discontinuity::CurveKind::kEEE;
+  });
   j["vertices"] = s.mesh.vertices.size();
   j["critical_segments"] = s.critical.size();
   {
@@ -250,6 +264,9 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
                           {"contact_pairs", dc.contact_pairs},
                           {"contact_snapped_ends", dc.contact_snapped_ends},
                           {"proximity_segments", dc.proximity_segments},
+                          {"eee_pairs", dc.eee_pairs},
+                          {"eee_triples", dc.eee_triples},
+                          {"eee_curves", dc.eee_curves},
                           {"candidate_pairs", dc.candidate_pairs},
                           {"culled_pairs", dc.culled_pairs},
                           {"segments_by_degree", {by_degree[0], by_degree[1], by_degree[2]}},

@@ -22,12 +22,15 @@ using scene::Scene;
 // True if the segment from p to q crosses the inside of a face (away from
 // its boundary by more than `margin`), ignoring crossings within `margin` of
 // any point in `ignore` (the segment's ends and the generator it grazes).
+// With `grazes`, a face whose plane holds both p and q within `margin` is
+// grazed, not crossed.
 bool blocked(const Scene& s, const Vec3& p, const Vec3& q, const std::vector<Vec3>& ignore,
-             double margin, int* by = nullptr) {
+             double margin, int* by = nullptr, bool grazes = false) {
   for (std::size_t f = 0; f < s.faces.size(); ++f) {
     const scene::Face& face = s.faces[f];
     const double hp = face.frame.height(p), hq = face.frame.height(q);
     if ((hp > 0) == (hq > 0) || hp == hq) continue;
+    if (grazes && std::abs(hp) <= margin && std::abs(hq) <= margin) continue;
     const Vec3 x = p + (q - p) * (hp / (hp - hq));
     bool near = false;
     for (const Vec3& g : ignore) near = near || length(x - g) <= margin;
@@ -50,6 +53,61 @@ void closest(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, double&
   u = (aa * ee - bb * dd) / den;
 }
 
+// An EEE segment (eee.h) at its two ends, which are exact points of the
+// curve (the chords between them are within the deviation bound of it,
+// which eee_test.cpp checks): the line through x meeting the lines of
+// occluder edges a and b (the intersection of the planes (x, a) and (x, b))
+// meets the emitter edge, touches a and b within their segments in the
+// order emitter, a, b, receiver, and nothing blocks it.
+int validate_eee(const Scene& s, const CriticalSegment& c, const std::string& what, double tol,
+                 double margin) {
+  int checked = 0;
+  const scene::Face& r = s.faces[std::size_t(c.face)];
+  const scene::Face& e = s.faces[std::size_t(c.emitter)];
+  const scene::Face& fa = s.faces[std::size_t(c.occluder)];
+  const scene::Face& fb = s.faces[std::size_t(c.occluder2)];
+  auto vertex = [](const scene::Face& f, int k) { return f.vertices[std::size_t(k) % f.vertices.size()]; };
+  const Vec3 e0 = vertex(e, c.emitter_edge), e1 = vertex(e, c.emitter_edge + 1);
+  const Vec3 a0 = vertex(fa, c.edge), a1 = vertex(fa, c.edge + 1);
+  const Vec3 b0 = vertex(fb, c.edge2), b1 = vertex(fb, c.edge2 + 1);
+  for (const Vec2& end : {c.a, c.b}) {
+    const Vec3 x = r.frame.to_world(end);
+    const Vec3 na = cross(a1 - a0, a0 - x), nb = cross(b1 - b0, b0 - x);
+    const Vec3 d = cross(na, nb);
+    // An end on the line of a or b, within tol (the foot of an edge standing
+    // on the receiver, where the curve ends): every line through it meets
+    // that edge, and the test has no line to check.
+    if (length(na) <= tol * length(a1 - a0) || length(nb) <= tol * length(b1 - b0)) continue;
+    double t, u;
+    closest(x, x + d, e0, e1, t, u);
+    const Vec3 light = e0 + (e1 - e0) * u;
+    EXPECT_LE(length(x + d * t - light), tol) << what << ": EEE line misses its emitter edge";
+    EXPECT_GE(u, -1e-7) << what;
+    EXPECT_LE(u, 1 + 1e-7) << what;
+    // Along x -> light (0 at x, 1 at the light): b, then a.
+    double ta, ua, tb, ub;
+    closest(x, light, a0, a1, ta, ua);
+    closest(x, light, b0, b1, tb, ub);
+    EXPECT_LE(length(x + (light - x) * ta - (a0 + (a1 - a0) * ua)), tol) << what << ": EEE line misses a";
+    EXPECT_LE(length(x + (light - x) * tb - (b0 + (b1 - b0) * ub)), tol) << what << ": EEE line misses b";
+    for (double v : {ua, ub}) {
+      EXPECT_GE(v, -1e-7) << what;
+      EXPECT_LE(v, 1 + 1e-7) << what;
+    }
+    EXPECT_GT(tb, 0) << what;
+    EXPECT_GT(ta, tb) << what << ": EEE occluder edges out of order";
+    EXPECT_LT(ta, 1) << what;
+    EXPECT_GT(dot(light - x, r.normal), 0) << what << ": light behind the receiver";
+    int by = -1;
+    // Where the curve ends because b (or a) stops being a silhouette edge,
+    // the line lies in the plane of one of its faces: a graze.
+    EXPECT_FALSE(blocked(s, x, light, {x, light, x + (light - x) * ta, x + (light - x) * tb}, margin, &by, true))
+        << what << ": EEE segment on face " << c.face << " is blocked by face " << by << " at " << x;
+    ++checked;
+  }
+  return checked;
+}
+
 void validate(const Scene& s, const std::string& what) {
   const auto segs = critical_segments(s, {});
   ASSERT_FALSE(segs.empty()) << what;
@@ -69,6 +127,10 @@ void validate(const Scene& s, const std::string& what) {
     if (c.kind == CurveKind::kContact) continue;
     const scene::Face& r = s.faces[std::size_t(c.face)];
     const scene::Face& o = s.faces[std::size_t(c.occluder)];
+    if (c.kind == CurveKind::kEEE) {
+      checked += validate_eee(s, c, what, tol, margin);
+      continue;
+    }
     for (double f : {0.25, 0.5, 0.75}) {
       const Vec3 x = r.frame.to_world(c.a + (c.b - c.a) * f);
       Vec3 light, grazed;

@@ -757,11 +757,16 @@ TEST(DiscontinuityPipeline, VisibilityIsHomogeneousInsideEachElementOnTheCornell
             << " mixed by an EEE event only, " << d.seen.size() << " distinct views\n";
   EXPECT_EQ(d.mixed, 0) << d.first_mixed;
   EXPECT_GE(d.seen.size(), 20u);
-  // Measured: 8 elements of about a millimetre, beside the short block's
-  // back foot, where the lamp's right edge, the tall block's left vertical
-  // edge and the short block's top back edge (three skew edges) meet in
-  // projection. Pinned so that no other kind of event hides among them.
-  EXPECT_LE(d.eee, 8);
+  // Measured: 1 (8 before the EEE curves, discontinuity/eee.h: elements of
+  // about a millimetre beside the short block's back foot, where the lamp's
+  // right edge, the tall block's left vertical edge and the short block's
+  // top back edge, three skew edges, meet in projection; the mesh now has
+  // that EEE curve). The one left is a sliver 23 um thin along one of the
+  // curve's chords, in the angle it makes with the footprint's corner:
+  // some of its samples lie between the chord and the conic (the chord's
+  // deviation bound is 9.6 um here). Pinned so that no other kind of event
+  // hides among them.
+  EXPECT_LE(d.eee, 1);
 }
 
 // One view per cell, on every face of every shipped scene (scenes/: the
@@ -810,11 +815,105 @@ TEST(DiscontinuityPipeline, OneViewPerCellOnEveryFaceOfTheShippedScenes) {
   std::cout << "[ pipeline ] one view per cell, shipped scenes: " << elements
             << " elements checked, " << eee << " mixed by an EEE event only\n";
   EXPECT_GT(elements, 10000);
-  // Measured: 19. The Cornell floor, 3 and 6 (where the short block's back
-  // foot, the lamp's right edge and the tall block's left vertical edge meet
-  // in projection, as above), and the short block's face towards the tall
-  // one, 5 and 5.
-  EXPECT_LE(eee, 19);
+  // Measured: 12 (19 before the EEE curves, discontinuity/eee.h). The
+  // Cornell floor, 1 and 1 (was 3 and 6): the sliver along an EEE chord of
+  // the floor test above. The short block's face towards the tall one, 5
+  // and 5 (unchanged): no EEE event, though the oracle's rule (one edge
+  // differs, no vertex) counts them as one. That face's plane cuts the
+  // lamp, so what its points see is the lamp clipped by the plane (the
+  // horizon); the lamp edge that vanishes there does so at its corner with
+  // the horizon, a vertex the clip makes (the oracle names no vertex for
+  // it), as the tall block's edge passes over it: an EV event of that
+  // clipped corner, which the critical set does not have yet.
+  EXPECT_LE(eee, 12);
+}
+
+// EEE events (discontinuity/eee.h) on two skew strips under a square lamp
+// (tests/data/discontinuity/eee_skew_bars.json): with their polylines in
+// the mesh, every floor element shows one view, as the back-projection
+// oracle above classifies its 36 inner points, for both meshes solve makes;
+// without them (CriticalOptions::eee off, the mesher as it was before) the
+// floor has elements that two views share along an EEE curve, so the check
+// can fail. The deliberate bug tried: every third EEE segment dropped (eee.cpp);
+// elements then straddle the curves where the pieces are missing and the
+// check fails.
+TEST(DiscontinuityPipeline, OneViewPerCellAcrossEeeCurves) {
+  const Scene s = load("tests/data/discontinuity/eee_skew_bars.json");
+  const int floor = face_of_object(s, "floor"), lamp = face_of_object(s, "lamp");
+  ASSERT_GE(std::min(floor, lamp), 0);
+  const ViewOracle oracle(s, lamp, floor);
+  discontinuity::CriticalOptions off;
+  off.eee = false;
+  const auto with = discontinuity::critical_segments(s, {}), without = discontinuity::critical_segments(s, off);
+  for (const bool lit : {false, true}) {
+    const mesh::Mesh m = lit_discontinuity_mesh(s, with, mesh::default_max_edge(s), nullptr, lit);
+    const Homogeneity d = check_homogeneity(m, floor, oracle);
+    const mesh::Mesh m0 = lit_discontinuity_mesh(s, without, mesh::default_max_edge(s), nullptr, lit);
+    const Homogeneity d0 = check_homogeneity(m0, floor, oracle);
+    std::cout << "[ pipeline ] skew strips, " << (lit ? "lit mesh" : "mesh for quadratic elements")
+              << ": with EEE curves " << d.elements << " elements, " << d.mixed << " mixed, " << d.eee
+              << " mixed by an EEE event; without them " << d0.elements << " elements, " << d0.mixed
+              << " mixed, " << d0.eee << " mixed by an EEE event\n";
+    EXPECT_EQ(d.mixed, 0) << d.first_mixed;
+    EXPECT_EQ(d.eee, 0);
+    // Without them: elements whose views differ by one edge (d0.eee, the
+    // oracle's EEE signature) and a few where two EEE curves cross inside
+    // one element (two edges differ: counted as mixed).
+    EXPECT_GT(d0.eee, 0);
+    EXPECT_GE(d.seen.size(), 20u);
+  }
+}
+
+// Across an EEE curve the exact direct light (back-projection, none of the
+// critical-curve code) is C1 but its second derivative jumps, as across the
+// planar degree-2 events: the visible part of the lamp gains or loses a
+// triangle whose sides both grow with the distance from the curve, an area
+// quadratic in it. Measured on the floor of the skew strips, across a
+// polyline vertex (an exact curve point) 3 cm from every other curve:
+// second differences of the form factor on either side, h = 0.5 mm apart,
+// at 2h .. 4h from the curve, against the same statistic across a point
+// 1 cm off the curve (its stencil 8 mm from it and 2 cm from the others),
+// where the light is smooth and the two sides differ only by the third
+// derivative times 6h. Tolerance: the jump must be five times the smooth
+// point's difference, and above the rounding of the form factors (1e-13
+// over h^2 = 2.5e-7: 4e-7) by four orders.
+TEST(DiscontinuityPipeline, SecondDerivativeOfTheLightJumpsAcrossAnEeeCurve) {
+  const Scene s = load("tests/data/discontinuity/eee_skew_bars.json");
+  const int floor = face_of_object(s, "floor"), lamp = face_of_object(s, "lamp");
+  ASSERT_GE(std::min(floor, lamp), 0);
+  const auto segs = discontinuity::critical_segments(s, {});
+  const transport::ExactDirect exact(s);
+  const Face& f = s.faces[std::size_t(floor)];
+  const double h = 5e-4;
+  auto ff = [&](const Vec3& x) { return exact.visible_form_factor(x, f.normal, floor, lamp); };
+  // (second difference left, right) across x along n, at 2h..4h either side.
+  auto sides = [&](const Vec3& x, const Vec3& n) {
+    auto at = [&](double k) { return ff(x + n * (k * h)); };
+    const double left = (at(-4) - 2 * at(-3) + at(-2)) / (h * h);
+    const double right = (at(2) - 2 * at(3) + at(4)) / (h * h);
+    return std::pair{left, right};
+  };
+  int checked = 0;
+  for (std::size_t i = 1; i < segs.size() && checked < 4; ++i) {
+    const CriticalSegment &c = segs[i], &prev = segs[i - 1];
+    if (c.kind != discontinuity::CurveKind::kEEE || prev.curve != c.curve) continue;
+    // A vertex joining two pieces, farther than 3 cm from every other curve.
+    const Vec2 q = c.a;
+    bool clear = true;
+    for (const CriticalSegment& o : segs)
+      if (o.face == floor && o.curve != c.curve && distance_to_segment(q, o.a, o.b) < 0.03) clear = false;
+    if (!clear) continue;
+    const Vec3 x = f.frame.to_world(q);
+    const Vec3 n = normalize(cross(f.normal, f.frame.to_world(c.b) - f.frame.to_world(prev.a)));
+    const auto [l, r] = sides(x, n);
+    const auto [l0, r0] = sides(x + n * 0.01, n);
+    std::cout << "[ pipeline ] EEE curve " << c.curve << " at " << x << ": second difference " << l << " | " << r
+              << " (jump " << std::abs(l - r) << "); 1 cm off: " << l0 << " | " << r0 << "\n";
+    EXPECT_GT(std::abs(l - r), 5 * std::abs(l0 - r0));
+    EXPECT_GT(std::abs(l - r), 4e-3);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 4);
 }
 
 // The stored solution next to the blocks' feet on the Cornell box, direct

@@ -1,0 +1,510 @@
+// EEE events (eee.h). For an emitter edge e = E(t) = E0 + t (E1 - E0),
+// t in [0, 1], and occluder edges a, b, the line through E(t) meeting the
+// lines of a and b is the intersection of the planes (E(t), a) and
+// (E(t), b): one line per t (the ruling of the quadric through E(t)), with
+// direction d(t) = n_a(t) x n_b(t), n_x(t) the normal of plane (E(t), x).
+// Along it, x = E(t) + lambda d(t), it meets a at lambda_a (parameter u_a
+// along a) and b at lambda_b (u_b).
+//
+// A line carries the event when (the "cheap" conditions, closed forms of t):
+//   0 < u_a < 1 and 0 < u_b < 1 (it touches both segments),
+//   0 < lambda_a < lambda_b, d towards the emitter's front (the order
+//     emitter, a, b: the triple is ordered, (e, b, a) is another one),
+//   a and b are silhouette edges seen from E(t) (the line grazes them
+//     rather than entering their objects; every point of the line but the
+//     touching one is in the plane (E(t), a), on E(t)'s side of a before it
+//     and on the other after it, so E(t) decides);
+// and (the visibility conditions, exact segment-polygon tests over the
+// face BVH, as the VE and EV visible-edge pass decides in its plane) no face
+// crosses the line between E(t) and a, between a and b, or between b and
+// the first face beyond b, the receiver, whose front must face the light.
+//
+// The triples: per emitter edge e and occluder edge a (an edge of a face
+// critical_segments kept for the emitter, a silhouette seen from some point
+// of e), every line meeting e and a beyond a lies in the convex region
+// bounded by the emitter's plane and four planes: through a and either end
+// of e (the sector around a opposite e's) and through e and either end of a
+// (the sector around e holding a). The faces whose bounds meet it (a BVH
+// query) give the candidate edges b, kept where the segment b itself meets
+// the region, is skew to a and to e, and shares no vertex with a.
+//
+// Along t: the cheap conditions on a grid of kCheapSamples intervals, their
+// runs' ends found by bisection; inside each run, the visibility conditions
+// and the receiver at the grid points and at the ends, and every change of
+// receiver (or of visibility) between two samples found by bisection. Each
+// stretch with one receiver is a piece of conic with exact end points (to
+// the bisection's last bit, 2^-kBisections of e), subdivided until the
+// curve's point at each chord's parameter midpoint lies within the
+// deviation bound of the chord. What this misses: a run of any condition
+// narrower than a grid interval that starts and ends between two samples
+// (a stretch shorter than 1/kCheapSamples of e's parameter range).
+#include "discontinuity/eee.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "geometry/polygon.h"
+
+namespace penumbra::discontinuity {
+namespace {
+
+// Grid intervals along the emitter edge for the cheap conditions and the
+// visibility samples.
+constexpr int kCheapSamples = 256;
+// Bisection steps for every end point: from a grid interval (1/256) down to
+// below the spacing of doubles near 1.
+constexpr int kBisections = 56;
+// Deepest subdivision of one stretch (2^24 chords: never reached by a
+// conic within a face at the bound, a guard against a non-finite point).
+constexpr int kMaxDepth = 24;
+
+struct Triple {
+  Vec3 e0, e1;
+  const ObjectEdge* a = nullptr;
+  const ObjectEdge* b = nullptr;
+  int edge_a = -1, edge_b = -1;  // ObjectEdge ids
+};
+
+struct Line {
+  bool ok = false;
+  Vec3 p, d;
+  double la = 0, lb = 0, ua = 0, ub = 0;
+};
+
+// Where the line x = p + lambda d meets the line q0 + u (q1 - q0): false if
+// they are parallel.
+bool meet(const Vec3& p, const Vec3& d, const Vec3& q0, const Vec3& q1, double& lambda, double& u) {
+  const Vec3 dq = q1 - q0, c = cross(d, dq), w = q0 - p;
+  const double cc = dot(c, c);
+  if (!(cc > 0)) return false;
+  lambda = dot(cross(w, dq), c) / cc;
+  u = dot(cross(w, d), c) / cc;
+  return true;
+}
+
+Line line_at(const Triple& tr, double t) {
+  Line l;
+  l.p = tr.e0 + (tr.e1 - tr.e0) * t;
+  const Vec3 na = cross(tr.a->b - tr.a->a, tr.a->a - l.p);
+  const Vec3 nb = cross(tr.b->b - tr.b->a, tr.b->a - l.p);
+  l.d = cross(na, nb);
+  // The planes coincide (p on both lines' common plane) or p is on a or b.
+  if (!(length(l.d) > 1e-12 * length(na) * length(nb))) return l;
+  l.d = normalize(l.d);
+  if (!meet(l.p, l.d, tr.a->a, tr.a->b, l.la, l.ua)) return l;
+  if (!meet(l.p, l.d, tr.b->a, tr.b->b, l.lb, l.ub)) return l;
+  if (l.la < 0) {
+    l.d = -l.d;
+    l.la = -l.la;
+    l.lb = -l.lb;
+  }
+  l.ok = true;
+  return l;
+}
+
+class TripleTracer {
+ public:
+  TripleTracer(const scene::Scene& scene_, const FaceBvh& bvh_, const scene::Face& emitter_,
+               int emitter_index_, const Triple& triple_, const EeeTolerances& tol_, double far_)
+      : scene(scene_),
+        bvh(bvh_),
+        emitter(emitter_),
+        emitter_index(emitter_index_),
+        tr(triple_),
+        tol(tol_),
+        far(far_) {
+    skip_a = tr.a->faces;
+    skip_a.push_back(emitter_index);
+    skip_ab = tr.a->faces;
+    skip_ab.insert(skip_ab.end(), tr.b->faces.begin(), tr.b->faces.end());
+  }
+
+  // The stretches of constant receiver, as (t0, t1, face), in order of t.
+  struct Stretch {
+    double t0, t1;
+    int face;
+  };
+
+  std::vector<Stretch> run() const {
+    std::vector<Stretch> out;
+    std::vector<char> cheap_ok(kCheapSamples + 1);
+    for (int i = 0; i <= kCheapSamples; ++i) cheap_ok[std::size_t(i)] = cheap(at(i));
+    for (int i = 0; i <= kCheapSamples;) {
+      if (!cheap_ok[std::size_t(i)]) {
+        ++i;
+        continue;
+      }
+      int j = i;
+      while (j + 1 <= kCheapSamples && cheap_ok[std::size_t(j + 1)]) ++j;
+      // The run's ends: the last valid points next to the invalid samples.
+      const double t0 = i == 0 ? 0.0 : bisect_cheap(at(i - 1), at(i));
+      const double t1 = j == kCheapSamples ? 1.0 : bisect_cheap(at(j + 1), at(j));
+      trace_run(t0, i, j, t1, out);
+      i = j + 1;
+    }
+    return out;
+  }
+
+  // The receiver point of the line at t on face f's plane.
+  Vec3 point(double t, int f) const {
+    const Line l = line_at(tr, t);
+    const scene::Face& face = scene.faces[std::size_t(f)];
+    const double lambda = dot(face.frame.origin - l.p, face.normal) / dot(l.d, face.normal);
+    return l.p + l.d * lambda;
+  }
+
+ private:
+  static double at(int i) { return double(i) / kCheapSamples; }
+
+  bool cheap(double t) const {
+    const Line l = line_at(tr, t);
+    if (!l.ok) return false;
+    if (!(l.ua > 0 && l.ua < 1 && l.ub > 0 && l.ub < 1)) return false;
+    if (!(l.la > 0 && l.lb > l.la)) return false;
+    if (!(dot(l.d, emitter.normal) > 0)) return false;
+    return is_silhouette(scene, *tr.a, l.p, tol.plane) &&
+           is_silhouette(scene, *tr.b, l.p, tol.plane);
+  }
+
+  // Between `bad` and `good` (cheap false and true), the point nearest the
+  // change with cheap true.
+  double bisect_cheap(double bad, double good) const {
+    for (int k = 0; k < kBisections; ++k) {
+      const double mid = 0.5 * (bad + good);
+      if (mid == bad || mid == good) break;
+      (cheap(mid) ? good : bad) = mid;
+    }
+    return good;
+  }
+
+  // Does a face other than those in `skip` cross the open segment u-v?
+  // If `nearest` is given, the segment is a ray's reach: the nearest
+  // crossing face is returned in it (with its fraction along u-v) instead.
+  bool crossed(const Vec3& u, const Vec3& v, const std::vector<int>& skip,
+               int* nearest = nullptr) const {
+    std::vector<int> faces;
+    bvh.query_segment(u, v, tol.plane, faces);
+    double best = INFINITY;
+    for (int f : faces) {
+      if (std::find(skip.begin(), skip.end(), f) != skip.end()) continue;
+      const scene::Face& face = scene.faces[std::size_t(f)];
+      const double hu = face.frame.height(u), hv = face.frame.height(v);
+      if (!((hu > tol.plane && hv < -tol.plane) || (hu < -tol.plane && hv > tol.plane))) continue;
+      const double s = hu / (hu - hv);
+      if (nearest && !(s < best)) continue;
+      const Vec3 x = u + (v - u) * s;
+      if (!point_in_polygon(face.local, face.frame.to_local(x))) continue;
+      if (!nearest) return true;
+      best = s;
+      *nearest = f;
+    }
+    return nearest && best < INFINITY;
+  }
+
+  // The receiver face of the line at t, or -1 where the line is blocked, the
+  // receiver's back faces the light, or the cheap conditions fail.
+  int state(double t) const {
+    if (!cheap(t)) return -1;
+    const Line l = line_at(tr, t);
+    const Vec3 xa = l.p + l.d * l.la, xb = l.p + l.d * l.lb;
+    if (crossed(l.p, xa, skip_a)) return -1;
+    if (crossed(xa, xb, skip_ab)) return -1;
+    int f = -1;
+    if (!crossed(xb, xb + l.d * far, skip_ab, &f)) return -1;
+    const scene::Face& receiver = scene.faces[std::size_t(f)];
+    if (!(dot(receiver.normal, l.d) < 0)) return -1;
+    // b on the receiver (a box's bottom edge on the floor): the lines
+    // through it reach the receiver at b itself, where the surface meets
+    // the receiver's plane along b (a contact curve's line), no curve across
+    // it.
+    if (!(receiver.frame.height(xb) > tol.length)) return -1;
+    return f;
+  }
+
+  // Inside a run of cheap-valid t from t0 to t1 (grid samples i..j inside
+  // it): the stretches of one receiver.
+  void trace_run(double t0, int i, int j, double t1, std::vector<Stretch>& out) const {
+    std::vector<double> ts{t0};
+    for (int k = i; k <= j; ++k)
+      if (at(k) > t0 && at(k) < t1) ts.push_back(at(k));
+    ts.push_back(t1);
+    std::vector<int> states(ts.size());
+    for (std::size_t k = 0; k < ts.size(); ++k) states[k] = state(ts[k]);
+    double start = ts[0], last = ts[0];  // last: the latest t known to be in `current`
+    int current = states[0];
+    std::size_t k = 1;
+    while (k < ts.size()) {
+      if (states[k] == current) {
+        last = ts[k++];
+        continue;
+      }
+      // A change between `last` and ts[k]: bisect to adjacent points, ending
+      // the one stretch and starting the other. A third state met on the way
+      // starts its stretch at the point found, and the search goes on from
+      // there to ts[k].
+      double lo = last, hi = ts[k];
+      int s_hi = states[k];
+      for (int n = 0; n < kBisections; ++n) {
+        const double mid = 0.5 * (lo + hi);
+        if (mid == lo || mid == hi) break;
+        const int s = state(mid);
+        if (s == current)
+          lo = mid;
+        else {
+          hi = mid;
+          s_hi = s;
+        }
+      }
+      if (current >= 0 && lo > start) out.push_back({start, lo, current});
+      start = last = hi;
+      current = s_hi;
+      if (s_hi == states[k]) last = ts[k++];
+    }
+    if (current >= 0 && last > start) out.push_back({start, last, current});
+  }
+
+  const scene::Scene& scene;
+  const FaceBvh& bvh;
+  const scene::Face& emitter;
+  int emitter_index;
+  const Triple& tr;
+  const EeeTolerances& tol;
+  double far;
+  std::vector<int> skip_a, skip_ab;
+};
+
+// Appends the chords of the stretch t0..t1 on face f: split where the
+// curve's point at the parameter midpoint is farther than the bound from the
+// chord.
+void subdivide(const TripleTracer& tracer, int f, double t0, const Vec3& x0, double t1,
+               const Vec3& x1, double bound, int depth, std::vector<double>& ts,
+               std::vector<Vec3>& xs) {
+  const double tm = 0.5 * (t0 + t1);
+  const Vec3 xm = tracer.point(tm, f);
+  const Vec3 chord = x1 - x0;
+  const double cl = length(chord);
+  const double off = cl > 0 ? length(cross(xm - x0, chord)) / cl : length(xm - x0);
+  if (depth < kMaxDepth && off > bound && tm > t0 && tm < t1) {
+    subdivide(tracer, f, t0, x0, tm, xm, bound, depth + 1, ts, xs);
+    subdivide(tracer, f, tm, xm, t1, x1, bound, depth + 1, ts, xs);
+    return;
+  }
+  ts.push_back(t1);
+  xs.push_back(x1);
+}
+
+// Is the segment p0-p1 inside the region of half-spaces dot(x - q, n) >= -tol
+// somewhere?
+bool segment_in_region(const Vec3& p0, const Vec3& p1, const std::vector<Vec3>& points,
+                       const std::vector<Vec3>& normals, double tol) {
+  double lo = 0, hi = 1;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const double g0 = dot(p0 - points[i], normals[i]) + tol * length(normals[i]);
+    const double g1 = dot(p1 - points[i], normals[i]) + tol * length(normals[i]);
+    if (g0 < 0 && g1 < 0) return false;
+    if (g0 >= 0 && g1 >= 0) continue;
+    const double s = g0 / (g0 - g1);
+    if (g0 < 0)
+      lo = std::max(lo, s);
+    else
+      hi = std::min(hi, s);
+    if (lo > hi) return false;
+  }
+  return true;
+}
+
+// Is `edge` a silhouette edge seen from some point of e0-e1? Its status
+// changes only where e0-e1 crosses the plane of one of its faces.
+bool silhouette_somewhere(const scene::Scene& scene, const ObjectEdge& edge, const Vec3& e0,
+                          const Vec3& e1, double tol) {
+  std::vector<double> cuts{0.0, 1.0};
+  for (int f : edge.faces) {
+    const Frame& frame = scene.faces[std::size_t(f)].frame;
+    const double h0 = frame.height(e0), h1 = frame.height(e1);
+    if (h0 != h1) {
+      const double s = h0 / (h0 - h1);
+      if (s > 0 && s < 1) cuts.push_back(s);
+    }
+  }
+  std::sort(cuts.begin(), cuts.end());
+  for (double s : cuts)
+    if (is_silhouette(scene, edge, e0 + (e1 - e0) * s, tol)) return true;
+  for (std::size_t i = 0; i + 1 < cuts.size(); ++i)
+    if (is_silhouette(scene, edge, e0 + (e1 - e0) * (0.5 * (cuts[i] + cuts[i + 1])), tol))
+      return true;
+  return false;
+}
+
+// Are the lines of p0-p1 and q0-q1 skew by more than tol (their distance)?
+bool skew(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1, double tol) {
+  const Vec3 c = cross(p1 - p0, q1 - q0);
+  const double cl = length(c);
+  if (!(cl > 1e-12 * length(p1 - p0) * length(q1 - q0))) return false;  // parallel
+  return std::abs(dot(q0 - p0, c)) / cl > tol;
+}
+
+struct Pair {
+  int edge_j = -1;  // emitter edge
+  int a = -1;       // ObjectEdge id
+};
+
+}  // namespace
+
+double eee_deviation_bound(const scene::Scene& scene) {
+  const Bounds3 bounds = scene.bounds();
+  double diameter = length(bounds.diagonal());
+  for (const scene::PointLight& l : scene.point_lights)
+    diameter = std::max(diameter, 2 * length(l.position - (bounds.lo + bounds.hi) * 0.5));
+  if (!(diameter > 0)) diameter = 1;
+  return kEeeDeviation * diameter;
+}
+
+void eee_segments(const scene::Scene& scene, const Topology& topology, const FaceBvh& bvh,
+                  int emitter_index, const std::vector<int>& faces, const EeeTolerances& tol,
+                  int first_curve, std::vector<CriticalSegment>& out, EeeStats& stats) {
+  const scene::Face& emitter = scene.faces[std::size_t(emitter_index)];
+  const int n = int(emitter.vertices.size());
+  // The occluder edges: of the kept faces, with a part in front of the
+  // emitter.
+  std::vector<char> kept(scene.faces.size(), 0);
+  for (int f : faces) kept[std::size_t(f)] = 1;
+  std::vector<int> edges;
+  for (int f : faces)
+    for (int e : topology.face_edges[std::size_t(f)])
+      if (e >= 0) edges.push_back(e);
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  std::erase_if(edges, [&](int id) {
+    const ObjectEdge& e = topology.edges[std::size_t(id)];
+    return !(emitter.frame.height(e.a) > tol.plane) && !(emitter.frame.height(e.b) > tol.plane);
+  });
+  const Bounds3 bounds = scene.bounds();
+  const double far = 4 * length(bounds.diagonal()) + 1;
+
+  std::vector<Pair> pairs;
+  for (int j = 0; j < n; ++j)
+    for (int a : edges) {
+      const ObjectEdge& ea = topology.edges[std::size_t(a)];
+      const Vec3 &e0 = emitter.vertices[std::size_t(j)],
+                 &e1 = emitter.vertices[std::size_t((j + 1) % n)];
+      if (!skew(e0, e1, ea.a, ea.b, tol.coplanar)) continue;
+      if (!silhouette_somewhere(scene, ea, e0, e1, tol.plane)) continue;
+      pairs.push_back({j, a});
+    }
+  stats.pairs += pairs.size();
+
+  struct PairResult {
+    std::vector<std::vector<Vec3>> curves;  // world points
+    std::vector<std::array<int, 2>> edges;  // (a, b) ObjectEdge ids per curve
+    std::vector<int> receivers;
+    std::uint64_t triples = 0;
+  };
+  std::vector<PairResult> results(pairs.size());
+  tbb::parallel_for(std::size_t(0), pairs.size(), [&](std::size_t pi) {
+    const Pair& pr = pairs[pi];
+    PairResult& res = results[pi];
+    const Vec3 &e0 = emitter.vertices[std::size_t(pr.edge_j)],
+               &e1 = emitter.vertices[std::size_t((pr.edge_j + 1) % n)];
+    const ObjectEdge& ea = topology.edges[std::size_t(pr.a)];
+    const Vec3 da = ea.b - ea.a, de = e1 - e0;
+    // The region of the lines meeting e and a beyond a (the header).
+    std::vector<Vec3> points, normals;
+    auto half = [&](const Vec3& q, const Vec3& nrm, const Vec3& inside, double sign) {
+      const double s = dot(inside - q, nrm);
+      points.push_back(q);
+      normals.push_back(nrm * (s > 0 ? sign : -sign));
+    };
+    half(ea.a, cross(da, e0 - ea.a), e1, -1);  // opposite e1 across plane (a, e0)
+    half(ea.a, cross(da, e1 - ea.a), e0, -1);
+    half(e0, cross(de, ea.a - e0), ea.b, 1);  // with a1 across plane (e, a0)
+    half(e0, cross(de, ea.b - e0), ea.a, 1);
+    points.push_back(e0);
+    normals.push_back(emitter.normal);
+    std::vector<int> near;
+    bvh.query_half_spaces(points, normals, tol.plane, near);
+    std::vector<int> bs;
+    for (int f : near) {
+      if (!kept[std::size_t(f)]) continue;
+      for (int e : topology.face_edges[std::size_t(f)])
+        if (e >= 0 && e != pr.a) bs.push_back(e);
+    }
+    std::sort(bs.begin(), bs.end());
+    bs.erase(std::unique(bs.begin(), bs.end()), bs.end());
+    for (int b : bs) {
+      const ObjectEdge& eb = topology.edges[std::size_t(b)];
+      if (eb.vertex_a == ea.vertex_a || eb.vertex_a == ea.vertex_b || eb.vertex_b == ea.vertex_a ||
+          eb.vertex_b == ea.vertex_b)
+        continue;
+      if (!skew(ea.a, ea.b, eb.a, eb.b, tol.coplanar) || !skew(e0, e1, eb.a, eb.b, tol.coplanar))
+        continue;
+      if (!segment_in_region(eb.a, eb.b, points, normals, tol.plane)) continue;
+      if (!silhouette_somewhere(scene, eb, e0, e1, tol.plane)) continue;
+      ++res.triples;
+      const Triple tr{e0, e1, &ea, &eb, pr.a, b};
+      const TripleTracer tracer(scene, bvh, emitter, emitter_index, tr, tol, far);
+      for (const TripleTracer::Stretch& s : tracer.run()) {
+        std::vector<double> ts{s.t0};
+        std::vector<Vec3> xs{tracer.point(s.t0, s.face)};
+        subdivide(tracer, s.face, s.t0, xs[0], s.t1, tracer.point(s.t1, s.face), tol.deviation, 0,
+                  ts, xs);
+        if (xs.size() < 2) continue;
+        res.curves.push_back(std::move(xs));
+        res.edges.push_back({pr.a, b});
+        res.receivers.push_back(s.face);
+      }
+    }
+  });
+
+  int curve = first_curve;
+  for (std::size_t pi = 0; pi < pairs.size(); ++pi) {
+    const PairResult& res = results[pi];
+    stats.triples += res.triples;
+    for (std::size_t c = 0; c < res.curves.size(); ++c) {
+      const int f = res.receivers[c];
+      const Frame& frame = scene.faces[std::size_t(f)].frame;
+      const ObjectEdge &ea = topology.edges[std::size_t(res.edges[c][0])],
+                       &eb = topology.edges[std::size_t(res.edges[c][1])];
+      // Points closer than the length tolerance to the last one kept are
+      // left out (the end point always stays), so that the pieces still
+      // join.
+      const std::vector<Vec3>& xs = res.curves[c];
+      std::vector<Vec3> kept_points{xs.front()};
+      for (std::size_t k = 1; k < xs.size(); ++k) {
+        if (length(xs[k] - kept_points.back()) > tol.length)
+          kept_points.push_back(xs[k]);
+        else if (k + 1 == xs.size())
+          kept_points.back() = xs[k];
+      }
+      std::vector<Vec2> local;
+      for (const Vec3& x : kept_points) local.push_back(frame.to_local(x));
+      bool any = false;
+      for (std::size_t k = 0; k + 1 < local.size(); ++k) {
+        if (!(length(kept_points[k + 1] - kept_points[k]) > tol.length)) continue;
+        CriticalSegment seg;
+        seg.face = f;
+        seg.a = local[k];
+        seg.b = local[k + 1];
+        seg.degree = 2;
+        seg.emitter = emitter_index;
+        seg.kind = CurveKind::kEEE;
+        seg.occluder = ea.face;
+        seg.edge = ea.index;
+        seg.occluder2 = eb.face;
+        seg.edge2 = eb.index;
+        seg.emitter_edge = pairs[pi].edge_j;
+        seg.curve = curve;
+        out.push_back(seg);
+        ++stats.segments;
+        any = true;
+      }
+      if (any) {
+        ++stats.curves;
+        ++curve;
+      }
+    }
+  }
+}
+
+}  // namespace penumbra::discontinuity
