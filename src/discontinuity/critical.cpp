@@ -35,8 +35,10 @@
 // emitter edge all lie in one plane (figure 6): their segments on each
 // receiver are united and emitted once, as degree 1.
 //
-// Contact curves (2.2, degree 0: faces touching or crossing each other) come
-// from contact.cpp and are appended, with the same BVH.
+// EEE events (an emitter edge and two skew occluder edges, eee.h) come from
+// eee.cpp, per emitter with the faces kept for it, after the VE and EV
+// segments. Contact curves (2.2, degree 0: faces touching or crossing each
+// other) come from contact.cpp and are appended, with the same BVH.
 #include "discontinuity/critical.h"
 
 #include <tbb/parallel_for.h>

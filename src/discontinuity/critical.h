@@ -1,6 +1,7 @@
 // Critical curves of direct illumination (Heckbert 1992, sections 2.1-2.3):
-// the VE events of every emitter with every occluder that can matter, as
-// line segments on the receiving faces.
+// the VE and EV events of every emitter with every occluder that can
+// matter, as line segments on the receiving faces, and the EEE events of
+// polygon emitters (eee.h) as polylines of segments.
 #pragma once
 
 #include <cstdint>
@@ -105,7 +106,8 @@ struct CriticalStats {
 // order (emitters in face order, then point lights; per emitter, occluder
 // objects in order of first face; per pair, EV wedges by emitter vertex and
 // occluder edge, then VE wedges by occluder vertex and emitter edge, then the
-// united degree-1 segments). Deterministic for any thread count (tbb).
+// united degree-1 segments; then with options.eee the EEE polylines of every
+// polygon emitter, in emitter order, eee.h). Deterministic for any thread count (tbb).
 // Segments lie on the front of their receiver, where the light reaches it;
 // a receiver's back side receives nothing (one-sided faces). With
 // options.contact, each face's contact segments (contact.h) follow its

@@ -244,6 +244,9 @@ class FaceMesher {
 
   // The polar grids at the face's fan apices (kFanSectorDegrees above).
   void add_fan_curves();
+  // Where an EEE polyline leaving `apex` with segment `first` is first
+  // `radius` from it (fan_grids.cpp).
+  Vec2 point_on_polyline(const CriticalSegment& first, const Vec2& apex, double radius) const;
 
   // Builds the arrangement of the curves' pieces, all at once (sweep), and
   // reads it into doubles: vertices, edges with their pieces, which

@@ -29,6 +29,35 @@
 
 namespace penumbra::mesh::detail {
 
+// Where the EEE polyline that leaves `apex` with segment `first` (its pieces
+// share `curve` and their ends bit for bit) is first `radius` from the apex;
+// its last point if it ends nearer.
+Vec2 FaceMesher::point_on_polyline(const CriticalSegment& first, const Vec2& apex, double radius) const {
+  const CriticalSegment* s = &first;
+  Vec2 from = length(first.a - apex) <= length(first.b - apex) ? first.a : first.b;
+  for (std::size_t step = 0; step <= segments.size(); ++step) {
+    const Vec2 to = (s->a.x == from.x && s->a.y == from.y) ? s->b : s->a;
+    if (length(to - apex) >= radius) {
+      // The circle's crossing on from-to (from is inside it).
+      const Vec2 d = to - from, w = from - apex;
+      const double a = dot(d, d), b = dot(w, d), c = dot(w, w) - radius * radius;
+      const double t = (-b + std::sqrt(std::max(0.0, b * b - a * c))) / a;
+      return from + d * std::clamp(t, 0.0, 1.0);
+    }
+    const CriticalSegment* next = nullptr;
+    for (const CriticalSegment* z : segments)
+      if (z != s && z->kind == s->kind && z->curve == s->curve &&
+          ((z->a.x == to.x && z->a.y == to.y) || (z->b.x == to.x && z->b.y == to.y))) {
+        next = z;
+        break;
+      }
+    if (!next) return to;
+    s = next;
+    from = to;
+  }
+  return from;
+}
+
 void FaceMesher::add_fan_curves() {
   if (max_edge <= 0) return;
   const double near = 16 * tol;  // an end on a curve: snap_to_contacts put it there
@@ -36,6 +65,9 @@ void FaceMesher::add_fan_curves() {
     double angle;
     Vec2 unit;
     bool degree_two;
+    // The EEE polyline (discontinuity/eee.h) leaving the apex this way, or
+    // null: a side that bends, which the rings must end on.
+    const CriticalSegment* polyline = nullptr;
   };
   // Apices: a corner of the degree-0 curves (two of them end there and
   // none goes on straight: the contact outline of an object standing on
@@ -116,13 +148,15 @@ void FaceMesher::add_fan_curves() {
     const Vec2& apex = apices[a];
     const double radius = reaches[a];
     std::vector<Direction> dirs;
-    auto add = [&](const Vec2& towards, bool degree_two) {
+    auto add = [&](const Vec2& towards, bool degree_two, const CriticalSegment* polyline = nullptr) {
       const Vec2 d = towards - apex;
       const double len = length(d);
       if (!(len > near)) return;
-      dirs.push_back({std::atan2(d.y, d.x), d * (1 / len), degree_two});
+      dirs.push_back({std::atan2(d.y, d.x), d * (1 / len), degree_two, polyline});
     };
-    for_each_end_at(apex, [&](const CriticalSegment& z, const Vec2& other) { add(other, z.degree == 2); });
+    for_each_end_at(apex, [&](const CriticalSegment& z, const Vec2& other) {
+      add(other, z.degree == 2, z.kind == discontinuity::CurveKind::kEEE ? &z : nullptr);
+    });
     const int n = corner_count();
     for (int k = 0; k < n; ++k) {
       const Vec2 &a = face.local[k], &b = face.local[(k + 1) % n];
@@ -138,6 +172,7 @@ void FaceMesher::add_fan_curves() {
     for (const Direction& d : dirs) {
       if (!sides.empty() && d.angle - sides.back().angle < 1e-9) {
         sides.back().degree_two = sides.back().degree_two || d.degree_two;
+        if (!sides.back().polyline) sides.back().polyline = d.polyline;
         continue;
       }
       sides.push_back(d);
@@ -158,7 +193,10 @@ void FaceMesher::add_fan_curves() {
       const Vec2 mid = apex + (lo.unit + hi.unit) * (0.25 * radius / std::max(1e-3, length(lo.unit + hi.unit)));
       if (!point_in_polygon(face.local, mid)) continue;
       const int sectors = int(std::ceil(gap / (kFanSectorDegrees * pi / 180) - 1e-9));
-      if (sectors < 2) continue;
+      // An angle narrower than a sector needs no ray; it gets the rings
+      // only when a side bends (an EEE polyline), so that no element
+      // reaches along it from the apex past the innermost ring.
+      if (sectors < 2 && !lo.polyline && !hi.polyline) continue;
       std::vector<Vec2> units{lo.unit};
       for (int j = 1; j < sectors; ++j) {
         const double t = lo.angle + gap * j / sectors;
@@ -176,8 +214,17 @@ void FaceMesher::add_fan_curves() {
       for (int r = 0; r < kFanRings; ++r) {
         Curve c;
         c.degree = kFanDegree;
-        for (const Vec2& u : units) c.points.push_back(apex + u * std::ldexp(radius, -r));
-        curves.push_back(std::move(c));
+        const double at = std::ldexp(radius, -r);
+        for (std::size_t k = 0; k < units.size(); ++k) {
+          const CriticalSegment* bend = k == 0 ? lo.polyline : (k + 1 == units.size() ? hi.polyline : nullptr);
+          c.points.push_back(bend ? point_on_polyline(*bend, apex, at) : apex + units[k] * at);
+        }
+        // A ring whose ends met (a polyline shorter than the radius that
+        // ends on the other side) draws nothing.
+        c.points.erase(std::unique(c.points.begin(), c.points.end(),
+                                   [](const Vec2& p, const Vec2& q) { return p.x == q.x && p.y == q.y; }),
+                       c.points.end());
+        if (c.points.size() >= 2) curves.push_back(std::move(c));
       }
     }
   }

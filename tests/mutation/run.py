@@ -216,6 +216,27 @@ MUTATIONS = [
         "constexpr double kFanSectorDegrees = 360;",
         "test_pipeline", "DiscontinuityPipeline.CornellBoxDirectLightAtTheBlocksFeet",
         "no polar grid at the fan apices (the feet of the blocks' vertical edges)"),
+    Mutation(
+        "eee-every-third-piece-dropped",
+        "src/discontinuity/eee.cpp",
+        "        if (!(length(kept_points[k + 1] - kept_points[k]) > tol.length)) continue;",
+        "        if (!(length(kept_points[k + 1] - kept_points[k]) > tol.length) || k % 3 == 2) continue;",
+        "test_discontinuity", "EeeEvents.*",
+        "every third piece of each EEE polyline left out"),
+    Mutation(
+        "eee-occluder-order-reversed",
+        "src/discontinuity/eee.cpp",
+        "if (!(l.la > 0 && l.lb > l.la)) return false;",
+        "if (!(l.la > 0 && l.lb < l.la)) return false;",
+        "test_discontinuity", "EeeEvents.*",
+        "EEE lines taken with occluder edge b before a"),
+    Mutation(
+        "eee-narrow-fan-angles-without-rings",
+        "src/mesh/fan_grids.cpp",
+        "if (sectors < 2 && !lo.polyline && !hi.polyline) continue;",
+        "if (sectors < 2) continue;",
+        "test_pipeline", "DiscontinuityPipeline.CornellBoxDirectLightAtTheBlocksFeet",
+        "no fan rings in an angle narrower than a sector with an EEE polyline on one side"),
 ]
 
 
