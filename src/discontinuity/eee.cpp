@@ -184,23 +184,26 @@ class TripleTracer {
   // crossing face is returned in it (with its fraction along u-v) instead.
   bool crossed(const Vec3& u, const Vec3& v, const std::vector<int>& skip,
                int* nearest = nullptr) const {
-    std::vector<int> faces;
-    bvh.query_segment(u, v, tol.plane, faces);
     double best = INFINITY;
-    for (int f : faces) {
-      if (std::find(skip.begin(), skip.end(), f) != skip.end()) continue;
+    // The visitor returns true to stop: at the first blocker, unless the
+    // nearest crossing is wanted. Faces come in the BVH's fixed order, the
+    // first of equal crossings wins.
+    const bool any = bvh.any_on_segment(u, v, tol.plane, [&](int f) {
+      if (std::find(skip.begin(), skip.end(), f) != skip.end()) return false;
       const scene::Face& face = scene.faces[std::size_t(f)];
       const double hu = face.frame.height(u), hv = face.frame.height(v);
-      if (!((hu > tol.plane && hv < -tol.plane) || (hu < -tol.plane && hv > tol.plane))) continue;
+      if (!((hu > tol.plane && hv < -tol.plane) || (hu < -tol.plane && hv > tol.plane)))
+        return false;
       const double s = hu / (hu - hv);
-      if (nearest && !(s < best)) continue;
+      if (nearest && !(s < best)) return false;
       const Vec3 x = u + (v - u) * s;
-      if (!point_in_polygon(face.local, face.frame.to_local(x))) continue;
+      if (!point_in_polygon(face.local, face.frame.to_local(x))) return false;
       if (!nearest) return true;
       best = s;
       *nearest = f;
-    }
-    return nearest && best < INFINITY;
+      return false;
+    });
+    return nearest ? best < INFINITY : any;
   }
 
   // The receiver face of the line at t, or -1 where the line is blocked, the

@@ -67,26 +67,6 @@ bool may_meet(const Bounds3& b, const PreparedRegion& r, double tolerance) {
   return true;
 }
 
-// Does segment a + u (b - a), u in [0, 1], pass through box `bx` grown by
-// `tol`? (Slab test; a zero direction component is inside or outside its
-// slab for the whole segment.)
-bool segment_meets(const Bounds3& bx, const Vec3& a, const Vec3& b, double tol) {
-  double lo = 0, hi = 1;
-  for (int k = 0; k < 3; ++k) {
-    const double o = a[k], d = b[k] - a[k], l = bx.lo[k] - tol, h = bx.hi[k] + tol;
-    if (d == 0) {
-      if (o < l || o > h) return false;
-      continue;
-    }
-    double t0 = (l - o) / d, t1 = (h - o) / d;
-    if (t0 > t1) std::swap(t0, t1);
-    lo = std::max(lo, t0);
-    hi = std::min(hi, t1);
-    if (lo > hi) return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 FaceBvh::FaceBvh(const scene::Scene& scene) {
@@ -185,6 +165,26 @@ void FaceBvh::query_half_space(const Vec3& point, const Vec3& normal, double tol
     stack[top++] = node.left;
     stack[top++] = node.right;
   }
+}
+
+// Does segment a + u (b - a), u in [0, 1], pass through box `bx` grown by
+// `tol`? (Slab test; a zero direction component is inside or outside its
+// slab for the whole segment.)
+bool FaceBvh::segment_meets(const Bounds3& bx, const Vec3& a, const Vec3& b, double tol) {
+  double lo = 0, hi = 1;
+  for (int k = 0; k < 3; ++k) {
+    const double o = a[k], d = b[k] - a[k], l = bx.lo[k] - tol, h = bx.hi[k] + tol;
+    if (d == 0) {
+      if (o < l || o > h) return false;
+      continue;
+    }
+    double t0 = (l - o) / d, t1 = (h - o) / d;
+    if (t0 > t1) std::swap(t0, t1);
+    lo = std::max(lo, t0);
+    hi = std::min(hi, t1);
+    if (lo > hi) return false;
+  }
+  return true;
 }
 
 void FaceBvh::query_half_spaces(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,

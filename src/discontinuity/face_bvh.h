@@ -45,6 +45,33 @@ class FaceBvh {
   // passes through (slab test).
   void query_segment(const Vec3& a, const Vec3& b, double tolerance, std::vector<int>& out) const;
 
+  // The same faces, handed to `visit` in turn until it returns true (then
+  // true, else false): a blocking test that stops at the first blocker.
+  template <class Visit>
+  bool any_on_segment(const Vec3& a, const Vec3& b, double tolerance, Visit&& visit) const {
+    if (nodes.empty()) return false;
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& node = nodes[std::size_t(stack[--top])];
+      if (!segment_meets(node.bounds, a, b, tolerance)) continue;
+      if (node.left < 0) {
+        for (int i = node.first; i < node.first + node.count; ++i) {
+          const int f = order[std::size_t(i)];
+          if (segment_meets(face_bounds[std::size_t(f)], a, b, tolerance) && visit(f)) return true;
+        }
+        continue;
+      }
+      stack[top++] = node.left;
+      stack[top++] = node.right;
+    }
+    return false;
+  }
+
+  // Does segment a-b pass through box `box` grown by `tolerance`? (Slab test.)
+  static bool segment_meets(const Bounds3& box, const Vec3& a, const Vec3& b, double tolerance);
+
  private:
   struct Node {
     Bounds3 bounds;

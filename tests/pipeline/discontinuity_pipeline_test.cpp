@@ -757,16 +757,15 @@ TEST(DiscontinuityPipeline, VisibilityIsHomogeneousInsideEachElementOnTheCornell
             << " mixed by an EEE event only, " << d.seen.size() << " distinct views\n";
   EXPECT_EQ(d.mixed, 0) << d.first_mixed;
   EXPECT_GE(d.seen.size(), 20u);
-  // Measured: 1 (8 before the EEE curves, discontinuity/eee.h: elements of
-  // about a millimetre beside the short block's back foot, where the lamp's
-  // right edge, the tall block's left vertical edge and the short block's
-  // top back edge, three skew edges, meet in projection; the mesh now has
-  // that EEE curve). The one left is a sliver 23 um thin along one of the
-  // curve's chords, in the angle it makes with the footprint's corner:
-  // some of its samples lie between the chord and the conic (the chord's
-  // deviation bound is 9.6 um here). Pinned so that no other kind of event
-  // hides among them.
-  EXPECT_LE(d.eee, 1);
+  // Measured: 0. Before the EEE curves (discontinuity/eee.h), 8 elements
+  // of about a millimetre beside the short block's back foot, where the
+  // lamp's right edge, the tall block's left vertical edge and the short
+  // block's top back edge, three skew edges, meet in projection; the mesh
+  // now has that EEE curve. (With the curve but without the fan rings along
+  // it, fan_grids.cpp, 1: a sliver 23 um thin along one of its chords in
+  // the angle it makes with the footprint, some of whose samples lay
+  // between the chord and the conic, the bound being 9.6 um here.)
+  EXPECT_EQ(d.eee, 0);
 }
 
 // One view per cell, on every face of every shipped scene (scenes/: the
@@ -815,17 +814,17 @@ TEST(DiscontinuityPipeline, OneViewPerCellOnEveryFaceOfTheShippedScenes) {
   std::cout << "[ pipeline ] one view per cell, shipped scenes: " << elements
             << " elements checked, " << eee << " mixed by an EEE event only\n";
   EXPECT_GT(elements, 10000);
-  // Measured: 12 (19 before the EEE curves, discontinuity/eee.h). The
-  // Cornell floor, 1 and 1 (was 3 and 6): the sliver along an EEE chord of
-  // the floor test above. The short block's face towards the tall one, 5
-  // and 5 (unchanged): no EEE event, though the oracle's rule (one edge
-  // differs, no vertex) counts them as one. That face's plane cuts the
+  // Measured: 10 (19 before the EEE curves, discontinuity/eee.h). The
+  // Cornell floor, 0 and 0 (was 3 and 6: the EEE curve of the floor test
+  // above). The short block's face towards the tall one, 5 and 5
+  // (unchanged): no EEE event, though the oracle's rule (one edge differs,
+  // no vertex) counts them as one. That face's plane cuts the
   // lamp, so what its points see is the lamp clipped by the plane (the
   // horizon); the lamp edge that vanishes there does so at its corner with
   // the horizon, a vertex the clip makes (the oracle names no vertex for
   // it), as the tall block's edge passes over it: an EV event of that
   // clipped corner, which the critical set does not have yet.
-  EXPECT_LE(eee, 12);
+  EXPECT_LE(eee, 10);
 }
 
 // EEE events (discontinuity/eee.h) on two skew strips under a square lamp
