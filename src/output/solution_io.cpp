@@ -262,7 +262,7 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
     json by_kind = json::object();
     for (discontinuity::CurveKind k : {discontinuity::CurveKind::kEV, discontinuity::CurveKind::kVE,
                                        discontinuity::CurveKind::kPlane, discontinuity::CurveKind::kContact,
-                                       discontinuity::CurveKind::kProximity})
+                                       discontinuity::CurveKind::kProximity, discontinuity::CurveKind::kEEE})
       by_kind[discontinuity::curve_kind_name(k)] =
           std::count_if(s.critical.begin(), s.critical.end(), [k](const auto& c) { return c.kind == k; });
     const auto& dc = s.discontinuity.curves;

@@ -105,8 +105,10 @@ TEST(Cli, StatsCountTheCriticalSegmentsByKind) {
   EXPECT_EQ(by_kind["proximity"].get<std::size_t>(), 28u);
   EXPECT_EQ(by_kind["contact"].get<std::size_t>(), stats["contact_segments"].get<std::size_t>());
   std::size_t total = 0;
-  for (const char* kind : {"EV", "VE", "plane", "contact", "proximity"}) total += by_kind[kind].get<std::size_t>();
+  for (const char* kind : {"EV", "VE", "plane", "contact", "proximity", "EEE"})
+    total += by_kind[kind].get<std::size_t>();
   EXPECT_EQ(total, stats["critical_segments"].get<std::size_t>());
+  EXPECT_EQ(by_kind["EEE"].get<std::size_t>(), stats["eee_segments"].get<std::size_t>());
   EXPECT_GT(by_kind["EV"].get<std::size_t>(), 0u);
 }
 
