@@ -122,49 +122,30 @@ void FaceBvh::query_region(const PlanarRegion& region, double tolerance, std::ve
   if (nodes.empty() || region.polygon.size() < 3) return;
   const PreparedRegion r = prepare(region);
   std::uint64_t tested = 0;
-  int stack[128];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& node = nodes[std::size_t(stack[--top])];
-    ++tested;
-    if (!may_meet(node.bounds, r, tolerance)) continue;
-    if (node.left < 0) {
-      for (int i = node.first; i < node.first + node.count; ++i) {
-        const int f = order[std::size_t(i)];
+  find_face(
+      [&](const Bounds3& box) {
         ++tested;
-        if (may_meet(face_bounds[std::size_t(f)], r, tolerance)) out.push_back(f);
-      }
-      continue;
-    }
-    stack[top++] = node.left;
-    stack[top++] = node.right;
-  }
+        return may_meet(box, r, tolerance);
+      },
+      [&](int f) {
+        out.push_back(f);
+        return false;
+      });
   if (boxes_tested) *boxes_tested += tested;
 }
 
 void FaceBvh::query_half_space(const Vec3& point, const Vec3& normal, double tolerance,
                                std::vector<int>& out) const {
-  if (nodes.empty()) return;
-  int stack[128];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& node = nodes[std::size_t(stack[--top])];
-    double lo, hi;
-    box_range(node.bounds, point, normal, lo, hi);
-    if (hi <= tolerance) continue;
-    if (node.left < 0) {
-      for (int i = node.first; i < node.first + node.count; ++i) {
-        const int f = order[std::size_t(i)];
-        box_range(face_bounds[std::size_t(f)], point, normal, lo, hi);
-        if (hi > tolerance) out.push_back(f);
-      }
-      continue;
-    }
-    stack[top++] = node.left;
-    stack[top++] = node.right;
-  }
+  find_face(
+      [&](const Bounds3& box) {
+        double lo, hi;
+        box_range(box, point, normal, lo, hi);
+        return hi > tolerance;
+      },
+      [&](int f) {
+        out.push_back(f);
+        return false;
+      });
 }
 
 // Does segment a + u (b - a), u in [0, 1], pass through box `bx` grown by
@@ -189,52 +170,27 @@ bool FaceBvh::segment_meets(const Bounds3& bx, const Vec3& a, const Vec3& b, dou
 
 void FaceBvh::query_half_spaces(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
                                 double tolerance, std::vector<int>& out) const {
-  if (nodes.empty()) return;
-  auto may_meet_all = [&](const Bounds3& b) {
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      double lo, hi;
-      box_range(b, points[i], normals[i], lo, hi);
-      if (hi < -tolerance) return false;
-    }
-    return true;
-  };
-  int stack[128];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& node = nodes[std::size_t(stack[--top])];
-    if (!may_meet_all(node.bounds)) continue;
-    if (node.left < 0) {
-      for (int i = node.first; i < node.first + node.count; ++i) {
-        const int f = order[std::size_t(i)];
-        if (may_meet_all(face_bounds[std::size_t(f)])) out.push_back(f);
-      }
-      continue;
-    }
-    stack[top++] = node.left;
-    stack[top++] = node.right;
-  }
+  find_face(
+      [&](const Bounds3& box) {
+        for (std::size_t i = 0; i < points.size(); ++i) {
+          double lo, hi;
+          box_range(box, points[i], normals[i], lo, hi);
+          if (hi < -tolerance) return false;
+        }
+        return true;
+      },
+      [&](int f) {
+        out.push_back(f);
+        return false;
+      });
 }
 
 void FaceBvh::query_segment(const Vec3& a, const Vec3& b, double tolerance,
                             std::vector<int>& out) const {
-  if (nodes.empty()) return;
-  int stack[128];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& node = nodes[std::size_t(stack[--top])];
-    if (!segment_meets(node.bounds, a, b, tolerance)) continue;
-    if (node.left < 0) {
-      for (int i = node.first; i < node.first + node.count; ++i) {
-        const int f = order[std::size_t(i)];
-        if (segment_meets(face_bounds[std::size_t(f)], a, b, tolerance)) out.push_back(f);
-      }
-      continue;
-    }
-    stack[top++] = node.left;
-    stack[top++] = node.right;
-  }
+  any_on_segment(a, b, tolerance, [&](int f) {
+    out.push_back(f);
+    return false;
+  });
 }
 
 }  // namespace penumbra::discontinuity

@@ -49,17 +49,29 @@ class FaceBvh {
   // true, else false): a blocking test that stops at the first blocker.
   template <class Visit>
   bool any_on_segment(const Vec3& a, const Vec3& b, double tolerance, Visit&& visit) const {
+    return find_face([&](const Bounds3& box) { return segment_meets(box, a, b, tolerance); }, visit);
+  }
+
+  // Does segment a-b pass through box `box` grown by `tolerance`? (Slab test.)
+  static bool segment_meets(const Bounds3& box, const Vec3& a, const Vec3& b, double tolerance);
+
+ private:
+  // The walk every query is: the faces whose bounds, and whose nodes'
+  // bounds, `may_hold(box)` accepts, handed to `visit` in the tree's order
+  // until it returns true (then true, else false).
+  template <class MayHold, class Visit>
+  bool find_face(MayHold&& may_hold, Visit&& visit) const {
     if (nodes.empty()) return false;
     int stack[128];
     int top = 0;
     stack[top++] = 0;
     while (top > 0) {
       const Node& node = nodes[std::size_t(stack[--top])];
-      if (!segment_meets(node.bounds, a, b, tolerance)) continue;
+      if (!may_hold(node.bounds)) continue;
       if (node.left < 0) {
         for (int i = node.first; i < node.first + node.count; ++i) {
           const int f = order[std::size_t(i)];
-          if (segment_meets(face_bounds[std::size_t(f)], a, b, tolerance) && visit(f)) return true;
+          if (may_hold(face_bounds[std::size_t(f)]) && visit(f)) return true;
         }
         continue;
       }
@@ -69,10 +81,6 @@ class FaceBvh {
     return false;
   }
 
-  // Does segment a-b pass through box `box` grown by `tolerance`? (Slab test.)
-  static bool segment_meets(const Bounds3& box, const Vec3& a, const Vec3& b, double tolerance);
-
- private:
   struct Node {
     Bounds3 bounds;
     int left = -1, right = -1;  // children, or -1 for a leaf

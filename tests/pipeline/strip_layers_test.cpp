@@ -17,6 +17,7 @@
 #include "mesh/cdt.h"
 #include "mesh/thin_parts.h"
 #include "scene/scene.h"
+#include "support/scenes.h"
 #include "transport/exact_direct.h"
 
 namespace penumbra {
@@ -52,14 +53,7 @@ struct Penumbra {
     floor = add({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, 1);
   }
   int add(std::vector<Vec3> vertices, int material) {
-    scene::Face f;
-    f.vertices = std::move(vertices);
-    f.material = material;
-    f.object = int(s.faces.size());
-    f.source = "test:" + std::to_string(s.faces.size());
-    scene::finish_face(f);
-    s.faces.push_back(std::move(f));
-    return int(s.faces.size()) - 1;
+    return test::add_face(s, std::move(vertices), material, int(s.faces.size()));
   }
   // The floor, its coordinates the world's x and y; the four lines are
   // constraints from the left edge to the right one.
