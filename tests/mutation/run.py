@@ -272,6 +272,20 @@ MUTATIONS = [
         "if (sectors < 2) continue;",
         "test_pipeline", "DiscontinuityPipeline.CornellBoxDirectLightAtTheBlocksFeet",
         "no fan rings in an angle narrower than a sector with an EEE polyline on one side"),
+    Mutation(
+        "gather-off-faces-skips-clusters",
+        "src/transport/hierarchical.cpp",
+        "if (r.face >= 0 && node.face == r.face) return Visit::kSkip;",
+        "if (node.face == r.face) return Visit::kSkip;",
+        "test_transport", "PointGather.*",
+        "a point on no face (a work plane) takes every cluster of several faces for coplanar"),
+    Mutation(
+        "no-ray-for-the-part-in-front",
+        "src/transport/transport.cpp",
+        "if (weight_sum == 0 && detail::point_in_front(x, n, a, b, c, y) && detail::kernel_weight(x, n, y, tn) > 0)",
+        "if (false && detail::point_in_front(x, n, a, b, c, y))",
+        "test_transport", "PointGather.*",
+        "an element crossing the tangent plane is taken for hidden when no sample fell in front"),
 ]
 
 
