@@ -176,6 +176,7 @@ py::dict options_dict(const pipeline::RunOptions& o) {
   d["max_edge"] = o.max_edge;
   d["significance"] = o.critical.significance;
   d["contact"] = o.critical.contact;
+  d["eee"] = o.critical.eee;
   d["layers"] = o.layers;
   d["direct_only"] = o.transport.direct_only;
   d["direct"] = o.transport.direct == transport::DirectMode::kExact ? "exact" : "sampled";
@@ -695,7 +696,7 @@ PYBIND11_MODULE(penumbra, m) {
   m.def(
       "solve",
       [](const py::object& scene, const std::string& mesh, const std::string& basis,
-         double max_edge, double significance, bool contact, bool layers, bool direct_only,
+         double max_edge, double significance, bool contact, bool eee, bool layers, bool direct_only,
          const std::string& direct, int direct_samples, int visibility_samples,
          const std::string& transport, double link_tolerance, double memory_limit,
          const std::string& solver, double relaxation, double tolerance, std::uint64_t seed,
@@ -706,6 +707,7 @@ PYBIND11_MODULE(penumbra, m) {
         a.max_edge = max_edge;
         a.significance = significance;
         a.contact = contact;
+        a.eee = eee;
         a.layers = layers;
         a.direct_only = direct_only;
         a.direct = direct;
@@ -724,7 +726,8 @@ PYBIND11_MODULE(penumbra, m) {
       py::arg("scene"), py::kw_only(), py::arg("mesh") = defaults.mesh,
       py::arg("basis") = defaults.basis, py::arg("max_edge") = defaults.max_edge,
       py::arg("significance") = defaults.significance, py::arg("contact") = defaults.contact,
-      py::arg("layers") = defaults.layers, py::arg("direct_only") = defaults.direct_only,
+      py::arg("eee") = defaults.eee, py::arg("layers") = defaults.layers,
+      py::arg("direct_only") = defaults.direct_only,
       py::arg("direct") = defaults.direct, py::arg("direct_samples") = defaults.direct_samples,
       py::arg("visibility_samples") = defaults.visibility_samples,
       py::arg("transport") = defaults.transport,
@@ -734,7 +737,7 @@ PYBIND11_MODULE(penumbra, m) {
       py::arg("seed") = defaults.seed, py::arg("threads") = defaults.threads,
       "Mesh and solve a scene (a Scene, or a path to load one from), as `penumbra solve`: each "
       "keyword is the command-line option of the same name, with its default (contact=False "
-      "is --no-contact, layers=False --no-layers, memory_limit in GB, max_edge=0 the default "
+      "is --no-contact, eee=False --no-eee, layers=False --no-layers, memory_limit in GB, max_edge=0 the default "
       "size). Raises InputError for bad options or input.");
 
   m.def(

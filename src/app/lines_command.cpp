@@ -23,6 +23,7 @@ struct LinesCommand {
   std::string scene_path, out_dir;
   pipeline::SolveArguments sa;  // max_edge and significance, with solve's defaults
   bool no_contact = false;
+  bool no_eee = false;
   bool no_layers = false;
 };
 
@@ -33,6 +34,7 @@ void run(const LinesCommand& c) {
   discontinuity::CriticalOptions co;
   co.significance = sa.significance;
   co.contact = !c.no_contact;
+  co.eee = !c.no_eee;
   discontinuity::CriticalStats cs;
   auto segments = discontinuity::critical_segments(scene, co, &cs);
   mesh::Mesh m = pipeline::lit_discontinuity_mesh(
@@ -58,6 +60,7 @@ Command add_lines_command(CLI::App& app, int& threads) {
   lines_cmd->add_option("--max-edge", sa.max_edge, "element size of the pictured mesh")->check(CLI::PositiveNumber);
   lines_cmd->add_option("--significance", sa.significance, "significance threshold")->check(CLI::Range(pipeline::kMinSignificance, pipeline::kMaxSignificance));
   lines_cmd->add_flag("--no-contact", c->no_contact, "no contact curves");
+  lines_cmd->add_flag("--no-eee", c->no_eee, "no EEE curves");
   lines_cmd->add_flag("--no-layers", c->no_layers, "no layers across penumbra strips");
   lines_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
   return {lines_cmd, [c] { run(*c); }};

@@ -23,6 +23,7 @@ struct SolveCommand {
   pipeline::SolveArguments sa;
   bool no_image = false;
   bool no_contact = false;
+  bool no_eee = false;
   bool no_layers = false;
 };
 
@@ -30,6 +31,7 @@ void run(SolveCommand& c, int threads) {
   auto& sa = c.sa;
   scene::Scene scene = load(c.scene_path);
   sa.contact = !c.no_contact;
+  sa.eee = !c.no_eee;
   sa.layers = !c.no_layers;
   sa.threads = threads;
   pipeline::Solution s = pipeline::run(scene, pipeline::run_options(sa));
@@ -57,6 +59,7 @@ Command add_solve_command(CLI::App& app, int& threads) {
   solve_cmd->add_option("--mesh", sa.mesh, "discontinuity (default) or uniform")->check(CLI::IsMember({"uniform", "discontinuity"}));
   solve_cmd->add_option("--significance", sa.significance, "drop (emitter, occluder) pairs whose largest effect is below this fraction (docs/significance.md)")->check(CLI::Range(pipeline::kMinSignificance, pipeline::kMaxSignificance));
   solve_cmd->add_flag("--no-contact", c->no_contact, "no contact curves where faces touch or cross (docs/contact-curves.md)");
+  solve_cmd->add_flag("--no-eee", c->no_eee, "no EEE curves (an emitter edge and two skew occluder edges): faster on cluttered scenes");
   solve_cmd->add_flag("--no-layers", c->no_layers, "no layers across penumbra strips (docs/architecture.md, the discontinuity mesh)");
   solve_cmd->add_option("--basis", sa.basis, "quadratic (default), linear, constant or gouraud")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
   solve_cmd->add_option("--max-edge", sa.max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);

@@ -51,6 +51,7 @@ json options_json(const pipeline::Solution& s) {
           {"threads", o.threads},
           {"significance", o.critical.significance},
           {"contact", o.critical.contact},
+          {"eee", o.critical.eee},
           {"layers", o.layers && o.mesh == "discontinuity" && o.basis == basis::Kind::kLinear},
           {"collocation_inset", s.collocation_inset}};
 }

@@ -41,6 +41,7 @@ RunOptions run_options(const SolveArguments& a) {
   check_range(a.significance, kMinSignificance, kMaxSignificance, "--significance");
   o.critical.significance = a.significance;
   o.critical.contact = a.contact;
+  o.critical.eee = a.eee;
   o.layers = a.layers;
   if (a.threads < 0)
     throw InputError("--threads", "value " + std::to_string(a.threads) + " is negative");

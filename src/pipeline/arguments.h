@@ -23,6 +23,7 @@ struct SolveArguments {
   double max_edge = 0;                     // --max-edge (0: scene diagonal / 16)
   double significance = 0;                 // --significance
   bool contact = true;                     // off with --no-contact
+  bool eee = true;                         // off with --no-eee
   bool layers = true;                      // off with --no-layers
   bool direct_only = false;                // --direct-only
   std::string direct = "exact";            // --direct exact|sampled

@@ -110,6 +110,20 @@ TEST(Cli, StatsCountTheCriticalSegmentsByKind) {
   EXPECT_EQ(total, stats["critical_segments"].get<std::size_t>());
   EXPECT_EQ(by_kind["EEE"].get<std::size_t>(), stats["eee_segments"].get<std::size_t>());
   EXPECT_GT(by_kind["EV"].get<std::size_t>(), 0u);
+  // The Cornell floor has one EEE curve behind the short block; --no-eee
+  // leaves it out, and the other classes as they were.
+  EXPECT_GT(by_kind["EEE"].get<std::size_t>(), 0u);
+  const fs::path without = dir / "without";
+  r = run_cli("solve " + (kSource / "scenes/cornell_box.json").string() + " -o " + without.string() +
+                  " --basis constant --direct-only --max-edge 0.2 --no-image --no-eee",
+              dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto stats2 = nlohmann::json::parse(test::slurp(without / "stats.json"));
+  EXPECT_EQ(stats2["discontinuity"]["segments_by_kind"]["EEE"].get<std::size_t>(), 0u);
+  EXPECT_EQ(stats2["eee_segments"].get<std::size_t>(), 0u);
+  for (const char* kind : {"EV", "VE", "plane", "contact", "proximity"})
+    EXPECT_EQ(stats2["discontinuity"]["segments_by_kind"][kind], by_kind[kind]) << kind;
+  EXPECT_FALSE(stats2["options"]["eee"].get<bool>());
 }
 
 TEST(Cli, ProbeIsIdenticalForOneAndTwoThreads) {
