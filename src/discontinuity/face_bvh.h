@@ -5,6 +5,7 @@
 // face that meets the region, and may return a few that do not.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -52,10 +53,58 @@ class FaceBvh {
     return find_face([&](const Bounds3& box) { return segment_meets(box, a, b, tolerance); }, visit);
   }
 
+  // Calls visit(f) for the faces of every leaf whose box `keep(box)` accepts
+  // (keep must accept every ancestor's box of a face it would accept; the
+  // faces' own boxes are not tested), nearer children of x first; stops and
+  // returns true as soon as visit does. `nodes_visited` (if given) is
+  // increased by the nodes tested.
+  template <typename Keep, typename Visit>
+  bool search(const Vec3& x, Keep keep, Visit visit, std::uint64_t* nodes_visited) const {
+    if (nodes.empty()) return false;
+    // At most one entry per level and one more: the depth is below 40 for
+    // any face count an int holds.
+    int stack[160];
+    int top = 0;
+    stack[top++] = 0;
+    std::uint64_t visited = 0;
+    bool stopped = false;
+    while (top > 0 && !stopped) {
+      const Node& node = nodes[std::size_t(stack[--top])];
+      ++visited;
+      if (!keep(node.bounds)) continue;
+      if (node.left < 0) {
+        for (int i = node.first; i < node.first + node.count && !stopped; ++i)
+          stopped = visit(order[std::size_t(i)]);
+        continue;
+      }
+      const double dl = distance_squared(nodes[std::size_t(node.left)].bounds, x);
+      const double dr = distance_squared(nodes[std::size_t(node.right)].bounds, x);
+      // Pushed last, popped first: the nearer child.
+      if (dl <= dr) {
+        stack[top++] = node.right;
+        stack[top++] = node.left;
+      } else {
+        stack[top++] = node.left;
+        stack[top++] = node.right;
+      }
+    }
+    if (nodes_visited) *nodes_visited += visited;
+    return stopped;
+  }
+
   // Does segment a-b pass through box `box` grown by `tolerance`? (Slab test.)
   static bool segment_meets(const Bounds3& box, const Vec3& a, const Vec3& b, double tolerance);
 
  private:
+  static double distance_squared(const Bounds3& b, const Vec3& x) {
+    double s = 0;
+    for (int i = 0; i < 3; ++i) {
+      const double d = std::max({b.lo[i] - x[i], 0.0, x[i] - b.hi[i]});
+      s += d * d;
+    }
+    return s;
+  }
+
   // The walk every query is: the faces whose bounds, and whose nodes'
   // bounds, `may_hold(box)` accepts, handed to `visit` in the tree's order
   // until it returns true (then true, else false).

@@ -78,7 +78,9 @@
 #include <cmath>
 #include <iterator>
 #include <numeric>
+#include <optional>
 
+#include "discontinuity/face_bvh.h"
 #include "geometry/lambert.h"
 #include "geometry/polygon.h"
 #include "transport/exact_direct_internal.h"
@@ -90,7 +92,7 @@ using namespace backprojection;
 struct ExactDirect::Impl {
   std::vector<FaceData> faces;
   std::vector<EmitterData> emitters;
-  FaceTree tree;
+  std::optional<discontinuity::FaceBvh> tree;  // over the faces' boxes
   double scene_extent = 0;  // the largest absolute coordinate of any vertex
 };
 
@@ -98,12 +100,10 @@ ExactDirect::ExactDirect(const scene::Scene& scene_, const ExactDirectOptions& o
     : scene(scene_), options(options_), impl(new Impl) {
   const int m = int(scene.faces.size());
   impl->faces.resize(m);
-  std::vector<Bounds3> face_bounds(static_cast<std::size_t>(m));
   for (int f = 0; f < m; ++f) {
     const scene::Face& face = scene.faces[f];
     FaceData& d = impl->faces[f];
     d.bounds = polygon_bounds(face.vertices);
-    face_bounds[std::size_t(f)] = d.bounds;
     for (const Vec3& p : face.vertices)
       impl->scene_extent = std::max(impl->scene_extent, max_abs_coordinate(p));
     if (face.vertices.size() < 3) continue;
@@ -165,7 +165,7 @@ ExactDirect::ExactDirect(const scene::Scene& scene_, const ExactDirectOptions& o
       if (in_front) d.is_candidate[std::size_t(f)] = true;
     }
   }
-  impl->tree.build_tree(face_bounds);
+  impl->tree.emplace(scene);
 }
 
 ExactDirect::~ExactDirect() { delete impl; }
@@ -382,7 +382,7 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
         if (!box_reaches(b, x, h)) return false;
       return true;
     };
-    umbra = impl->tree.search(x, keep, project_face, counters ? &counters->nodes_visited : nullptr);
+    umbra = impl->tree->search(x, keep, project_face, counters ? &counters->nodes_visited : nullptr);
     // Back into face order (each face is in one leaf, its pieces in order).
     std::sort(shadows.begin(), shadows.end(), [](const Shadow& a, const Shadow& b) {
       return a.face < b.face || (a.face == b.face && a.piece < b.piece);
@@ -664,7 +664,7 @@ Rgb ExactDirect::irradiance_impl(const Vec3& x, const Vec3& n, int receiver,
     };
     bool blocked = false;
     if (options.bvh_cull) {
-      blocked = impl->tree.search(
+      blocked = impl->tree->search(
           x, [&](const Bounds3& box) { return box.overlaps(seg); }, blocks, nullptr);
     } else {
       for (int f = 0; f < int(scene.faces.size()) && !blocked; ++f) blocked = blocks(f);

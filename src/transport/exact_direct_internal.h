@@ -55,7 +55,6 @@ constexpr double kConeMargin = 1e-3;
 // The margin is over 10^4 times that, and costs nothing measurable in
 // culling.
 constexpr double kCullMargin = 1e-10;
-constexpr int kBvhLeafSize = 4;
 
 struct FaceData {
   Bounds3 bounds;
@@ -90,114 +89,6 @@ struct EmitterData {
   // emit, every face is a candidate and the per-query tests do the culling.
   bool has_candidates = false;
   std::vector<bool> is_candidate;
-};
-
-// A bounding volume hierarchy over the faces' boxes (median splits, as
-// discontinuity::FaceBvh; that class only answers planar-region and
-// half-space queries, and the shaft is a convex volume).
-struct FaceTree {
-  struct Node {
-    Bounds3 bounds;
-    int left = -1, right = -1;  // children, or -1 for a leaf
-    int first = 0, count = 0;   // leaf: faces order[first, first + count)
-  };
-  std::vector<Node> nodes;
-  std::vector<int> order;
-
-  void build_tree(const std::vector<Bounds3>& face_bounds) {
-    const int n = int(face_bounds.size());
-    std::vector<Vec3> centres(static_cast<std::size_t>(n));
-    for (int f = 0; f < n; ++f) {
-      const Bounds3& b = face_bounds[std::size_t(f)];
-      // A face without vertices (empty bounds) gets some finite centre: it
-      // meets no query anyway, and the split's comparisons stay ordered.
-      if (!b.empty()) centres[std::size_t(f)] = (b.lo + b.hi) * 0.5;
-    }
-    order.resize(std::size_t(n));
-    std::iota(order.begin(), order.end(), 0);
-    if (n == 0) return;
-    nodes.reserve(std::size_t(2 * n));
-    build(0, n, face_bounds, centres);
-  }
-
-  int build(int first, int count, const std::vector<Bounds3>& face_bounds,
-            const std::vector<Vec3>& centres) {
-    const int id = int(nodes.size());
-    nodes.push_back({});
-    Bounds3 b, cb;
-    for (int i = first; i < first + count; ++i) {
-      const int f = order[std::size_t(i)];
-      b.extend(face_bounds[std::size_t(f)]);
-      cb.extend(centres[std::size_t(f)]);
-    }
-    nodes[std::size_t(id)].bounds = b;
-    if (count <= kBvhLeafSize) {
-      nodes[std::size_t(id)].first = first;
-      nodes[std::size_t(id)].count = count;
-      return id;
-    }
-    const Vec3 d = cb.diagonal();
-    const int axis = d.x >= d.y && d.x >= d.z ? 0 : (d.y >= d.z ? 1 : 2);
-    const int half = count / 2;
-    // Median split by centre, ties broken by face index: the tree depends on
-    // the scene only (and its depth is at most log2(faces) + 1).
-    auto begin = order.begin() + first;
-    std::nth_element(begin, begin + half, begin + count, [&](int a, int c) {
-      const double ka = centres[std::size_t(a)][axis], kc = centres[std::size_t(c)][axis];
-      return ka < kc || (ka == kc && a < c);
-    });
-    const int left = build(first, half, face_bounds, centres);
-    const int right = build(first + half, count - half, face_bounds, centres);
-    nodes[std::size_t(id)].left = left;
-    nodes[std::size_t(id)].right = right;
-    return id;
-  }
-
-  // Calls visit(f) for the faces of every leaf whose box `keep(box)` accepts
-  // (keep must accept every ancestor's box of a face it would accept), nearer
-  // children of x first; stops and returns true as soon as visit does.
-  template <typename Keep, typename Visit>
-  bool search(const Vec3& x, Keep keep, Visit visit, std::uint64_t* nodes_visited) const {
-    if (nodes.empty()) return false;
-    // At most one entry per level and one more: the depth is below 40 for
-    // any face count an int holds.
-    int stack[160];
-    int top = 0;
-    stack[top++] = 0;
-    std::uint64_t visited = 0;
-    bool stopped = false;
-    while (top > 0 && !stopped) {
-      const Node& node = nodes[std::size_t(stack[--top])];
-      ++visited;
-      if (!keep(node.bounds)) continue;
-      if (node.left < 0) {
-        for (int i = node.first; i < node.first + node.count && !stopped; ++i)
-          stopped = visit(order[std::size_t(i)]);
-        continue;
-      }
-      const double dl = distance_squared(nodes[std::size_t(node.left)].bounds, x);
-      const double dr = distance_squared(nodes[std::size_t(node.right)].bounds, x);
-      // Pushed last, popped first: the nearer child.
-      if (dl <= dr) {
-        stack[top++] = node.right;
-        stack[top++] = node.left;
-      } else {
-        stack[top++] = node.left;
-        stack[top++] = node.right;
-      }
-    }
-    if (nodes_visited) *nodes_visited += visited;
-    return stopped;
-  }
-
-  static double distance_squared(const Bounds3& b, const Vec3& x) {
-    double s = 0;
-    for (int i = 0; i < 3; ++i) {
-      const double d = std::max({b.lo[i] - x[i], 0.0, x[i] - b.hi[i]});
-      s += d * d;
-    }
-    return s;
-  }
 };
 
 // An affine function dot(p - x, m) + c whose positive side a face must reach
