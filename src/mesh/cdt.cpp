@@ -74,26 +74,13 @@
 namespace penumbra::mesh::detail {
 
 void Refiner::build() {
-  const int n = int(in.outer.size());
-  PENUMBRA_CHECK_GE(n, 3);
-  PENUMBRA_CHECK(in.edge_points.empty() || int(in.edge_points.size()) == n);
-  PENUMBRA_CHECK(in.max_edge > 0 && std::isfinite(in.max_edge));
-  PENUMBRA_CHECK(in.min_angle_degrees > 0 && in.min_angle_degrees <= 20.7);
+  std::vector<Vec2> points;
+  std::vector<int> point_edge;
+  input_points(in, points, point_edge);
   max_edge_squared = in.max_edge * in.max_edge;
   const double sine = std::sin(in.min_angle_degrees * kPi / 180);
   sine_squared = sine * sine;
 
-  std::vector<Vec2> points = in.outer;
-  std::vector<int> point_edge(static_cast<std::size_t>(n));
-  std::iota(point_edge.begin(), point_edge.end(), 0);
-  if (!in.edge_points.empty())
-    for (int k = 0; k < n; ++k)
-      for (const Vec2& p : in.edge_points[std::size_t(k)]) {
-        points.push_back(p);
-        point_edge.push_back(k);
-      }
-  points.insert(points.end(), in.interior_points.begin(), in.interior_points.end());
-  point_edge.resize(points.size(), -1);
   double extent = 0;
   for (const Vec2& p : points) extent = std::max({extent, std::abs(p.x), std::abs(p.y)});
   eps = 1e-12 * extent;  // "on a constraint", as mesh_polygon
@@ -132,28 +119,13 @@ void Refiner::build() {
       number(cdt.insert(point(corner)));
   }
 
-  chain.assign(std::size_t(n), {});
-  int next = n;
-  for (int k = 0; k < n; ++k) {
-    chain[std::size_t(k)].push_back(vh[std::size_t(k)]);
-    const int m = in.edge_points.empty() ? 0 : int(in.edge_points[std::size_t(k)].size());
-    for (int j = 0; j < m; ++j) chain[std::size_t(k)].push_back(vh[std::size_t(next++)]);
-    chain[std::size_t(k)].push_back(vh[std::size_t((k + 1) % n)]);
-  }
-  for (const auto& c : chain)
-    for (std::size_t j = 0; j + 1 < c.size(); ++j)
-      if (c[j] != c[j + 1]) cdt.insert_constraint(c[j], c[j + 1]);
-  for (const auto& s : in.segments) {
-    PENUMBRA_CHECK(s[0] >= 0 && s[0] < int(points.size()) && s[1] >= 0 &&
-                   s[1] < int(points.size()));
-    if (vh[std::size_t(s[0])] != vh[std::size_t(s[1])])
-      cdt.insert_constraint(vh[std::size_t(s[0])], vh[std::size_t(s[1])]);
-  }
+  chain = insert_input_constraints(cdt, in, vh);
   // Crossings CGAL inserted are vertices too.
   for (auto v = cdt.finite_vertices_begin(); v != cdt.finite_vertices_end(); ++v) number(v);
   input_vertices = cdt.number_of_vertices();
 
   // Labels, by walking each input constraint along the constrained edges.
+  const int n = int(in.outer.size());
   for (int k = 0; k < n; ++k) {
     const auto& c = chain[std::size_t(k)];
     for (std::size_t j = 0; j + 1 < c.size(); ++j)

@@ -17,9 +17,58 @@
 
 #include "geometry/polygon.h"
 #include "geometry/vec.h"
+#include "mesh/cdt.h"
 #include "util/check.h"
 
 namespace penumbra::mesh::detail {
+
+// Checks the input both meshers take and lists its points as cdt.h numbers
+// them (the outer corners, the points of each outer edge in order, the
+// interior points) with, per point, the outer edge it lies on (-1 inside).
+inline void input_points(const CdtInput& in, std::vector<Vec2>& points, std::vector<int>& point_edge) {
+  const int n = int(in.outer.size());
+  PENUMBRA_CHECK_GE(n, 3);
+  PENUMBRA_CHECK(in.edge_points.empty() || int(in.edge_points.size()) == n);
+  PENUMBRA_CHECK(in.max_edge > 0 && std::isfinite(in.max_edge));
+  PENUMBRA_CHECK(in.min_angle_degrees > 0 && in.min_angle_degrees <= 20.7);
+  points = in.outer;
+  point_edge.resize(std::size_t(n));
+  for (int k = 0; k < n; ++k) point_edge[std::size_t(k)] = k;
+  if (!in.edge_points.empty())
+    for (int k = 0; k < n; ++k)
+      for (const Vec2& p : in.edge_points[std::size_t(k)]) {
+        points.push_back(p);
+        point_edge.push_back(k);
+      }
+  points.insert(points.end(), in.interior_points.begin(), in.interior_points.end());
+  point_edge.resize(points.size(), -1);
+}
+
+// Inserts the input's constraints into `cdt`, whose vertex vh[i] is input
+// point i: each outer edge as its chain (corner k, the points of edge k,
+// corner k + 1), then the segments. Returns the chains.
+template <typename Cdt>
+std::vector<std::vector<typename Cdt::Vertex_handle>> insert_input_constraints(
+    Cdt& cdt, const CdtInput& in, const std::vector<typename Cdt::Vertex_handle>& vh) {
+  const std::size_t n = in.outer.size();
+  std::vector<std::vector<typename Cdt::Vertex_handle>> chain(n);
+  std::size_t next = n;
+  for (std::size_t k = 0; k < n; ++k) {
+    chain[k].push_back(vh[k]);
+    const std::size_t m = in.edge_points.empty() ? 0 : in.edge_points[k].size();
+    for (std::size_t j = 0; j < m; ++j) chain[k].push_back(vh[next++]);
+    chain[k].push_back(vh[(k + 1) % n]);
+  }
+  for (const auto& c : chain)
+    for (std::size_t j = 0; j + 1 < c.size(); ++j)
+      if (c[j] != c[j + 1]) cdt.insert_constraint(c[j], c[j + 1]);
+  for (const auto& s : in.segments) {
+    PENUMBRA_CHECK(s[0] >= 0 && s[0] < int(vh.size()) && s[1] >= 0 && s[1] < int(vh.size()));
+    if (vh[std::size_t(s[0])] != vh[std::size_t(s[1])])
+      cdt.insert_constraint(vh[std::size_t(s[0])], vh[std::size_t(s[1])]);
+  }
+  return chain;
+}
 
 // The key of the undirected edge between vertices numbered a and b.
 inline std::uint64_t edge_key(int a, int b) {

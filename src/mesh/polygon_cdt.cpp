@@ -179,23 +179,10 @@ int first_edge_point_number(const CdtInput& input, int edge) {
 
 CdtMesh mesh_polygon(const CdtInput& in) {
   const int n = int(in.outer.size());
-  PENUMBRA_CHECK_GE(n, 3);
-  PENUMBRA_CHECK(in.edge_points.empty() || int(in.edge_points.size()) == n);
-  PENUMBRA_CHECK(in.max_edge > 0 && std::isfinite(in.max_edge));
-  PENUMBRA_CHECK(in.min_angle_degrees > 0 && in.min_angle_degrees <= 20.7);
-
   // Input points, numbered as cdt.h says.
-  std::vector<Vec2> points = in.outer;
-  std::vector<int> point_edge(n);
-  for (int k = 0; k < n; ++k) point_edge[k] = k;
-  if (!in.edge_points.empty())
-    for (int k = 0; k < n; ++k)
-      for (const Vec2& p : in.edge_points[k]) {
-        points.push_back(p);
-        point_edge.push_back(k);
-      }
-  points.insert(points.end(), in.interior_points.begin(), in.interior_points.end());
-  point_edge.resize(points.size(), -1);
+  std::vector<Vec2> points;
+  std::vector<int> point_edge;
+  detail::input_points(in, points, point_edge);
 
   // "On a constraint": within 1e-12 of the input's size (Steiner points are
   // off theirs by rounding, 1e-16 of the coordinates).
@@ -213,25 +200,9 @@ CdtMesh mesh_polygon(const CdtInput& in) {
   }
   PENUMBRA_CHECK_EQ(cdt.dimension(), 2);
 
-  // The boundary chain: corner k, the points of edge k, corner k+1.
-  std::vector<std::vector<Vh>> chain(n);
-  {
-    int next = n;
-    for (int k = 0; k < n; ++k) {
-      chain[k].push_back(vh[k]);
-      const int m = in.edge_points.empty() ? 0 : int(in.edge_points[k].size());
-      for (int j = 0; j < m; ++j) chain[k].push_back(vh[next++]);
-      chain[k].push_back(vh[(k + 1) % n]);
-    }
-  }
-  for (const auto& c : chain)
-    for (std::size_t j = 0; j + 1 < c.size(); ++j)
-      if (c[j] != c[j + 1]) cdt.insert_constraint(c[j], c[j + 1]);
-  for (const auto& s : in.segments) {
-    PENUMBRA_CHECK(s[0] >= 0 && s[0] < int(points.size()) && s[1] >= 0 &&
-                   s[1] < int(points.size()));
-    if (vh[s[0]] != vh[s[1]]) cdt.insert_constraint(vh[s[0]], vh[s[1]]);
-  }
+  // The boundary chain per outer edge (corner k, the points of edge k,
+  // corner k+1), and the segments.
+  const std::vector<std::vector<Vh>> chain = detail::insert_input_constraints(cdt, in, vh);
 
   // Mark the domain: a face is inside when reaching it from the infinite face
   // crosses the boundary an odd number of times. Unlike CGAL's default
