@@ -219,6 +219,17 @@ VisibilitySums sample_visibility(const raytrace::RayScene& rays, const Vec3& x, 
                                  const Vec3& tn, int face_t, int strata, int nodes, Rng& rng) {
   VisibilitySums sums;
   NodeValues phi{};
+  // One sample y (barycentrics lambda, kernel weight w > 0) and its ray.
+  auto add = [&](const Vec3& y, const Bary& lambda, double w) {
+    shape_values(nodes, lambda, phi);
+    bool seen = !rays.occluded(x, y, face_x, face_t);
+    sums.weight_all += w;
+    if (seen) sums.visible_all += w;
+    for (int k = 0; k < nodes; ++k) {
+      sums.weight[k] += w * phi[k];
+      if (seen) sums.visible[k] += w * phi[k];
+    }
+  };
   for (int i = 0; i < strata; ++i)
     for (int j = 0; j < strata; ++j) {
       double u = (i + rng.uniform()) / strata, v = (j + rng.uniform()) / strata;
@@ -227,29 +238,12 @@ VisibilitySums sample_visibility(const raytrace::RayScene& rays, const Vec3& x, 
       if (w == 0) continue;
       // The barycentrics of the warped sample (square_to_triangle).
       double s = std::sqrt(u);
-      Bary lambda{1 - s, s * (1 - v), s * v};
-      shape_values(nodes, lambda, phi);
-      bool seen = !rays.occluded(x, y, face_x, face_t);
-      sums.weight_all += w;
-      if (seen) sums.visible_all += w;
-      for (int k = 0; k < nodes; ++k) {
-        sums.weight[k] += w * phi[k];
-        if (seen) sums.visible[k] += w * phi[k];
-      }
+      add(y, Bary{1 - s, s * (1 - v), s * v}, w);
     }
   Vec3 y;
-  if (sums.weight_all == 0 && detail::point_in_front(x, n, a, b, c, y)) {
-    const double w = detail::kernel_weight(x, n, y, tn);
-    if (w > 0) {
-      shape_values(nodes, barycentric(y, a, b, c), phi);
-      const bool seen = !rays.occluded(x, y, face_x, face_t);
-      sums.weight_all = w;
-      if (seen) sums.visible_all = w;
-      for (int k = 0; k < nodes; ++k) {
-        sums.weight[k] = w * phi[k];
-        if (seen) sums.visible[k] = w * phi[k];
-      }
-    }
+  if (sums.weight_all == 0) {
+    const double w = detail::point_in_front(x, n, a, b, c, tn, y);
+    if (w > 0) add(y, barycentric(y, a, b, c), w);
   }
   return sums;
 }

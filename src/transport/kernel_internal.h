@@ -39,20 +39,21 @@ inline double kernel_weight(const Vec3& x, const Vec3& n, const Vec3& y, const V
   return std::max(0.0, dot(n, d)) * std::max(0.0, -dot(tn, d)) / (r2 * r2);
 }
 
-// For a triangle abc that crosses x's tangent plane (unit normal n) and of
-// whose stratified samples none fell in front of it: a point of the part in
-// front (the mean of that part's corners, inside it), at which one shadow
-// ray stands for the part, so that the part's light is not taken for
-// hidden for want of a sample (the fraction of no sample would be 0).
-// False if no part of abc lies in front.
-inline bool point_in_front(const Vec3& x, const Vec3& n, const Vec3& a, const Vec3& b, const Vec3& c,
-                           Vec3& y) {
+// For a triangle abc (unit normal tn) that crosses x's tangent plane (unit
+// normal n) and of whose stratified samples none fell in front of it: a
+// point y of the part in front (the mean of that part's corners, inside
+// it), at which one shadow ray stands for the part, so that the part's
+// light is not taken for hidden for want of a sample (the fraction of no
+// sample would be 0). Returns the kernel weight at y, 0 if no part of abc
+// lies in front or y has none.
+inline double point_in_front(const Vec3& x, const Vec3& n, const Vec3& a, const Vec3& b, const Vec3& c,
+                             const Vec3& tn, Vec3& y) {
   const std::vector<Vec3> front = clip_polygon({a, b, c}, x, n);
-  if (front.size() < 3) return false;
+  if (front.size() < 3) return 0;
   Vec3 sum;
   for (const Vec3& p : front) sum += p;
   y = sum / double(front.size());
-  return dot(n, y - x) > 0;
+  return dot(n, y - x) > 0 ? kernel_weight(x, n, y, tn) : 0.0;
 }
 
 // Seeds of matrix row i and of the direct term at collocation point i: a

@@ -39,7 +39,7 @@ double visible_fraction(const raytrace::RayScene& rays, const Vec3& x, const Vec
       if (!rays.occluded(x, y, face_x, face_t)) visible_sum += w;
     }
   Vec3 y;
-  if (weight_sum == 0 && detail::point_in_front(x, n, a, b, c, y) && detail::kernel_weight(x, n, y, tn) > 0)
+  if (weight_sum == 0 && detail::point_in_front(x, n, a, b, c, tn, y) > 0)
     return rays.occluded(x, y, face_x, face_t) ? 0.0 : 1.0;
   return weight_sum > 0 ? visible_sum / weight_sum : 0.0;
 }
@@ -92,7 +92,7 @@ double adaptive_visible_fraction(const raytrace::RayScene& rays, const Vec3& x, 
         }
     }
   Vec3 y;
-  if (weight_sum == 0 && detail::point_in_front(x, n, a, b, c, y) && weight(y) > 0) {
+  if (weight_sum == 0 && detail::point_in_front(x, n, a, b, c, tn, y) > 0) {
     ++used;
     weight_sum = 1;
     visible_sum = rays.occluded(x, y, face_x, face_t) ? 0 : 1;

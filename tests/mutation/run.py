@@ -282,8 +282,8 @@ MUTATIONS = [
     Mutation(
         "no-ray-for-the-part-in-front",
         "src/transport/transport.cpp",
-        "if (weight_sum == 0 && detail::point_in_front(x, n, a, b, c, y) && detail::kernel_weight(x, n, y, tn) > 0)",
-        "if (false && detail::point_in_front(x, n, a, b, c, y))",
+        "if (weight_sum == 0 && detail::point_in_front(x, n, a, b, c, tn, y) > 0)\n    return",
+        "if (false && detail::point_in_front(x, n, a, b, c, tn, y) > 0)\n    return",
         "test_transport", "PointGather.*",
         "an element crossing the tangent plane is taken for hidden when no sample fell in front"),
 ]
