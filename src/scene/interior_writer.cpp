@@ -32,6 +32,15 @@ void append_micrometres(std::string& out, std::int64_t v) {
   out.append(digits, std::size_t(n));
 }
 
+// A point's three coordinates, `separator` between them.
+void append_point(std::string& out, const Point& q, const char* separator) {
+  append_micrometres(out, q[0]);
+  out += separator;
+  append_micrometres(out, q[1]);
+  out += separator;
+  append_micrometres(out, q[2]);
+}
+
 void append_number(std::string& out, double v) {
   char buffer[32];
   char* end = std::to_chars(buffer, buffer + sizeof buffer, v).ptr;
@@ -116,11 +125,7 @@ void write_inline(const Geometry& g, const std::vector<bool>& used, const Camera
     for (std::uint32_t k = 0; k < p.count; ++k) {
       const Point& q = g.points[p.first + k];
       s += k ? ", [" : "[";
-      append_micrometres(s, q[0]);
-      s += ", ";
-      append_micrometres(s, q[1]);
-      s += ", ";
-      append_micrometres(s, q[2]);
+      append_point(s, q, ", ");
       s += "]";
     }
     s += "], \"material\": \"";
@@ -176,11 +181,7 @@ void write_obj(const Geometry& g, const std::vector<bool>& used, const CameraSpe
       auto [it, inserted] = index.try_emplace(q, std::uint32_t(index.size() + 1));
       if (inserted) {
         v += "v ";
-        append_micrometres(v, q[0]);
-        v += ' ';
-        append_micrometres(v, q[1]);
-        v += ' ';
-        append_micrometres(v, q[2]);
+        append_point(v, q, " ");
         v += '\n';
       }
       f += ' ';
