@@ -230,16 +230,13 @@ VisibilitySums sample_visibility(const raytrace::RayScene& rays, const Vec3& x, 
       if (seen) sums.visible[k] += w * phi[k];
     }
   };
-  for (int i = 0; i < strata; ++i)
-    for (int j = 0; j < strata; ++j) {
-      double u = (i + rng.uniform()) / strata, v = (j + rng.uniform()) / strata;
-      Vec3 y = square_to_triangle(u, v, a, b, c);
-      double w = detail::kernel_weight(x, n, y, tn);
-      if (w == 0) continue;
-      // The barycentrics of the warped sample (square_to_triangle).
-      double s = std::sqrt(u);
-      add(y, Bary{1 - s, s * (1 - v), s * v}, w);
-    }
+  detail::for_each_stratified_sample(strata, a, b, c, rng, [&](double u, double v, const Vec3& y) {
+    const double w = detail::kernel_weight(x, n, y, tn);
+    if (w == 0) return;
+    // The barycentrics of the warped sample (square_to_triangle).
+    const double s = std::sqrt(u);
+    add(y, Bary{1 - s, s * (1 - v), s * v}, w);
+  });
   Vec3 y;
   if (sums.weight_all == 0) {
     const double w = detail::point_in_front(x, n, a, b, c, tn, y);

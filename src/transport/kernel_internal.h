@@ -18,6 +18,7 @@
 
 #include "geometry/lambert.h"
 #include "geometry/polygon.h"
+#include "geometry/sampling.h"
 #include "geometry/vec.h"
 #include "mesh/mesh.h"
 #include "raytrace/ray_scene.h"
@@ -37,6 +38,18 @@ inline double kernel_weight(const Vec3& x, const Vec3& n, const Vec3& y, const V
   double r2 = length_squared(d);
   if (r2 == 0) return 0.0;
   return std::max(0.0, dot(n, d)) * std::max(0.0, -dot(tn, d)) / (r2 * r2);
+}
+
+// Calls visit(u, v, y) for strata x strata stratified samples of triangle
+// abc, y = square_to_triangle(u, v, a, b, c), u drawn before v in each.
+template <class Visit>
+void for_each_stratified_sample(int strata, const Vec3& a, const Vec3& b, const Vec3& c, Rng& rng,
+                                Visit&& visit) {
+  for (int i = 0; i < strata; ++i)
+    for (int j = 0; j < strata; ++j) {
+      const double u = (i + rng.uniform()) / strata, v = (j + rng.uniform()) / strata;
+      visit(u, v, square_to_triangle(u, v, a, b, c));
+    }
 }
 
 // For a triangle abc (unit normal tn) that crosses x's tangent plane (unit

@@ -29,15 +29,12 @@ double visible_fraction(const raytrace::RayScene& rays, const Vec3& x, const Vec
                         const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& tn, int face_t,
                         int strata, Rng& rng) {
   double weight_sum = 0, visible_sum = 0;
-  for (int i = 0; i < strata; ++i)
-    for (int j = 0; j < strata; ++j) {
-      double u = (i + rng.uniform()) / strata, v = (j + rng.uniform()) / strata;
-      Vec3 y = square_to_triangle(u, v, a, b, c);
-      double w = detail::kernel_weight(x, n, y, tn);
-      if (w == 0) continue;
-      weight_sum += w;
-      if (!rays.occluded(x, y, face_x, face_t)) visible_sum += w;
-    }
+  detail::for_each_stratified_sample(strata, a, b, c, rng, [&](double, double, const Vec3& y) {
+    const double w = detail::kernel_weight(x, n, y, tn);
+    if (w == 0) return;
+    weight_sum += w;
+    if (!rays.occluded(x, y, face_x, face_t)) visible_sum += w;
+  });
   Vec3 y;
   if (weight_sum == 0 && detail::point_in_front(x, n, a, b, c, tn, y) > 0)
     return rays.occluded(x, y, face_x, face_t) ? 0.0 : 1.0;
