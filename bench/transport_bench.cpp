@@ -15,7 +15,7 @@
 // 30k faces (`penumbra generate`, seed 1), on one thread (cpu_ms/pt: its CPU
 // time per point), by path (ExactDirectOptions): 0 plain (every face tested,
 // the boolean always run), 1 the BVH cull, 2 and the one-piece umbra test,
-// 3 and the union umbra test (the default). The same points for every path
+// 3 and the union umbra test, 4 and the hider cache (the default). The same points for every path
 // of a size; each path's answers must be the same bits as those of the first
 // path run on that office (the benchmark fails otherwise), and the checksum
 // is their sum. docs/PERFORMANCE.md, "Exact direct light at scale".
@@ -227,6 +227,7 @@ void BM_ExactDirect(benchmark::State& state) {
   o.bvh_cull = path >= 1;
   o.umbra_test = path >= 2;
   o.union_umbra_test = path >= 3;
+  o.hider_cache = path >= 4;
   const transport::ExactDirect exact(s, o);
   int emitters = 0;
   for (int f = 0; f < int(s.faces.size()); ++f) emitters += s.material_of(f).emits() ? 1 : 0;
@@ -266,6 +267,7 @@ void BM_ExactDirect(benchmark::State& state) {
   state.counters["shaft/pt"] = double(counters.faces_in_shaft) / n;
   state.counters["umbrae/pt"] = double(counters.umbrae) / n;
   state.counters["unions/pt"] = double(counters.union_umbrae) / n;
+  state.counters["cached/pt"] = double(counters.cached_umbrae) / n;
   state.counters["booleans/pt"] = double(counters.booleans) / n;
   state.counters["checksum"] = checksum;  // sum of H over points and channels
 }
@@ -274,7 +276,7 @@ void BM_ExactDirect(benchmark::State& state) {
 
 BENCHMARK(BM_ExactDirect)
     ->ArgNames({"faces", "path"})
-    ->ArgsProduct({{1000, 3000, 10000, 30000}, {0, 1, 2, 3}})
+    ->ArgsProduct({{1000, 3000, 10000, 30000}, {0, 1, 2, 3, 4}})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DefaultMesh)
     ->ArgNames({"linear", "threads"})

@@ -122,6 +122,11 @@ struct DiscontinuityMeshStats {
   std::size_t skinny_elements_elsewhere = 0;
   double min_angle_outside_thin_parts = 180;
   double seconds = 0;
+  // The light that sizes the layers (LightFunction): points it was asked
+  // at, and the seconds those answers took, summed over threads (0 without
+  // layers).
+  std::size_t light_queries = 0;
+  double seconds_light = 0;
 };
 
 // The discontinuity mesher (Heckbert 1992, section 2.3): per face, the

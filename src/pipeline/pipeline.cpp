@@ -2,6 +2,7 @@
 
 #include "pipeline/closure.h"
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 
@@ -42,11 +43,24 @@ mesh::Mesh lit_discontinuity_mesh(const scene::Scene& scene,
   // The back-projection with its subtraction in doubles: the layers need the
   // light's shape, and this is most of the meshing time of a scene full of
   // penumbrae (docs/PERFORMANCE.md, "The lit mesher's light").
+  std::atomic<std::size_t> queries{0};
+  std::atomic<std::int64_t> nanoseconds{0};
   const mesh::LightFunction light = [&](int face, const Vec3& x) {
+    const auto t0 = std::chrono::steady_clock::now();
     const Rgb h = exact.irradiance_in_doubles(x, scene.faces[std::size_t(face)].normal, face);
+    queries.fetch_add(1, std::memory_order_relaxed);
+    nanoseconds.fetch_add(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                              std::chrono::steady_clock::now() - t0)
+                              .count(),
+                          std::memory_order_relaxed);
     return h[0] + h[1] + h[2];
   };
-  return mesh::discontinuity_mesh(scene, segments, max_edge, stats, light);
+  mesh::Mesh m = mesh::discontinuity_mesh(scene, segments, max_edge, stats, light);
+  if (stats) {
+    stats->light_queries = queries.load();
+    stats->seconds_light = 1e-9 * double(nanoseconds.load());
+  }
+  return m;
 }
 
 Solution run(const scene::Scene& scene, const RunOptions& o) {

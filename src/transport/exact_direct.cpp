@@ -52,6 +52,14 @@
 //   - Before it, a corner of E in front of x strictly outside every hull
 //     means light is seen around it: the union test could not succeed and is
 //     skipped (no answer changes).
+//   - `hider_cache`: each thread keeps, per emitter, the face whose piece
+//     last ended a search in an umbra, and gives it to the umbra test before
+//     searching. If it answers 0, so would the search: the face passes every
+//     whole-face test (so every box that holds it passes the node tests,
+//     which are those tests with a margin), the search reaches it unless an
+//     earlier umbra ends it, and the same test on the same doubles answers
+//     the same. Otherwise its projections are dropped and the search runs
+//     as before.
 //   - `union_umbra_test`: otherwise, when E is convex, E (clipped to x's
 //     front by the same polygon as in step 1) minus the union of the hulls is
 //     computed as convex pieces with exact (lazy) vertices, cutting along the
@@ -75,6 +83,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <iterator>
 #include <numeric>
@@ -94,10 +103,28 @@ struct ExactDirect::Impl {
   std::vector<EmitterData> emitters;
   std::optional<discontinuity::FaceBvh> tree;  // over the faces' boxes
   double scene_extent = 0;  // the largest absolute coordinate of any vertex
+  // Tells the threads' hider caches (ExactDirectOptions::hider_cache) of
+  // different instances apart.
+  std::uint64_t id = 0;
 };
+
+namespace {
+
+std::atomic<std::uint64_t> next_instance_id{1};
+
+// Per thread: for the instance `owner`, the face whose piece last covered
+// each emitter (-1: none yet). Any face index answers correctly (the test
+// is exact); a good one saves the search.
+struct HiderCache {
+  std::uint64_t owner = 0;
+  std::vector<int> hider;
+};
+
+}  // namespace
 
 ExactDirect::ExactDirect(const scene::Scene& scene_, const ExactDirectOptions& options_)
     : scene(scene_), options(options_), impl(new Impl) {
+  impl->id = next_instance_id.fetch_add(1, std::memory_order_relaxed);
   const int m = int(scene.faces.size());
   impl->faces.resize(m);
   for (int f = 0; f < m; ++f) {
@@ -266,7 +293,9 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
 
   // Everything one face contributes: its pieces' projections, appended to
   // `shadows` in piece order. True if one of them covers the whole emitter
-  // (and options.umbra_test): the answer is then exactly 0.
+  // (and options.umbra_test): the answer is then exactly 0, and `f` is
+  // kept as this emitter's hider.
+  int umbra_face = -1;
   auto project_face = [&](int f) {
     if (counters) ++counters->faces_tested;
     if (ed.has_candidates && !ed.is_candidate[std::size_t(f)]) return false;
@@ -354,8 +383,10 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
       // Umbra: the hull contains the emitter (its bounds first: the hull lies
       // within the bounds of `projected`, and the emitter's are its vertices').
       if (options.umbra_test && pb.lo_x <= ed.lo_x && pb.hi_x >= ed.hi_x && pb.lo_y <= ed.lo_y &&
-          pb.hi_y >= ed.hi_y && hull_contains_all(&shadow_points[first], count, e_face.local))
+          pb.hi_y >= ed.hi_y && hull_contains_all(&shadow_points[first], count, e_face.local)) {
+        umbra_face = f;
         return true;
+      }
     }
     // The whole polygon, kept if some piece reaches the emitter's bounds.
     if (whole && shadows.size() > pieces_before)
@@ -364,6 +395,27 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
   };
 
   bool umbra = false;
+  thread_local HiderCache cache;
+  const bool use_cache = options.hider_cache && options.umbra_test;
+  if (use_cache) {
+    if (cache.owner != impl->id) {
+      cache.owner = impl->id;
+      cache.hider.assign(scene.faces.size(), -1);
+    }
+    const int h = cache.hider[std::size_t(emitter)];
+    if (h >= 0) {
+      if (project_face(h)) {
+        if (counters) {
+          ++counters->umbrae;
+          ++counters->cached_umbrae;
+        }
+        return 0;
+      }
+      shadows.clear();
+      shadow_points.clear();
+      wholes.clear();
+    }
+  }
   if (options.bvh_cull) {
     // The node tests: the whole-face tests above, for a box (box_reaches).
     std::array<HalfSpace, 3> planes;
@@ -395,6 +447,7 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     // The boolean would find nothing of the emitter left (every point of it
     // is in this hull, so in the union): exactly 0, as it would return.
     if (counters) ++counters->umbrae;
+    if (use_cache) cache.hider[std::size_t(emitter)] = umbra_face;
     return 0;
   }
 

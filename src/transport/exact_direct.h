@@ -36,6 +36,13 @@ struct ExactDirectOptions {
   // provably covers the emitter (exact convex clipping, before the boolean;
   // convex emitters only).
   bool union_umbra_test = true;
+  // Before searching, try the face whose piece last covered this emitter
+  // (per thread): if one of its pieces covers the emitter from this point
+  // too, the search would reach that face (it passes every test the search
+  // prunes by) and end in the same umbra, so the 0 is returned without the
+  // search. Points asked one after another lie close together, and a wall
+  // between rooms hides the other room's lights from all of them.
+  bool hider_cache = true;
 };
 
 // What the queries did, summed over the calls given the same counters (for
@@ -47,6 +54,7 @@ struct ExactDirectCounters {
   std::uint64_t faces_in_shaft = 0;  // faces passing them: the occluders in the shaft
   std::uint64_t shadows = 0;         // projected pieces overlapping the emitter's bounds
   std::uint64_t umbrae = 0;          // pairs ended by the umbra test (exactly 0)
+  std::uint64_t cached_umbrae = 0;   // of them, by the face that last hid the emitter, unsearched
   std::uint64_t union_umbrae = 0;    // pairs ended by the union umbra test (exactly 0)
   std::uint64_t booleans = 0;        // pairs that ran the CGAL boolean
 };

@@ -49,6 +49,13 @@ class Mutation:
 
 MUTATIONS = [
     Mutation(
+        "hider-cache-trusted-untested",
+        "src/transport/exact_direct.cpp",
+        "    if (h >= 0) {\n      if (project_face(h)) {",
+        "    if (h >= 0) {\n      if (project_face(h) || true) {",
+        "test_transport", "ExactDirect.CulledAndPlainPaths*",
+        "exact direct light: the face that last hid an emitter is taken to hide it from every point"),
+    Mutation(
         "visible-fraction-unweighted",
         "src/transport/transport.cpp",
         "      double w = detail::kernel_weight(x, n, y, tn);\n      if (w == 0) continue;",

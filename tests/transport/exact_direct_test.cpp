@@ -686,17 +686,18 @@ TEST(ExactDirect, ThroughputOnCornellLikeScene) {
 
 // The plain path (every face tested in turn, the boolean always run) first,
 // then each shortcut added in turn, the default last, and the union test
-// without the others.
+// without the others. The hider cache only ever serves the umbra test.
 std::vector<ExactDirectOptions> all_paths() {
   std::vector<ExactDirectOptions> out;
-  for (int k = 0; k < 5; ++k) {
+  for (int k = 0; k < 6; ++k) {
     ExactDirectOptions o;
-    o.bvh_cull = k >= 1 && k <= 3;
-    o.umbra_test = k == 2 || k == 3;
+    o.bvh_cull = k >= 1 && k <= 4;
+    o.umbra_test = k >= 2 && k <= 4;
     o.union_umbra_test = k >= 3;
+    o.hider_cache = k == 4;
     out.push_back(o);
   }
-  std::swap(out[3], out[4]);  // the default last
+  std::swap(out[4], out[5]);  // the default last
   return out;
 }
 
@@ -710,6 +711,9 @@ struct Receiver {
 // faces the plain path rejects, and the umbra test returns the boolean's own
 // exact 0 (exact_direct.cpp, "Culling and the umbra test"). Returns the
 // counters of the default path, so callers can check the case was exercised.
+// Each point's irradiance follows its factors (the counters count both):
+// the hider cache then holds, for each emitter, the face that hid it from
+// this very point.
 ExactDirectCounters expect_paths_agree(const scene::Scene& s, const std::vector<Receiver>& pts) {
   const std::vector<ExactDirectOptions> paths = all_paths();
   std::vector<std::unique_ptr<ExactDirect>> exact;
@@ -734,7 +738,7 @@ ExactDirectCounters expect_paths_agree(const scene::Scene& s, const std::vector<
     }
     const Rgb plain = exact[0]->irradiance(r.x, r.n, r.face);
     for (std::size_t k = 1; k < paths.size(); ++k) {
-      const Rgb h = exact[k]->irradiance(r.x, r.n, r.face);
+      const Rgb h = exact[k]->irradiance(r.x, r.n, r.face, k + 1 == paths.size() ? &counters : nullptr);
       for (int c = 0; c < 3; ++c)
         if (std::bit_cast<std::uint64_t>(h[c]) != std::bit_cast<std::uint64_t>(plain[c]) &&
             ++mismatches <= 10)
@@ -814,6 +818,7 @@ TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnRandomClutter) {
   // The scene exercises every branch: umbrae cut short, booleans run, and
   // the hierarchy leaves far fewer faces than the 404 per pair.
   EXPECT_GT(c.umbrae, 20u);
+  EXPECT_GT(c.cached_umbrae, 5u);
   EXPECT_GT(c.union_umbrae, 0u);
   EXPECT_GT(c.booleans, 50u);
   EXPECT_LT(double(c.faces_tested), 0.25 * 404 * double(c.pairs));
@@ -904,7 +909,8 @@ TEST(ExactDirect, UnionUmbraTestOnlyWhereTheBooleanFindsNothing) {
     if (k.gap == 0) {
       for (const Receiver& r : pts)
         EXPECT_EQ(plain.visible_form_factor(r.x, r.n, r.face, light), 0.0) << r.x;
-      EXPECT_EQ(c.union_umbrae, pts.size());
+      // Each point twice: its factor, then its irradiance.
+      EXPECT_EQ(c.union_umbrae, 2 * pts.size());
       EXPECT_EQ(c.booleans, 0u);
     } else {
       // A sliver: positive and tiny (the light's factor is about 0.2).
@@ -914,7 +920,7 @@ TEST(ExactDirect, UnionUmbraTestOnlyWhereTheBooleanFindsNothing) {
         EXPECT_LT(f, 1e-6) << r.x << " gap " << k.gap;
       }
       EXPECT_EQ(c.union_umbrae, 0u);
-      EXPECT_EQ(c.booleans, pts.size());
+      EXPECT_EQ(c.booleans, 2 * pts.size());
     }
   }
 }
@@ -944,6 +950,7 @@ TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnGeneratedOffice) {
   }
   const ExactDirectCounters c = expect_paths_agree(s, pts);
   EXPECT_GT(c.umbrae, 100u);
+  EXPECT_GT(c.cached_umbrae, 10u);
   EXPECT_GT(c.union_umbrae, 10u);
   EXPECT_GT(c.booleans, 10u);
   std::filesystem::remove_all(dir);
