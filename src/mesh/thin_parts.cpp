@@ -143,7 +143,13 @@ bool ThinParts::find(const Vec2& x, Strip* strip) const {
     int feature;
     double distance;
   };
-  thread_local std::vector<Near> pending, known;  // gathered; taken in distance order
+  // Gathered, as a heap whose front is the nearest (of equal distances the
+  // lowest-numbered: features are listed once, so the order is total); taken
+  // in that order.
+  thread_local std::vector<Near> pending, known;
+  const auto later = [](const Near& a, const Near& b) {
+    return a.distance > b.distance || (a.distance == b.distance && a.feature > b.feature);
+  };
   thread_local std::vector<std::uint32_t> seen;
   thread_local std::uint32_t stamp = 0;
   if (seen.size() < features.size()) seen.resize(features.size(), 0);
@@ -215,7 +221,10 @@ bool ThinParts::find(const Vec2& x, Strip* strip) const {
         seen[std::size_t(gi)] = stamp;
         const auto& g = features[std::size_t(gi)];
         const double d = distance_to_segment(x, g[0], g[1]);
-        if (d < h) pending.push_back({gi, d});
+        if (d < h) {
+          pending.push_back({gi, d});
+          std::push_heap(pending.begin(), pending.end(), later);
+        }
       }
     };
     if (r == 0) {
@@ -234,10 +243,8 @@ bool ThinParts::find(const Vec2& x, Strip* strip) const {
     // rings 0..r (a point that near x lies in a cell at most r steps from
     // x's), so none is still unknown nearer than that.
     const double complete = r >= last_ring ? INFINITY : r * cell - margin;
-    std::sort(pending.begin(), pending.end(), [](const Near& a, const Near& b) {
-      return a.distance > b.distance || (a.distance == b.distance && a.feature > b.feature);
-    });
-    while (!pending.empty() && pending.back().distance <= complete) {
+    while (!pending.empty() && pending.front().distance <= complete) {
+      std::pop_heap(pending.begin(), pending.end(), later);
       const Near j = pending.back();
       pending.pop_back();
       // Every pair with j or a later feature is at least j's distance wide.
