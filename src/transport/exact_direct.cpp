@@ -98,6 +98,33 @@
 namespace penumbra::transport {
 using namespace backprojection;
 
+namespace {
+
+// EmitterData::clip_sides for the emitter's convex hull `hull` (local,
+// counter-clockwise, the cone base's vertices in the same order).
+std::vector<int> clip_sides_of(const std::vector<Vec2>& hull) {
+  const int nb = int(hull.size());
+  std::vector<int> all(std::size_t(std::max(nb, 0)));
+  std::iota(all.begin(), all.end(), 0);
+  if (nb <= kMaxClipSides) return all;
+  std::vector<int> some;
+  for (int k = 0; k < kMaxClipSides; ++k) some.push_back(int(std::int64_t(k) * nb / kMaxClipSides));
+  // The edges' directions turn counter-clockwise; the gap between two chosen
+  // sides' outward normals is the turn from one's direction to the next's.
+  const auto direction = [&](int i) {
+    const Vec2 d = hull[std::size_t((i + 1) % nb)] - hull[std::size_t(i)];
+    return std::atan2(d.y, d.x);
+  };
+  for (std::size_t k = 0; k < some.size(); ++k) {
+    double gap = direction(some[(k + 1) % some.size()]) - direction(some[k]);
+    while (gap < 0) gap += 2 * kPi;
+    if (!(gap < kPi * 150 / 180)) return all;
+  }
+  return some;
+}
+
+}  // namespace
+
 struct ExactDirect::Impl {
   std::vector<FaceData> faces;
   std::vector<EmitterData> emitters;
@@ -181,6 +208,7 @@ ExactDirect::ExactDirect(const scene::Scene& scene_, const ExactDirectOptions& o
       Vec2 pushed = len > 0 ? q + dq * (kConeMargin * size / len) : q;
       d.cone_base.push_back(face.frame.to_world(pushed));
     }
+    d.clip_sides = clip_sides_of(hull);
     if (!scene.material_of(e).emits()) continue;
     d.has_candidates = true;
     d.is_candidate.assign(std::size_t(m), false);
@@ -351,10 +379,11 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
       // Most pieces lie inside most side planes (a many-sided lamp's cone
       // has as many): the test clip_in_place starts with, inline, and the
       // call only for a plane that cuts (p - 0 is p, so the same doubles).
-      for (std::size_t i = 0; i < nb && rel.size() >= 3; ++i) {
+      for (std::size_t c = 0; c < ed.clip_sides.size() && rel.size() >= 3; ++c) {
+        const Vec3& m = side[std::size_t(ed.clip_sides[c])];
         bool all_in = true;
-        for (const Vec3& p : rel) all_in = all_in && dot(p, side[i]) >= 0;
-        if (!all_in) clip_in_place(rel, scratch.clipped, scratch.dist, Vec3{}, side[i]);
+        for (const Vec3& p : rel) all_in = all_in && dot(p, m) >= 0;
+        if (!all_in) clip_in_place(rel, scratch.clipped, scratch.dist, Vec3{}, m);
       }
       if (rel.size() < 3) continue;
       // Central projection from x onto the emitter plane: d -> d * hx / depth,
@@ -424,8 +453,9 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     planes[1] = half_space(-ef.n, 0, r);  // below x's level
     planes[2] = half_space(n, 0, r);      // in front of x
     std::vector<HalfSpace>& cone = scratch.cone;
-    cone.resize(nb);
-    for (std::size_t i = 0; i < nb; ++i) cone[i] = half_space(side[i], 0, r);
+    cone.resize(ed.clip_sides.size());
+    for (std::size_t c = 0; c < cone.size(); ++c)
+      cone[c] = half_space(side[std::size_t(ed.clip_sides[c])], 0, r);
     auto keep = [&](const Bounds3& b) {
       if (!b.overlaps(pyramid)) return false;
       for (const HalfSpace& h : planes)

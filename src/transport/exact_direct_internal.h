@@ -45,6 +45,16 @@ using FilteredPoint2 = Filtered::Point_2;
 // umbra is exactly 0, not a sliver of rounding error).
 constexpr double kConeMargin = 1e-3;
 
+// Projections are clipped to at most this many of the cone's sides, and the
+// BVH's nodes tested against as many (EmitterData::clip_sides): a 255-gon
+// lamp's cone has 255, and a piece wider than the cone came out of them a
+// 255-gon, whose hull the subtraction then cut the lamp by, edge by edge.
+// A subset of the sides bounds a cone that contains the whole cone, so the
+// clipped projection still covers all of the emitter that the piece's
+// projection covers, and no more of it; the faces are still tested against
+// every side.
+constexpr int kMaxClipSides = 16;
+
 // A BVH node is culled against a half-space dot(p - x, m) + c > 0 only if the
 // largest value over its box, computed in doubles, is below -kCullMargin *
 // (4 R |m|_1 + |c|), R bounding every coordinate of the scene and of x. That
@@ -72,6 +82,12 @@ struct EmitterData {
   // Convex hull of the emitter pushed outward (see kConeMargin), in 3-D, counter-
   // clockwise seen from the emitter's front.
   std::vector<Vec3> cone_base;
+  // The sides (edge i of cone_base: vertices i and i + 1) projections are
+  // clipped by and the BVH's nodes tested against: all of them up to
+  // kMaxClipSides, otherwise that many spread around the hull, if their
+  // outward normals leave no gap of 150 degrees or more (so that they bound
+  // a cone around the emitter), else all.
+  std::vector<int> clip_sides;
   Bounds3 bounds;
   double lo_x = 0, lo_y = 0, hi_x = 0, hi_y = 0;  // 2-D bounds in the emitter frame
   // The emitter in its frame, counter-clockwise, for the union umbra test

@@ -49,6 +49,13 @@ class Mutation:
 
 MUTATIONS = [
     Mutation(
+        "clip-sides-outward",
+        "src/transport/exact_direct.cpp",
+        "        const Vec3& m = side[std::size_t(ed.clip_sides[c])];",
+        "        const Vec3 m = side[std::size_t(ed.clip_sides[c])] * -1.0;",
+        "test_transport", "ExactDirect.HalfCoveredManySided*",
+        "exact direct light: projections clipped to the outside of the culling cone's sides"),
+    Mutation(
         "hider-cache-trusted-untested",
         "src/transport/exact_direct.cpp",
         "    if (h >= 0) {\n      if (project_face(h)) {",

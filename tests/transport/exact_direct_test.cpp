@@ -224,6 +224,40 @@ TEST(ExactDirect, HalfCoveredLightGivesHalfLightFactor) {
   EXPECT_LE(rel_diff(f1, corner_factor(1.25, 1, 2) + corner_factor(0.75, 1, 2)), 1e-12);
 }
 
+TEST(ExactDirect, HalfCoveredManySidedLightGivesHalfItsFactor) {
+  // A regular 255-gon lamp (radius 1, at z = 2, facing down): projections are
+  // clipped to 16 of its cone's 255 sides (kMaxClipSides), a cone around it.
+  // The blocker covers y < 0 at z = 1, so from any x with y = 0 on the floor
+  // it hides the half of the lamp below y = 0; what is seen is the half
+  // y >= 0, whose factor is Lambert's closed form over that half polygon
+  // (exact vertices but for the two where the lamp's outline crosses y = 0).
+  constexpr int kSides = 255;
+  Builder b;
+  std::vector<Vec3> lamp, half;
+  for (int k = 0; k < kSides; ++k) {
+    const double a = -2 * kPi * k / kSides;  // clockwise seen from above: facing down
+    lamp.push_back({std::cos(a), std::sin(a), 2});
+  }
+  const int light = b.add(lamp, kLight);
+  b.rect_z(-4, -4, 4, 0, 1, false, kGrey);
+  // The half y >= 0, in the lamp's order (facing down as it does): where
+  // the edge from vertex 127 (y < 0) to 128 (y > 0) crosses y = 0, the
+  // vertices 128 to 254, and vertex 0, (1, 0), on the line.
+  const Vec3 p = lamp[127], q = lamp[128];
+  half.push_back(p + (q - p) * (p.y / (p.y - q.y)));
+  for (int k = 128; k < kSides; ++k) half.push_back(lamp[std::size_t(k)]);
+  half.push_back(lamp[0]);
+  ExactDirect exact(b.s);
+  for (const Vec3 x : {Vec3{0, 0, 0}, Vec3{0.25, 0, 0}, Vec3{-0.6, 0, 0.4}}) {
+    const double expected = point_polygon_form_factor(x, kUp, half);
+    // The boolean's and the subtraction's vertices on the cut are computed
+    // in doubles, and a 130-edge contour sum rounds: 1e-12 relative, where a
+    // wrong clip loses or adds whole pieces of the lamp.
+    EXPECT_LE(rel_diff(exact.visible_form_factor(x, kUp, -1, light), expected), 1e-12) << x;
+    EXPECT_LE(rel_diff(exact.irradiance_in_doubles(x, kUp, -1)[0], expected), 1e-12) << x;
+  }
+}
+
 struct PenumbraCase {
   Vec3 x, n;
 };
