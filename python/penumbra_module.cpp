@@ -11,7 +11,8 @@
 // view would make it disagree with itself (B = E + R).
 //
 // Errors: InputError becomes penumbra.InputError (a ValueError) with the
-// message the command line prints after "penumbra: error: ".
+// message the command line prints after "penumbra: error: ", an option named
+// by its keyword first (python_message).
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -328,6 +329,29 @@ fs::path solution_file(const fs::path& path) {
   return fs::is_directory(path) ? path / "solution.json" : path;
 }
 
+// The library names a bad option by its flag ("--max-edge: value -1 is not a
+// positive number"); Python callers gave it as a keyword: "max_edge
+// (--max-edge): value -1 ...". Other messages (a file, a line, a face) pass
+// unchanged.
+std::string python_message(const std::string& message) {
+  if (message.rfind("--", 0) != 0) return message;
+  const std::size_t colon = message.find(": ");
+  if (colon == std::string::npos) return message;
+  const std::string flags = message.substr(0, colon);
+  std::string keywords;
+  for (std::size_t i = 0; i < flags.size(); ++i) {
+    if (flags.compare(i, 2, "--") == 0) {
+      ++i;
+      continue;
+    }
+    keywords += flags[i] == '-' ? '_' : flags[i];
+  }
+  while (!keywords.empty() && keywords.back() == ' ') keywords.pop_back();
+  std::string trimmed = flags;
+  while (!trimmed.empty() && trimmed.back() == ' ') trimmed.pop_back();
+  return keywords + " (" + trimmed + ")" + message.substr(colon);
+}
+
 }  // namespace
 
 PYBIND11_MODULE(penumbra, m) {
@@ -336,8 +360,16 @@ PYBIND11_MODULE(penumbra, m) {
       "exitance, radiosity and irradiance in W/m^2, point light intensity in W/sr. "
       "docs/usage.md, 'Python'.";
 
-  // Bad input: a ValueError whose message is what the command line prints.
-  py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
+  // Bad input: a ValueError whose message is what the command line prints,
+  // with an option named by its keyword (python_message).
+  static py::exception<InputError> input_error(m, "InputError", PyExc_ValueError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const InputError& e) {
+      input_error(python_message(e.what()).c_str());
+    }
+  });
 
   // ---- Scene
   py::class_<scene::Scene, std::shared_ptr<scene::Scene>>(

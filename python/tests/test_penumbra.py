@@ -110,15 +110,16 @@ def test_missing_scene_file_raises_input_error(tmp_path):
 
 
 @pytest.mark.parametrize("options, message", [
-    ({"mesh": "adaptive"}, "--mesh: unknown mesh 'adaptive'"),
-    ({"basis": "cubic"}, "--basis: unknown basis 'cubic'"),
-    ({"direct": "guessed"}, "--direct: unknown direct light"),
-    ({"transport": "sparse"}, "--transport: unknown transport"),
-    ({"solver": "cg"}, "--solver: unknown solver"),
-    ({"max_edge": -1.0}, "--max-edge: value -1 is not a positive number"),
-    ({"link_tolerance": 2.0}, "--link-tolerance: value 2 is not in"),
-    ({"relaxation": float("nan")}, "--relaxation"),
-    ({"threads": -2}, "--threads"),
+    ({"mesh": "adaptive"}, "mesh (--mesh): unknown mesh 'adaptive'"),
+    ({"basis": "cubic"}, "basis (--basis): unknown basis 'cubic'"),
+    ({"direct": "guessed"}, "direct (--direct): unknown direct light"),
+    ({"transport": "sparse"}, "transport (--transport): unknown transport"),
+    ({"solver": "cg"}, "solver (--solver): unknown solver"),
+    ({"max_edge": -1.0}, "max_edge (--max-edge): value -1 is not a positive number"),
+    ({"link_tolerance": 2.0}, "link_tolerance (--link-tolerance): value 2 is not in"),
+    ({"relaxation": float("nan")}, "relaxation (--relaxation)"),
+    ({"threads": -2}, "threads (--threads)"),
+    ({"memory_limit": 1e-9}, "memory_limit (--memory-limit): "),
 ])
 def test_bad_options_raise_input_error(plate_scene, options, message):
     scene = penumbra.load_scene(plate_scene)
