@@ -233,6 +233,17 @@ std::array<Vec3, 3> spanning_triangle(const std::vector<Vec3>& piece);
 // number only promises a relative precision of 1e-5 by default.)
 double to_double_tight(const Exact::FT& v, double scale);
 
+// The exact boolean (exact_direct_boolean.cpp): the visible factor of the
+// emitter `ed` (local polygon `emitter_local` in frame `ef`) from x, normal
+// n, given the projected pieces' hulls `shadows` (their points in
+// shadow_points, in face order) and the concave faces' whole projections
+// `wholes`, which stand for their pieces (sorted here by face). any_behind:
+// some emitter vertex lies behind x's tangent plane.
+double boolean_factor(const Vec3& x, const Vec3& n, const Frame& ef, const EmitterData& ed,
+                      const std::vector<Vec2>& emitter_local, bool any_behind,
+                      const std::vector<Shadow>& shadows, const std::vector<Vec2>& shadow_points,
+                      std::vector<WholeShadow>& wholes);
+
 // The exact convex hull of points given in doubles, as a counter-clockwise
 // polygon; empty when the points span no area (an occluder seen edge-on).
 ExactPolygon2 exact_hull(const std::vector<Vec2>& pts);
