@@ -59,6 +59,14 @@ constexpr int kBisections = 56;
 // Deepest subdivision of one stretch (2^24 chords: never reached by a
 // conic within a face at the bound, a guard against a non-finite point).
 constexpr int kMaxDepth = 24;
+// How far beyond the last receiver's crossing (as a fraction of the ray's
+// reach) the nearest search goes: well above the rounding of the fractions
+// (1e-16 of it), far below any gap between faces that matters.
+constexpr double kReachMargin = 1e-6;
+// The margin of a face that blocks a whole shaft (blocks_every_segment), in
+// plane tolerances (1e-9 of the scene diameter): 1e-7 of the diameter, nine
+// orders above the rounding of the points tested, far below any feature.
+constexpr double kShaftMargin = 100;
 
 struct Triple {
   Vec3 e0, e1;
@@ -104,17 +112,80 @@ Line line_at(const Triple& tr, double t) {
   return l;
 }
 
+// The four half-spaces dot(x - points[i], normals[i]) >= 0 of the
+// tetrahedron p0 p1 q0 q1 (p and q skew: not flat), unit inward normals.
+void tetrahedron(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1,
+                 std::vector<Vec3>& points, std::vector<Vec3>& normals) {
+  const Vec3 v[4] = {p0, p1, q0, q1};
+  for (int i = 0; i < 4; ++i) {  // the face opposite v[i]
+    const Vec3 &x = v[(i + 1) % 4], &y = v[(i + 2) % 4], &z = v[(i + 3) % 4];
+    Vec3 n = normalize(cross(y - x, z - x));
+    if (dot(v[i] - x, n) < 0) n = -n;
+    points.push_back(x);
+    normals.push_back(n);
+  }
+}
+
+// Is the polygon convex (every turn one way or straight)?
+bool convex(const std::vector<Vec2>& poly) {
+  const std::size_t n = poly.size();
+  bool left = false, right = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec2 &p = poly[i], &q = poly[(i + 1) % n], &r = poly[(i + 2) % n];
+    const double c = (q.x - p.x) * (r.y - q.y) - (q.y - p.y) * (r.x - q.x);
+    left = left || c > 0;
+    right = right || c < 0;
+  }
+  return !(left && right);
+}
+
+// Does face `face` (convex) cross every segment from a point of p0-p1 to
+// one of q0-q1, by `margin` at least? Then p0-p1 lies beyond
+// tol + margin on one side of its plane and q0-q1 on the other, and the
+// crossings of the four segments between their ends, whose convex hull
+// holds every such segment's crossing (the tetrahedron's section), lie in
+// the polygon farther than `margin` from its boundary. The margin is far
+// above the rounding of any such segment's ends and crossing, so that each
+// one's exact test (face_crosses) finds the crossing inside too.
+bool blocks_every_segment(const scene::Face& face, const Vec3& p0, const Vec3& p1, const Vec3& q0,
+                          const Vec3& q1, double tol, double margin) {
+  const double hp0 = face.frame.height(p0), hp1 = face.frame.height(p1),
+               hq0 = face.frame.height(q0), hq1 = face.frame.height(q1);
+  const double m = tol + margin;
+  const bool p_above = hp0 > m && hp1 > m && hq0 < -m && hq1 < -m;
+  const bool p_below = hp0 < -m && hp1 < -m && hq0 > m && hq1 > m;
+  if (!p_above && !p_below) return false;
+  if (!convex(face.local)) return false;
+  const Vec3* ps[2] = {&p0, &p1};
+  const Vec3* qs[2] = {&q0, &q1};
+  const double hp[2] = {hp0, hp1}, hq[2] = {hq0, hq1};
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) {
+      const double s = hp[i] / (hp[i] - hq[j]);
+      const Vec2 x = face.frame.to_local(*ps[i] + (*qs[j] - *ps[i]) * s);
+      if (!point_in_polygon(face.local, x) || !(distance_to_boundary(face.local, x) > margin))
+        return false;
+    }
+  return true;
+}
+
 class TripleTracer {
  public:
+  // `shaft_ea`: the faces whose bounds may meet the tetrahedron of e and a
+  // (every segment from e to a lies in it); `region`: those that may meet
+  // the pair's region (every line meeting e and a, beyond a).
   TripleTracer(const scene::Scene& scene_, const FaceBvh& bvh_, const scene::Face& emitter_,
-               int emitter_index_, const Triple& triple_, const EeeTolerances& tol_, double far_)
+               int emitter_index_, const Triple& triple_, const EeeTolerances& tol_, double far_,
+               const std::vector<int>& shaft_ea_, const std::vector<int>& region_)
       : scene(scene_),
         bvh(bvh_),
         emitter(emitter_),
         emitter_index(emitter_index_),
         tr(triple_),
         tol(tol_),
-        far(far_) {
+        far(far_),
+        shaft_ea(shaft_ea_),
+        region(region_) {
     skip_a = tr.a->faces;
     skip_a.push_back(emitter_index);
     skip_ab = tr.a->faces;
@@ -127,22 +198,25 @@ class TripleTracer {
     int face;
   };
 
-  std::vector<Stretch> run() const {
+  std::vector<Stretch> run() {
     std::vector<Stretch> out;
-    std::vector<char> cheap_ok(kCheapSamples + 1);
-    for (int i = 0; i <= kCheapSamples; ++i) cheap_ok[std::size_t(i)] = cheap(at(i));
+    // The grid's cheap conditions, each evaluated when first needed: once
+    // a run shows every line blocked between a and b, the rest has no
+    // stretch and is left.
     for (int i = 0; i <= kCheapSamples;) {
-      if (!cheap_ok[std::size_t(i)]) {
+      if (!cheap(at(i))) {
         ++i;
         continue;
       }
       int j = i;
-      while (j + 1 <= kCheapSamples && cheap_ok[std::size_t(j + 1)]) ++j;
+      while (j + 1 <= kCheapSamples && cheap(at(j + 1))) ++j;
       // The run's ends: the last valid points next to the invalid samples.
       const double t0 = i == 0 ? 0.0 : bisect_cheap(at(i - 1), at(i));
       const double t1 = j == kCheapSamples ? 1.0 : bisect_cheap(at(j + 1), at(j));
       trace_run(t0, i, j, t1, out);
-      i = j + 1;
+      if (ab_blocked) return {};
+      // j + 1 failed the cheap conditions: the next run starts after it.
+      i = j + 2;
     }
     return out;
   }
@@ -158,8 +232,9 @@ class TripleTracer {
  private:
   static double at(int i) { return double(i) / kCheapSamples; }
 
-  bool cheap(double t) const {
-    const Line l = line_at(tr, t);
+  bool cheap(double t) const { return cheap(line_at(tr, t)); }
+
+  bool cheap(const Line& l) const {
     if (!l.ok) return false;
     if (!(l.ua > 0 && l.ua < 1 && l.ub > 0 && l.ub < 1)) return false;
     if (!(l.la > 0 && l.lb > l.la)) return false;
@@ -179,43 +254,109 @@ class TripleTracer {
     return good;
   }
 
-  // Does a face other than those in `skip` cross the open segment u-v?
-  // If `nearest` is given, the segment is a ray's reach: the nearest
-  // crossing face is returned in it (with its fraction along u-v) instead.
-  bool crossed(const Vec3& u, const Vec3& v, const std::vector<int>& skip,
-               int* nearest = nullptr) const {
-    double best = INFINITY;
-    // The visitor returns true to stop: at the first blocker, unless the
-    // nearest crossing is wanted. Faces come in the BVH's fixed order, the
-    // first of equal crossings wins.
-    const bool any = bvh.any_on_segment(u, v, tol.plane, [&](int f) {
-      if (std::find(skip.begin(), skip.end(), f) != skip.end()) return false;
-      const scene::Face& face = scene.faces[std::size_t(f)];
-      const double hu = face.frame.height(u), hv = face.frame.height(v);
-      if (!((hu > tol.plane && hv < -tol.plane) || (hu < -tol.plane && hv > tol.plane)))
-        return false;
-      const double s = hu / (hu - hv);
-      if (nearest && !(s < best)) return false;
-      const Vec3 x = u + (v - u) * s;
-      if (!point_in_polygon(face.local, face.frame.to_local(x))) return false;
-      if (!nearest) return true;
-      best = s;
-      *nearest = f;
+  // Does face f, not one in `skip`, cross the open segment u-v (its plane
+  // strictly between the ends, the crossing inside the polygon)? `s`: the
+  // crossing's fraction along u-v.
+  bool face_crosses(int f, const Vec3& u, const Vec3& v, const std::vector<int>& skip,
+                    double& s) const {
+    if (std::find(skip.begin(), skip.end(), f) != skip.end()) return false;
+    const scene::Face& face = scene.faces[std::size_t(f)];
+    const double hu = face.frame.height(u), hv = face.frame.height(v);
+    if (!((hu > tol.plane && hv < -tol.plane) || (hu < -tol.plane && hv > tol.plane)))
       return false;
-    });
-    return nearest ? best < INFINITY : any;
+    s = hu / (hu - hv);
+    return point_in_polygon(face.local, face.frame.to_local(u + (v - u) * s));
+  }
+
+  // Would the walk over the segment u-v visit face f? (Its own box; then
+  // every ancestor's, face_bvh.h.)
+  bool on_walk(int f, const Vec3& u, const Vec3& v) const {
+    return FaceBvh::segment_meets(bvh.face_box(f), u, v, tol.plane);
+  }
+
+  // Does a face other than those in `skip` cross the open segment u-v?
+  // The faces the walk over u-v would visit (face_bvh.h) and test are those
+  // of `candidates` (a list that holds every face whose bounds may meet a
+  // convex region holding u-v: any face crossing u-v does, its crossing
+  // point inside its box) whose own box u-v meets; this tries them in turn.
+  // `last`: the face that blocked the previous test of this kind (or -1),
+  // tried first; the lines of neighbouring t mostly meet the same blocker,
+  // and among furniture most are blocked. Either way the answer is the
+  // walk's: some face blocks or none does.
+  bool blocked(const Vec3& u, const Vec3& v, const std::vector<int>& skip,
+               const std::vector<int>& candidates, int& last) const {
+    double s = 0;
+    if (last >= 0 && on_walk(last, u, v) && face_crosses(last, u, v, skip, s)) return true;
+    for (int f : candidates)
+      if (f != last && on_walk(f, u, v) && face_crosses(f, u, v, skip, s)) {
+        last = f;
+        return true;
+      }
+    return false;
+  }
+
+  // The nearest face other than those in `skip` that crosses the segment
+  // u-v (a ray's reach, on a line meeting e and a, beyond a), or -1: the
+  // least fraction along u-v, the first of equal ones in the BVH's fixed
+  // order. The walk over u-v would test the faces of `region` (in the
+  // tree's order, as the walk that made it) whose own box u-v meets.
+  // `last`: the previous receiver (or -1). Where it crosses u-v (at s), the
+  // nearest crossing is at s or before: only the faces whose box the part
+  // of u-v up to a little beyond s meets are tried, and so the same face
+  // is found. The margin and the boxes' growth by tol.plane are far above
+  // the rounding of the fractions and of the shortened segment's slab
+  // tests.
+  int nearest_crossing(const Vec3& u, const Vec3& v, const std::vector<int>& skip,
+                       int& last) const {
+    double s = 0, best = INFINITY;
+    Vec3 reach = v;
+    if (last >= 0 && on_walk(last, u, v) && face_crosses(last, u, v, skip, s) &&
+        s + kReachMargin < 1)
+      reach = u + (v - u) * (s + kReachMargin);
+    int nearest = -1;
+    for (int f : region) {
+      if (!on_walk(f, u, reach) || !on_walk(f, u, v)) continue;
+      if (!face_crosses(f, u, v, skip, s) || !(s < best)) continue;
+      best = s;
+      nearest = f;
+    }
+    if (nearest >= 0) last = nearest;
+    return nearest;
+  }
+
+  // The faces whose bounds may meet the tetrahedron of a and b, made at the
+  // first need; and whether one of them (not a's or b's) crosses every
+  // segment from a to b (then every line of the triple is blocked there).
+  void make_shaft_ab() {
+    if (shaft_ab_made) return;
+    std::vector<Vec3> points, normals;
+    tetrahedron(tr.a->a, tr.a->b, tr.b->a, tr.b->b, points, normals);
+    bvh.query_half_spaces(points, normals, tol.plane, shaft_ab);
+    shaft_ab_made = true;
+    for (int f : shaft_ab) {
+      if (std::find(skip_ab.begin(), skip_ab.end(), f) != skip_ab.end()) continue;
+      if (blocks_every_segment(scene.faces[std::size_t(f)], tr.a->a, tr.a->b, tr.b->a, tr.b->b,
+                               tol.plane, kShaftMargin * tol.plane)) {
+        ab_blocked = true;
+        return;
+      }
+    }
   }
 
   // The receiver face of the line at t, or -1 where the line is blocked, the
-  // receiver's back faces the light, or the cheap conditions fail.
-  int state(double t) const {
-    if (!cheap(t)) return -1;
+  // receiver's back faces the light, or the cheap conditions fail (`cheap_ok`:
+  // known to hold, at the grid points of a run and its ends).
+  int state(double t, bool cheap_ok = false) {
+    if (ab_blocked) return -1;
     const Line l = line_at(tr, t);
+    if (!cheap_ok && !cheap(l)) return -1;
     const Vec3 xa = l.p + l.d * l.la, xb = l.p + l.d * l.lb;
-    if (crossed(l.p, xa, skip_a)) return -1;
-    if (crossed(xa, xb, skip_ab)) return -1;
-    int f = -1;
-    if (!crossed(xb, xb + l.d * far, skip_ab, &f)) return -1;
+    if (blocked(l.p, xa, skip_a, shaft_ea, last_a)) return -1;
+    make_shaft_ab();
+    if (ab_blocked) return -1;
+    if (blocked(xa, xb, skip_ab, shaft_ab, last_ab)) return -1;
+    const int f = nearest_crossing(xb, xb + l.d * far, skip_ab, last_receiver);
+    if (f < 0) return -1;
     const scene::Face& receiver = scene.faces[std::size_t(f)];
     if (!(dot(receiver.normal, l.d) < 0)) return -1;
     // b on the receiver (a box's bottom edge on the floor): the lines
@@ -228,13 +369,13 @@ class TripleTracer {
 
   // Inside a run of cheap-valid t from t0 to t1 (grid samples i..j inside
   // it): the stretches of one receiver.
-  void trace_run(double t0, int i, int j, double t1, std::vector<Stretch>& out) const {
+  void trace_run(double t0, int i, int j, double t1, std::vector<Stretch>& out) {
     std::vector<double> ts{t0};
     for (int k = i; k <= j; ++k)
       if (at(k) > t0 && at(k) < t1) ts.push_back(at(k));
     ts.push_back(t1);
     std::vector<int> states(ts.size());
-    for (std::size_t k = 0; k < ts.size(); ++k) states[k] = state(ts[k]);
+    for (std::size_t k = 0; k < ts.size(); ++k) states[k] = state(ts[k], true);
     double start = ts[0], last = ts[0];  // last: the latest t known to be in `current`
     int current = states[0];
     std::size_t k = 1;
@@ -276,6 +417,12 @@ class TripleTracer {
   const EeeTolerances& tol;
   double far;
   std::vector<int> skip_a, skip_ab;
+  const std::vector<int>& shaft_ea;
+  const std::vector<int>& region;
+  std::vector<int> shaft_ab;
+  bool shaft_ab_made = false, ab_blocked = false;
+  // The last blockers of the two visibility tests and the last receiver.
+  int last_a = -1, last_ab = -1, last_receiver = -1;
 };
 
 // Appends the chords of the stretch t0..t1 on face f: split where the
@@ -435,6 +582,10 @@ void eee_segments(const scene::Scene& scene, const Topology& topology, const Fac
     }
     std::sort(bs.begin(), bs.end());
     bs.erase(std::unique(bs.begin(), bs.end()), bs.end());
+    // The faces that may block a segment from e to a (made at the first
+    // triple).
+    std::vector<int> shaft_ea;
+    bool shaft_ea_made = false, pair_blocked = false;
     for (int b : bs) {
       const ObjectEdge& eb = topology.edges[std::size_t(b)];
       if (eb.vertex_a == ea.vertex_a || eb.vertex_a == ea.vertex_b || eb.vertex_b == ea.vertex_a ||
@@ -445,8 +596,28 @@ void eee_segments(const scene::Scene& scene, const Topology& topology, const Fac
       if (!segment_in_region(eb.a, eb.b, points, normals, tol.plane)) continue;
       if (!silhouette_somewhere(scene, eb, e0, e1, tol.plane)) continue;
       ++res.triples;
+      if (!shaft_ea_made) {
+        std::vector<Vec3> tp, tn;
+        tetrahedron(e0, e1, ea.a, ea.b, tp, tn);
+        bvh.query_half_spaces(tp, tn, tol.plane, shaft_ea);
+        shaft_ea_made = true;
+        // One face (not a's, nor the emitter) across every segment from e
+        // to a: every line of every triple of the pair is blocked between
+        // the emitter and a, no stretch anywhere.
+        for (int f : shaft_ea) {
+          if (f == emitter_index ||
+              std::find(ea.faces.begin(), ea.faces.end(), f) != ea.faces.end())
+            continue;
+          if (blocks_every_segment(scene.faces[std::size_t(f)], e0, e1, ea.a, ea.b, tol.plane,
+                                   kShaftMargin * tol.plane)) {
+            pair_blocked = true;
+            break;
+          }
+        }
+      }
+      if (pair_blocked) continue;
       const Triple tr{e0, e1, &ea, &eb, pr.a, b};
-      const TripleTracer tracer(scene, bvh, emitter, emitter_index, tr, tol, far);
+      TripleTracer tracer(scene, bvh, emitter, emitter_index, tr, tol, far, shaft_ea, near);
       for (const TripleTracer::Stretch& s : tracer.run()) {
         std::vector<double> ts{s.t0};
         std::vector<Vec3> xs{tracer.point(s.t0, s.face)};

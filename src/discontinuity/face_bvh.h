@@ -92,6 +92,12 @@ class FaceBvh {
     return stopped;
   }
 
+  // Face f's own bounds, as the walks test them: inside every ancestor's
+  // (their union), so a segment that meets them grown by a tolerance meets
+  // every ancestor's too (segment_meets is monotone in the box), and
+  // any_on_segment with that segment and tolerance visits f.
+  const Bounds3& face_box(int f) const { return face_bounds[std::size_t(f)]; }
+
   // Does segment a-b pass through box `box` grown by `tolerance`? (Slab test.)
   static bool segment_meets(const Bounds3& box, const Vec3& a, const Vec3& b, double tolerance);
 
