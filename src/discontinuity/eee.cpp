@@ -67,6 +67,12 @@ constexpr double kReachMargin = 1e-6;
 // plane tolerances (1e-9 of the scene diameter): 1e-7 of the diameter, nine
 // orders above the rounding of the points tested, far below any feature.
 constexpr double kShaftMargin = 100;
+// The pieces of t a proof that a triple's lines are all blocked halves
+// down to (all_blocked): 2^-5 of e.
+constexpr int kProofDepth = 5;
+// The growth of the parameter ranges along a and b in that proof, and the
+// least denominator it trusts (relative): far above their rounding.
+constexpr double kProofMargin = 1e-7;
 
 struct Triple {
   Vec3 e0, e1;
@@ -124,6 +130,48 @@ void tetrahedron(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1,
     points.push_back(x);
     normals.push_back(n);
   }
+}
+
+// The region of the lines meeting e0-e1 and `edge` beyond the edge (the
+// header): half-spaces dot(x - points[i], normals[i]) >= 0.
+void pair_region(const Vec3& e0, const Vec3& e1, const ObjectEdge& edge, const Vec3& emitter_normal,
+                 std::vector<Vec3>& points, std::vector<Vec3>& normals) {
+  const Vec3 da = edge.b - edge.a, de = e1 - e0;
+  auto half = [&](const Vec3& q, const Vec3& nrm, const Vec3& inside, double sign) {
+    const double s = dot(inside - q, nrm);
+    points.push_back(q);
+    normals.push_back(nrm * (s > 0 ? sign : -sign));
+  };
+  half(edge.a, cross(da, e0 - edge.a), e1, -1);  // opposite e1 across plane (edge, e0)
+  half(edge.a, cross(da, e1 - edge.a), e0, -1);
+  half(e0, cross(de, edge.a - e0), edge.b, 1);  // with the edge's b across plane (e, its a)
+  half(e0, cross(de, edge.b - e0), edge.a, 1);
+  points.push_back(e0);
+  normals.push_back(emitter_normal);
+}
+
+// The faces of `faces` (in their order) whose boxes are not wholly beyond
+// `tol` outside one of the half-spaces dot(x - points[i], normals[i]) >= 0
+// (the normals any length: the distance is measured along their unit
+// vectors).
+std::vector<int> faces_meeting(const FaceBvh& bvh, const std::vector<int>& faces,
+                               const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
+                               double tol) {
+  std::vector<Vec3> units;
+  for (const Vec3& n : normals) units.push_back(normalize(n));
+  std::vector<int> out;
+  for (int f : faces) {
+    const Bounds3& b = bvh.face_box(f);
+    const Vec3 c = (b.lo + b.hi) * 0.5, e = (b.hi - b.lo) * 0.5;
+    bool meets = true;
+    for (std::size_t i = 0; i < points.size() && meets; ++i) {
+      const Vec3& n = units[i];
+      const double r = std::abs(n.x) * e.x + std::abs(n.y) * e.y + std::abs(n.z) * e.z;
+      meets = dot(c - points[i], n) + r >= -tol;
+    }
+    if (meets) out.push_back(f);
+  }
+  return out;
 }
 
 // Is the polygon convex (every turn one way or straight)?
@@ -200,27 +248,108 @@ class TripleTracer {
 
   std::vector<Stretch> run() {
     std::vector<Stretch> out;
-    // The grid's cheap conditions, each evaluated when first needed: once
-    // a run shows every line blocked between a and b, the rest has no
-    // stretch and is left.
+    std::vector<Line> grid(kCheapSamples + 1);
+    std::vector<char> cheap_ok(kCheapSamples + 1);
+    for (int i = 0; i <= kCheapSamples; ++i) {
+      grid[std::size_t(i)] = line_at(tr, at(i));
+      cheap_ok[std::size_t(i)] = cheap(grid[std::size_t(i)]);
+    }
     for (int i = 0; i <= kCheapSamples;) {
-      if (!cheap(at(i))) {
+      if (!cheap_ok[std::size_t(i)]) {
         ++i;
         continue;
       }
       int j = i;
-      while (j + 1 <= kCheapSamples && cheap(at(j + 1))) ++j;
+      while (j + 1 <= kCheapSamples && cheap_ok[std::size_t(j + 1)]) ++j;
       // The run's ends: the last valid points next to the invalid samples.
       const double t0 = i == 0 ? 0.0 : bisect_cheap(at(i - 1), at(i));
       const double t1 = j == kCheapSamples ? 1.0 : bisect_cheap(at(j + 1), at(j));
-      trace_run(t0, i, j, t1, out);
-      if (ab_blocked) return {};
-      // j + 1 failed the cheap conditions: the next run starts after it.
-      i = j + 2;
+      trace_run(t0, i, j, t1, grid, out);
+      i = j + 1;
     }
     return out;
   }
 
+  // Is every line of the triple, for every t in [0, 1], blocked between e
+  // and a or between a and b (or outside a or b)? Then run() has no
+  // stretch (every state is -1). Proved piece by piece of t, halving a piece
+  // kProofDepth times at most: on t0..t1 the lines meet a between u_a(t0)
+  // and u_a(t1) and b between u_b(t0) and u_b(t1) (each the meeting of a
+  // line with a plane turning about the other line, a linear fraction of t:
+  // monotone where its denominator keeps its sign), so the segments from e
+  // to a lie in the tetrahedron of E(t0..t1) and that part of a, and those
+  // from a to b in that of the parts of a and b; one face crossing every
+  // segment of either blocks the piece (blocks_every_segment).
+  bool all_blocked() { return all_blocked(0, 1, 0); }
+
+ private:
+  // Where the plane through E(t) and line `pivot` meets line `x` (its
+  // parameter along x), as numerator and denominator.
+  void fraction(double t, const ObjectEdge& x, const ObjectEdge& pivot, double& num,
+                double& den) const {
+    const Vec3 p = tr.e0 + (tr.e1 - tr.e0) * t;
+    const Vec3 n = cross(pivot.b - pivot.a, pivot.a - p);
+    num = dot(n, pivot.a - x.a);
+    den = dot(n, x.b - x.a);
+  }
+
+  // The range of the parameter along x (of the plane through E(t) and
+  // pivot) over t0..t1, grown by kProofMargin and clipped to [0, 1]; false
+  // where the denominator may change sign (or be too small to trust).
+  bool range(double t0, double t1, const ObjectEdge& x, const ObjectEdge& pivot, double& lo,
+             double& hi) const {
+    double n0, d0, n1, d1;
+    fraction(t0, x, pivot, n0, d0);
+    fraction(t1, x, pivot, n1, d1);
+    const double scale = length(pivot.b - pivot.a) * length(x.b - x.a) *
+                         (length(pivot.a - tr.e0) + length(tr.e1 - tr.e0));
+    if (!(std::abs(d0) > kProofMargin * scale && std::abs(d1) > kProofMargin * scale &&
+          (d0 > 0) == (d1 > 0)))
+      return false;
+    const double u0 = n0 / d0, u1 = n1 / d1;
+    lo = std::max(0.0, std::min(u0, u1) - kProofMargin);
+    hi = std::min(1.0, std::max(u0, u1) + kProofMargin);
+    return true;
+  }
+
+  // Does a face of `candidates` (not one in `skip`; `last` first) cross every
+  // segment from p0-p1 to q0-q1?
+  bool shaft_blocked(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1,
+                     const std::vector<int>& candidates, const std::vector<int>& skip,
+                     int& last) const {
+    const double margin = kShaftMargin * tol.plane;
+    if (last >= 0 &&
+        blocks_every_segment(scene.faces[std::size_t(last)], p0, p1, q0, q1, tol.plane, margin))
+      return true;
+    for (int f : candidates) {
+      if (f == last || std::find(skip.begin(), skip.end(), f) != skip.end()) continue;
+      if (blocks_every_segment(scene.faces[std::size_t(f)], p0, p1, q0, q1, tol.plane, margin)) {
+        last = f;
+        return true;
+      }
+    }
+    return false;
+  }
+
+  bool all_blocked(double t0, double t1, int depth) {
+    double ua0, ua1, ub0, ub1;
+    if (range(t0, t1, *tr.a, *tr.b, ua0, ua1) && range(t0, t1, *tr.b, *tr.a, ub0, ub1)) {
+      if (!(ua0 < ua1) || !(ub0 < ub1)) return true;  // no line meets both segments
+      const Vec3 da = tr.a->b - tr.a->a, db = tr.b->b - tr.b->a;
+      const Vec3 a0 = tr.a->a + da * ua0, a1 = tr.a->a + da * ua1;
+      if (shaft_blocked(tr.e0 + (tr.e1 - tr.e0) * t0, tr.e0 + (tr.e1 - tr.e0) * t1, a0, a1,
+                        shaft_ea, skip_a, last_proof_a))
+        return true;
+      if (shaft_blocked(a0, a1, tr.b->a + db * ub0, tr.b->a + db * ub1, shaft_ab(), skip_ab,
+                        last_proof_ab))
+        return true;
+    }
+    if (depth == kProofDepth) return false;
+    const double tm = 0.5 * (t0 + t1);
+    return all_blocked(t0, tm, depth + 1) && all_blocked(tm, t1, depth + 1);
+  }
+
+ public:
   // The receiver point of the line at t on face f's plane.
   Vec3 point(double t, int f) const {
     const Line l = line_at(tr, t);
@@ -306,15 +435,14 @@ class TripleTracer {
   // is found. The margin and the boxes' growth by tol.plane are far above
   // the rounding of the fractions and of the shortened segment's slab
   // tests.
-  int nearest_crossing(const Vec3& u, const Vec3& v, const std::vector<int>& skip,
-                       int& last) const {
+  int nearest_crossing(const Vec3& u, const Vec3& v, const std::vector<int>& skip, int& last) {
     double s = 0, best = INFINITY;
     Vec3 reach = v;
     if (last >= 0 && on_walk(last, u, v) && face_crosses(last, u, v, skip, s) &&
         s + kReachMargin < 1)
       reach = u + (v - u) * (s + kReachMargin);
     int nearest = -1;
-    for (int f : region) {
+    for (int f : beyond_b()) {
       if (!on_walk(f, u, reach) || !on_walk(f, u, v)) continue;
       if (!face_crosses(f, u, v, skip, s) || !(s < best)) continue;
       best = s;
@@ -324,37 +452,43 @@ class TripleTracer {
     return nearest;
   }
 
-  // The faces whose bounds may meet the tetrahedron of a and b, made at the
-  // first need; and whether one of them (not a's or b's) crosses every
-  // segment from a to b (then every line of the triple is blocked there).
-  void make_shaft_ab() {
-    if (shaft_ab_made) return;
-    std::vector<Vec3> points, normals;
-    tetrahedron(tr.a->a, tr.a->b, tr.b->a, tr.b->b, points, normals);
-    bvh.query_half_spaces(points, normals, tol.plane, shaft_ab);
-    shaft_ab_made = true;
-    for (int f : shaft_ab) {
-      if (std::find(skip_ab.begin(), skip_ab.end(), f) != skip_ab.end()) continue;
-      if (blocks_every_segment(scene.faces[std::size_t(f)], tr.a->a, tr.a->b, tr.b->a, tr.b->b,
-                               tol.plane, kShaftMargin * tol.plane)) {
-        ab_blocked = true;
-        return;
-      }
+  // The faces of `region` whose boxes may meet the tetrahedron of a and b
+  // (every segment of a line from a to b lies in both), made at the first
+  // need.
+  const std::vector<int>& shaft_ab() {
+    if (!shaft_ab_made) {
+      std::vector<Vec3> points, normals;
+      tetrahedron(tr.a->a, tr.a->b, tr.b->a, tr.b->b, points, normals);
+      shaft_ab_faces = faces_meeting(bvh, region, points, normals, tol.plane);
+      shaft_ab_made = true;
     }
+    return shaft_ab_faces;
+  }
+
+  // The faces of `region` (in its order) whose boxes may meet the region of
+  // the lines meeting e and b beyond b (every ray beyond b lies in both),
+  // made at the first need.
+  const std::vector<int>& beyond_b() {
+    if (!beyond_b_made) {
+      std::vector<Vec3> points, normals;
+      pair_region(tr.e0, tr.e1, *tr.b, emitter.normal, points, normals);
+      beyond_b_faces = faces_meeting(bvh, region, points, normals, tol.plane);
+      beyond_b_made = true;
+    }
+    return beyond_b_faces;
   }
 
   // The receiver face of the line at t, or -1 where the line is blocked, the
-  // receiver's back faces the light, or the cheap conditions fail (`cheap_ok`:
-  // known to hold, at the grid points of a run and its ends).
-  int state(double t, bool cheap_ok = false) {
-    if (ab_blocked) return -1;
-    const Line l = line_at(tr, t);
+  // receiver's back faces the light, or the cheap conditions fail.
+  int state(double t) { return state(line_at(tr, t), false); }
+
+  // The same for the line l (at some t), `cheap_ok`: the cheap conditions
+  // known to hold (at the grid points of a run and its ends).
+  int state(const Line& l, bool cheap_ok) {
     if (!cheap_ok && !cheap(l)) return -1;
     const Vec3 xa = l.p + l.d * l.la, xb = l.p + l.d * l.lb;
     if (blocked(l.p, xa, skip_a, shaft_ea, last_a)) return -1;
-    make_shaft_ab();
-    if (ab_blocked) return -1;
-    if (blocked(xa, xb, skip_ab, shaft_ab, last_ab)) return -1;
+    if (blocked(xa, xb, skip_ab, shaft_ab(), last_ab)) return -1;
     const int f = nearest_crossing(xb, xb + l.d * far, skip_ab, last_receiver);
     if (f < 0) return -1;
     const scene::Face& receiver = scene.faces[std::size_t(f)];
@@ -369,13 +503,18 @@ class TripleTracer {
 
   // Inside a run of cheap-valid t from t0 to t1 (grid samples i..j inside
   // it): the stretches of one receiver.
-  void trace_run(double t0, int i, int j, double t1, std::vector<Stretch>& out) {
+  // `grid`: the lines at the grid points.
+  void trace_run(double t0, int i, int j, double t1, const std::vector<Line>& grid,
+                 std::vector<Stretch>& out) {
     std::vector<double> ts{t0};
+    std::vector<int> states{state(line_at(tr, t0), true)};
     for (int k = i; k <= j; ++k)
-      if (at(k) > t0 && at(k) < t1) ts.push_back(at(k));
+      if (at(k) > t0 && at(k) < t1) {
+        ts.push_back(at(k));
+        states.push_back(state(grid[std::size_t(k)], true));
+      }
     ts.push_back(t1);
-    std::vector<int> states(ts.size());
-    for (std::size_t k = 0; k < ts.size(); ++k) states[k] = state(ts[k], true);
+    states.push_back(state(line_at(tr, t1), true));
     double start = ts[0], last = ts[0];  // last: the latest t known to be in `current`
     int current = states[0];
     std::size_t k = 1;
@@ -419,8 +558,9 @@ class TripleTracer {
   std::vector<int> skip_a, skip_ab;
   const std::vector<int>& shaft_ea;
   const std::vector<int>& region;
-  std::vector<int> shaft_ab;
-  bool shaft_ab_made = false, ab_blocked = false;
+  std::vector<int> shaft_ab_faces, beyond_b_faces;
+  bool shaft_ab_made = false, beyond_b_made = false;
+  int last_proof_a = -1, last_proof_ab = -1;  // the last blockers of the proof's pieces
   // The last blockers of the two visibility tests and the last receiver.
   int last_a = -1, last_ab = -1, last_receiver = -1;
 };
@@ -558,20 +698,9 @@ void eee_segments(const scene::Scene& scene, const Topology& topology, const Fac
     const Vec3 &e0 = emitter.vertices[std::size_t(pr.edge_j)],
                &e1 = emitter.vertices[std::size_t((pr.edge_j + 1) % n)];
     const ObjectEdge& ea = topology.edges[std::size_t(pr.a)];
-    const Vec3 da = ea.b - ea.a, de = e1 - e0;
     // The region of the lines meeting e and a beyond a (the header).
     std::vector<Vec3> points, normals;
-    auto half = [&](const Vec3& q, const Vec3& nrm, const Vec3& inside, double sign) {
-      const double s = dot(inside - q, nrm);
-      points.push_back(q);
-      normals.push_back(nrm * (s > 0 ? sign : -sign));
-    };
-    half(ea.a, cross(da, e0 - ea.a), e1, -1);  // opposite e1 across plane (a, e0)
-    half(ea.a, cross(da, e1 - ea.a), e0, -1);
-    half(e0, cross(de, ea.a - e0), ea.b, 1);  // with a1 across plane (e, a0)
-    half(e0, cross(de, ea.b - e0), ea.a, 1);
-    points.push_back(e0);
-    normals.push_back(emitter.normal);
+    pair_region(e0, e1, ea, emitter.normal, points, normals);
     std::vector<int> near;
     bvh.query_half_spaces(points, normals, tol.plane, near);
     std::vector<int> bs;
@@ -618,6 +747,7 @@ void eee_segments(const scene::Scene& scene, const Topology& topology, const Fac
       if (pair_blocked) continue;
       const Triple tr{e0, e1, &ea, &eb, pr.a, b};
       TripleTracer tracer(scene, bvh, emitter, emitter_index, tr, tol, far, shaft_ea, near);
+      if (tracer.all_blocked()) continue;
       for (const TripleTracer::Stretch& s : tracer.run()) {
         std::vector<double> ts{s.t0};
         std::vector<Vec3> xs{tracer.point(s.t0, s.face)};
