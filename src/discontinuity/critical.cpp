@@ -635,8 +635,11 @@ std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
     const EeeTolerances tolerances{ctx.plane_tolerance, ctx.coplanar_tolerance, ctx.length_tolerance,
                                    eee_deviation_bound(scene)};
     for (const auto& [emitter, kept] : eee_inputs)
-      eee_segments(scene, ctx.topology, ctx.bvh, emitter, kept, tolerances, int(eee.curves), out, eee);
+      eee_segments(scene, ctx.topology, ctx.bvh, emitter, kept, tolerances, int(eee.curves), out, eee,
+                   options.eee_culls);
     total.eee_pairs = eee.pairs;
+    total.eee_blocked_pairs = eee.blocked_pairs;
+    total.eee_blocked_triples = eee.blocked_triples;
     total.eee_triples = eee.triples;
     total.eee_curves = eee.curves;
     total.eee_segments = eee.segments;

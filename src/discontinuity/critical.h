@@ -75,6 +75,9 @@ struct CriticalOptions {
   bool contact = true;
   // Add the EEE events of polygon emitters (eee.h).
   bool eee = true;
+  // Skip the EEE triples shown blocked all along (eee.h; the same output
+  // either way, only slower without: off to check that).
+  bool eee_culls = true;
 };
 
 struct CriticalStats {
@@ -94,8 +97,12 @@ struct CriticalStats {
   // Proximity curves (contact.h, proximity_segments): segments emitted.
   std::uint64_t proximity_segments = 0;
   // EEE events (eee.h): (emitter edge, occluder edge) pairs whose shadow
-  // region was queried, triples traced, polylines and pieces emitted.
+  // region was queried, of them those with one face across their shaft,
+  // the triples of the others shown blocked all along, the triples traced,
+  // polylines and pieces emitted.
   std::uint64_t eee_pairs = 0;
+  std::uint64_t eee_blocked_pairs = 0;
+  std::uint64_t eee_blocked_triples = 0;
   std::uint64_t eee_triples = 0;
   std::uint64_t eee_curves = 0;
   std::uint64_t eee_segments = 0;

@@ -59,10 +59,6 @@ constexpr int kBisections = 56;
 // Deepest subdivision of one stretch (2^24 chords: never reached by a
 // conic within a face at the bound, a guard against a non-finite point).
 constexpr int kMaxDepth = 24;
-// How far beyond the last receiver's crossing (as a fraction of the ray's
-// reach) the nearest search goes: well above the rounding of the fractions
-// (1e-16 of it), far below any gap between faces that matters.
-constexpr double kReachMargin = 1e-6;
 // The margin of a face that blocks a whole shaft (blocks_every_segment), in
 // plane tolerances (1e-9 of the scene diameter): 1e-7 of the diameter, nine
 // orders above the rounding of the points tested, far below any feature.
@@ -384,23 +380,21 @@ class TripleTracer {
   }
 
   // Does face f, not one in `skip`, cross the open segment u-v (its plane
-  // strictly between the ends, the crossing inside the polygon)? `s`: the
-  // crossing's fraction along u-v.
-  bool face_crosses(int f, const Vec3& u, const Vec3& v, const std::vector<int>& skip,
-                    double& s) const {
-    if (std::find(skip.begin(), skip.end(), f) != skip.end()) return false;
+  // strictly between the ends, the crossing inside the polygon) before the
+  // fraction `below` along it, and would the walk over u-v visit it (its
+  // own box, then every ancestor's, face_bvh.h)? That is the walk's test
+  // of f; `s`: the crossing's fraction. The cheapest parts come first.
+  bool face_crosses(int f, const Vec3& u, const Vec3& v, const std::vector<int>& skip, double& s,
+                    double below = INFINITY) const {
     const scene::Face& face = scene.faces[std::size_t(f)];
     const double hu = face.frame.height(u), hv = face.frame.height(v);
     if (!((hu > tol.plane && hv < -tol.plane) || (hu < -tol.plane && hv > tol.plane)))
       return false;
     s = hu / (hu - hv);
+    if (!(s < below)) return false;
+    if (std::find(skip.begin(), skip.end(), f) != skip.end()) return false;
+    if (!FaceBvh::segment_meets(bvh.face_box(f), u, v, tol.plane)) return false;
     return point_in_polygon(face.local, face.frame.to_local(u + (v - u) * s));
-  }
-
-  // Would the walk over the segment u-v visit face f? (Its own box; then
-  // every ancestor's, face_bvh.h.)
-  bool on_walk(int f, const Vec3& u, const Vec3& v) const {
-    return FaceBvh::segment_meets(bvh.face_box(f), u, v, tol.plane);
   }
 
   // Does a face other than those in `skip` cross the open segment u-v?
@@ -415,9 +409,9 @@ class TripleTracer {
   bool blocked(const Vec3& u, const Vec3& v, const std::vector<int>& skip,
                const std::vector<int>& candidates, int& last) const {
     double s = 0;
-    if (last >= 0 && on_walk(last, u, v) && face_crosses(last, u, v, skip, s)) return true;
+    if (last >= 0 && face_crosses(last, u, v, skip, s)) return true;
     for (int f : candidates)
-      if (f != last && on_walk(f, u, v) && face_crosses(f, u, v, skip, s)) {
+      if (f != last && face_crosses(f, u, v, skip, s)) {
         last = f;
         return true;
       }
@@ -425,30 +419,19 @@ class TripleTracer {
   }
 
   // The nearest face other than those in `skip` that crosses the segment
-  // u-v (a ray's reach, on a line meeting e and a, beyond a), or -1: the
+  // u-v (a ray's reach, on a line meeting e and b, beyond b), or -1: the
   // least fraction along u-v, the first of equal ones in the BVH's fixed
-  // order. The walk over u-v would test the faces of `region` (in the
-  // tree's order, as the walk that made it) whose own box u-v meets.
-  // `last`: the previous receiver (or -1). Where it crosses u-v (at s), the
-  // nearest crossing is at s or before: only the faces whose box the part
-  // of u-v up to a little beyond s meets are tried, and so the same face
-  // is found. The margin and the boxes' growth by tol.plane are far above
-  // the rounding of the fractions and of the shortened segment's slab
-  // tests.
-  int nearest_crossing(const Vec3& u, const Vec3& v, const std::vector<int>& skip, int& last) {
+  // order, as the walk over u-v finds it. The faces it would test are those
+  // of beyond_b() (in the tree's order, as the walk that made `region`)
+  // whose own box u-v meets.
+  int nearest_crossing(const Vec3& u, const Vec3& v, const std::vector<int>& skip) {
     double s = 0, best = INFINITY;
-    Vec3 reach = v;
-    if (last >= 0 && on_walk(last, u, v) && face_crosses(last, u, v, skip, s) &&
-        s + kReachMargin < 1)
-      reach = u + (v - u) * (s + kReachMargin);
     int nearest = -1;
-    for (int f : beyond_b()) {
-      if (!on_walk(f, u, reach) || !on_walk(f, u, v)) continue;
-      if (!face_crosses(f, u, v, skip, s) || !(s < best)) continue;
-      best = s;
-      nearest = f;
-    }
-    if (nearest >= 0) last = nearest;
+    for (int f : beyond_b())
+      if (face_crosses(f, u, v, skip, s, best)) {
+        best = s;
+        nearest = f;
+      }
     return nearest;
   }
 
@@ -489,7 +472,7 @@ class TripleTracer {
     const Vec3 xa = l.p + l.d * l.la, xb = l.p + l.d * l.lb;
     if (blocked(l.p, xa, skip_a, shaft_ea, last_a)) return -1;
     if (blocked(xa, xb, skip_ab, shaft_ab(), last_ab)) return -1;
-    const int f = nearest_crossing(xb, xb + l.d * far, skip_ab, last_receiver);
+    const int f = nearest_crossing(xb, xb + l.d * far, skip_ab);
     if (f < 0) return -1;
     const scene::Face& receiver = scene.faces[std::size_t(f)];
     if (!(dot(receiver.normal, l.d) < 0)) return -1;
@@ -561,8 +544,8 @@ class TripleTracer {
   std::vector<int> shaft_ab_faces, beyond_b_faces;
   bool shaft_ab_made = false, beyond_b_made = false;
   int last_proof_a = -1, last_proof_ab = -1;  // the last blockers of the proof's pieces
-  // The last blockers of the two visibility tests and the last receiver.
-  int last_a = -1, last_ab = -1, last_receiver = -1;
+  // The last blockers of the two visibility tests.
+  int last_a = -1, last_ab = -1;
 };
 
 // Appends the chords of the stretch t0..t1 on face f: split where the
@@ -653,7 +636,8 @@ double eee_deviation_bound(const scene::Scene& scene) {
 
 void eee_segments(const scene::Scene& scene, const Topology& topology, const FaceBvh& bvh,
                   int emitter_index, const std::vector<int>& faces, const EeeTolerances& tol,
-                  int first_curve, std::vector<CriticalSegment>& out, EeeStats& stats) {
+                  int first_curve, std::vector<CriticalSegment>& out, EeeStats& stats,
+                  bool culls) {
   const scene::Face& emitter = scene.faces[std::size_t(emitter_index)];
   const int n = int(emitter.vertices.size());
   // The occluder edges: of the kept faces, with a part in front of the
@@ -689,7 +673,8 @@ void eee_segments(const scene::Scene& scene, const Topology& topology, const Fac
     std::vector<std::vector<Vec3>> curves;  // world points
     std::vector<std::array<int, 2>> edges;  // (a, b) ObjectEdge ids per curve
     std::vector<int> receivers;
-    std::uint64_t triples = 0;
+    bool blocked = false;  // the pair's shaft blocked
+    std::uint64_t blocked_triples = 0, triples = 0;
   };
   std::vector<PairResult> results(pairs.size());
   tbb::parallel_for(std::size_t(0), pairs.size(), [&](std::size_t pi) {
@@ -711,10 +696,12 @@ void eee_segments(const scene::Scene& scene, const Topology& topology, const Fac
     }
     std::sort(bs.begin(), bs.end());
     bs.erase(std::unique(bs.begin(), bs.end()), bs.end());
-    // The faces that may block a segment from e to a (made at the first
-    // triple).
+    // The faces that may block a segment from e to a, made at the first
+    // triple. One of them (not a's, nor the emitter) across every such
+    // segment: every line of every triple of the pair is blocked between
+    // the emitter and a, no stretch anywhere.
     std::vector<int> shaft_ea;
-    bool shaft_ea_made = false, pair_blocked = false;
+    bool shaft_made = false;
     for (int b : bs) {
       const ObjectEdge& eb = topology.edges[std::size_t(b)];
       if (eb.vertex_a == ea.vertex_a || eb.vertex_a == ea.vertex_b || eb.vertex_b == ea.vertex_a ||
@@ -724,30 +711,34 @@ void eee_segments(const scene::Scene& scene, const Topology& topology, const Fac
         continue;
       if (!segment_in_region(eb.a, eb.b, points, normals, tol.plane)) continue;
       if (!silhouette_somewhere(scene, eb, e0, e1, tol.plane)) continue;
-      ++res.triples;
-      if (!shaft_ea_made) {
+      if (!shaft_made) {
+        shaft_made = true;
         std::vector<Vec3> tp, tn;
         tetrahedron(e0, e1, ea.a, ea.b, tp, tn);
         bvh.query_half_spaces(tp, tn, tol.plane, shaft_ea);
-        shaft_ea_made = true;
-        // One face (not a's, nor the emitter) across every segment from e
-        // to a: every line of every triple of the pair is blocked between
-        // the emitter and a, no stretch anywhere.
         for (int f : shaft_ea) {
+          if (!culls) break;
           if (f == emitter_index ||
               std::find(ea.faces.begin(), ea.faces.end(), f) != ea.faces.end())
             continue;
           if (blocks_every_segment(scene.faces[std::size_t(f)], e0, e1, ea.a, ea.b, tol.plane,
                                    kShaftMargin * tol.plane)) {
-            pair_blocked = true;
+            res.blocked = true;
             break;
           }
         }
       }
-      if (pair_blocked) continue;
+      if (res.blocked) {
+        ++res.blocked_triples;
+        continue;
+      }
       const Triple tr{e0, e1, &ea, &eb, pr.a, b};
       TripleTracer tracer(scene, bvh, emitter, emitter_index, tr, tol, far, shaft_ea, near);
-      if (tracer.all_blocked()) continue;
+      if (culls && tracer.all_blocked()) {
+        ++res.blocked_triples;
+        continue;
+      }
+      ++res.triples;
       for (const TripleTracer::Stretch& s : tracer.run()) {
         std::vector<double> ts{s.t0};
         std::vector<Vec3> xs{tracer.point(s.t0, s.face)};
@@ -764,6 +755,8 @@ void eee_segments(const scene::Scene& scene, const Topology& topology, const Fac
   int curve = first_curve;
   for (std::size_t pi = 0; pi < pairs.size(); ++pi) {
     const PairResult& res = results[pi];
+    stats.blocked_pairs += res.blocked ? 1 : 0;
+    stats.blocked_triples += res.blocked_triples;
     stats.triples += res.triples;
     for (std::size_t c = 0; c < res.curves.size(); ++c) {
       const int f = res.receivers[c];

@@ -45,8 +45,10 @@ struct EeeTolerances {
 };
 
 struct EeeStats {
-  std::uint64_t pairs = 0;     // (emitter edge, occluder edge a) pairs queried
-  std::uint64_t triples = 0;   // (emitter edge, a, b) triples traced
+  std::uint64_t pairs = 0;            // (emitter edge, occluder edge a) pairs queried
+  std::uint64_t blocked_pairs = 0;    // of them, with one face across every segment from e to a
+  std::uint64_t blocked_triples = 0;  // (e, a, b) triples of the others shown blocked all along
+  std::uint64_t triples = 0;          // the other triples, traced
   std::uint64_t curves = 0;    // polylines emitted
   std::uint64_t segments = 0;  // their pieces
 };
@@ -57,8 +59,11 @@ struct EeeStats {
 // a, occluder edge b, then along e; the pieces of one polyline are
 // consecutive and share their end points bit for bit. `curve` is numbered
 // from `first_curve` on. Deterministic (tbb inside, ordered output).
+// `culls`: skip the pairs and triples shown blocked all along (the same
+// output, only faster; off, every triple is traced, to check that).
 void eee_segments(const scene::Scene& scene, const Topology& topology, const FaceBvh& bvh,
                   int emitter, const std::vector<int>& faces, const EeeTolerances& tolerances,
-                  int first_curve, std::vector<CriticalSegment>& out, EeeStats& stats);
+                  int first_curve, std::vector<CriticalSegment>& out, EeeStats& stats,
+                  bool culls = true);
 
 }  // namespace penumbra::discontinuity

@@ -18,9 +18,11 @@
 #include <string>
 #include <vector>
 
+#include "../support/scenes.h"
 #include "discontinuity/critical.h"
 #include "geometry/polygon.h"
 #include "scene/scene.h"
+#include "util/rng.h"
 
 namespace penumbra::discontinuity {
 namespace {
@@ -238,6 +240,96 @@ TEST(EeeEvents, OptionOffLeavesTheOtherSegments) {
                 rest[i].b.x == without[i].b.x && rest[i].b.y == without[i].b.y);
   }
   EXPECT_GT(with.size(), without.size());
+}
+
+// A box of half sizes hx, hy from height z0 to z1, turned by `yaw` about the
+// vertical through (cx, cy): six outward faces, one object.
+void add_turned_box(Scene& s, double cx, double cy, double hx, double hy, double z0, double z1,
+                    double yaw, int material, int object) {
+  const double c = std::cos(yaw), sn = std::sin(yaw);
+  Vec3 v[8];
+  for (int i = 0; i < 8; ++i) {
+    const double x = i & 1 ? hx : -hx, y = i & 2 ? hy : -hy;
+    v[i] = {cx + c * x - sn * y, cy + sn * x + c * y, i & 4 ? z1 : z0};
+  }
+  // As test::add_box: counter-clockwise seen from outside (a turn keeps it).
+  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                       {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& f : q) test::add_face(s, {v[f[0]], v[f[1]], v[f[2]], v[f[3]]}, material, object);
+}
+
+// Random clutter under a turned square lamp: tables (a thin top on four
+// legs, turned) with boxes under and on them, and boxes between, on a floor.
+Scene clutter(std::uint64_t seed) {
+  Rng rng(seed);
+  auto in = [&](double lo, double hi) { return lo + (hi - lo) * rng.uniform(); };
+  Scene s;
+  const int grey = test::add_material(s, "grey", Rgb::all(0.5));
+  const int light = test::add_material(s, "lamp", Rgb::all(0), Rgb::all(10));
+  test::add_face(s, {{-3, -3, 0}, {3, -3, 0}, {3, 3, 0}, {-3, 3, 0}}, grey, 0);
+  {
+    const double yaw = in(0.1, 0.6), h = 0.3, c = std::cos(yaw), sn = std::sin(yaw);
+    auto at = [&](double x, double y) { return Vec3{c * x - sn * y, sn * x + c * y, 2.6}; };
+    // Facing down: counter-clockwise seen from below.
+    test::add_face(s, {at(-h, -h), at(-h, h), at(h, h), at(h, -h)}, light, 1);
+  }
+  int object = 2;
+  for (int t = 0; t < 3; ++t) {
+    const double cx = in(-1.2, 1.2), cy = in(-1.2, 1.2), yaw = in(0, 1.5);
+    const double hx = in(0.3, 0.5), hy = in(0.25, 0.4), top = in(0.7, 0.8);
+    add_turned_box(s, cx, cy, hx, hy, top, top + 0.03, yaw, grey, object++);
+    for (int k = 0; k < 2; ++k)  // under the top
+      add_turned_box(s, cx + in(-0.2, 0.2), cy + in(-0.15, 0.15), in(0.05, 0.12), in(0.05, 0.12),
+                     0.001, in(0.2, 0.5), in(0, 1.5), grey, object++);
+    // on the top
+    add_turned_box(s, cx + in(-0.2, 0.2), cy + in(-0.1, 0.1), in(0.05, 0.1), in(0.03, 0.08),
+                   top + 0.031, top + in(0.1, 0.3), in(0, 1.5), grey, object++);
+  }
+  for (int k = 0; k < 4; ++k)
+    add_turned_box(s, in(-1.5, 1.5), in(-1.5, 1.5), in(0.05, 0.2), in(0.05, 0.2), 0.001,
+                   in(0.1, 0.9), in(0, 1.5), grey, object++);
+  return s;
+}
+
+// The culls (a pair whose shaft from e to a one face crosses everywhere,
+// a triple whose lines a proof piece by piece of e shows all blocked) leave
+// the EEE segments as they are: the oracle is the pass without them, which
+// traces every triple. Segments compared bit for bit, in order; the culls
+// must have fired, and the curves be there. The deliberate bugs tried:
+// the triple proof taking only the first half of each piece's range along
+// a (u_a(t0) alone, not the range to u_a(t1)) and blocks_every_segment
+// testing only the two segments from p0: both change the segments of
+// some seed (tests/mutation/run.py, eee-proof-range and
+// eee-shaft-three-corners).
+TEST(EeeEvents, CullsLeaveTheSegmentsOfRandomClutter) {
+  std::uint64_t blocked_pairs = 0, blocked_triples = 0, curves = 0;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    const Scene s = clutter(seed);
+    CriticalOptions on, off;
+    on.contact = off.contact = false;
+    off.eee_culls = false;
+    CriticalStats son, soff;
+    const auto with = critical_segments(s, on, &son), without = critical_segments(s, off, &soff);
+    ASSERT_EQ(with.size(), without.size()) << "seed " << seed;
+    for (std::size_t i = 0; i < with.size(); ++i) {
+      const CriticalSegment &x = with[i], &y = without[i];
+      ASSERT_TRUE(x.face == y.face && x.a.x == y.a.x && x.a.y == y.a.y && x.b.x == y.b.x &&
+                  x.b.y == y.b.y && x.kind == y.kind && x.curve == y.curve &&
+                  x.edge == y.edge && x.edge2 == y.edge2)
+          << "seed " << seed << ", segment " << i;
+    }
+    EXPECT_EQ(soff.eee_blocked_pairs + soff.eee_blocked_triples, 0u);
+    // The same triples, found either way: traced, or shown blocked.
+    EXPECT_EQ(son.eee_triples + son.eee_blocked_triples, soff.eee_triples) << "seed " << seed;
+    blocked_pairs += son.eee_blocked_pairs;
+    blocked_triples += son.eee_blocked_triples;
+    curves += son.eee_curves;
+  }
+  std::cout << "clutter: " << blocked_pairs << " blocked pairs, " << blocked_triples
+            << " blocked triples, " << curves << " curves\n";
+  EXPECT_GT(blocked_pairs, 0u);
+  EXPECT_GT(blocked_triples, 0u);
+  EXPECT_GT(curves, 0u);
 }
 
 }  // namespace

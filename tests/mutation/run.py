@@ -286,6 +286,22 @@ MUTATIONS = [
         "if (false && detail::point_in_front(x, n, a, b, c, tn, y) > 0)\n    return",
         "test_transport", "PointGather.*",
         "an element crossing the tangent plane is taken for hidden when no sample fell in front"),
+    Mutation(
+        "eee-proof-range",
+        "src/discontinuity/eee.cpp",
+        "lo = std::max(0.0, std::min(u0, u1) - kProofMargin);\n"
+        "    hi = std::min(1.0, std::max(u0, u1) + kProofMargin);",
+        "lo = std::max(0.0, u0 - kProofMargin);\n"
+        "    hi = std::min(1.0, u0 + kProofMargin);",
+        "test_discontinuity", "EeeEvents.CullsLeaveTheSegmentsOfRandomClutter",
+        "the EEE triple proof takes a piece's lines to meet a at u_a(t0) only, not up to u_a(t1)"),
+    Mutation(
+        "eee-shaft-three-corners",
+        "src/discontinuity/eee.cpp",
+        "  for (int i = 0; i < 2; ++i)\n    for (int j = 0; j < 2; ++j) {",
+        "  for (int i = 0; i < 1; ++i)\n    for (int j = 0; j < 2; ++j) {",
+        "test_discontinuity", "EeeEvents.CullsLeaveTheSegmentsOfRandomClutter",
+        "a face taken to block a whole EEE shaft from the crossings of the segments from p0 only"),
 ]
 
 
