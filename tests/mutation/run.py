@@ -292,7 +292,7 @@ MUTATIONS = [
         "lo = std::max(0.0, std::min(u0, u1) - kProofMargin);\n"
         "    hi = std::min(1.0, std::max(u0, u1) + kProofMargin);",
         "lo = std::max(0.0, u0 - kProofMargin);\n"
-        "    hi = std::min(1.0, u0 + kProofMargin);",
+        "    hi = std::min(1.0, u0 + 0 * u1 + kProofMargin);",
         "test_discontinuity", "EeeEvents.CullsLeaveTheSegmentsOfRandomClutter",
         "the EEE triple proof takes a piece's lines to meet a at u_a(t0) only, not up to u_a(t1)"),
     Mutation(
