@@ -97,9 +97,9 @@ struct CriticalStats {
   // Proximity curves (contact.h, proximity_segments): segments emitted.
   std::uint64_t proximity_segments = 0;
   // EEE events (eee.h): (emitter edge, occluder edge) pairs whose shadow
-  // region was queried, of them those with one face across their shaft,
-  // the triples of the others shown blocked all along, the triples traced,
-  // polylines and pieces emitted.
+  // region was queried, of them those with one face across their shaft
+  // (their triples not looked for), the triples of the others shown blocked
+  // all along, the triples traced, polylines and pieces emitted.
   std::uint64_t eee_pairs = 0;
   std::uint64_t eee_blocked_pairs = 0;
   std::uint64_t eee_blocked_triples = 0;

@@ -683,6 +683,21 @@ void eee_segments(const scene::Scene& scene, const Topology& topology, const Fac
     const Vec3 &e0 = emitter.vertices[std::size_t(pr.edge_j)],
                &e1 = emitter.vertices[std::size_t((pr.edge_j + 1) % n)];
     const ObjectEdge& ea = topology.edges[std::size_t(pr.a)];
+    // One face (not a's, nor the emitter) across every segment from e to a:
+    // every line of every triple of the pair is blocked between the
+    // emitter and a, no stretch anywhere, and the triples are not looked
+    // for. Such a face crosses the segment between the middles of e and a,
+    // so the faces a walk over that segment meets are the ones to try.
+    if (culls) {
+      const double margin = kShaftMargin * tol.plane;
+      res.blocked = bvh.any_on_segment((e0 + e1) * 0.5, (ea.a + ea.b) * 0.5, tol.plane, [&](int f) {
+        if (f == emitter_index || std::find(ea.faces.begin(), ea.faces.end(), f) != ea.faces.end())
+          return false;
+        return blocks_every_segment(scene.faces[std::size_t(f)], e0, e1, ea.a, ea.b, tol.plane,
+                                    margin);
+      });
+      if (res.blocked) return;
+    }
     // The region of the lines meeting e and a beyond a (the header).
     std::vector<Vec3> points, normals;
     pair_region(e0, e1, ea, emitter.normal, points, normals);
@@ -697,9 +712,7 @@ void eee_segments(const scene::Scene& scene, const Topology& topology, const Fac
     std::sort(bs.begin(), bs.end());
     bs.erase(std::unique(bs.begin(), bs.end()), bs.end());
     // The faces that may block a segment from e to a, made at the first
-    // triple. One of them (not a's, nor the emitter) across every such
-    // segment: every line of every triple of the pair is blocked between
-    // the emitter and a, no stretch anywhere.
+    // triple.
     std::vector<int> shaft_ea;
     bool shaft_made = false;
     for (int b : bs) {
@@ -716,21 +729,6 @@ void eee_segments(const scene::Scene& scene, const Topology& topology, const Fac
         std::vector<Vec3> tp, tn;
         tetrahedron(e0, e1, ea.a, ea.b, tp, tn);
         bvh.query_half_spaces(tp, tn, tol.plane, shaft_ea);
-        for (int f : shaft_ea) {
-          if (!culls) break;
-          if (f == emitter_index ||
-              std::find(ea.faces.begin(), ea.faces.end(), f) != ea.faces.end())
-            continue;
-          if (blocks_every_segment(scene.faces[std::size_t(f)], e0, e1, ea.a, ea.b, tol.plane,
-                                   kShaftMargin * tol.plane)) {
-            res.blocked = true;
-            break;
-          }
-        }
-      }
-      if (res.blocked) {
-        ++res.blocked_triples;
-        continue;
       }
       const Triple tr{e0, e1, &ea, &eb, pr.a, b};
       TripleTracer tracer(scene, bvh, emitter, emitter_index, tr, tol, far, shaft_ea, near);

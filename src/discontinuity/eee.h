@@ -47,6 +47,7 @@ struct EeeTolerances {
 struct EeeStats {
   std::uint64_t pairs = 0;            // (emitter edge, occluder edge a) pairs queried
   std::uint64_t blocked_pairs = 0;    // of them, with one face across every segment from e to a
+                                      // (their triples not looked for)
   std::uint64_t blocked_triples = 0;  // (e, a, b) triples of the others shown blocked all along
   std::uint64_t triples = 0;          // the other triples, traced
   std::uint64_t curves = 0;    // polylines emitted

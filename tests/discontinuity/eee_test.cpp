@@ -319,8 +319,11 @@ TEST(EeeEvents, CullsLeaveTheSegmentsOfRandomClutter) {
           << "seed " << seed << ", segment " << i;
     }
     EXPECT_EQ(soff.eee_blocked_pairs + soff.eee_blocked_triples, 0u);
-    // The same triples, found either way: traced, or shown blocked.
-    EXPECT_EQ(son.eee_triples + son.eee_blocked_triples, soff.eee_triples) << "seed " << seed;
+    // The same pairs; of the triples (all traced without the culls) those
+    // of pairs not blocked are traced or shown blocked.
+    EXPECT_EQ(son.eee_pairs, soff.eee_pairs);
+    EXPECT_LE(son.eee_triples + son.eee_blocked_triples, soff.eee_triples) << "seed " << seed;
+    EXPECT_LT(son.eee_triples, soff.eee_triples) << "seed " << seed;
     blocked_pairs += son.eee_blocked_pairs;
     blocked_triples += son.eee_blocked_triples;
     curves += son.eee_curves;
