@@ -28,6 +28,15 @@
 // query) give the candidate edges b, kept where the segment b itself meets
 // the region, is skew to a and to e, and shares no vertex with a.
 //
+// Work whose answer is known is skipped, with the same output: a pair
+// whose every segment from e to a one face crosses (blocks_every_segment),
+// and a triple whose lines a proof piece by piece of t shows all blocked
+// (TripleTracer::all_blocked). The visibility tests give the answers of
+// walks over the face BVH without walking it: they scan lists holding every
+// face a walk could meet (the faces whose boxes meet a convex region
+// holding the segment, in the tree's order), each face tested as the walk
+// tests it, the last blocker first.
+//
 // Along t: the cheap conditions on a grid of kCheapSamples intervals, their
 // runs' ends found by bisection; inside each run, the visibility conditions
 // and the receiver at the grid points and at the ends, and every change of
