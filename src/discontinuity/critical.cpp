@@ -55,6 +55,7 @@
 #include "discontinuity/significance.h"
 #include "discontinuity/topology.h"
 #include "discontinuity/wedge.h"
+#include "util/progress.h"
 
 namespace penumbra::discontinuity {
 namespace {
@@ -620,8 +621,13 @@ std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
   // Each unit writes only its own result; concatenating them in unit order
   // makes the output independent of the thread count.
   std::vector<UnitResult> results(units.size());
-  tbb::parallel_for(std::size_t(0), units.size(),
-                    [&](std::size_t i) { UnitRunner(ctx, units[i], results[i]).run(); });
+  {
+    Progress progress("critical curves", units.size());
+    tbb::parallel_for(std::size_t(0), units.size(), [&](std::size_t i) {
+      UnitRunner(ctx, units[i], results[i]).run();
+      progress.advance();
+    });
+  }
   for (UnitResult& r : results) {
     total.wedges += r.stats.wedges;
     total.face_visits += r.stats.face_visits;
@@ -634,9 +640,13 @@ std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
     EeeStats eee;
     const EeeTolerances tolerances{ctx.plane_tolerance, ctx.coplanar_tolerance, ctx.length_tolerance,
                                    eee_deviation_bound(scene)};
-    for (const auto& [emitter, kept] : eee_inputs)
+    Progress progress("EEE events", eee_inputs.size());
+    for (const auto& [emitter, kept] : eee_inputs) {
       eee_segments(scene, ctx.topology, ctx.bvh, emitter, kept, tolerances, int(eee.curves), out, eee,
                    options.eee_culls);
+      progress.advance();
+    }
+    progress.finish();
     total.eee_pairs = eee.pairs;
     total.eee_blocked_pairs = eee.blocked_pairs;
     total.eee_blocked_triples = eee.blocked_triples;

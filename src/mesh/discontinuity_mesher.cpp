@@ -104,6 +104,7 @@
 #include "mesh/face_mesher_internal.h"
 #include "util/check.h"
 #include "util/error.h"
+#include "util/progress.h"
 #include "util/rng.h"
 
 namespace penumbra::mesh {
@@ -153,10 +154,17 @@ Mesh discontinuity_mesh(const scene::Scene& scene, const std::vector<CriticalSeg
   const std::vector<std::vector<std::vector<Vec3>>> splits =
       shared_boundary_points(scene, max_edge);
   std::vector<detail::FaceResult> results(face_count);
+  // Progress by the faces' critical segments (and one for each face): the
+  // floor under a room's furniture takes most of the time.
+  std::size_t work = 0;
+  for (std::size_t f = 0; f < face_count; ++f) work += by_face[f].size() + 1;
+  Progress progress("mesh", work);
   tbb::parallel_for(std::size_t(0), face_count, [&](std::size_t f) {
     detail::FaceMesher mesher(scene.faces[f], int(f), splits[f], by_face[f], max_edge, light);
     results[f] = mesher.run();
+    progress.advance(by_face[f].size() + 1);
   });
+  progress.finish();
 
   // Faces in order, so the mesh does not depend on thread scheduling.
   Mesh mesh;
