@@ -337,7 +337,8 @@ std::string python_message(const std::string& message) {
   if (message.rfind("--", 0) != 0) return message;
   const std::size_t colon = message.find(": ");
   if (colon == std::string::npos) return message;
-  const std::string flags = message.substr(0, colon);
+  std::string flags = message.substr(0, colon);
+  while (!flags.empty() && flags.back() == ' ') flags.pop_back();
   std::string keywords;
   for (std::size_t i = 0; i < flags.size(); ++i) {
     if (flags.compare(i, 2, "--") == 0) {
@@ -346,10 +347,7 @@ std::string python_message(const std::string& message) {
     }
     keywords += flags[i] == '-' ? '_' : flags[i];
   }
-  while (!keywords.empty() && keywords.back() == ' ') keywords.pop_back();
-  std::string trimmed = flags;
-  while (!trimmed.empty() && trimmed.back() == ' ') trimmed.pop_back();
-  return keywords + " (" + trimmed + ")" + message.substr(colon);
+  return keywords + " (" + flags + ")" + message.substr(colon);
 }
 
 }  // namespace

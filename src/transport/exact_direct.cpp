@@ -123,20 +123,6 @@ std::vector<int> clip_sides_of(const std::vector<Vec2>& hull) {
   return some;
 }
 
-}  // namespace
-
-struct ExactDirect::Impl {
-  std::vector<FaceData> faces;
-  std::vector<EmitterData> emitters;
-  std::optional<discontinuity::FaceBvh> tree;  // over the faces' boxes
-  double scene_extent = 0;  // the largest absolute coordinate of any vertex
-  // Tells the threads' hider caches (ExactDirectOptions::hider_cache) of
-  // different instances apart.
-  std::uint64_t id = 0;
-};
-
-namespace {
-
 std::atomic<std::uint64_t> next_instance_id{1};
 
 // Per thread: for the instance `owner`, the face whose piece last covered
@@ -148,6 +134,16 @@ struct HiderCache {
 };
 
 }  // namespace
+
+struct ExactDirect::Impl {
+  std::vector<FaceData> faces;
+  std::vector<EmitterData> emitters;
+  std::optional<discontinuity::FaceBvh> tree;  // over the faces' boxes
+  double scene_extent = 0;  // the largest absolute coordinate of any vertex
+  // Tells the threads' hider caches (ExactDirectOptions::hider_cache) of
+  // different instances apart.
+  std::uint64_t id = 0;
+};
 
 ExactDirect::ExactDirect(const scene::Scene& scene_, const ExactDirectOptions& options_)
     : scene(scene_), options(options_), impl(new Impl) {
