@@ -179,6 +179,7 @@ py::dict options_dict(const pipeline::RunOptions& o) {
   d["contact"] = o.critical.contact;
   d["eee"] = o.critical.eee;
   d["layers"] = o.layers;
+  d["mean_correction"] = o.transport.mean_correction;
   d["direct_only"] = o.transport.direct_only;
   d["direct"] = o.transport.direct == transport::DirectMode::kExact ? "exact" : "sampled";
   d["direct_samples"] = o.transport.direct_samples;
@@ -726,7 +727,8 @@ PYBIND11_MODULE(penumbra, m) {
   m.def(
       "solve",
       [](const py::object& scene, const std::string& mesh, const std::string& basis,
-         double max_edge, double significance, bool contact, bool eee, bool layers, bool direct_only,
+         double max_edge, double significance, bool contact, bool eee, bool layers,
+         bool mean_correction, bool direct_only,
          const std::string& direct, int direct_samples, int visibility_samples,
          const std::string& transport, double link_tolerance, double memory_limit,
          const std::string& solver, double relaxation, double tolerance, std::uint64_t seed,
@@ -739,6 +741,7 @@ PYBIND11_MODULE(penumbra, m) {
         a.contact = contact;
         a.eee = eee;
         a.layers = layers;
+        a.mean_correction = mean_correction;
         a.direct_only = direct_only;
         a.direct = direct;
         a.direct_samples = direct_samples;
@@ -757,6 +760,7 @@ PYBIND11_MODULE(penumbra, m) {
       py::arg("basis") = defaults.basis, py::arg("max_edge") = defaults.max_edge,
       py::arg("significance") = defaults.significance, py::arg("contact") = defaults.contact,
       py::arg("eee") = defaults.eee, py::arg("layers") = defaults.layers,
+      py::arg("mean_correction") = defaults.mean_correction,
       py::arg("direct_only") = defaults.direct_only,
       py::arg("direct") = defaults.direct, py::arg("direct_samples") = defaults.direct_samples,
       py::arg("visibility_samples") = defaults.visibility_samples,
@@ -767,7 +771,7 @@ PYBIND11_MODULE(penumbra, m) {
       py::arg("seed") = defaults.seed, py::arg("threads") = defaults.threads,
       "Mesh and solve a scene (a Scene, or a path to load one from), as `penumbra solve`: each "
       "keyword is the command-line option of the same name, with its default (contact=False "
-      "is --no-contact, eee=False --no-eee, layers=False --no-layers, memory_limit in GB, max_edge=0 the default "
+      "is --no-contact, eee=False --no-eee, layers=False --no-layers, mean_correction=False --no-mean-correction, memory_limit in GB, max_edge=0 the default "
       "size). Raises InputError for bad options or input.");
 
   m.def(

@@ -25,6 +25,7 @@ struct SolveCommand {
   bool no_contact = false;
   bool no_eee = false;
   bool no_layers = false;
+  bool no_mean_correction = false;
 };
 
 void run(SolveCommand& c, int threads) {
@@ -33,6 +34,7 @@ void run(SolveCommand& c, int threads) {
   sa.contact = !c.no_contact;
   sa.eee = !c.no_eee;
   sa.layers = !c.no_layers;
+  sa.mean_correction = !c.no_mean_correction;
   sa.threads = threads;
   pipeline::Solution s = pipeline::run(scene, pipeline::run_options(sa));
   // Everything is computed before the first file is written.
@@ -62,6 +64,7 @@ Command add_solve_command(CLI::App& app, int& threads) {
   solve_cmd->add_flag("--no-eee", c->no_eee, "no EEE curves (an emitter edge and two skew occluder edges): faster on cluttered scenes");
   solve_cmd->add_flag("--no-layers", c->no_layers, "no layers across penumbra strips (docs/architecture.md, the discontinuity mesh)");
   solve_cmd->add_option("--basis", sa.basis, "quadratic (default), linear, constant or gouraud")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
+  solve_cmd->add_flag("--no-mean-correction", c->no_mean_correction, "linear elements: gather the plain P1 chord, without the curvature it misses (docs/architecture.md, linear elements)");
   solve_cmd->add_option("--max-edge", sa.max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
   solve_cmd->add_flag("--direct-only", sa.direct_only, "first bounce only: B = E + rho H_direct");
   solve_cmd->add_option("--direct", sa.direct, "direct light: sampled|exact")->check(CLI::IsMember({"sampled", "exact"}));

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "basis/mean_correction.h"
 #include "geometry/lambert.h"
 #include "output/field.h"
 #include "output/photometric.h"
@@ -126,7 +127,8 @@ constexpr double kGatherToleranceScale = 0.5;
 
 struct IrradianceGather::Impl {
   Impl(const scene::Scene& sc, const pipeline::Solution& so)
-      : scene(sc), s(so), rays(sc), direct(sc, rays, so.options.transport) {
+      : scene(sc), s(so), rays(sc), direct(sc, rays, so.options.transport),
+        source(transport_source(so)) {
     // A solution of the hierarchical transport is gathered through the
     // same hierarchy, at kGatherToleranceScale times its link tolerance: a
     // point costs about a row of the operator instead of a sum over every
@@ -137,13 +139,21 @@ struct IrradianceGather::Impl {
       o.link_tolerance *= kGatherToleranceScale;
       hierarchical = std::make_unique<transport::PointGather>(
           sc, so.mesh, basis::solves_on_dofs(so.options.basis) ? &so.dofs : nullptr, rays, o,
-          so.reflected);
+          source);
     }
+  }
+  // What the solve's operator gathered: R, or R + D R for linear elements
+  // with the mean correction (basis/mean_correction.h).
+  static std::vector<Rgb> transport_source(const pipeline::Solution& so) {
+    if (!so.mean_corrected || so.reflected.empty())
+      return so.reflected;
+    return basis::MeanCorrection(so.mesh, so.dofs).corrected(so.reflected);
   }
   const scene::Scene& scene;
   const pipeline::Solution& s;
   raytrace::RayScene rays;
   transport::DirectLight direct;
+  std::vector<Rgb> source;
   std::unique_ptr<transport::PointGather> hierarchical;
 };
 
@@ -157,6 +167,7 @@ Rgb IrradianceGather::irradiance(const Vec3& x, const Vec3& n, int face,
   const scene::Scene& scene = impl->scene;
   const pipeline::Solution& s = impl->s;
   const raytrace::RayScene& rays = impl->rays;
+  const std::vector<Rgb>& source = impl->source;
   std::uint64_t seed = Rng::mix(s.options.transport.seed * 0xA24BAED4963EE407ULL + row);
   Rgb h = impl->direct.irradiance(x, n, face, seed);
   if (s.options.transport.direct_only) return h;
@@ -172,7 +183,7 @@ Rgb IrradianceGather::irradiance(const Vec3& x, const Vec3& n, int face,
       const auto& el = m.elements[j];
       if (el.face == face) continue;
       bool dark = true;
-      for (int k = 0; k < nodes; ++k) dark = dark && s.reflected[s.dofs.dof_of(j, k)].is_zero();
+      for (int k = 0; k < nodes; ++k) dark = dark && source[s.dofs.dof_of(j, k)].is_zero();
       if (dark) continue;
       for (int i = 0; i < 3; ++i) tri[i] = m.vertices[el.v[i]].position;
       double f = point_polygon_form_factor(x, n, tri);
@@ -180,20 +191,20 @@ Rgb IrradianceGather::irradiance(const Vec3& x, const Vec3& n, int face,
       auto moments = transport::node_moments(rays, x, n, face, {tri[0], tri[1], tri[2]},
                                              scene.faces[el.face].normal, el.face, f, nodes,
                                              transport::adaptive_strata(f), rng);
-      for (int k = 0; k < nodes; ++k) h += s.reflected[s.dofs.dof_of(j, k)] * moments[k];
+      for (int k = 0; k < nodes; ++k) h += source[s.dofs.dof_of(j, k)] * moments[k];
     }
     return h;
   }
   for (std::size_t j = 0; j < m.elements.size(); ++j) {
     const auto& el = m.elements[j];
-    if (el.face == face || s.reflected[j].is_zero()) continue;
+    if (el.face == face || source[j].is_zero()) continue;
     for (int i = 0; i < 3; ++i) tri[i] = m.vertices[el.v[i]].position;
     double f = point_polygon_form_factor(x, n, tri);
     if (f <= 0) continue;
     int strata = transport::adaptive_strata(f);
     f *= transport::visible_fraction(rays, x, n, face, tri[0], tri[1], tri[2],
                                      scene.faces[el.face].normal, el.face, strata, rng);
-    h += s.reflected[j] * f;
+    h += source[j] * f;
   }
   return h;
 }

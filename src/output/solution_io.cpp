@@ -53,6 +53,7 @@ json options_json(const pipeline::Solution& s) {
           {"contact", o.critical.contact},
           {"eee", o.critical.eee},
           {"layers", o.layers && o.mesh == "discontinuity" && o.basis == basis::Kind::kLinear},
+          {"mean_correction", s.mean_corrected},
           {"collocation_inset", s.collocation_inset}};
 }
 }  // namespace
@@ -159,6 +160,9 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
                                    ? transport::TransportKind::kDense
                                    : transport::TransportKind::kHierarchical;
     s.options.transport.link_tolerance = o.value("link_tolerance", 0.15);
+    // Solutions written before the correction existed gathered plain P1.
+    s.mean_corrected = o.value("mean_correction", false);
+    s.options.transport.mean_correction = s.mean_corrected;
     s.options.solver.method =
         o["solver"].get<std::string>() == "sor" ? solve::Method::kSor : solve::Method::kProgressive;
     for (const auto& v : j["mesh"]["vertices"]) {

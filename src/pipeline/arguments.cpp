@@ -43,6 +43,7 @@ RunOptions run_options(const SolveArguments& a) {
   o.critical.contact = a.contact;
   o.critical.eee = a.eee;
   o.layers = a.layers;
+  o.transport.mean_correction = a.mean_correction;
   if (a.threads < 0)
     throw InputError("--threads", "value " + std::to_string(a.threads) + " is negative");
   o.threads = a.threads;

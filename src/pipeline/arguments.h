@@ -25,6 +25,7 @@ struct SolveArguments {
   bool contact = true;                     // off with --no-contact
   bool eee = true;                         // off with --no-eee
   bool layers = true;                      // off with --no-layers
+  bool mean_correction = true;             // off with --no-mean-correction
   bool direct_only = false;                // --direct-only
   std::string direct = "exact";            // --direct exact|sampled
   int direct_samples = 256;                // --direct-samples

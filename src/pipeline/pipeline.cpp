@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "basis/mean_correction.h"
 #include "raytrace/ray_scene.h"
 #include "transport/exact_direct.h"
 #include "transport/hierarchical.h"
@@ -123,6 +124,9 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
     t = transport::compute_linear_transport(scene, s.mesh, s.dofs, rays, o.transport);
   else
     t = transport::compute_transport(scene, s.mesh, rays, o.transport);
+  if (o.basis == basis::Kind::kLinear && o.transport.mean_correction && t.has_interreflection())
+    transport::apply_mean_correction(t, std::make_shared<basis::MeanCorrection>(s.mesh, s.dofs));
+  s.mean_corrected = t.mean_corrected;
   s.seconds.transport = std::chrono::duration<double>(clock::now() - t0).count();
   s.matrix_rays = t.matrix_rays;
   s.direct_rays = t.direct_rays;

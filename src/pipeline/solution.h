@@ -69,6 +69,9 @@ struct Solution {
   int iterations = 0;
   double residual = 0;
   bool converged = true;
+  // The operator gathered R + D R (linear elements, basis/mean_correction.h);
+  // probe and grid gather a solution the same way.
+  bool mean_corrected = false;
   std::vector<double> residual_history;
   std::uint64_t matrix_rays = 0, direct_rays = 0;
   transport::HierarchyStats hierarchy;  // --transport hierarchical

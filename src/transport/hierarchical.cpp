@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <string>
 
+#include "basis/mean_correction.h"
 #include "geometry/lambert.h"
 #include "geometry/polygon2_cgal.h"
 #include "geometry/sampling.h"
@@ -32,7 +33,8 @@ void gather(const Transport& t, const std::vector<Rgb>& r, std::vector<Rgb>& g) 
   const int n = t.n;
   g.assign(std::size_t(n), Rgb{});
   if (t.hierarchy) {
-    t.hierarchy->gather(r, g);
+    if (t.mean_correction) t.hierarchy->gather(t.mean_correction->corrected(r), g);
+    else t.hierarchy->gather(r, g);
     return;
   }
   if (t.dense_matrix.empty()) return;

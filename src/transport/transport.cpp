@@ -4,12 +4,14 @@
 
 #include <chrono>
 
+#include "basis/mean_correction.h"
 #include "geometry/lambert.h"
 #include "geometry/polygon.h"
 #include "geometry/sampling.h"
 #include "geometry/shaft.h"
 #include "transport/exact_direct.h"
 #include "transport/kernel_internal.h"
+#include "util/check.h"
 #include "util/progress.h"
 
 namespace penumbra::transport {
@@ -213,6 +215,28 @@ Rgb DirectLight::irradiance(const Vec3& x, const Vec3& n, int receiver, std::uin
   }
   if (rays_used) *rays_used += used;
   return h;
+}
+
+void apply_mean_correction(Transport& t, std::shared_ptr<const basis::MeanCorrection> d) {
+  PENUMBRA_CHECK_EQ(d->size(), t.n);
+  t.mean_corrected = true;
+  if (t.hierarchy) {
+    t.mean_correction = std::move(d);
+    return;
+  }
+  if (t.dense_matrix.empty()) return;
+  // Row i of K (I + D): row + sum_v row[v] D_v, accumulated in doubles.
+  const int n = t.n;
+  tbb::parallel_for(0, n, [&](int i) {
+    float* row = &t.dense_matrix[std::size_t(i) * n];
+    std::vector<double> out(row, row + n);
+    for (int v = 0; v < n; ++v) {
+      if (row[v] == 0) continue;
+      const basis::MeanCorrection::Row dv = d->row(v);
+      for (int k = 0; k < dv.count; ++k) out[std::size_t(dv.column[k])] += double(row[v]) * dv.weight[k];
+    }
+    for (int j = 0; j < n; ++j) row[j] = float(out[std::size_t(j)]);
+  });
 }
 
 void detail::compute_direct_term(const scene::Scene& s, const raytrace::RayScene& rays,

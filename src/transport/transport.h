@@ -23,6 +23,10 @@
 #include "scene/scene.h"
 #include "util/rng.h"
 
+namespace penumbra::basis {
+class MeanCorrection;
+}
+
 namespace penumbra::transport {
 
 enum class DirectMode { kSampled, kExact };
@@ -71,6 +75,10 @@ struct TransportOptions {
   // Refuse (InputError) a transport whose estimated memory exceeds this many
   // bytes; 0: three quarters of the machine's physical memory.
   double memory_limit_bytes = 0;
+  // Linear elements: the transport gathers R + D R, the curvature the P1
+  // chord misses restored (basis/mean_correction.h); false: R itself, the
+  // plain P1 collocation.
+  bool mean_correction = true;
 };
 
 class Hierarchy;
@@ -82,6 +90,10 @@ struct Transport {
   // and P2 (higher_order_transport.h); empty for the hierarchical one.
   std::vector<float> dense_matrix;
   std::shared_ptr<const Hierarchy> hierarchy;  // hierarchical: the operator
+  // Hierarchical: gather R + D R (apply_mean_correction); the dense matrix
+  // has D folded in instead.
+  std::shared_ptr<const basis::MeanCorrection> mean_correction;
+  bool mean_corrected = false;  // D is in the operator (either way)
   HierarchyStats hierarchy_stats;
   std::vector<Rgb> direct;          // H_direct at each collocation point
   std::uint64_t matrix_rays = 0, direct_rays = 0;
@@ -93,6 +105,11 @@ struct Transport {
 // g_i = sum_j K_ij r_j for every row (dense or hierarchical); zeros if the
 // transport is direct only.
 void gather(const Transport& t, const std::vector<Rgb>& r, std::vector<Rgb>& g);
+
+// Makes the operator gather R + D R instead of R: the dense matrix becomes
+// K (I + D) (about 20 n^2 operations), the hierarchical operator keeps D and
+// applies it before each gather. For the P1 DOFs the operator was built on.
+void apply_mean_correction(Transport& t, std::shared_ptr<const basis::MeanCorrection> d);
 
 // The memory limit in bytes that options.memory_limit_bytes stands for.
 double memory_limit(const TransportOptions& options);

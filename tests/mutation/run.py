@@ -316,6 +316,34 @@ MUTATIONS = [
         "  for (int i = 0; i < 1; ++i)\n    for (int j = 0; j < 2; ++j) {",
         "test_discontinuity", "EeeEvents.CullsLeaveTheSegmentsOfRandomClutter",
         "a face taken to block a whole EEE shaft from the crossings of the segments from p0 only"),
+    Mutation(
+        "mean-correction-twelfth",
+        "src/basis/mean_correction.cpp",
+        "cx.emplace_back(e, v, (c.x - q[k].x) / 8);",
+        "cx.emplace_back(e, v, (c.x - q[k].x) / 12);",
+        "test_basis", "MeanCorrection.*",
+        "the mean correction's x part two thirds of what the Hermite midpoints add"),
+    Mutation(
+        "mean-correction-mean-gradients-only",
+        "src/basis/mean_correction.cpp",
+        "if (patch.size() >= kMinFitPoints && scale > 0) {",
+        "if (false && patch.size() >= kMinFitPoints && scale > 0) {",
+        "test_basis", "MeanCorrection.*",
+        "the gradients at the DOFs from the mean of their elements' P1 gradients, one-sided at a face's edge"),
+    Mutation(
+        "mean-correction-not-in-the-sweeps",
+        "src/transport/hierarchical.cpp",
+        "if (t.mean_correction) t.hierarchy->gather(t.mean_correction->corrected(r), g);",
+        "if (false) t.hierarchy->gather(t.mean_correction->corrected(r), g);",
+        "test_output", "LinearElements.*",
+        "the hierarchical solve gathers the plain chord although the solution says it is corrected"),
+    Mutation(
+        "mean-correction-not-in-probe",
+        "src/output/probe.cpp",
+        "if (!so.mean_corrected || so.reflected.empty())",
+        "if (true || so.reflected.empty())",
+        "test_output", "LinearElements.*",
+        "probe and grid gather the plain chord of a corrected solution"),
 ]
 
 

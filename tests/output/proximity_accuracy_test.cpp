@@ -26,43 +26,19 @@
 #include "output/probe.h"
 #include "scene/scene.h"
 #include "pipeline/pipeline.h"
+#include "support/csv.h"
 
 namespace penumbra {
 namespace {
 
 const std::string kSource = PENUMBRA_SOURCE_DIR;
 
-// Rows of a CSV file with a header, as numbers by column name.
-struct Table {
-  std::vector<std::string> header;
-  std::vector<std::vector<double>> rows;
-  int column(const std::string& name) const {
-    for (std::size_t k = 0; k < header.size(); ++k)
-      if (header[k] == name) return int(k);
-    ADD_FAILURE() << "no column " << name;
-    return 0;
-  }
-};
-
-Table read_csv(const std::string& path) {
-  std::ifstream in(path);
-  EXPECT_TRUE(in) << path;
-  Table t;
-  std::string line;
-  std::getline(in, line);
-  std::stringstream head(line);
-  for (std::string cell; std::getline(head, cell, ',');) t.header.push_back(cell);
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::vector<double> row;
-    for (std::string cell; std::getline(ss, cell, ',');) row.push_back(std::stod(cell));
-    t.rows.push_back(row);
-  }
-  return t;
-}
+using test::read_csv;
+using test::Table;
 
 // Measured with linear elements at the default size: the worst of the 12
-// points (within 2 cm outside the outline) 2.47% from the reference;
+// points (within 2 cm outside the outline) 1.49% from the reference (2.47%
+// before linear elements gathered their mean, basis/mean_correction.h);
 // without the proximity curves 66.7% (the elements there spanned the dark
 // strip: a halo), with the outline alone but not its rings 63.1% (its DOFs
 // sat on the steep part). Pinned at 5%: past the reference's noise and the
@@ -199,8 +175,11 @@ RingErrors ring_errors(const std::string& scene, const std::string& reference, b
 //   quadratic, strip:       88.7%  21.6%  0.60%
 //   quadratic, outside:     59.9%  1.02%  1.10%
 //   quadratic, inside:      63.5%  0.74%  0.72%
-// The linear elements' error outside is their error on the whole ceiling
-// (1.8% at 10 cm, where the lamp blocks nothing); in the strip it is the
+// Since linear elements gather their mean (basis/mean_correction.h), the
+// last column's linear figures are 8.23% strip, 1.69% outside and 1.22%
+// inside. The linear elements' error outside is their error on the whole
+// ceiling (1.8% at 10 cm before the correction, where the lamp blocks
+// nothing); in the strip it is the
 // half-plane profile between the outline and the first ring (contact.h,
 // kProximityInnermostRing: up to 4.7% of the level by interpolation alone).
 // The margins are about 1.5 times each measured figure: far below the
@@ -211,7 +190,7 @@ TEST(ProximityCurves, RingsAroundTheLampAgreeWithThePathTracedReference) {
   const RingErrors linear = ring_errors("scenes/cornell_box.json", ref, basis::Kind::kLinear);
   EXPECT_EQ(linear.proximity, 28u);
   EXPECT_LT(linear.strip, 0.12);
-  EXPECT_LT(linear.outside, 0.04);
+  EXPECT_LT(linear.outside, 0.026);
   EXPECT_LT(linear.inside, 0.02);
   const RingErrors quadratic = ring_errors("scenes/cornell_box.json", ref, basis::Kind::kQuadratic);
   EXPECT_LT(quadratic.strip, 0.01);
@@ -234,13 +213,14 @@ TEST(ProximityCurves, RingsAroundTheLampAgreeWithThePathTracedReference) {
 //   inside:   113.5%  5.64%  1.05%
 // (5 mm outside the side where the gap is 1.5 mm lies inside the strip of
 // that side, which is why the rings at 4 gaps alone left 12.3% there.)
+// With the mean correction: 13.4% strip, 1.83% outside, 1.08% inside.
 // Margins as above.
 TEST(ProximityCurves, RingsAroundATiltedLampAgreeWithThePathTracedReference) {
   const RingErrors linear = ring_errors("tests/data/discontinuity/cornell_tilted_lamp.json",
                                         "bench/reference/lamp_ring_reference_tilted.csv", basis::Kind::kLinear);
   EXPECT_EQ(linear.proximity, 28u);
   EXPECT_LT(linear.strip, 0.19);
-  EXPECT_LT(linear.outside, 0.04);
+  EXPECT_LT(linear.outside, 0.028);
   EXPECT_LT(linear.inside, 0.02);
   std::printf("tilted lamp rings, worst: linear %.2f%% strip, %.2f%% out, %.2f%% in\n", 100 * linear.strip,
               100 * linear.outside, 100 * linear.inside);
