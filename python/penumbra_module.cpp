@@ -180,6 +180,7 @@ py::dict options_dict(const pipeline::RunOptions& o) {
   d["eee"] = o.critical.eee;
   d["layers"] = o.layers;
   d["mean_correction"] = o.transport.mean_correction;
+  d["secondary_sources"] = o.secondary_sources;
   d["direct_only"] = o.transport.direct_only;
   d["direct"] = o.transport.direct == transport::DirectMode::kExact ? "exact" : "sampled";
   d["direct_samples"] = o.transport.direct_samples;
@@ -728,7 +729,7 @@ PYBIND11_MODULE(penumbra, m) {
       "solve",
       [](const py::object& scene, const std::string& mesh, const std::string& basis,
          double max_edge, double significance, bool contact, bool eee, bool layers,
-         bool mean_correction, bool direct_only,
+         bool mean_correction, int secondary_sources, bool direct_only,
          const std::string& direct, int direct_samples, int visibility_samples,
          const std::string& transport, double link_tolerance, double memory_limit,
          const std::string& solver, double relaxation, double tolerance, std::uint64_t seed,
@@ -742,6 +743,7 @@ PYBIND11_MODULE(penumbra, m) {
         a.eee = eee;
         a.layers = layers;
         a.mean_correction = mean_correction;
+        a.secondary_sources = secondary_sources;
         a.direct_only = direct_only;
         a.direct = direct;
         a.direct_samples = direct_samples;
@@ -761,6 +763,7 @@ PYBIND11_MODULE(penumbra, m) {
       py::arg("significance") = defaults.significance, py::arg("contact") = defaults.contact,
       py::arg("eee") = defaults.eee, py::arg("layers") = defaults.layers,
       py::arg("mean_correction") = defaults.mean_correction,
+      py::arg("secondary_sources") = defaults.secondary_sources,
       py::arg("direct_only") = defaults.direct_only,
       py::arg("direct") = defaults.direct, py::arg("direct_samples") = defaults.direct_samples,
       py::arg("visibility_samples") = defaults.visibility_samples,

@@ -47,6 +47,10 @@ METHODS = [
     ("discontinuity quadratic 0.08, t 0.3", ["--mesh", "discontinuity", "--basis", "quadratic", "--max-edge", "0.08", "--link-tolerance", "0.3"]),
     ("discontinuity quadratic 0.05", ["--mesh", "discontinuity", "--basis", "quadratic", "--max-edge", "0.05"]),
     ("discontinuity linear, dense", ["--mesh", "discontinuity", "--basis", "linear", "--transport", "dense"]),
+    ("discontinuity linear, 1 reflector", ["--mesh", "discontinuity", "--basis", "linear", "--secondary-sources", "1"]),
+    ("discontinuity quadratic, 1 reflector", ["--mesh", "discontinuity", "--basis", "quadratic", "--secondary-sources", "1"]),
+    ("discontinuity quadratic, 2 reflectors", ["--mesh", "discontinuity", "--basis", "quadratic", "--secondary-sources", "2"]),
+    ("discontinuity quadratic, 4 reflectors", ["--mesh", "discontinuity", "--basis", "quadratic", "--secondary-sources", "4"]),
 ]
 
 

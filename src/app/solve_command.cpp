@@ -64,6 +64,7 @@ Command add_solve_command(CLI::App& app, int& threads) {
   solve_cmd->add_flag("--no-eee", c->no_eee, "no EEE curves (an emitter edge and two skew occluder edges): faster on cluttered scenes");
   solve_cmd->add_flag("--no-layers", c->no_layers, "no layers across penumbra strips (docs/architecture.md, the discontinuity mesh)");
   solve_cmd->add_option("--basis", sa.basis, "quadratic (default), linear, constant or gouraud")->check(CLI::IsMember({"constant", "gouraud", "linear", "quadratic"}));
+  solve_cmd->add_option("--secondary-sources", sa.secondary_sources, "also the VE and EV events of the K faces reflecting the most first-bounce light (docs/architecture.md, secondary sources)")->check(CLI::Range(0, pipeline::kMaxSecondarySources));
   solve_cmd->add_flag("--no-mean-correction", c->no_mean_correction, "linear elements: gather the plain P1 chord, without the curvature it misses (docs/architecture.md, linear elements)");
   solve_cmd->add_option("--max-edge", sa.max_edge, "largest element edge, metres (default: scene diagonal / 16)")->check(CLI::PositiveNumber);
   solve_cmd->add_flag("--direct-only", sa.direct_only, "first bounce only: B = E + rho H_direct");

@@ -54,6 +54,7 @@ json options_json(const pipeline::Solution& s) {
           {"eee", o.critical.eee},
           {"layers", o.layers && o.mesh == "discontinuity" && o.basis == basis::Kind::kLinear},
           {"mean_correction", s.mean_corrected},
+          {"secondary_sources", o.mesh == "discontinuity" ? o.secondary_sources : 0},
           {"collocation_inset", s.collocation_inset}};
 }
 }  // namespace
@@ -162,6 +163,7 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
     s.options.transport.link_tolerance = o.value("link_tolerance", 0.15);
     // Solutions written before the correction existed gathered plain P1.
     s.mean_corrected = o.value("mean_correction", false);
+    s.options.secondary_sources = o.value("secondary_sources", 0);
     s.options.transport.mean_correction = s.mean_corrected;
     s.options.solver.method =
         o["solver"].get<std::string>() == "sor" ? solve::Method::kSor : solve::Method::kProgressive;
@@ -272,6 +274,16 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
           std::count_if(s.critical.begin(), s.critical.end(), [k](const auto& c) { return c.kind == k; });
     const auto& dc = s.discontinuity.curves;
     const auto& dm = s.discontinuity.mesh;
+    // Segments of reflected light: their emitter is a face that does not emit.
+    json secondary_faces = json::array();
+    for (const auto& src : s.discontinuity.secondary)
+      secondary_faces.push_back({{"face", src.face},
+                                 {"source", scene.faces[std::size_t(src.face)].source},
+                                 {"power_watts", src.power},
+                                 {"radiosity", {src.radiosity[0], src.radiosity[1], src.radiosity[2]}}});
+    const auto secondary_count = std::count_if(s.critical.begin(), s.critical.end(), [&](const auto& c) {
+      return c.emitter >= 0 && !scene.material_of(c.emitter).emits();
+    });
     j["discontinuity"] = {{"wedges", dc.wedges},
                           {"contact_pairs", dc.contact_pairs},
                           {"contact_snapped_ends", dc.contact_snapped_ends},
@@ -283,6 +295,8 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
                           {"eee_curves", dc.eee_curves},
                           {"candidate_pairs", dc.candidate_pairs},
                           {"culled_pairs", dc.culled_pairs},
+                          {"secondary_sources", secondary_faces},
+                          {"secondary_segments", secondary_count},
                           {"segments_by_degree", {by_degree[0], by_degree[1], by_degree[2]}},
                           {"segments_by_kind", by_kind},
                           {"snapped_points", dm.snapped_points},

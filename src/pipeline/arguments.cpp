@@ -44,6 +44,9 @@ RunOptions run_options(const SolveArguments& a) {
   o.critical.eee = a.eee;
   o.layers = a.layers;
   o.transport.mean_correction = a.mean_correction;
+  if (a.secondary_sources < 0 || a.secondary_sources > kMaxSecondarySources)
+    throw InputError("--secondary-sources", "must lie in [0, " + std::to_string(kMaxSecondarySources) + "]");
+  o.secondary_sources = a.secondary_sources;
   if (a.threads < 0)
     throw InputError("--threads", "value " + std::to_string(a.threads) + " is negative");
   o.threads = a.threads;

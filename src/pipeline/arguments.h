@@ -16,6 +16,9 @@ namespace penumbra::pipeline {
 constexpr double kMinSignificance = 0.0, kMaxSignificance = 1.0;
 constexpr double kMinLinkTolerance = 1e-3, kMaxLinkTolerance = 0.999;
 constexpr double kMinRelaxation = 0.01, kMaxRelaxation = 1.99;
+// Reflectors given critical curves of their own, at most (each costs a
+// pass of the critical curves).
+constexpr int kMaxSecondarySources = 64;
 
 struct SolveArguments {
   std::string mesh = "discontinuity";      // --mesh uniform|discontinuity
@@ -26,6 +29,7 @@ struct SolveArguments {
   bool eee = true;                         // off with --no-eee
   bool layers = true;                      // off with --no-layers
   bool mean_correction = true;             // off with --no-mean-correction
+  int secondary_sources = 0;               // --secondary-sources
   bool direct_only = false;                // --direct-only
   std::string direct = "exact";            // --direct exact|sampled
   int direct_samples = 256;                // --direct-samples

@@ -2,11 +2,13 @@
 
 #include "pipeline/closure.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
 
 #include "basis/mean_correction.h"
+#include "pipeline/secondary_sources.h"
 #include "raytrace/ray_scene.h"
 #include "transport/exact_direct.h"
 #include "transport/hierarchical.h"
@@ -77,6 +79,14 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
     s.mesh = mesh::uniform_mesh(scene, s.max_edge);
   } else if (o.mesh == "discontinuity") {
     s.critical = discontinuity::critical_segments(scene, o.critical, &s.discontinuity.curves);
+    if (o.secondary_sources > 0) {
+      s.discontinuity.secondary = strongest_reflectors(scene, o.secondary_sources);
+      std::vector<discontinuity::CriticalSegment> extra =
+          secondary_segments(scene, s.discontinuity.secondary, o.critical, &s.discontinuity.curves);
+      s.critical.insert(s.critical.end(), extra.begin(), extra.end());
+      std::stable_sort(s.critical.begin(), s.critical.end(),
+                       [](const auto& a, const auto& b) { return a.face < b.face; });
+    }
     s.seconds.critical = std::chrono::duration<double>(clock::now() - t0).count();
     t0 = clock::now();
     // Layers are sized for linear elements (mesh/cdt.h, kStripLayerExponent):

@@ -11,6 +11,7 @@
 #include "basis/dofs.h"
 #include "discontinuity/critical.h"
 #include "mesh/mesh.h"
+#include "pipeline/secondary_sources.h"
 #include "solve/solve.h"
 #include "transport/transport.h"
 
@@ -28,6 +29,9 @@ struct RunOptions {
   // strips and refinement where they end, sized by the exact direct light
   // (lit_discontinuity_mesh).
   bool layers = true;
+  // --mesh discontinuity only: the VE and EV events of this many of the
+  // strongest reflectors too (secondary_sources.h).
+  int secondary_sources = 0;
   transport::TransportOptions transport;
   solve::SolveOptions solver;
   int threads = 0;  // 0: all cores
@@ -44,6 +48,7 @@ struct Timings {
 // What the discontinuity stages did (zero for a uniform mesh).
 struct DiscontinuityStats {
   discontinuity::CriticalStats curves;
+  std::vector<SecondarySource> secondary;  // the reflectors whose events were added
   mesh::DiscontinuityMeshStats mesh;
 };
 
