@@ -12,15 +12,23 @@ basis::Location RadiosityField::locate(int face, const Vec3& point) const {
   return locator.locate(face, scene.faces[face].frame.to_local(point));
 }
 
+namespace {
+Rgb non_negative(Rgb v) {
+  for (int c = 0; c < 3; ++c) v[c] = std::max(v[c], 0.0);
+  return v;
+}
+}  // namespace
+
 Rgb RadiosityField::radiosity(const basis::Location& at) const {
-  return basis::evaluate(sol.options.basis, sol.dofs, sol.radiosity, sol.nodal_radiosity, at);
+  return non_negative(
+      basis::evaluate(sol.options.basis, sol.dofs, sol.radiosity, sol.nodal_radiosity, at));
 }
 
 Rgb RadiosityField::irradiance(const basis::Location& at) const {
   // Gouraud's nodal values are averages of B for display; H stays per element.
   const basis::Kind kind =
       sol.options.basis == basis::Kind::kGouraud ? basis::Kind::kConstant : sol.options.basis;
-  return basis::evaluate(kind, sol.dofs, sol.irradiance, sol.irradiance, at);
+  return non_negative(basis::evaluate(kind, sol.dofs, sol.irradiance, sol.irradiance, at));
 }
 
 Rgb RadiosityField::radiosity(int face, const Vec3& point) const {
