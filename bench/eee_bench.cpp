@@ -1,12 +1,15 @@
 // The critical-curve pass of one scene without and with EEE events
 // (docs/PERFORMANCE.md, "EEE events"):
-//   build/release/bench/eee_bench SCENE THREADS [REPETITIONS]
+//   build/release/bench/eee_bench SCENE THREADS [REPETITIONS] [no-hidden-culls]
 // prints, for EEE off and on, the least seconds of critical_segments over
 // the repetitions, the segment count, the EEE pass's counts and a hash of
 // the segments (FNV-1a over each one's ends, face and curve), so that two
 // builds' timings can be checked to be of the same output. It uses only
 // what the critical-curve pass had before its shaft culls, so that the
-// same file builds against the older sources as the baseline.
+// same file builds against the older sources as the baseline; except
+// `no-hidden-culls`, which turns off CriticalOptions::hidden_culls (the
+// occluders one face hides from the whole light), for a baseline in one
+// build.
 #include <tbb/global_control.h>
 
 #include <chrono>
@@ -49,6 +52,7 @@ int main(int argc, char** argv) {
                               std::size_t(std::max(1, std::atoi(argv[2]))));
   const scene::Scene scene = scene::load_scene(argv[1]);
   const int repetitions = argc > 3 ? std::max(1, std::atoi(argv[3])) : 1;
+  const bool hidden_culls = !(argc > 4 && std::strcmp(argv[4], "no-hidden-culls") == 0);
   for (int eee = 0; eee < 2; ++eee) {
     double best = INFINITY;
     std::vector<discontinuity::CriticalSegment> segments;
@@ -56,6 +60,7 @@ int main(int argc, char** argv) {
     for (int r = 0; r < repetitions; ++r) {
       discontinuity::CriticalOptions options;
       options.eee = eee == 1;
+      options.hidden_culls = hidden_culls;
       stats = {};
       const auto t0 = std::chrono::steady_clock::now();
       segments = discontinuity::critical_segments(scene, options, &stats);
@@ -63,9 +68,10 @@ int main(int argc, char** argv) {
           best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
     std::printf(
-        "eee=%d seconds=%.4f segments=%zu pairs=%llu triples=%llu curves=%llu pieces=%llu "
-        "hash=%016llx\n",
-        eee, best, segments.size(), (unsigned long long)stats.eee_pairs,
+        "eee=%d seconds=%.4f segments=%zu wedges=%llu hidden=%llu pairs=%llu triples=%llu "
+        "curves=%llu pieces=%llu hash=%016llx\n",
+        eee, best, segments.size(), (unsigned long long)stats.wedges,
+        (unsigned long long)stats.hidden_pairs, (unsigned long long)stats.eee_pairs,
         (unsigned long long)stats.eee_triples, (unsigned long long)stats.eee_curves,
         (unsigned long long)stats.eee_segments, (unsigned long long)hash_of(segments));
   }

@@ -55,6 +55,7 @@
 #include "discontinuity/significance.h"
 #include "discontinuity/topology.h"
 #include "discontinuity/wedge.h"
+#include "geometry/polygon2_cgal.h"
 #include "util/progress.h"
 
 namespace penumbra::discontinuity {
@@ -82,6 +83,49 @@ struct Context {
   double radius = 0;
   double plane_tolerance = 0, length_tolerance = 0, coplanar_tolerance = 0;
 };
+
+// The margin by which a face must hide an occluder from a whole light
+// (drop_hidden_faces): ten times the coplanarity tolerance, past every
+// tolerance of the wedge pass, so that no line the pass would take for
+// grazing the hider's edge is counted blocked.
+constexpr double kHiddenMarginScale = 10;
+
+// Drops from `kept` (ascending faces in front of the light) the faces that
+// another face hides from the whole light: the polygon `light` (an
+// emitter's vertices, or the one point of a point light). Every line from
+// the light through such a face meets the hider first, so the segments of
+// the wedges of its edges and vertices would all be clipped away by the
+// visible-edge pass and its EEE lines found blocked: the output is the same
+// without it (an edge it shares with a face that stays is still that
+// face's; two faces that share an edge cannot hide each other, the shared
+// points lying on the hider's boundary). The hider is looked for among the
+// faces whose bounds the segment from the light's centroid to the face's
+// centroid passes (FaceBvh::any_on_segment), tested exactly by
+// polygon_hidden_by_polygon. Returns the number of faces dropped.
+std::size_t drop_hidden_faces(const Context& ctx, int emitter, const std::vector<Vec3>& light,
+                                std::vector<int>& kept) {
+  const scene::Scene& scene = ctx.scene;
+  Vec3 from;
+  for (const Vec3& p : light) from += p;
+  from = from * (1.0 / double(light.size()));
+  const double margin = kHiddenMarginScale * ctx.coplanar_tolerance;
+  std::vector<std::uint8_t> hidden(kept.size(), 0);
+  tbb::parallel_for(std::size_t(0), kept.size(), [&](std::size_t i) {
+    const scene::Face& f = scene.faces[std::size_t(kept[i])];
+    Vec3 to;
+    for (const Vec3& p : f.vertices) to += p;
+    to = to * (1.0 / double(f.vertices.size()));
+    hidden[i] = ctx.bvh.any_on_segment(from, to, ctx.plane_tolerance, [&](int w) {
+      if (w == emitter || w == kept[i]) return false;
+      const scene::Face& hider = scene.faces[std::size_t(w)];
+      return polygon_hidden_by_polygon(light, f.vertices, hider.frame, hider.local, margin);
+    });
+  });
+  const std::size_t before = kept.size();
+  std::size_t k = 0;
+  std::erase_if(kept, [&](int) { return hidden[k++] != 0; });
+  return before - kept.size();
+}
 
 // One task: an emitter and the significant faces of one occluder object.
 struct Unit {
@@ -600,6 +644,7 @@ std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
       }
       kept.push_back(f);
     }
+    if (options.hidden_culls) total.hidden_pairs += drop_hidden_faces(ctx, int(e), emitter.vertices, kept);
     add_units_for(int(e), kept);
     if (options.eee) eee_inputs.push_back({int(e), kept});
   }
@@ -615,6 +660,7 @@ std::vector<CriticalSegment> critical_segments(const scene::Scene& scene,
       }
       kept.push_back(int(f));
     }
+    if (options.hidden_culls) total.hidden_pairs += drop_hidden_faces(ctx, -1, {x}, kept);
     add_units_for(-1 - int(l), kept);
   }
 

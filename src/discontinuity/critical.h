@@ -78,12 +78,17 @@ struct CriticalOptions {
   // Skip the EEE triples shown blocked all along (eee.h; the same output
   // either way, only slower without: off to check that).
   bool eee_culls = true;
+  // Leave out the occluders that one other face hides from the whole light
+  // (a lamp's view of the rooms behind its room's walls): the same output,
+  // fewer wedges (critical.cpp, drop_hidden_faces; off to check that).
+  bool hidden_culls = true;
 };
 
 struct CriticalStats {
   std::uint64_t wedges = 0;           // wedges built
   std::uint64_t candidate_pairs = 0;  // (emitter, occluder) pairs considered
   std::uint64_t culled_pairs = 0;     // dropped by significance
+  std::uint64_t hidden_pairs = 0;     // dropped: one face hides the occluder from the whole light
   // Faces whose bounds passed a wedge's spatial query and were intersected
   // with its plane, summed over wedges (face_visits / wedges is the cost of
   // the 2-D visibility pass per wedge).

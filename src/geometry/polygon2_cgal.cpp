@@ -9,6 +9,8 @@
 #include <array>
 #include <cmath>
 #include <iterator>
+#include <type_traits>
+#include <vector>
 
 #include "geometry/polygon.h"
 
@@ -70,15 +72,78 @@ bool segments_meet(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
 }
 }  // namespace
 
+namespace {
+
+// Whether the convex hull H of the points `projected` (crossings of the
+// segments in question with the polygon's plane, face-local) lies inside
+// the polygon `local` at least `margin` from its boundary: its points do, no
+// polygon vertex lies in H grown by the margin, and no polygon edge crosses
+// an edge of H (two segments that do not cross are nearest at an end point
+// of one of them, which the first two checks cover).
+template <class Points>
+bool hull_inside_polygon(const Points& projected, const std::vector<Vec2>& local, double margin) {
+  // Cheapest first: the points' bounding rectangle inside the polygon's,
+  // before any point-in-polygon test.
+  Vec2 lo = projected[0], hi = projected[0];
+  for (const Vec2& q : projected) {
+    lo = {std::min(lo.x, q.x), std::min(lo.y, q.y)};
+    hi = {std::max(hi.x, q.x), std::max(hi.y, q.y)};
+  }
+  Vec2 plo = local[0], phi = local[0];
+  for (const Vec2& p : local) {
+    plo = {std::min(plo.x, p.x), std::min(plo.y, p.y)};
+    phi = {std::max(phi.x, p.x), std::max(phi.y, p.y)};
+  }
+  if (lo.x - margin < plo.x || lo.y - margin < plo.y || hi.x + margin > phi.x || hi.y + margin > phi.y)
+    return false;
+  Points hull = projected;  // the same size, to hold the hull
+  {
+    // On the stack for the eight corners of a box (the hierarchical walk
+    // asks this for every node it visits).
+    constexpr bool kFixed = std::is_same_v<Points, std::array<Vec2, 8>>;
+    using Buffer = std::conditional_t<kFixed, std::array<K::Point_2, 8>, std::vector<K::Point_2>>;
+    Buffer in{}, out{};
+    if constexpr (!kFixed) {
+      in.resize(projected.size());
+      out.resize(projected.size());
+    }
+    for (std::size_t k = 0; k < projected.size(); ++k) {
+      const Vec2& q = projected[k];
+      if (!point_in_polygon(local, q) || !(distance_to_boundary(local, q) > margin)) return false;
+      in[k] = K::Point_2(q.x, q.y);
+    }
+    const std::size_t m = std::size_t(CGAL::convex_hull_2(in.begin(), in.end(), out.begin()) - out.begin());
+    for (std::size_t k = 0; k < m; ++k) hull[k] = {out[k].x(), out[k].y()};
+    const std::size_t n = m;
+    // No polygon vertex in the hull grown by the margin (the hull is
+    // counter-clockwise: inside means left of every edge). A hull of fewer
+    // than three points (seen edge-on) has no inside; its edge is checked
+    // against the polygon's below.
+    for (const Vec2& p : local) {
+      if (n < 3) break;
+      bool inside = true;
+      for (std::size_t k = 0; k < n && inside; ++k) {
+        const Vec2 &a = hull[k], &b = hull[(k + 1) % n];
+        inside = orient(a, b, p) > -margin * length(b - a);
+      }
+      if (inside) return false;
+    }
+    for (std::size_t i = 0, j = local.size() - 1; i < local.size() && n > 1; j = i++)
+      for (std::size_t k = 0; k < n; ++k)
+        if (segments_meet(local[j], local[i], hull[k], hull[(k + 1) % n])) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 bool box_hidden_by_polygon(const Vec3& x, const Bounds3& box, const Frame& f,
                            const std::vector<Vec2>& local, double margin) {
   if (local.size() < 3 || box.empty()) return false;
   const double hx = f.height(x);
   if (!(std::abs(hx) > margin)) return false;
   const double side = hx > 0 ? 1.0 : -1.0;
-  // Cheapest tests first: every corner beyond the plane, then the projected
-  // corners' bounding rectangle inside the polygon's, before any
-  // point-in-polygon test.
+  // Every corner beyond the plane first.
   std::array<Vec3, 8> corner3;
   std::array<double, 8> height;
   for (int k = 0; k < 8; ++k) {
@@ -90,47 +155,28 @@ bool box_hidden_by_polygon(const Vec3& x, const Bounds3& box, const Frame& f,
   std::array<Vec2, 8> projected;
   for (std::size_t k = 0; k < 8; ++k)
     projected[k] = f.to_local(x + (corner3[k] - x) * (hx / (hx - height[k])));
-  Vec2 lo = projected[0], hi = projected[0];
-  for (std::size_t k = 1; k < 8; ++k) {
-    lo = {std::min(lo.x, projected[k].x), std::min(lo.y, projected[k].y)};
-    hi = {std::max(hi.x, projected[k].x), std::max(hi.y, projected[k].y)};
+  return hull_inside_polygon(projected, local, margin);
+}
+
+bool polygon_hidden_by_polygon(const std::vector<Vec3>& from, const std::vector<Vec3>& target,
+                               const Frame& f, const std::vector<Vec2>& local, double margin) {
+  if (local.size() < 3 || from.empty() || target.empty()) return false;
+  std::vector<double> hf(from.size()), ht(target.size());
+  const double side = f.height(from[0]) > 0 ? 1.0 : -1.0;
+  for (std::size_t i = 0; i < from.size(); ++i) {
+    hf[i] = f.height(from[i]);
+    if (!(side * hf[i] > margin)) return false;  // every apex on one side
   }
-  Vec2 plo = local[0], phi = local[0];
-  for (const Vec2& p : local) {
-    plo = {std::min(plo.x, p.x), std::min(plo.y, p.y)};
-    phi = {std::max(phi.x, p.x), std::max(phi.y, p.y)};
+  for (std::size_t j = 0; j < target.size(); ++j) {
+    ht[j] = f.height(target[j]);
+    if (!(side * ht[j] < -margin)) return false;  // every target point beyond
   }
-  if (lo.x - margin < plo.x || lo.y - margin < plo.y || hi.x + margin > phi.x || hi.y + margin > phi.y)
-    return false;
-  std::array<K::Point_2, 8> corners;
-  for (std::size_t k = 0; k < 8; ++k) {
-    const Vec2& q = projected[k];
-    if (!point_in_polygon(local, q) || !(distance_to_boundary(local, q) > margin)) return false;
-    corners[k] = K::Point_2(q.x, q.y);
-  }
-  std::array<K::Point_2, 8> hull_points;
-  const std::size_t m =
-      std::size_t(CGAL::convex_hull_2(corners.begin(), corners.end(), hull_points.begin()) -
-                  hull_points.begin());
-  std::array<Vec2, 8> hull;
-  for (std::size_t k = 0; k < m; ++k) hull[k] = {hull_points[k].x(), hull_points[k].y()};
-  // No polygon vertex in the hull grown by the margin (the hull is
-  // counter-clockwise: inside means left of every edge). A hull of fewer
-  // than three corners (a box seen edge-on) has no inside; its edge is
-  // checked against the polygon's below.
-  for (const Vec2& p : local) {
-    if (m < 3) break;
-    bool inside = true;
-    for (std::size_t k = 0; k < m && inside; ++k) {
-      const Vec2 &a = hull[k], &b = hull[(k + 1) % m];
-      inside = orient(a, b, p) > -margin * length(b - a);
-    }
-    if (inside) return false;
-  }
-  for (std::size_t i = 0, j = local.size() - 1; i < local.size() && m > 1; j = i++)
-    for (std::size_t k = 0; k < m; ++k)
-      if (segments_meet(local[j], local[i], hull[k], hull[(k + 1) % m])) return false;
-  return true;
+  std::vector<Vec2> projected;
+  projected.reserve(from.size() * target.size());
+  for (std::size_t i = 0; i < from.size(); ++i)
+    for (std::size_t j = 0; j < target.size(); ++j)
+      projected.push_back(f.to_local(from[i] + (target[j] - from[i]) * (hf[i] / (hf[i] - ht[j]))));
+  return hull_inside_polygon(projected, local, margin);
 }
 
 }  // namespace penumbra

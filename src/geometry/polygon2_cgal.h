@@ -36,4 +36,18 @@ std::vector<std::array<int, 3>> triangulate_polygon(const std::vector<Vec2>& pol
 bool box_hidden_by_polygon(const Vec3& x, const Bounds3& box, const Frame& f,
                            const std::vector<Vec2>& local, double margin);
 
+// The same from a convex polygon of apices to the convex hull of `target`:
+// true if every segment from a point of conv(from) to a point of
+// conv(target) crosses the polygon `local` at least `margin` inside it, with
+// every point of `from` more than `margin` on one side of its plane and every
+// point of `target` more than `margin` on the other. Exact for the same
+// reason: such a segment crosses the plane inside the convex hull of the
+// crossings of the segments between the two sets' points (for a fixed end,
+// the crossings of the other end's hull are the central projection of it,
+// the hull of its points' crossings). So the polygon alone hides the whole
+// of `target` from the whole of `from` (an emitter from an occluder behind a
+// wall).
+bool polygon_hidden_by_polygon(const std::vector<Vec3>& from, const std::vector<Vec3>& target,
+                               const Frame& f, const std::vector<Vec2>& local, double margin);
+
 }  // namespace penumbra

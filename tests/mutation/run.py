@@ -162,15 +162,15 @@ MUTATIONS = [
     Mutation(
         "box-hidden-without-edge-crossing",
         "src/geometry/polygon2_cgal.cpp",
-        "if (segments_meet(local[j], local[i], hull[k], hull[(k + 1) % m])) return false;",
-        "if (false && segments_meet(local[j], local[i], hull[k], hull[(k + 1) % m])) return false;",
+        "if (segments_meet(local[j], local[i], hull[k], hull[(k + 1) % n])) return false;",
+        "if (false && segments_meet(local[j], local[i], hull[k], hull[(k + 1) % n])) return false;",
         "test_geometry", "BoxHidden*",
         "a box counts as hidden by a polygon even when their outlines cross"),
     Mutation(
         "box-hidden-without-edge-crossing-hierarchy",
         "src/geometry/polygon2_cgal.cpp",
-        "if (segments_meet(local[j], local[i], hull[k], hull[(k + 1) % m])) return false;",
-        "if (false && segments_meet(local[j], local[i], hull[k], hull[(k + 1) % m])) return false;",
+        "if (segments_meet(local[j], local[i], hull[k], hull[(k + 1) % n])) return false;",
+        "if (false && segments_meet(local[j], local[i], hull[k], hull[(k + 1) % n])) return false;",
         "test_output", "HierarchicalTransport.NodesHidden*",
         "the same, seen through the hierarchical transport's hidden nodes"),
     Mutation(
@@ -316,6 +316,20 @@ MUTATIONS = [
         "  for (int i = 0; i < 1; ++i)\n    for (int j = 0; j < 2; ++j) {",
         "test_discontinuity", "EeeEvents.CullsLeaveTheSegmentsOfRandomClutter",
         "a face taken to block a whole EEE shaft from the crossings of the segments from p0 only"),
+    Mutation(
+        "hidden-occluders-without-edge-crossing",
+        "src/geometry/polygon2_cgal.cpp",
+        "if (segments_meet(local[j], local[i], hull[k], hull[(k + 1) % n])) return false;",
+        "if (false && segments_meet(local[j], local[i], hull[k], hull[(k + 1) % n])) return false;",
+        "test_discontinuity", "HiddenOccluders.*",
+        "the same, seen through the critical curves' hidden occluders (a wall with a door hides what is seen through the door)"),
+    Mutation(
+        "hidden-occluders-from-one-apex",
+        "src/geometry/polygon2_cgal.cpp",
+        "  for (std::size_t i = 0; i < from.size(); ++i)\n    for (std::size_t j = 0; j < target.size(); ++j)\n      projected.push_back(",
+        "  for (std::size_t i = 0; i < 1; ++i)\n    for (std::size_t j = 0; j < target.size(); ++j)\n      projected.push_back(",
+        "test_discontinuity", "HiddenOccluders.*",
+        "an occluder taken for hidden from the whole light when it is hidden from the light's first vertex"),
     Mutation(
         "mean-correction-twelfth",
         "src/basis/mean_correction.cpp",

@@ -1,0 +1,84 @@
+// Occluders that one face hides from the whole light are left out of the
+// critical-curve pass (critical.cpp, drop_hidden_objects): the oracle is
+// the same pass with CriticalOptions::hidden_culls off, which builds the
+// wedges of every occluder in front of each light; the segments must be
+// the same bit for bit.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "discontinuity/critical.h"
+#include "scene/generate.h"
+#include "support/cli.h"
+#include "support/scenes.h"
+
+namespace penumbra::discontinuity {
+namespace {
+
+void expect_same(const std::vector<CriticalSegment>& with, const std::vector<CriticalSegment>& without) {
+  ASSERT_EQ(with.size(), without.size());
+  for (std::size_t i = 0; i < with.size(); ++i) {
+    const CriticalSegment &x = with[i], &y = without[i];
+    ASSERT_TRUE(x.face == y.face && x.a.x == y.a.x && x.a.y == y.a.y && x.b.x == y.b.x &&
+                x.b.y == y.b.y && x.kind == y.kind && x.degree == y.degree &&
+                x.emitter == y.emitter && x.occluder == y.occluder && x.vertex == y.vertex &&
+                x.edge == y.edge && x.curve == y.curve && x.occluder2 == y.occluder2 &&
+                x.edge2 == y.edge2)
+        << "segment " << i;
+  }
+}
+
+// A generated office (rooms behind walls with doors, luminaires in every
+// room, furniture at arbitrary angles, a distant sun through windows): most
+// of what a lamp has in front of it lies in other rooms.
+TEST(HiddenOccluders, LeftOutWithoutChangingTheSegmentsOfAGeneratedOffice) {
+  const std::filesystem::path dir = test::scratch("penumbra_hidden_occluders_", "office");
+  scene::GenerateOptions g;
+  g.faces = 600;
+  scene::write_generated_interior(dir / "office.json", g);
+  const scene::Scene s = scene::load_scene((dir / "office.json").string());
+  for (bool eee : {false, true}) {
+    SCOPED_TRACE(eee ? "with EEE" : "without EEE");
+    CriticalOptions on, off;
+    on.eee = off.eee = eee;
+    off.hidden_culls = false;
+    CriticalStats son, soff;
+    const auto with = critical_segments(s, on, &son);
+    const auto without = critical_segments(s, off, &soff);
+    expect_same(with, without);
+    EXPECT_EQ(soff.hidden_pairs, 0u);
+    EXPECT_EQ(son.candidate_pairs, soff.candidate_pairs);
+    // Measured: 2,082 of the 4,964 pairs (42%) and 38% of the wedges gone;
+    // pinned at a quarter of the pairs, so that a cull that stops finding
+    // hiders fails.
+    EXPECT_GT(son.hidden_pairs, son.candidate_pairs / 4);
+    EXPECT_LT(son.wedges, soff.wedges);
+    std::printf("%zu faces: %llu of %llu pairs hidden, wedges %llu instead of %llu, %zu segments\n",
+                s.faces.size(), (unsigned long long)son.hidden_pairs,
+                (unsigned long long)son.candidate_pairs, (unsigned long long)son.wedges,
+                (unsigned long long)soff.wedges, with.size());
+  }
+}
+
+// A box lit from inside by a lamp, and a block outside it: the block throws
+// no shadow of the lamp, so it must be dropped; a block inside it must not.
+TEST(HiddenOccluders, ABlockBehindAWallIsDroppedAndOneInFrontIsKept) {
+  scene::Scene s;
+  const int grey = test::add_material(s, "grey", Rgb::all(0.5));
+  const int lamp = test::add_material(s, "lamp", Rgb::all(0), Rgb::all(10));
+  test::add_rect_z(s, 0.4, 0.6, 0.4, 0.6, 0.99, false, lamp);
+  test::add_box(s, {0, 0, 0}, {1, 1, 1}, true, grey, 1);                 // the room
+  test::add_box(s, {0.3, 0.3, 0.1}, {0.5, 0.5, 0.3}, false, grey, 2);    // inside
+  test::add_box(s, {0.3, 0.3, -0.6}, {0.5, 0.5, -0.4}, false, grey, 3);  // under the floor
+  CriticalOptions on, off;
+  off.hidden_culls = false;
+  CriticalStats son, soff;
+  expect_same(critical_segments(s, on, &son), critical_segments(s, off, &soff));
+  // The block under the floor: its 6 faces lie in front of the lamp's
+  // plane, and the floor hides each of them from the whole lamp.
+  EXPECT_EQ(son.hidden_pairs, 6u);
+}
+
+}  // namespace
+}  // namespace penumbra::discontinuity
