@@ -80,5 +80,32 @@ TEST(HiddenOccluders, ABlockBehindAWallIsDroppedAndOneInFrontIsKept) {
   EXPECT_EQ(son.hidden_pairs, 6u);
 }
 
+// A screen with a slot between the lamp and a block: the crossings of the
+// lines from the lamp's corners to the block's corners all fall on the
+// screen, on both sides of the slot, but the lamp shines through the slot
+// onto the block, whose shadow on the floor must stay.
+TEST(HiddenOccluders, ABlockSeenThroughASlotIsKept) {
+  scene::Scene s;
+  const int grey = test::add_material(s, "grey", Rgb::all(0.5));
+  const int lamp = test::add_material(s, "lamp", Rgb::all(0), Rgb::all(10));
+  test::add_rect_z(s, 0.9, 1.1, 0.85, 1.05, 2, false, lamp);
+  test::add_face(s, {{0, 0, 1}, {0.95, 0, 1}, {0.95, 1.2, 1}, {1.05, 1.2, 1}, {1.05, 0, 1}, {2, 0, 1},
+                     {2, 2, 1}, {0, 2, 1}},
+                 grey, 1);
+  test::add_box(s, {0.8, 0.8, 0.3}, {1.2, 1.0, 0.5}, false, grey, 2);
+  test::add_rect_z(s, -1, 3, -1, 3, 0, true, grey, 3);
+  CriticalOptions on, off;
+  off.hidden_culls = false;
+  CriticalStats son, soff;
+  const auto with = critical_segments(s, on, &son);
+  expect_same(with, critical_segments(s, off, &soff));
+  // Measured: two of the block's faces lie wholly behind the screen beside
+  // the slot and go; the others stay.
+  EXPECT_LT(son.hidden_pairs, 6u);
+  std::size_t from_block = 0;
+  for (const auto& c : with) from_block += c.occluder >= 2 && c.occluder <= 7;
+  EXPECT_GT(from_block, 0u);  // the block's shadow through the slot
+}
+
 }  // namespace
 }  // namespace penumbra::discontinuity
