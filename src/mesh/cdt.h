@@ -49,6 +49,9 @@ struct CdtInput {
   // the refinement where they end by how much it varies there
   // (kStripLayerExponent, kCornerMiss).
   std::function<double(const Vec2&)> light;
+  // Optional with it: the light at several points at once, out[i] =
+  // light(p[i]) to the bit (mesh.h, LightSamples).
+  std::function<void(const Vec2* p, std::size_t count, double* out)> light_samples;
   double min_angle_degrees = 20;  // in (0, 20.7]: Ruppert's termination bound
   // True: Ruppert's refinement (CGAL Delaunay_mesher_2), which splits
   // constrained edges that refinement points encroach; the size and angle

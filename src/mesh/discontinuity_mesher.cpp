@@ -113,7 +113,7 @@ using discontinuity::CriticalSegment;
 
 Mesh discontinuity_mesh(const scene::Scene& scene, const std::vector<CriticalSegment>& segments,
                         double max_edge, DiscontinuityMeshStats* stats,
-                        const LightFunction& light) {
+                        const LightFunction& light, const LightSamples& light_samples) {
   const auto start = std::chrono::steady_clock::now();
   if (!(max_edge > 0) || !std::isfinite(max_edge))
     throw InputError("--max-edge",
@@ -160,7 +160,8 @@ Mesh discontinuity_mesh(const scene::Scene& scene, const std::vector<CriticalSeg
   for (std::size_t f = 0; f < face_count; ++f) work += by_face[f].size() + 1;
   Progress progress("mesh", work);
   tbb::parallel_for(std::size_t(0), face_count, [&](std::size_t f) {
-    detail::FaceMesher mesher(scene.faces[f], int(f), splits[f], by_face[f], max_edge, light);
+    detail::FaceMesher mesher(scene.faces[f], int(f), splits[f], by_face[f], max_edge, light,
+                               light_samples);
     results[f] = mesher.run();
     progress.advance(by_face[f].size() + 1);
   });

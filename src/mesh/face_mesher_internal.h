@@ -169,10 +169,11 @@ class FaceMesher {
  public:
   FaceMesher(const scene::Face& face, int face_index, const std::vector<std::vector<Vec3>>& splits,
              const std::vector<const CriticalSegment*>& segments, double max_edge,
-             const LightFunction& light)
+             const LightFunction& light, const LightSamples& light_samples)
       : face(face),
         face_index(face_index),
         light(light),
+        light_samples(light_samples),
         splits(splits),
         segments(segments),
         max_edge(max_edge),
@@ -207,6 +208,7 @@ class FaceMesher {
   const scene::Face& face;
   const int face_index;
   const LightFunction& light;
+  const LightSamples& light_samples;
   const std::vector<std::vector<Vec3>>& splits;
   const std::vector<const CriticalSegment*>& segments;
   const double max_edge;

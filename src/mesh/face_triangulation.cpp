@@ -128,6 +128,12 @@ void FaceMesher::triangulate(const Snapshot& s, FaceResult& result) const {
   in.min_edge_length = kRunawayEdge * tol;
   if (light)
     in.light = [this](const Vec2& p) { return light(face_index, face.frame.to_world(p)); };
+  if (light && light_samples)
+    in.light_samples = [this](const Vec2* p, std::size_t count, double* out) {
+      std::vector<Vec3> x(count);
+      for (std::size_t i = 0; i < count; ++i) x[i] = face.frame.to_world(p[i]);
+      light_samples(face_index, x.data(), count, out);
+    };
   RefinementStats refinement;
   CdtMesh cdt = refine_outside_thin_parts(in, &refinement);
   std::vector<int> degree = curve_degree;  // per segment of the input meshed

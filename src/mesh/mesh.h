@@ -155,10 +155,18 @@ struct DiscontinuityMeshStats {
 // parts as much refinement, as the light varies there (mesh/cdt.h,
 // CdtInput::light). Without it they are sized as if the light varied across
 // each strip as much as anywhere on the face.
+// `light_samples`, if given with it, is the same light at several points
+// of one face at once (out[i] = light(face, x[i]) to the bit, i < count):
+// the mesher asks it for the points across a strip's column place, close
+// together, where a light can share work between them (one walk of the
+// occluders: transport::ExactDirect's batch).
 using LightFunction = std::function<double(int face, const Vec3& x)>;
+using LightSamples =
+    std::function<void(int face, const Vec3* x, std::size_t count, double* out)>;
 Mesh discontinuity_mesh(const scene::Scene& scene,
                         const std::vector<discontinuity::CriticalSegment>& segments,
                         double max_edge, DiscontinuityMeshStats* stats = nullptr,
-                        const LightFunction& light = {});
+                        const LightFunction& light = {},
+                        const LightSamples& light_samples = {});
 
 }  // namespace penumbra::mesh

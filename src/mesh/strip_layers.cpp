@@ -49,7 +49,8 @@ void Refiner::add_layers() {
     background_miss = measure_background_miss();
   }
   const std::vector<ThinParts::Column> columns =
-      strips.layer_columns(in.max_edge, diameter, in.light, &light_scale, background_miss);
+      strips.layer_columns(in.max_edge, diameter, in.light, &light_scale, background_miss,
+                           in.light_samples);
   std::vector<std::vector<Vh>> inner(columns.size());  // Vh() where a point was left out
   Fh hint;
   for (std::size_t c = 0; c < columns.size(); ++c) {

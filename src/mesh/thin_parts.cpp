@@ -314,7 +314,8 @@ bool ThinParts::crosses(const Vec2& a, const Vec2& b) const {
 
 std::vector<ThinParts::Column> ThinParts::layer_columns(
     double max_edge, double diameter, const std::function<double(const Vec2&)>& light,
-    double* light_scale, double background_miss) const {
+    double* light_scale, double background_miss,
+    const std::function<void(const Vec2*, std::size_t, double*)>& light_samples) const {
   std::vector<Column> out;
   if (features.empty() || !(diameter > 0) || !light) return out;
   // First the columns' places and, with the light, how much it departs
@@ -422,10 +423,14 @@ std::vector<ThinParts::Column> ThinParts::layer_columns(
     Place& p = places[i];
     constexpr double kAt[5] = {1e-3, 0.25, 0.5, 0.75, 1 - 1e-3};
     double value[5];
-    for (int k = 0; k < 5; ++k) {
-      value[k] = light(p.q + p.e * (p.best * kAt[k]));
-      largest[i] = std::max(largest[i], value[k]);
+    Vec2 at[5];
+    for (int k = 0; k < 5; ++k) at[k] = p.q + p.e * (p.best * kAt[k]);
+    if (light_samples) {
+      light_samples(at, 5, value);
+    } else {
+      for (int k = 0; k < 5; ++k) value[k] = light(at[k]);
     }
+    for (int k = 0; k < 5; ++k) largest[i] = std::max(largest[i], value[k]);
     for (int k = 1; k < 4; ++k) {
       const double t = (kAt[k] - kAt[0]) / (kAt[4] - kAt[0]);
       p.bend = std::max(p.bend, std::abs(value[k] - (value[0] + (value[4] - value[0]) * t)));

@@ -53,10 +53,12 @@ class ThinParts {
   // V, the light's scale, is the largest of *light_scale and the light at
   // the columns' points, returned in *light_scale. No light: no columns.
   // background_miss > 0: the rest of the face's miss, measured, in place of
-  // V max_edge^2 / (4 D^2).
-  std::vector<Column> layer_columns(double max_edge, double diameter,
-                                    const std::function<double(const Vec2&)>& light,
-                                    double* light_scale, double background_miss = 0) const;
+  // V max_edge^2 / (4 D^2). light_samples, if given: the same light at a
+  // place's five points at once (CdtInput::light_samples).
+  std::vector<Column> layer_columns(
+      double max_edge, double diameter, const std::function<double(const Vec2&)>& light,
+      double* light_scale, double background_miss = 0,
+      const std::function<void(const Vec2*, std::size_t, double*)>& light_samples = {}) const;
   // Whether the closed segment a-b meets a feature (walking the cells it
   // passes through; a must lie in the input points' bounding box).
   bool crosses(const Vec2& a, const Vec2& b) const;

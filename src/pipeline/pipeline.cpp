@@ -55,7 +55,23 @@ mesh::Mesh lit_discontinuity_mesh(const scene::Scene& scene,
                           std::memory_order_relaxed);
     return h[0] + h[1] + h[2];
   };
-  mesh::Mesh m = mesh::discontinuity_mesh(scene, segments, max_edge, stats, light);
+  // The five points across a column place at once: one walk of the
+  // occluders' BVH per emitter for all of them (ExactDirect's batch; the
+  // same bits as asking them one by one).
+  const mesh::LightSamples light_samples = [&](int face, const Vec3* x, std::size_t count,
+                                               double* out) {
+    const auto t0 = std::chrono::steady_clock::now();
+    thread_local std::vector<Rgb> h;
+    h.resize(count);
+    exact.irradiance_in_doubles(x, count, scene.faces[std::size_t(face)].normal, face, h.data());
+    for (std::size_t i = 0; i < count; ++i) out[i] = h[i][0] + h[i][1] + h[i][2];
+    queries.fetch_add(count, std::memory_order_relaxed);
+    nanoseconds.fetch_add(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                              std::chrono::steady_clock::now() - t0)
+                              .count(),
+                          std::memory_order_relaxed);
+  };
+  mesh::Mesh m = mesh::discontinuity_mesh(scene, segments, max_edge, stats, light, light_samples);
   if (stats) {
     stats->light_queries = queries.load();
     stats->seconds_light = 1e-9 * double(nanoseconds.load());

@@ -123,6 +123,33 @@ std::vector<int> clip_sides_of(const std::vector<Vec2>& hull) {
   return some;
 }
 
+// The inward normals of the culling cone's side planes seen from x (apex
+// x, base: the pushed-out hull of the emitter), one per edge of the base.
+void cone_sides(const EmitterData& ed, const Vec3& x, std::vector<Vec3>& side) {
+  const std::size_t nb = ed.cone_base.size();
+  side.resize(nb);
+  Vec3 centre;
+  for (const Vec3& p : ed.cone_base) centre += p / double(nb);
+  for (std::size_t i = 0; i < nb; ++i) {
+    Vec3 m = cross(ed.cone_base[i] - x, ed.cone_base[(i + 1) % nb] - x);
+    side[i] = dot(centre - x, m) < 0 ? -m : m;
+  }
+}
+
+// The BVH's node tests for the search from x (normal n) towards the
+// emitter (frame ef, data ed, cone sides `side` from x): the whole-face
+// tests of project_face as half-spaces a box must reach (box_reaches),
+// beside the pyramid's bounds. `extent`: Impl::scene_extent.
+void node_tests(const Frame& ef, const EmitterData& ed, const Vec3& x, const Vec3& n,
+                double extent, const std::vector<Vec3>& side, std::vector<HalfSpace>& out) {
+  const double r = std::max(extent, max_abs_coordinate(x));
+  out.clear();
+  out.push_back(half_space(ef.n, ef.height(x), r));  // reaches in front of the emitter's plane
+  out.push_back(half_space(-ef.n, 0, r));             // below x's level
+  out.push_back(half_space(n, 0, r));                 // in front of x
+  for (const int c : ed.clip_sides) out.push_back(half_space(side[std::size_t(c)], 0, r));
+}
+
 std::atomic<std::uint64_t> next_instance_id{1};
 
 // Per thread: for the instance `owner`, the face whose piece last covered
@@ -143,6 +170,22 @@ struct ExactDirect::Impl {
   // Tells the threads' hider caches (ExactDirectOptions::hider_cache) of
   // different instances apart.
   std::uint64_t id = 0;
+};
+
+// Several points of one face (irradiance_in_doubles of a batch) and, for
+// the emitter at hand, the faces a search from any of them could reach:
+// the BVH walked once, keeping a node when, for each test, it passes that
+// test of some point (walk_for_all).
+struct ExactDirect::SharedWalk {
+  const Vec3* x = nullptr;
+  std::size_t count = 0;
+  Vec3 n;
+  int emitter = -1;
+  bool walked = false;          // `faces` found for this emitter
+  std::vector<int> faces;       // in the order the walk met them
+  std::vector<HalfSpace> tests;  // the points' node tests, point by point
+  std::vector<HalfSpace> one;    // one point's
+  std::vector<Vec3> side;
 };
 
 ExactDirect::ExactDirect(const scene::Scene& scene_, const ExactDirectOptions& options_)
@@ -221,13 +264,56 @@ ExactDirect::ExactDirect(const scene::Scene& scene_, const ExactDirectOptions& o
 
 ExactDirect::~ExactDirect() { delete impl; }
 
+// A node that the search from one point k of the batch keeps overlaps k's
+// pyramid, so the union of the pyramids' bounds, and reaches each of k's
+// half-spaces; so it passes here (test by test, point k among those tried).
+// Every face k's own search would give project_face is in the list, in
+// another order; project_face then applies k's own whole-face tests, and
+// the shadows are sorted into face order after it: the same shadows, and
+// the same umbrae (any piece that covers the emitter answers 0; the order
+// only decides which is met first, and which face the hider cache keeps).
+void ExactDirect::walk_for_all(SharedWalk& w) const {
+  const EmitterData& ed = impl->emitters[std::size_t(w.emitter)];
+  const Frame& ef = scene.faces[std::size_t(w.emitter)].frame;
+  Bounds3 pyramid = ed.bounds;
+  w.tests.clear();
+  std::size_t per = 0;
+  for (std::size_t k = 0; k < w.count; ++k) {
+    pyramid.extend(w.x[k]);
+    cone_sides(ed, w.x[k], w.side);
+    node_tests(ef, ed, w.x[k], w.n, impl->scene_extent, w.side, w.one);
+    per = w.one.size();
+    w.tests.insert(w.tests.end(), w.one.begin(), w.one.end());
+  }
+  auto keep = [&](const Bounds3& b) {
+    if (!b.overlaps(pyramid)) return false;
+    for (std::size_t j = 0; j < per; ++j) {
+      bool reaches = false;
+      for (std::size_t k = 0; k < w.count && !reaches; ++k)
+        reaches = box_reaches(b, w.x[k], w.tests[k * per + j]);
+      if (!reaches) return false;
+    }
+    return true;
+  };
+  w.faces.clear();
+  impl->tree->search(
+      w.x[w.count / 2], keep,
+      [&](int f) {
+        w.faces.push_back(f);
+        return false;
+      },
+      nullptr);
+  w.walked = true;
+}
+
 double ExactDirect::visible_form_factor(const Vec3& x, const Vec3& n, int receiver, int emitter,
                                         ExactDirectCounters* counters) const {
   return factor(x, n, receiver, emitter, counters, false);
 }
 
 double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitter,
-                           ExactDirectCounters* counters, bool in_doubles) const {
+                           ExactDirectCounters* counters, bool in_doubles,
+                           SharedWalk* shared) const {
   PENUMBRA_CHECK(emitter >= 0 && emitter < int(scene.faces.size()));
   if (emitter == receiver) return 0;  // a planar face does not see itself
   const scene::Face& e_face = scene.faces[emitter];
@@ -253,15 +339,7 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
   const std::size_t nb = ed.cone_base.size();
   thread_local Scratch scratch;
   std::vector<Vec3>& side = scratch.side;
-  side.resize(nb);
-  {
-    Vec3 centre;
-    for (const Vec3& p : ed.cone_base) centre += p / double(nb);
-    for (std::size_t i = 0; i < nb; ++i) {
-      Vec3 m = cross(ed.cone_base[i] - x, ed.cone_base[(i + 1) % nb] - x);
-      side[i] = dot(centre - x, m) < 0 ? -m : m;
-    }
-  }
+  cone_sides(ed, x, side);
   Bounds3 pyramid = ed.bounds;
   pyramid.extend(x);
 
@@ -441,21 +519,21 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
       wholes.clear();
     }
   }
-  if (options.bvh_cull) {
+  if (options.bvh_cull && shared && shared->count > 1) {
+    // The faces every point of the batch could need, found once
+    // (SharedWalk); this point's tests are project_face's, as below.
+    if (!shared->walked) walk_for_all(*shared);
+    for (const int f : shared->faces)
+      if ((umbra = project_face(f))) break;
+    std::sort(shadows.begin(), shadows.end(), [](const Shadow& a, const Shadow& b) {
+      return a.face < b.face || (a.face == b.face && a.piece < b.piece);
+    });
+  } else if (options.bvh_cull) {
     // The node tests: the whole-face tests above, for a box (box_reaches).
-    std::array<HalfSpace, 3> planes;
-    const double r = std::max(impl->scene_extent, max_abs_coordinate(x));
-    planes[0] = half_space(ef.n, hx, r);  // reaches in front of the emitter's plane
-    planes[1] = half_space(-ef.n, 0, r);  // below x's level
-    planes[2] = half_space(n, 0, r);      // in front of x
     std::vector<HalfSpace>& cone = scratch.cone;
-    cone.resize(ed.clip_sides.size());
-    for (std::size_t c = 0; c < cone.size(); ++c)
-      cone[c] = half_space(side[std::size_t(ed.clip_sides[c])], 0, r);
+    node_tests(ef, ed, x, n, impl->scene_extent, side, cone);
     auto keep = [&](const Bounds3& b) {
       if (!b.overlaps(pyramid)) return false;
-      for (const HalfSpace& h : planes)
-        if (!box_reaches(b, x, h)) return false;
       for (const HalfSpace& h : cone)
         if (!box_reaches(b, x, h)) return false;
       return true;
@@ -631,6 +709,26 @@ Rgb ExactDirect::irradiance_in_doubles(const Vec3& x, const Vec3& n, int receive
   return irradiance_impl(x, n, receiver, nullptr, true);
 }
 
+void ExactDirect::irradiance_in_doubles(const Vec3* x, std::size_t count, const Vec3& n,
+                                        int receiver, Rgb* out) const {
+  thread_local SharedWalk walk;
+  walk.x = x;
+  walk.count = count;
+  walk.n = n;
+  for (std::size_t k = 0; k < count; ++k) out[k] = Rgb();
+  // Emitter by emitter, each point's sum in the order of irradiance_impl.
+  for (int e : emitters) {
+    if (e == receiver) continue;
+    walk.emitter = e;
+    walk.walked = false;
+    for (std::size_t k = 0; k < count; ++k) {
+      const double f = factor(x[k], n, receiver, e, nullptr, true, &walk);
+      if (f > 0) out[k] += scene.material_of(e).exitance * f;
+    }
+  }
+  for (std::size_t k = 0; k < count; ++k) add_point_lights(x[k], n, receiver, out[k]);
+}
+
 Rgb ExactDirect::irradiance_impl(const Vec3& x, const Vec3& n, int receiver,
                                  ExactDirectCounters* counters, bool in_doubles) const {
   Rgb h;
@@ -639,6 +737,11 @@ Rgb ExactDirect::irradiance_impl(const Vec3& x, const Vec3& n, int receiver,
     double f = factor(x, n, receiver, e, counters, in_doubles);
     if (f > 0) h += scene.material_of(e).exitance * f;
   }
+  add_point_lights(x, n, receiver, h);
+  return h;
+}
+
+void ExactDirect::add_point_lights(const Vec3& x, const Vec3& n, int receiver, Rgb& h) const {
   const FilteredPoint3 xp = filtered(x);
   for (const scene::PointLight& light : scene.point_lights) {
     Vec3 d = light.position - x;
@@ -688,7 +791,6 @@ Rgb ExactDirect::irradiance_impl(const Vec3& x, const Vec3& n, int receiver,
     }
     if (!blocked) h += light.intensity * (cos_theta / r2);
   }
-  return h;
 }
 
 }  // namespace penumbra::transport

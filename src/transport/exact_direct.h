@@ -9,6 +9,7 @@
 // visible part gives the exact unoccluded-part form factor.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -92,11 +93,24 @@ class ExactDirect {
   // irradiance(); point lights are tested exactly.
   Rgb irradiance_in_doubles(const Vec3& x, const Vec3& n, int receiver) const;
 
+  // irradiance_in_doubles at `count` points of one receiver (normal n),
+  // into out[0, count): the same bits as asking them one by one. For
+  // points close together (the five across a column place of the lit
+  // mesher's strips): for each emitter, the occluders' BVH is walked once
+  // for all of them, and each point tests the faces found as its own
+  // search would (exact_direct.cpp, walk_for_all).
+  void irradiance_in_doubles(const Vec3* x, std::size_t count, const Vec3& n, int receiver,
+                             Rgb* out) const;
+
  private:
+  struct SharedWalk;
   double factor(const Vec3& x, const Vec3& n, int receiver, int emitter,
-                ExactDirectCounters* counters, bool in_doubles) const;
+                ExactDirectCounters* counters, bool in_doubles,
+                SharedWalk* shared = nullptr) const;
+  void walk_for_all(SharedWalk& walk) const;
   Rgb irradiance_impl(const Vec3& x, const Vec3& n, int receiver, ExactDirectCounters* counters,
                       bool in_doubles) const;
+  void add_point_lights(const Vec3& x, const Vec3& n, int receiver, Rgb& h) const;
   const scene::Scene& scene;
   ExactDirectOptions options;
   std::vector<int> emitters;

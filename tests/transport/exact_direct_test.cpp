@@ -902,6 +902,84 @@ TEST(ExactDirect, SubtractionInDoublesAgreesWithTheExactBoolean) {
   }
 }
 
+// irradiance_in_doubles of a batch of points (one walk of the BVH per
+// emitter for all of them, exact_direct.cpp walk_for_all) must give the
+// same bits as asking the points one by one: its walk keeps a superset of
+// the faces each point's own search reaches, and each point applies its own
+// tests to them. Batches of 1 to 6 points along segments from 1 mm to 2 m
+// long (the mesher's five across a strip's column place span up to 2 h =
+// max_edge / 8), on the random clutter above and on a generated office
+// (walls with door notches, 16 luminaires), with the hider cache on and
+// off (off, every umbra is found by the search, so by the shared walk).
+// It fails when the walk keeps nodes by the first point's tests alone (the
+// farther points of the longer batches then miss occluders: light where
+// there is shadow).
+TEST(ExactDirect, BatchOfPointsGivesTheSameBitsAsOneByOne) {
+  Builder b;
+  std::vector<Receiver> clutter;
+  random_clutter(b, clutter);
+  const std::filesystem::path dir = test::scratch("penumbra_exact_direct_", "batch");
+  scene::GenerateOptions go;
+  go.faces = 1000;
+  scene::write_generated_interior(dir / "office.json", go);
+  const scene::Scene office = scene::load_scene((dir / "office.json").string());
+  std::filesystem::remove_all(dir);
+  for (const bool cache : {true, false}) {
+    for (const scene::Scene* s : {static_cast<const scene::Scene*>(&b.s), &office}) {
+      ExactDirectOptions o;
+      o.hider_cache = cache;
+      const ExactDirect one_by_one(*s, o), batched(*s, o);
+      Rng rng(cache ? 7 : 8);
+      std::vector<Receiver> starts = clutter;
+      if (s == &office) {
+        starts.clear();
+        while (starts.size() < 150) {
+          const int f = int(rng.uniform() * double(s->faces.size()));
+          const scene::Face& face = s->faces[std::size_t(f)];
+          if (face.triangles.empty()) continue;
+          const auto& t = face.triangles[std::size_t(rng.uniform() * double(face.triangles.size()))];
+          double a = rng.uniform(), c = rng.uniform();
+          if (a + c > 1) a = 1 - a, c = 1 - c;
+          const Vec3& p0 = face.vertices[std::size_t(t[0])];
+          starts.push_back({p0 + (face.vertices[std::size_t(t[1])] - p0) * a +
+                                (face.vertices[std::size_t(t[2])] - p0) * c,
+                            face.normal, f});
+        }
+      }
+      int mismatches = 0, lit = 0, dark = 0;
+      for (std::size_t i = 0; i < starts.size(); ++i) {
+        const Receiver& r = starts[i];
+        // Along the receiver's plane (a face's points stay on it), of a
+        // length from 1 mm to 2 m, 1 to 6 points.
+        const Vec3 a = std::abs(r.n.z) < 0.9 ? Vec3{0, 0, 1} : Vec3{1, 0, 0};
+        const Vec3 along = normalize(cross(r.n, a));
+        const double len = std::pow(10.0, -3 + 3.3 * rng.uniform());
+        const std::size_t count = 1 + i % 6;
+        std::vector<Vec3> x;
+        for (std::size_t k = 0; k < count; ++k)
+          x.push_back(r.x + along * (len * double(k) / double(std::max<std::size_t>(count - 1, 1))));
+        std::vector<Rgb> h(count);
+        batched.irradiance_in_doubles(x.data(), count, r.n, r.face, h.data());
+        for (std::size_t k = 0; k < count; ++k) {
+          const Rgb single = one_by_one.irradiance_in_doubles(x[k], r.n, r.face);
+          dark += single[0] == 0;
+          lit += single[0] > 0;
+          for (int c = 0; c < 3; ++c)
+            if (std::bit_cast<std::uint64_t>(h[k][c]) != std::bit_cast<std::uint64_t>(single[c]) &&
+                ++mismatches <= 10)
+              ADD_FAILURE() << "batch of " << count << " over " << len << " m, point " << k << " at "
+                            << x[k] << " channel " << c << ": " << h[k][c] << " against "
+                            << single[c];
+        }
+      }
+      EXPECT_EQ(mismatches, 0);
+      // Both lit points and points every light is hidden from among them.
+      EXPECT_GT(lit, 50);
+      EXPECT_GT(dark, 5);
+    }
+  }
+}
+
 TEST(ExactDirect, UnionUmbraTestOnlyWhereTheBooleanFindsNothing) {
   // Two triangles at z = 1 that tile the square [-1, 1]^2 along its diagonal
   // hide the light (at z = 2, [-0.5, 0.5]^2) from points below together, not
