@@ -12,6 +12,7 @@
 #include "geometry/lambert.h"
 #include "geometry/polygon2_cgal.h"
 #include "geometry/sampling.h"
+#include "transport/hierarchical_internal.h"
 #include "transport/kernel_internal.h"
 #include "transport/higher_order_transport.h"
 #include "util/check.h"
@@ -503,8 +504,8 @@ constexpr int kPartialRays = 4;
 // the same way: the strata of factor f become those of f min(1, R^/R_ref),
 // and a near-field element whose weighted share is under one ray traces one.
 // The estimate only steers where the work goes: every value stays the
-// estimator it was (exact factors, unbiased visibility).
-constexpr double kMaxReach = 2;
+// estimator it was (exact factors, unbiased visibility). The widening is
+// detail::faint_node_reach, at most detail::kMaxReach.
 
 struct ContributionScale {
   std::vector<float> reach;           // per node: factor >= 1 on the tolerance
@@ -555,7 +556,7 @@ ContributionScale contribution_scale(const scene::Scene& s, const mesh::Mesh& me
                                                   node_bright[std::size_t(node.child[1])]);
     const double ratio = node_bright[b] / ref;
     out.node_weight[b] = float(std::min(1.0, ratio));
-    out.reach[b] = float(ratio > 0 ? std::clamp(std::pow(ratio, -0.25), 1.0, kMaxReach) : kMaxReach);
+    out.reach[b] = float(detail::faint_node_reach(ratio));
   }
   for (std::size_t e = 0; e < elements; ++e) out.element_weight[e] = float(std::min(1.0, bright[e] / ref));
   return out;
@@ -935,5 +936,11 @@ Rgb PointGather::gather(const Vec3& x, const Vec3& n, int face, std::uint64_t ro
   impl->rows.build(int(row), Receiver{x, n, face}, impl->walker, nullptr, links, entries);
   return impl->hierarchy->row_value(links, entries, impl->reflected, impl->sums);
 }
+
+namespace detail {
+double faint_node_reach(double ratio) {
+  return ratio > 0 ? std::clamp(std::pow(ratio, -0.25), 1.0, kMaxReach) : kMaxReach;
+}
+}  // namespace detail
 
 }  // namespace penumbra::transport

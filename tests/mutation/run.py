@@ -185,7 +185,7 @@ MUTATIONS = [
         "src/transport/hierarchical.cpp",
         "std::pow(ratio, -0.25)",
         "std::pow(ratio, -1.0)",
-        "test_output", "HierarchicalTransport.FaintLight*",
+        "test_transport", "HierarchicalReach.*",
         "dim nodes linked at tolerance (R_ref / R)^1 instead of ^(1/4)"),
     Mutation(
         "scene-hash-not-compared",
