@@ -902,6 +902,25 @@ TEST(ExactDirect, SubtractionInDoublesAgreesWithTheExactBoolean) {
   }
 }
 
+// `count` points uniform on random triangles of random faces of s (faces
+// drawn uniformly), each with its face's normal.
+std::vector<Receiver> points_on_faces(const scene::Scene& s, std::size_t count, Rng& rng) {
+  std::vector<Receiver> pts;
+  while (pts.size() < count) {
+    const int f = int(rng.uniform() * double(s.faces.size()));
+    const scene::Face& face = s.faces[std::size_t(f)];
+    if (face.triangles.empty()) continue;
+    const auto& t = face.triangles[std::size_t(rng.uniform() * double(face.triangles.size()))];
+    double a = rng.uniform(), c = rng.uniform();
+    if (a + c > 1) a = 1 - a, c = 1 - c;
+    const Vec3& p0 = face.vertices[std::size_t(t[0])];
+    pts.push_back({p0 + (face.vertices[std::size_t(t[1])] - p0) * a +
+                       (face.vertices[std::size_t(t[2])] - p0) * c,
+                   face.normal, f});
+  }
+  return pts;
+}
+
 // irradiance_in_doubles of a batch of points (one walk of the BVH per
 // emitter for all of them, exact_direct.cpp walk_for_all) must give the
 // same bits as asking the points one by one: its walk keeps a superset of
@@ -930,22 +949,7 @@ TEST(ExactDirect, BatchOfPointsGivesTheSameBitsAsOneByOne) {
       o.hider_cache = cache;
       const ExactDirect one_by_one(*s, o), batched(*s, o);
       Rng rng(cache ? 7 : 8);
-      std::vector<Receiver> starts = clutter;
-      if (s == &office) {
-        starts.clear();
-        while (starts.size() < 150) {
-          const int f = int(rng.uniform() * double(s->faces.size()));
-          const scene::Face& face = s->faces[std::size_t(f)];
-          if (face.triangles.empty()) continue;
-          const auto& t = face.triangles[std::size_t(rng.uniform() * double(face.triangles.size()))];
-          double a = rng.uniform(), c = rng.uniform();
-          if (a + c > 1) a = 1 - a, c = 1 - c;
-          const Vec3& p0 = face.vertices[std::size_t(t[0])];
-          starts.push_back({p0 + (face.vertices[std::size_t(t[1])] - p0) * a +
-                                (face.vertices[std::size_t(t[2])] - p0) * c,
-                            face.normal, f});
-        }
-      }
+      const std::vector<Receiver> starts = s == &office ? points_on_faces(office, 150, rng) : clutter;
       int mismatches = 0, lit = 0, dark = 0;
       for (std::size_t i = 0; i < starts.size(); ++i) {
         const Receiver& r = starts[i];
@@ -1047,19 +1051,7 @@ TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnGeneratedOffice) {
   scene::write_generated_interior(dir / "office.json", o);
   const scene::Scene s = scene::load_scene((dir / "office.json").string());
   Rng rng(41);
-  std::vector<Receiver> pts;
-  while (pts.size() < 100) {
-    const int f = int(rng.uniform() * double(s.faces.size()));
-    const scene::Face& face = s.faces[std::size_t(f)];
-    if (face.triangles.empty()) continue;
-    const auto& t = face.triangles[std::size_t(rng.uniform() * double(face.triangles.size()))];
-    double a = rng.uniform(), c = rng.uniform();
-    if (a + c > 1) a = 1 - a, c = 1 - c;
-    const Vec3& p0 = face.vertices[std::size_t(t[0])];
-    pts.push_back({p0 + (face.vertices[std::size_t(t[1])] - p0) * a +
-                       (face.vertices[std::size_t(t[2])] - p0) * c,
-                   face.normal, f});
-  }
+  const std::vector<Receiver> pts = points_on_faces(s, 100, rng);
   const ExactDirectCounters c = expect_paths_agree(s, pts);
   EXPECT_GT(c.umbrae, 100u);
   EXPECT_GT(c.cached_umbrae, 10u);
