@@ -179,19 +179,6 @@ std::vector<int> faces_meeting(const FaceBvh& bvh, const std::vector<int>& faces
   return out;
 }
 
-// Is the polygon convex (every turn one way or straight)?
-bool convex(const std::vector<Vec2>& poly) {
-  const std::size_t n = poly.size();
-  bool left = false, right = false;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec2 &p = poly[i], &q = poly[(i + 1) % n], &r = poly[(i + 2) % n];
-    const double c = (q.x - p.x) * (r.y - q.y) - (q.y - p.y) * (r.x - q.x);
-    left = left || c > 0;
-    right = right || c < 0;
-  }
-  return !(left && right);
-}
-
 // Does face `face` (convex) cross every segment from a point of p0-p1 to
 // one of q0-q1, by `margin` at least? Then p0-p1 lies beyond
 // tol + margin on one side of its plane and q0-q1 on the other, and the
@@ -208,7 +195,7 @@ bool blocks_every_segment(const scene::Face& face, const Vec3& p0, const Vec3& p
   const bool p_above = hp0 > m && hp1 > m && hq0 < -m && hq1 < -m;
   const bool p_below = hp0 < -m && hp1 < -m && hq0 > m && hq1 > m;
   if (!p_above && !p_below) return false;
-  if (!convex(face.local)) return false;
+  if (!is_convex(face.local)) return false;
   const Vec3* ps[2] = {&p0, &p1};
   const Vec3* qs[2] = {&q0, &q1};
   const double hp[2] = {hp0, hp1}, hq[2] = {hq0, hq1};

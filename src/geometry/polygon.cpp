@@ -106,6 +106,33 @@ double signed_area(const std::vector<Vec2>& poly) {
   return 0.5 * a;
 }
 
+namespace {
+
+// Whether the closed polygon turns left somewhere, and right somewhere.
+struct Turns {
+  bool left = false, right = false;
+};
+
+Turns turns_of(const std::vector<Vec2>& p, bool stop_at_right) {
+  Turns t;
+  const std::size_t k = p.size();
+  for (std::size_t i = 0; i < k && !(t.right && (stop_at_right || t.left)); ++i) {
+    const double c = cross(p[(i + 1) % k] - p[i], p[(i + 2) % k] - p[i]);
+    t.left = t.left || c > 0;
+    t.right = t.right || c < 0;
+  }
+  return t;
+}
+
+}  // namespace
+
+bool is_convex_ccw(const std::vector<Vec2>& poly) { return !turns_of(poly, true).right; }
+
+bool is_convex(const std::vector<Vec2>& poly) {
+  const Turns t = turns_of(poly, false);
+  return !(t.left && t.right);
+}
+
 bool point_in_polygon(const std::vector<Vec2>& poly, const Vec2& p) {
   bool inside = false;
   for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {

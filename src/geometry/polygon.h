@@ -39,6 +39,12 @@ std::vector<Vec3> clip_polygon(const std::vector<Vec3>& poly, const Vec3& point,
 
 // 2-D helpers.
 double signed_area(const std::vector<Vec2>& poly);
+// Whether the closed polygon turns right at none of its vertices (the turn
+// at p[i + 1], cross(p[i + 1] - p[i], p[i + 2] - p[i]) in doubles, is never
+// negative): convex and counter-clockwise, straight turns allowed.
+bool is_convex_ccw(const std::vector<Vec2>& poly);
+// The same turns, none right or none left: convex either way round.
+bool is_convex(const std::vector<Vec2>& poly);
 bool point_in_polygon(const std::vector<Vec2>& poly, const Vec2& p);  // even-odd
 double distance_to_segment(const Vec2& p, const Vec2& a, const Vec2& b);
 

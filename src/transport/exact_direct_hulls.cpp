@@ -59,13 +59,6 @@ std::vector<Vec2> convex_hull_double(std::vector<Vec2> p) {
   return h;
 }
 
-bool is_convex_ccw(const std::vector<Vec2>& p) {
-  const std::size_t k = p.size();
-  for (std::size_t i = 0; i < k; ++i)
-    if (cross2(p[i], p[(i + 1) % k], p[(i + 2) % k]) < 0) return false;
-  return true;
-}
-
 std::array<Vec3, 3> spanning_triangle(const std::vector<Vec3>& piece) {
   std::array<Vec3, 3> best{piece[0], piece[1], piece[2]};
   double best_area = -1;

@@ -222,8 +222,6 @@ bool hull_contains_all(const Vec2* hull, std::size_t count, const std::vector<Ve
 // cone, so inexact predicates are harmless there.
 std::vector<Vec2> convex_hull_double(std::vector<Vec2> p);
 
-bool is_convex_ccw(const std::vector<Vec2>& p);
-
 std::array<Vec3, 3> spanning_triangle(const std::vector<Vec3>& piece);
 
 // A coordinate of an exact point as a double: the lazy kernel's interval
