@@ -69,6 +69,10 @@
 //     horizon, can differ by rounding; the boolean then finds a sliver of
 //     light (1e-17 of a factor) between them, and so does this test: it only
 //     answers 0 where the boolean would.
+//   - A batch of points (irradiance_in_doubles of several, the lit mesher's
+//     five across a strip) walks the BVH once per emitter for all of them,
+//     keeping every node some point's search would keep; each point then
+//     runs its own face tests on the faces found (walk_for_all).
 // Profile and figures: docs/PERFORMANCE.md, "Exact direct light at scale".
 //
 // Thread safety: the constructor precomputes plain doubles only (and the BVH);
@@ -519,27 +523,28 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
       wholes.clear();
     }
   }
-  if (options.bvh_cull && shared && shared->count > 1) {
-    // The faces every point of the batch could need, found once
-    // (SharedWalk); this point's tests are project_face's, as below.
-    if (!shared->walked) walk_for_all(*shared);
-    for (const int f : shared->faces)
-      if ((umbra = project_face(f))) break;
-    std::sort(shadows.begin(), shadows.end(), [](const Shadow& a, const Shadow& b) {
-      return a.face < b.face || (a.face == b.face && a.piece < b.piece);
-    });
-  } else if (options.bvh_cull) {
-    // The node tests: the whole-face tests above, for a box (box_reaches).
-    std::vector<HalfSpace>& cone = scratch.cone;
-    node_tests(ef, ed, x, n, impl->scene_extent, side, cone);
-    auto keep = [&](const Bounds3& b) {
-      if (!b.overlaps(pyramid)) return false;
-      for (const HalfSpace& h : cone)
-        if (!box_reaches(b, x, h)) return false;
-      return true;
-    };
-    umbra = impl->tree->search(x, keep, project_face, counters ? &counters->nodes_visited : nullptr);
-    // Back into face order (each face is in one leaf, its pieces in order).
+  if (options.bvh_cull) {
+    if (shared && shared->count > 1) {
+      // The faces every point of the batch could need, found once
+      // (SharedWalk); this point's tests are project_face's, as below.
+      if (!shared->walked) walk_for_all(*shared);
+      for (const int f : shared->faces)
+        if ((umbra = project_face(f))) break;
+    } else {
+      // The node tests: the whole-face tests above, for a box (box_reaches).
+      std::vector<HalfSpace>& cone = scratch.cone;
+      node_tests(ef, ed, x, n, impl->scene_extent, side, cone);
+      auto keep = [&](const Bounds3& b) {
+        if (!b.overlaps(pyramid)) return false;
+        for (const HalfSpace& h : cone)
+          if (!box_reaches(b, x, h)) return false;
+        return true;
+      };
+      umbra =
+          impl->tree->search(x, keep, project_face, counters ? &counters->nodes_visited : nullptr);
+    }
+    // Back into face order (each face is in one leaf, so once in the
+    // shared list too; its pieces in order).
     std::sort(shadows.begin(), shadows.end(), [](const Shadow& a, const Shadow& b) {
       return a.face < b.face || (a.face == b.face && a.piece < b.piece);
     });
