@@ -68,9 +68,10 @@ int main(int argc, char** argv) {
           best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
     std::printf(
-        "eee=%d seconds=%.4f segments=%zu wedges=%llu hidden=%llu pairs=%llu triples=%llu "
+        "eee=%d seconds=%.4f segments=%zu in_front=%llu wedges=%llu hidden=%llu pairs=%llu triples=%llu "
         "curves=%llu pieces=%llu hash=%016llx\n",
-        eee, best, segments.size(), (unsigned long long)stats.wedges,
+        eee, best, segments.size(), (unsigned long long)stats.candidate_pairs,
+        (unsigned long long)stats.wedges,
         (unsigned long long)stats.hidden_pairs, (unsigned long long)stats.eee_pairs,
         (unsigned long long)stats.eee_triples, (unsigned long long)stats.eee_curves,
         (unsigned long long)stats.eee_segments, (unsigned long long)hash_of(segments));
