@@ -11,6 +11,7 @@
 #include "output/lines.h"
 #include "pipeline/arguments.h"
 #include "pipeline/pipeline.h"
+#include "pipeline/secondary_sources.h"
 #include "util/output_folder.h"
 
 namespace fs = std::filesystem;
@@ -36,7 +37,7 @@ void run(const LinesCommand& c) {
   co.contact = !c.no_contact;
   co.eee = !c.no_eee;
   discontinuity::CriticalStats cs;
-  auto segments = discontinuity::critical_segments(scene, co, &cs);
+  auto segments = pipeline::critical_segments_with_reflectors(scene, co, sa.secondary_sources, &cs, nullptr);
   mesh::Mesh m = pipeline::lit_discontinuity_mesh(
       scene, segments, sa.max_edge > 0 ? sa.max_edge : mesh::default_max_edge(scene), nullptr,
       !c.no_layers);
@@ -62,6 +63,7 @@ Command add_lines_command(CLI::App& app, int& threads) {
   lines_cmd->add_flag("--no-contact", c->no_contact, "no contact curves");
   lines_cmd->add_flag("--no-eee", c->no_eee, "no EEE curves");
   lines_cmd->add_flag("--no-layers", c->no_layers, "no layers across penumbra strips");
+  lines_cmd->add_option("--secondary-sources", sa.secondary_sources, "also the VE and EV events of the K strongest reflectors (as solve)")->check(CLI::Range(0, pipeline::kMaxSecondarySources));
   lines_cmd->add_option("--threads", threads, "worker threads (0: all cores)");
   return {lines_cmd, [c] { run(*c); }};
 }

@@ -94,15 +94,8 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   if (o.mesh == "uniform") {
     s.mesh = mesh::uniform_mesh(scene, s.max_edge);
   } else if (o.mesh == "discontinuity") {
-    s.critical = discontinuity::critical_segments(scene, o.critical, &s.discontinuity.curves);
-    if (o.secondary_sources > 0) {
-      s.discontinuity.secondary = strongest_reflectors(scene, o.secondary_sources);
-      std::vector<discontinuity::CriticalSegment> extra =
-          secondary_segments(scene, s.discontinuity.secondary, o.critical, &s.discontinuity.curves);
-      s.critical.insert(s.critical.end(), extra.begin(), extra.end());
-      std::stable_sort(s.critical.begin(), s.critical.end(),
-                       [](const auto& a, const auto& b) { return a.face < b.face; });
-    }
+    s.critical = critical_segments_with_reflectors(scene, o.critical, o.secondary_sources,
+                                                   &s.discontinuity.curves, &s.discontinuity.secondary);
     s.seconds.critical = std::chrono::duration<double>(clock::now() - t0).count();
     t0 = clock::now();
     // Layers are sized for linear elements (mesh/cdt.h, kStripLayerExponent):

@@ -91,4 +91,20 @@ std::vector<discontinuity::CriticalSegment> secondary_segments(
   return out;
 }
 
+std::vector<discontinuity::CriticalSegment> critical_segments_with_reflectors(
+    const scene::Scene& scene, const discontinuity::CriticalOptions& options, int count,
+    discontinuity::CriticalStats* stats, std::vector<SecondarySource>* sources) {
+  std::vector<discontinuity::CriticalSegment> out =
+      discontinuity::critical_segments(scene, options, stats);
+  if (count <= 0) return out;
+  const std::vector<SecondarySource> found = strongest_reflectors(scene, count);
+  const std::vector<discontinuity::CriticalSegment> extra =
+      secondary_segments(scene, found, options, stats);
+  out.insert(out.end(), extra.begin(), extra.end());
+  std::stable_sort(out.begin(), out.end(),
+                   [](const auto& a, const auto& b) { return a.face < b.face; });
+  if (sources) *sources = found;
+  return out;
+}
+
 }  // namespace penumbra::pipeline

@@ -46,4 +46,12 @@ std::vector<discontinuity::CriticalSegment> secondary_segments(
     const scene::Scene& scene, const std::vector<SecondarySource>& sources,
     const discontinuity::CriticalOptions& options, discontinuity::CriticalStats* stats);
 
+// The lights' critical segments (discontinuity::critical_segments), then
+// with count > 0 those of the `count` strongest reflectors, all sorted by
+// face (the lights' first on each); `sources` (if given) gets the
+// reflectors. What solve and lines mesh.
+std::vector<discontinuity::CriticalSegment> critical_segments_with_reflectors(
+    const scene::Scene& scene, const discontinuity::CriticalOptions& options, int count,
+    discontinuity::CriticalStats* stats, std::vector<SecondarySource>* sources);
+
 }  // namespace penumbra::pipeline
