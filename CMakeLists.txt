@@ -11,6 +11,20 @@ option(PENUMBRA_WERROR "Treat warnings as errors" OFF)
 option(PENUMBRA_BUILD_TESTS "Build the test suite" ON)
 option(PENUMBRA_BUILD_BENCH "Build the benchmarks" ON)
 option(PENUMBRA_BUILD_PYTHON "Build the Python module (pybind11)" ON)
+# libFuzzer builds of the parsers' entry points (tests/parsers/): clang only,
+# every library instrumented for coverage and built with ASan and UBSan.
+option(PENUMBRA_PARSER_TARGETS "Build the coverage-guided parser targets (clang)" OFF)
+
+if(PENUMBRA_PARSER_TARGETS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PENUMBRA_PARSER_TARGETS needs clang (libFuzzer): "
+                        "use the preset `parsers` (cmake --preset parsers)")
+  endif()
+  # Any sanitizer report ends the run as a crash, as libFuzzer expects.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # The Python module is a shared library that links the static libraries of
 # src/, so they are compiled position independent.
@@ -37,7 +51,8 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 # Warnings for the project's own code (not for dependencies).
 add_library(penumbra_warnings INTERFACE)
-target_compile_options(penumbra_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized)
+target_compile_options(penumbra_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter
+                       $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 if(PENUMBRA_WERROR)
   target_compile_options(penumbra_warnings INTERFACE -Werror)
 endif()
@@ -49,6 +64,8 @@ if(PENUMBRA_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+elseif(PENUMBRA_PARSER_TARGETS)
+  add_subdirectory(tests/parsers)
 endif()
 
 if(PENUMBRA_BUILD_PYTHON)

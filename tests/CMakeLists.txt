@@ -37,3 +37,5 @@ target_link_libraries(test_output PRIVATE TinyGLTF::TinyGLTF OpenEXR::OpenEXR)
 # installed by scripts/setup.sh); without it that test fails and says so.
 find_program(PENUMBRA_CHROMIUM NAMES chromium chromium-browser)
 target_compile_definitions(test_app PRIVATE PENUMBRA_CHROMIUM="${PENUMBRA_CHROMIUM}")
+# The parsers' entry points (no GoogleTest): their seed inputs replayed.
+add_subdirectory(parsers)
