@@ -98,11 +98,19 @@ void validate_polygon(const std::vector<Vec3>& vertices, const std::string& wher
                                     " and " + std::to_string(j + 1) + " coincide " +
                                     format(vertices[i]));
 
-  const Frame frame = Frame::of_polygon(vertices);
-  if (!polygon_is_simple(to_local(frame, vertices)))
+  // Simplicity is decided in two frames: the polygon's own, and that of its
+  // canonical form, which merge_coplanar_faces gives the face and in which
+  // finish_face triangulates it. The exact test sees the rounded local
+  // coordinates, which differ between frames: a vertex on another edge
+  // (a polygon that touches itself) may be 1e-16 off it in one frame and on
+  // it in the other, where the triangulation of the boundary would fail.
+  // Canonical form may also drop a vertex and so make an edge cross another.
+  const std::vector<Vec3> canonical = canonical_polygon(vertices);
+  if (!polygon_is_simple(to_local(Frame::of_polygon(vertices), vertices)) ||
+      !polygon_is_simple(to_local(Frame::of_polygon(canonical), canonical)))
     throw InputError(where,
-                     "self-intersecting polygon: its edges cross when projected to its "
-                     "plane");
+                     "self-intersecting polygon: its edges cross or touch when projected to "
+                     "its plane");
 }
 
 void validate_material(const Material& material, const std::string& reflectance_where,
