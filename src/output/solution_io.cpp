@@ -144,7 +144,15 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
     }
     const json& o = j["options"];
     s.options.mesh = o["mesh"].get<std::string>();
-    s.options.basis = basis::parse_kind(o["basis"].get<std::string>());
+    // parse_kind's error names the command-line option (--basis); here the
+    // name comes from the file.
+    const std::string basis_name = o["basis"].get<std::string>();
+    try {
+      s.options.basis = basis::parse_kind(basis_name);
+    } catch (const InputError&) {
+      throw InputError(path.string(), "malformed solution file: options.basis '" + basis_name +
+                                          "' is not constant, gouraud, linear or quadratic");
+    }
     s.max_edge = o["max_edge"].get<double>();
     s.options.max_edge = s.max_edge;
     s.options.transport.direct = o["direct"].get<std::string>() == "exact"

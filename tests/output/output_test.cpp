@@ -177,6 +177,8 @@ TEST(SolutionFile, DamagedFilesAreMalformedInputNotAborts) {
        [](nlohmann::json& j) { j["critical"] = {{99, 0, 0, 1, 1, 1, 0, "EV", 0, 0, 0}}; }},
       {"not a Penumbra solution file", [](nlohmann::json& j) { j = nlohmann::json::array({1, 2}); }},
       {"scene_hash is not 16 hexadecimal digits", [](nlohmann::json& j) { j["scene_hash"] = "12x4"; }},
+      // Was "--basis: unknown basis", naming an option the user never gave.
+      {"options.basis 'cubic' is not constant", [](nlohmann::json& j) { j["options"]["basis"] = "cubic"; }},
       {"scene_hash is not 16 hexadecimal digits",
        [](nlohmann::json& j) { j["scene_hash"] = "0123456789abcdeg"; }},
   };
