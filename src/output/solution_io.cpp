@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <fstream>
 #include <iterator>
+#include <limits>
+#include <utility>
 #include <nlohmann/json.hpp>
 
 #include "util/atomic_file.h"
@@ -24,8 +26,25 @@ json rgb_array(const std::vector<Rgb>& v) {
 std::vector<Rgb> read_rgb_array(const json& a) {
   std::vector<Rgb> v;
   v.reserve(a.size());
-  for (const auto& c : a) v.emplace_back(c[0].get<double>(), c[1].get<double>(), c[2].get<double>());
+  for (const auto& c : a) v.emplace_back(c.at(0).get<double>(), c.at(1).get<double>(), c.at(2).get<double>());
   return v;
+}
+// An integer field. nlohmann's get<Int>() casts a floating-point value
+// (undefined behaviour past Int's range: 1e300 as an int; 2.5 becomes 2) and
+// wraps an integer past it; the writer writes these fields as integers, so
+// a field read back must be one, within Int's range.
+template <typename Int>
+Int read_integer(const json& v, const std::string& file, const std::string& field) {
+  if (v.is_number_unsigned()) {
+    if (std::in_range<Int>(v.get<std::uint64_t>())) return Int(v.get<std::uint64_t>());
+  } else if (v.is_number_integer()) {
+    if (std::in_range<Int>(v.get<std::int64_t>())) return Int(v.get<std::int64_t>());
+  }
+  throw InputError(file, "malformed solution file: " + field + " is " +
+                             (v.is_number() ? v.dump() : std::string(v.type_name())) +
+                             " (rule: an integer from " +
+                             std::to_string(std::numeric_limits<Int>::min()) + " to " +
+                             std::to_string(std::numeric_limits<Int>::max()) + ")");
 }
 const char* direct_name(transport::DirectMode m) {
   return m == transport::DirectMode::kExact ? "exact" : "sampled";
@@ -128,9 +147,15 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
   } catch (const json::exception& e) {
     throw InputError(path.string(), std::string("not a valid solution file: ") + e.what());
   }
-  if (!j.is_object() || j.value("format", "") != "penumbra-solution-1")
+  // Compared as JSON values: value("format", "") throws nlohmann's
+  // type_error where "format" is not a string.
+  if (!j.is_object() || !j.contains("format") || j["format"] != "penumbra-solution-1")
     throw InputError(path.string(), "not a Penumbra solution file");
   pipeline::Solution s;
+  const std::string file = path.string();
+  auto integer = [&file](const json& v, const std::string& field) {
+    return read_integer<int>(v, file, field);
+  };
   try {
     s.scene_path = j["scene"].get<std::string>();
     if (j.contains("scene_bytes") && !bytes_of_hex(j["scene_bytes"].get<std::string>(), s.scene_path))
@@ -143,45 +168,46 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
         throw InputError(path.string(), "malformed solution file: scene_hash is not 16 hexadecimal digits");
     }
     const json& o = j["options"];
-    s.options.mesh = o["mesh"].get<std::string>();
+    s.options.mesh = o.at("mesh").get<std::string>();
     // parse_kind's error names the command-line option (--basis); here the
     // name comes from the file.
-    const std::string basis_name = o["basis"].get<std::string>();
+    const std::string basis_name = o.at("basis").get<std::string>();
     try {
       s.options.basis = basis::parse_kind(basis_name);
     } catch (const InputError&) {
       throw InputError(path.string(), "malformed solution file: options.basis '" + basis_name +
                                           "' is not constant, gouraud, linear or quadratic");
     }
-    s.max_edge = o["max_edge"].get<double>();
+    s.max_edge = o.at("max_edge").get<double>();
     s.options.max_edge = s.max_edge;
-    s.options.transport.direct = o["direct"].get<std::string>() == "exact"
+    s.options.transport.direct = o.at("direct").get<std::string>() == "exact"
                                      ? transport::DirectMode::kExact
                                      : transport::DirectMode::kSampled;
-    s.options.transport.direct_only = o["direct_only"].get<bool>();
-    s.options.transport.direct_samples = o["direct_samples"].get<int>();
-    s.options.transport.visibility_samples = o["visibility_samples"].get<int>();
-    s.options.transport.seed = o["seed"].get<std::uint64_t>();
+    s.options.transport.direct_only = o.at("direct_only").get<bool>();
+    s.options.transport.direct_samples = integer(o.at("direct_samples"), "options.direct_samples");
+    s.options.transport.visibility_samples = integer(o.at("visibility_samples"), "options.visibility_samples");
+    s.options.transport.seed = read_integer<std::uint64_t>(o.at("seed"), file, "options.seed");
     s.collocation_inset = o.value("collocation_inset", 0.0);
     s.options.transport.kind = o.value("transport", std::string("dense")) == "dense"
                                    ? transport::TransportKind::kDense
                                    : transport::TransportKind::kHierarchical;
     s.options.transport.link_tolerance = o.value("link_tolerance", 0.15);
     s.options.solver.method =
-        o["solver"].get<std::string>() == "sor" ? solve::Method::kSor : solve::Method::kProgressive;
+        o.at("solver").get<std::string>() == "sor" ? solve::Method::kSor : solve::Method::kProgressive;
     for (const auto& v : j["mesh"]["vertices"]) {
       mesh::Vertex mv;
-      mv.position = {v[0].get<double>(), v[1].get<double>(), v[2].get<double>()};
-      mv.local = {v[3].get<double>(), v[4].get<double>()};
-      mv.face = v[5].get<int>();
+      mv.position = {v.at(0).get<double>(), v.at(1).get<double>(), v.at(2).get<double>()};
+      mv.local = {v.at(3).get<double>(), v.at(4).get<double>()};
+      mv.face = integer(v.at(5), "mesh.vertices[" + std::to_string(s.mesh.vertices.size()) + "][5]");
       s.mesh.vertices.push_back(mv);
     }
     for (const auto& e : j["mesh"]["elements"]) {
       mesh::Element me;
-      me.face = e[0].get<int>();
+      const std::string at = "mesh.elements[" + std::to_string(s.mesh.elements.size()) + "][";
+      me.face = integer(e.at(0), at + "0]");
       for (int k = 0; k < 3; ++k) {
-        me.v[k] = e[1 + k].get<int>();
-        const int degree = e[4 + k].get<int>();
+        me.v[k] = integer(e.at(1 + k), at + std::to_string(1 + k) + "]");
+        const int degree = integer(e.at(4 + k), at + std::to_string(4 + k) + "]");
         if (degree < mesh::kBoundary || degree > 2)
           throw InputError(path.string(), "malformed solution file: element " +
                                               std::to_string(s.mesh.elements.size()) + ": edge degree " +
@@ -192,7 +218,7 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
     }
     // A face count no larger than the vertices (every meshed face has three
     // of its own), so that a damaged count cannot allocate without bound.
-    const std::int64_t faces = j["mesh"]["faces"].get<std::int64_t>();
+    const std::int64_t faces = read_integer<std::int64_t>(j["mesh"]["faces"], file, "mesh.faces");
     if (faces < 0 || std::uint64_t(faces) > std::max<std::size_t>(1, s.mesh.vertices.size()))
       throw InputError(path.string(), "malformed solution file: mesh.faces " + std::to_string(faces) +
                                           " does not fit its " + std::to_string(s.mesh.vertices.size()) +
@@ -203,25 +229,27 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
     s.mesh.min_angle_degrees = j["mesh"]["min_angle_degrees"].get<double>();
     for (const auto& c : j.value("critical", json::array())) {
       discontinuity::CriticalSegment seg;
-      seg.face = c[0].get<int>();
+      const std::string at = "critical[" + std::to_string(s.critical.size()) + "][";
+      auto field = [&](int k) { return integer(c.at(std::size_t(k)), at + std::to_string(k) + "]"); };
+      seg.face = field(0);
       if (seg.face < 0 || std::size_t(seg.face) >= s.mesh.face_elements.size())
         throw InputError(path.string(), "malformed solution file: critical segment on face " +
                                             std::to_string(seg.face) + ", out of range");
-      seg.a = {c[1].get<double>(), c[2].get<double>()};
-      seg.b = {c[3].get<double>(), c[4].get<double>()};
-      seg.degree = c[5].get<int>();
-      seg.emitter = c[6].get<int>();
-      if (!discontinuity::parse_curve_kind(c[7].get<std::string>(), seg.kind))
+      seg.a = {c.at(1).get<double>(), c.at(2).get<double>()};
+      seg.b = {c.at(3).get<double>(), c.at(4).get<double>()};
+      seg.degree = field(5);
+      seg.emitter = field(6);
+      if (!discontinuity::parse_curve_kind(c.at(7).get<std::string>(), seg.kind))
         throw InputError(path.string(), "malformed solution file: critical segment of unknown kind \"" +
-                                            c[7].get<std::string>() + "\"");
-      seg.occluder = c[8].get<int>();
-      seg.vertex = c[9].get<int>();
-      seg.edge = c[10].get<int>();
+                                            c.at(7).get<std::string>() + "\"");
+      seg.occluder = field(8);
+      seg.vertex = field(9);
+      seg.edge = field(10);
       if (seg.kind == discontinuity::CurveKind::kEEE) {
-        seg.occluder2 = c.at(11).get<int>();
-        seg.edge2 = c.at(12).get<int>();
-        seg.emitter_edge = c.at(13).get<int>();
-        seg.curve = c.at(14).get<int>();
+        seg.occluder2 = field(11);
+        seg.edge2 = field(12);
+        seg.emitter_edge = field(13);
+        seg.curve = field(14);
       }
       s.critical.push_back(seg);
     }
