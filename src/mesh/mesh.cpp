@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include "util/check.h"
 
@@ -62,6 +64,22 @@ std::string mesh_defect(const Mesh& mesh, std::size_t face_count) {
     if (!(0.5 * length(cross(p1 - p0, p2 - p0)) > 0) || !(cross(b - a, c - a) > 0))
       return where + "no area, or clockwise in its face's frame";
   }
+  // An edge belongs to one element, or to two on either side of it: the
+  // DOFs (basis/dofs.cpp) pair each edge with its one partner. The vertices
+  // of an edge are on its elements' face (checked above), so the vertex
+  // pair names it.
+  std::vector<std::uint64_t> edges;
+  edges.reserve(3 * mesh.elements.size());
+  for (const Element& e : mesh.elements)
+    for (int k = 0; k < 3; ++k) {
+      const auto [lo, hi] = std::minmax(e.v[k], e.v[(k + 1) % 3]);
+      edges.push_back(std::uint64_t(std::uint32_t(lo)) << 32 | std::uint32_t(hi));
+    }
+  std::sort(edges.begin(), edges.end());
+  for (std::size_t i = 2; i < edges.size(); ++i)
+    if (edges[i] == edges[i - 2])
+      return "edge of vertices " + std::to_string(edges[i] >> 32) + " and " +
+             std::to_string(edges[i] & 0xFFFFFFFFu) + ": in more than two elements";
   return "";
 }
 

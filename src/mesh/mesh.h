@@ -52,9 +52,10 @@ void finish_mesh(Mesh& mesh, std::size_t face_count);
 // The first way in which vertices and elements break the mesh's rules (a
 // face index out of range, a vertex index out of range or on another face,
 // an element of no area or turned clockwise, a non-finite position, an edge
-// degree outside -2..2), as "element 12: ...", or "" if none. finish_mesh
-// aborts on any (the meshers' invariants); a file read back checks it first
-// and reports a damaged file as bad input.
+// degree outside -2..2, an edge in more than two elements), as
+// "element 12: ...", or "" if none. finish_mesh aborts on any (the meshers'
+// invariants); a file read back checks it first and reports a damaged file
+// as bad input.
 std::string mesh_defect(const Mesh& mesh, std::size_t face_count);
 
 // The uniform baseline mesher: every face is triangulated so that no element

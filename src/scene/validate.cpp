@@ -102,8 +102,9 @@ void validate_polygon(const std::vector<Vec3>& vertices, const std::string& wher
   // canonical form, which merge_coplanar_faces gives the face and in which
   // finish_face triangulates it. The exact test sees the rounded local
   // coordinates, which differ between frames: a vertex on another edge
-  // (a polygon that touches itself) may be 1e-16 off it in one frame and on
-  // it in the other, where the triangulation of the boundary would fail.
+  // (a polygon that touches itself) may be a rounding error off it in one
+  // frame and on it in the other, where the triangulation of the boundary
+  // would fail.
   // Canonical form may also drop a vertex and so make an edge cross another.
   const std::vector<Vec3> canonical = canonical_polygon(vertices);
   if (!polygon_is_simple(to_local(Frame::of_polygon(vertices), vertices)) ||

@@ -178,10 +178,10 @@ TEST(SolutionFile, DamagedFilesAreMalformedInputNotAborts) {
       {"not a Penumbra solution file", [](nlohmann::json& j) { j = nlohmann::json::array({1, 2}); }},
       {"scene_hash is not 16 hexadecimal digits", [](nlohmann::json& j) { j["scene_hash"] = "12x4"; }},
       // Found by the solution parser target (docs/testing.md, "Parser
-      // targets"): a format that is not a string threw nlohmann's type_error
-      // (exit 1); a missing option was read past the end of the object
-      // (AddressSanitizer); an integer field holding 1e300 was cast to int
-      // (undefined behaviour).
+      // targets"), with the element below: a format that is not a string
+      // threw nlohmann's type_error (exit 1); a missing option was read past
+      // the end of the object (AddressSanitizer). Found by reading: an
+      // integer field holding 1e300 was cast to int (undefined behaviour).
       {"not a Penumbra solution file", [](nlohmann::json& j) { j["format"] = nlohmann::json::array(); }},
       {"key 'solver' not found", [](nlohmann::json& j) { j["options"].erase("solver"); }},
       {"array index 6 is out of range", [](nlohmann::json& j) { j["mesh"]["elements"][0].erase(1); }},
@@ -189,6 +189,10 @@ TEST(SolutionFile, DamagedFilesAreMalformedInputNotAborts) {
       {"mesh.vertices[0][5] is 0.5 (rule: an integer",
        [](nlohmann::json& j) { j["mesh"]["vertices"][0][5] = 0.5; }},
       {"options.seed is -1 (rule: an integer from 0", [](nlohmann::json& j) { j["options"]["seed"] = -1; }},
+      // An element repeated: its edges are in three elements, which the DOF
+      // numbering refused with a std::logic_error (exit 1).
+      {"in more than two elements",
+       [](nlohmann::json& j) { j["mesh"]["elements"].push_back(j["mesh"]["elements"][0]); }},
       // Was "--basis: unknown basis", naming an option the user never gave.
       {"options.basis 'cubic' is not constant", [](nlohmann::json& j) { j["options"]["basis"] = "cubic"; }},
       {"scene_hash is not 16 hexadecimal digits",
