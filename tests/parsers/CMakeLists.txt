@@ -6,13 +6,15 @@
 #  - PENUMBRA_BUILD_TESTS: replay_<input>, the entry point with replay.cpp's
 #    main, which CTest runs on the seed inputs as parsers.<input>.
 # The scene inputs need the scene module only; the points file and
-# solution.json are read by the output module.
-set(parser_inputs obj json gltf points solution)
+# solution.json are read by the output module; `mesh` (the meshers on what
+# the OBJ loader parses) needs the mesh module.
+set(parser_inputs obj json gltf points solution mesh)
 set(parser_library_obj penumbra_scene)
 set(parser_library_json penumbra_scene)
 set(parser_library_gltf penumbra_scene)
 set(parser_library_points penumbra_output)
 set(parser_library_solution penumbra_output)
+set(parser_library_mesh penumbra_mesh)
 # Seed inputs, by folder and the ending of the files taken from it: the
 # target's own folder of tests/data/parsers/ (whole inputs, several files
 # joined by `%%` lines, and every input a long run found a defect with),
@@ -24,6 +26,7 @@ set(parser_seeds_json ${data}/parsers/json --ext=.json ${data}/scenes ${PROJECT_
 set(parser_seeds_gltf ${data}/parsers/gltf --ext=.gltf ${data}/scenes --ext=.glb ${data}/scenes)
 set(parser_seeds_points ${data}/parsers/points)
 set(parser_seeds_solution ${data}/parsers/solution)
+set(parser_seeds_mesh ${data}/parsers/obj --ext=.obj ${data}/scenes ${PROJECT_SOURCE_DIR}/scenes)
 
 foreach(input ${parser_inputs})
   set(lib ${parser_library_${input}})
