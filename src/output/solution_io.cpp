@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <initializer_list>
 #include <iterator>
 #include <limits>
 #include <utility>
@@ -45,6 +46,21 @@ Int read_integer(const json& v, const std::string& file, const std::string& fiel
                              " (rule: an integer from " +
                              std::to_string(std::numeric_limits<Int>::min()) + " to " +
                              std::to_string(std::numeric_limits<Int>::max()) + ")");
+}
+// A field that holds one of the names the writer writes: the index of the
+// one it holds. Any other value is a damaged file, not a default.
+std::size_t read_name(const json& v, const std::string& file, const std::string& field,
+                      std::initializer_list<const char*> names) {
+  if (v.is_string()) {
+    std::size_t k = 0;
+    for (const char* name : names) {
+      if (v.get<std::string>() == name) return k;
+      ++k;
+    }
+  }
+  std::string rule;
+  for (const char* name : names) rule += (rule.empty() ? "" : " or ") + std::string(name);
+  throw InputError(file, "malformed solution file: " + field + " is " + v.dump() + " (rule: " + rule + ")");
 }
 const char* direct_name(transport::DirectMode m) {
   return m == transport::DirectMode::kExact ? "exact" : "sampled";
@@ -170,7 +186,9 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
         throw InputError(path.string(), "malformed solution file: scene_hash is not 16 hexadecimal digits");
     }
     const json& o = j["options"];
-    s.options.mesh = o.at("mesh").get<std::string>();
+    s.options.mesh = read_name(o.at("mesh"), file, "options.mesh", {"uniform", "discontinuity"}) == 0
+                         ? "uniform"
+                         : "discontinuity";
     // parse_kind's error names the command-line option (--basis); here the
     // name comes from the file.
     const std::string basis_name = o.at("basis").get<std::string>();
@@ -182,7 +200,7 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
     }
     s.max_edge = o.at("max_edge").get<double>();
     s.options.max_edge = s.max_edge;
-    s.options.transport.direct = o.at("direct").get<std::string>() == "exact"
+    s.options.transport.direct = read_name(o.at("direct"), file, "options.direct", {"exact", "sampled"}) == 0
                                      ? transport::DirectMode::kExact
                                      : transport::DirectMode::kSampled;
     s.options.transport.direct_only = o.at("direct_only").get<bool>();
@@ -190,16 +208,21 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
     s.options.transport.visibility_samples = integer(o.at("visibility_samples"), "options.visibility_samples");
     s.options.transport.seed = read_integer<std::uint64_t>(o.at("seed"), file, "options.seed");
     s.collocation_inset = o.value("collocation_inset", 0.0);
-    s.options.transport.kind = o.value("transport", std::string("dense")) == "dense"
-                                   ? transport::TransportKind::kDense
-                                   : transport::TransportKind::kHierarchical;
+    // Solutions written before the hierarchical transport have no field:
+    // they were dense.
+    s.options.transport.kind =
+        !o.contains("transport") ||
+                read_name(o.at("transport"), file, "options.transport", {"dense", "hierarchical"}) == 0
+            ? transport::TransportKind::kDense
+            : transport::TransportKind::kHierarchical;
     s.options.transport.link_tolerance = o.value("link_tolerance", 0.15);
     // Solutions written before the correction existed gathered plain P1.
     s.mean_corrected = o.value("mean_correction", false);
     s.options.secondary_sources = o.value("secondary_sources", 0);
     s.options.transport.mean_correction = s.mean_corrected;
-    s.options.solver.method =
-        o.at("solver").get<std::string>() == "sor" ? solve::Method::kSor : solve::Method::kProgressive;
+    s.options.solver.method = read_name(o.at("solver"), file, "options.solver", {"sor", "progressive"}) == 0
+                                  ? solve::Method::kSor
+                                  : solve::Method::kProgressive;
     for (const auto& v : j["mesh"]["vertices"]) {
       mesh::Vertex mv;
       mv.position = {v.at(0).get<double>(), v.at(1).get<double>(), v.at(2).get<double>()};

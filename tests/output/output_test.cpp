@@ -197,6 +197,14 @@ TEST(SolutionFile, DamagedFilesAreMalformedInputNotAborts) {
       {"options.basis 'cubic' is not constant", [](nlohmann::json& j) { j["options"]["basis"] = "cubic"; }},
       {"scene_hash is not 16 hexadecimal digits",
        [](nlohmann::json& j) { j["scene_hash"] = "0123456789abcdeg"; }},
+      // Were read as the default method without a word.
+      {"options.direct is \"exakt\" (rule: exact or sampled)",
+       [](nlohmann::json& j) { j["options"]["direct"] = "exakt"; }},
+      {"options.solver is 3 (rule: sor or progressive)", [](nlohmann::json& j) { j["options"]["solver"] = 3; }},
+      {"options.transport is \"sparse\" (rule: dense or hierarchical)",
+       [](nlohmann::json& j) { j["options"]["transport"] = "sparse"; }},
+      {"options.mesh is \"adaptive\" (rule: uniform or discontinuity)",
+       [](nlohmann::json& j) { j["options"]["mesh"] = "adaptive"; }},
   };
   for (const auto& [expected, damage] : damages) {
     nlohmann::json j = good;
