@@ -45,6 +45,11 @@ MeanCorrection::MeanCorrection(const mesh::Mesh& mesh, const Dofs& dofs)
   auto local = [&](int dof) {
     return mesh.vertices[std::size_t(dofs.vertex[std::size_t(dof)])].local;
   };
+  auto corners = [&](const mesh::Element& el) {
+    std::array<Vec2, 3> q;
+    for (int k = 0; k < 3; ++k) q[k] = mesh.vertices[std::size_t(el.v[k])].local;
+    return q;
+  };
   std::vector<std::vector<int>> dof_elements(static_cast<std::size_t>(n));
   std::vector<double> dof_area(std::size_t(n), 0);
   for (int e = 0; e < m; ++e)
@@ -106,8 +111,7 @@ MeanCorrection::MeanCorrection(const mesh::Mesh& mesh, const Dofs& dofs)
     }
     for (int e : dof_elements[std::size_t(v)]) {
       const mesh::Element& el = mesh.elements[std::size_t(e)];
-      std::array<Vec2, 3> q;
-      for (int k = 0; k < 3; ++k) q[k] = mesh.vertices[std::size_t(el.v[k])].local;
+      const std::array<Vec2, 3> q = corners(el);
       const double twice_area = cross(q[1] - q[0], q[2] - q[0]);
       const double w = el.area / dof_area[std::size_t(v)];
       for (int k = 0; k < 3; ++k) {
@@ -124,8 +128,7 @@ MeanCorrection::MeanCorrection(const mesh::Mesh& mesh, const Dofs& dofs)
   Triplets cx, cy, w;
   for (int e = 0; e < m; ++e) {
     const mesh::Element& el = mesh.elements[std::size_t(e)];
-    std::array<Vec2, 3> q;
-    for (int k = 0; k < 3; ++k) q[k] = mesh.vertices[std::size_t(el.v[k])].local;
+    const std::array<Vec2, 3> q = corners(el);
     PENUMBRA_CHECK(cross(q[1] - q[0], q[2] - q[0]) > 0);
     const Vec2 c = (q[0] + q[1] + q[2]) * (1.0 / 3.0);
     for (int k = 0; k < 3; ++k) {
@@ -145,8 +148,6 @@ MeanCorrection::MeanCorrection(const mesh::Mesh& mesh, const Dofs& dofs)
 MeanCorrection::~MeanCorrection() = default;
 
 int MeanCorrection::size() const { return int(impl->d.rows()); }
-
-std::size_t MeanCorrection::entries() const { return std::size_t(impl->d.nonZeros()); }
 
 std::vector<Rgb> MeanCorrection::corrected(const std::vector<Rgb>& r) const {
   PENUMBRA_CHECK_EQ(r.size(), std::size_t(size()));

@@ -50,7 +50,6 @@ class MeanCorrection {
   MeanCorrection& operator=(const MeanCorrection&) = delete;
 
   int size() const;
-  std::size_t entries() const;
   // R + D R per channel.
   std::vector<Rgb> corrected(const std::vector<Rgb>& r) const;
   // Row v of D: `count` entries (column[k], weight[k]).

@@ -102,20 +102,21 @@ constexpr double kHiddenMarginScale = 10;
 // faces whose bounds the segment from the light's centroid to the face's
 // centroid passes (FaceBvh::any_on_segment), tested exactly by
 // polygon_hidden_by_polygon. Returns the number of faces dropped.
+Vec3 vertex_mean(const std::vector<Vec3>& points) {
+  Vec3 mean;
+  for (const Vec3& p : points) mean += p;
+  return mean * (1.0 / double(points.size()));
+}
+
 std::size_t drop_hidden_faces(const Context& ctx, int emitter, const std::vector<Vec3>& light,
-                                std::vector<int>& kept) {
+                              std::vector<int>& kept) {
   const scene::Scene& scene = ctx.scene;
-  Vec3 from;
-  for (const Vec3& p : light) from += p;
-  from = from * (1.0 / double(light.size()));
+  const Vec3 from = vertex_mean(light);
   const double margin = kHiddenMarginScale * ctx.coplanar_tolerance;
   std::vector<std::uint8_t> hidden(kept.size(), 0);
   tbb::parallel_for(std::size_t(0), kept.size(), [&](std::size_t i) {
     const scene::Face& f = scene.faces[std::size_t(kept[i])];
-    Vec3 to;
-    for (const Vec3& p : f.vertices) to += p;
-    to = to * (1.0 / double(f.vertices.size()));
-    hidden[i] = ctx.bvh.any_on_segment(from, to, ctx.plane_tolerance, [&](int w) {
+    hidden[i] = ctx.bvh.any_on_segment(from, vertex_mean(f.vertices), ctx.plane_tolerance, [&](int w) {
       if (w == emitter || w == kept[i]) return false;
       const scene::Face& hider = scene.faces[std::size_t(w)];
       return polygon_hidden_by_polygon(light, f.vertices, hider.frame, hider.local, margin);

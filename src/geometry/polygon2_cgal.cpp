@@ -70,9 +70,6 @@ bool segments_meet(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
   const double o3 = orient(c, d, a), o4 = orient(c, d, b);
   return ((o1 <= 0 && o2 >= 0) || (o1 >= 0 && o2 <= 0)) && ((o3 <= 0 && o4 >= 0) || (o3 >= 0 && o4 <= 0));
 }
-}  // namespace
-
-namespace {
 
 // Whether the convex hull H of the points `projected` (crossings of the
 // segments in question with the polygon's plane, face-local) lies inside
@@ -96,42 +93,39 @@ bool hull_inside_polygon(const Points& projected, const std::vector<Vec2>& local
   }
   if (lo.x - margin < plo.x || lo.y - margin < plo.y || hi.x + margin > phi.x || hi.y + margin > phi.y)
     return false;
-  Points hull = projected;  // the same size, to hold the hull
-  {
-    // On the stack for the eight corners of a box (the hierarchical walk
-    // asks this for every node it visits).
-    constexpr bool kFixed = std::is_same_v<Points, std::array<Vec2, 8>>;
-    using Buffer = std::conditional_t<kFixed, std::array<K::Point_2, 8>, std::vector<K::Point_2>>;
-    Buffer in{}, out{};
-    if constexpr (!kFixed) {
-      in.resize(projected.size());
-      out.resize(projected.size());
-    }
-    for (std::size_t k = 0; k < projected.size(); ++k) {
-      const Vec2& q = projected[k];
-      if (!point_in_polygon(local, q) || !(distance_to_boundary(local, q) > margin)) return false;
-      in[k] = K::Point_2(q.x, q.y);
-    }
-    const std::size_t m = std::size_t(CGAL::convex_hull_2(in.begin(), in.end(), out.begin()) - out.begin());
-    for (std::size_t k = 0; k < m; ++k) hull[k] = {out[k].x(), out[k].y()};
-    const std::size_t n = m;
-    // No polygon vertex in the hull grown by the margin (the hull is
-    // counter-clockwise: inside means left of every edge). A hull of fewer
-    // than three points (seen edge-on) has no inside; its edge is checked
-    // against the polygon's below.
-    for (const Vec2& p : local) {
-      if (n < 3) break;
-      bool inside = true;
-      for (std::size_t k = 0; k < n && inside; ++k) {
-        const Vec2 &a = hull[k], &b = hull[(k + 1) % n];
-        inside = orient(a, b, p) > -margin * length(b - a);
-      }
-      if (inside) return false;
-    }
-    for (std::size_t i = 0, j = local.size() - 1; i < local.size() && n > 1; j = i++)
-      for (std::size_t k = 0; k < n; ++k)
-        if (segments_meet(local[j], local[i], hull[k], hull[(k + 1) % n])) return false;
+  // On the stack for the eight corners of a box (the hierarchical walk
+  // asks this for every node it visits).
+  constexpr bool kFixed = std::is_same_v<Points, std::array<Vec2, 8>>;
+  using Buffer = std::conditional_t<kFixed, std::array<K::Point_2, 8>, std::vector<K::Point_2>>;
+  Buffer in{}, out{};
+  if constexpr (!kFixed) {
+    in.resize(projected.size());
+    out.resize(projected.size());
   }
+  for (std::size_t k = 0; k < projected.size(); ++k) {
+    const Vec2& q = projected[k];
+    if (!point_in_polygon(local, q) || !(distance_to_boundary(local, q) > margin)) return false;
+    in[k] = K::Point_2(q.x, q.y);
+  }
+  const std::size_t n = std::size_t(CGAL::convex_hull_2(in.begin(), in.end(), out.begin()) - out.begin());
+  Points hull = projected;  // the same size, to hold the hull
+  for (std::size_t k = 0; k < n; ++k) hull[k] = {out[k].x(), out[k].y()};
+  // No polygon vertex in the hull grown by the margin (the hull is
+  // counter-clockwise: inside means left of every edge). A hull of fewer
+  // than three points (seen edge-on) has no inside; its edge is checked
+  // against the polygon's below.
+  for (const Vec2& p : local) {
+    if (n < 3) break;
+    bool inside = true;
+    for (std::size_t k = 0; k < n && inside; ++k) {
+      const Vec2 &a = hull[k], &b = hull[(k + 1) % n];
+      inside = orient(a, b, p) > -margin * length(b - a);
+    }
+    if (inside) return false;
+  }
+  for (std::size_t i = 0, j = local.size() - 1; i < local.size() && n > 1; j = i++)
+    for (std::size_t k = 0; k < n; ++k)
+      if (segments_meet(local[j], local[i], hull[k], hull[(k + 1) % n])) return false;
   return true;
 }
 
