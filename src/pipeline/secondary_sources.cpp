@@ -26,9 +26,9 @@ std::vector<SecondarySource> strongest_reflectors(const scene::Scene& scene, int
     if (mat.emits() || mat.reflectance.max_component() <= 0) return;
     // The centroids of each triangle cut into 4^level similar pieces, with
     // at least kSamplesPerFace pieces over the face: the lamps' shadows fall
-    // across a face, and a few points would find some faces all dark (the
-    // Cornell box's floor at three points a triangle: 0.13 W/m^2 where its
-    // mean is about 2).
+    // across a face, and a few points miss them (the Cornell box's floor at
+    // three points a triangle: a mean red radiosity of 0.127 W/m^2, where
+    // these pieces give 0.216).
     int level = 0;
     while ((std::size_t(1) << (2 * level)) * face.triangles.size() < kSamplesPerFace) ++level;
     const int cuts = 1 << level;
@@ -85,6 +85,7 @@ std::vector<discontinuity::CriticalSegment> secondary_segments(
     stats->wedges += pass.wedges;
     stats->candidate_pairs += pass.candidate_pairs;
     stats->culled_pairs += pass.culled_pairs;
+    stats->hidden_pairs += pass.hidden_pairs;
     stats->face_visits += pass.face_visits;
     stats->seconds += pass.seconds;
   }

@@ -7,7 +7,8 @@
 // (discontinuity/contact.h) cover the sharpest case, a face hovering just
 // over another. This adds the events of whole reflectors: the `count` faces
 // that do not emit whose first-bounce power rho * integral of H_direct is
-// largest (exact direct light at three points per triangle of the face)
+// largest (exact direct light at the centroids of at least 64 pieces of
+// the face)
 // are given, in a copy of the scene, an exitance equal to their mean
 // first-bounce radiosity, with every real light switched off, and the
 // copy's critical curves (VE and EV only: no EEE, no contact curves, which
@@ -17,8 +18,9 @@
 // counts them (`secondary_segments`).
 //
 // Measured on the Cornell box (docs/PERFORMANCE.md, "Shadows of reflected
-// light"): the floor's events do not pay there, its shadows being as soft
-// as a 0.55 m source makes them; off by default.
+// light"): the strongest reflectors' events (the back wall's, the
+// floor's) do not pay there, their shadows being as soft as 0.55 m sources
+// make them; off by default.
 #pragma once
 
 #include <vector>
