@@ -1,19 +1,256 @@
-// What the hierarchical transport (hierarchical.cpp) shares with its tests:
-// how far the contribution weighting widens a faint node's link tolerance.
-// Internal to the transport module.
+// What the hierarchical transport's files (hierarchical.cpp, the operator
+// and the gathers at other points; hierarchy_tree.cpp, the tree over the
+// elements; hierarchical_walk.cpp, a point's walk and its row) share with
+// each other and with their tests. Internal to the transport module.
 #pragma once
 
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "basis/dofs.h"
+#include "geometry/polygon2_cgal.h"
+#include "mesh/mesh.h"
+#include "raytrace/ray_scene.h"
+#include "scene/scene.h"
+#include "transport/hierarchical.h"
+#include "transport/transport.h"
+
 namespace penumbra::transport::detail {
+
 
 // The most a faint node's link tolerance is widened.
 constexpr double kMaxReach = 2;
 
 // The factor on the link tolerance of a node whose estimated reflected
 // radiosity R^ is `ratio` times the scene's reference R_ref
-// (hierarchical.cpp, "Contribution-weighted refinement"):
+// (hierarchical_internal.h, "Contribution-weighted refinement"):
 // (R_ref / R^)^(1/4), which keeps the node's error at that of a node of
 // R_ref, clamped to [1, kMaxReach]; kMaxReach where it reflects nothing
 // (ratio 0).
 double faint_node_reach(double ratio);
+
+// The hierarchy over the mesh's elements (its tree only if `with_tree`):
+// what the operator and the gathers at other points walk
+// (hierarchy_tree.cpp).
+std::shared_ptr<Hierarchy> build_hierarchy(const scene::Scene& s, const mesh::Mesh& mesh,
+                                           const basis::Dofs* dofs, bool with_tree);
+
+// One collocation point's walk of the hierarchy.
+struct Receiver {
+  Vec3 x, n;
+  int face = -1;
+};
+
+// What the walk decides for a node.
+enum class Visit { kSkip, kLink, kNear, kOpen };
+
+// Faces that hid a node from the current point, most recent first: the
+// nodes behind one wall are tried against it before a ray looks for
+// another occluder.
+constexpr int kOccluderCache = 4;
+
+// Nodes of at least this many elements look for an occluder with a ray of
+// their own. (Measured on the generated 1,000-face office, constant
+// elements at max-edge 1: matrix rays 203 M without the test, 130 M with a
+// ray for every inner node, 117 M from 16 elements, 118 M from 64, which
+// spends the fewest closest-hit rays and took the least time.)
+constexpr int kRayTestElements = 64;
+
+class Walker {
+ public:
+  Walker(const scene::Scene& s, const Hierarchy& h, const raytrace::RayScene& rays, double tolerance,
+         const std::vector<float>* reach)
+      : scene(s),
+        h(h),
+        rays(rays),
+        tolerance(tolerance),
+        reach(reach),
+        slack(1e-9 * s.diameter()),
+        margin(4 * rays.epsilon()) {}
+
+  // Calls link(b) for the nodes kept as links and near(e) for the elements
+  // integrated exactly, in a fixed order. Nodes that one face hides whole
+  // from the point (box_hidden_by_polygon) are dropped with their subtree:
+  // every shadow ray to them would be blocked, so they would add nothing.
+  // Counts the nodes dropped so and the rays that looked for occluders.
+  struct Counts {
+    std::uint64_t hidden = 0, rays = 0;
+  };
+  // The largest ratio of radius to distance at which node b is linked: the
+  // tolerance, widened for nodes whose light is faint (contribution_scale).
+  double ratio(int b) const { return reach ? tolerance * double((*reach)[std::size_t(b)]) : tolerance; }
+
+  template <class OnLink, class OnNear>
+  Counts walk(const Receiver& r, OnLink&& link, OnNear&& near) const {
+    std::vector<int> stack{0};
+    std::array<int, kOccluderCache> occluders;
+    occluders.fill(-1);
+    Counts counts;
+    while (!stack.empty()) {
+      const int b = stack.back();
+      stack.pop_back();
+      const Hierarchy::Node& node = h.nodes[std::size_t(b)];
+      const Visit visit = classify(r, node, b);
+      if (visit != Visit::kSkip && is_hidden(r, node, occluders, counts.rays)) {
+        ++counts.hidden;
+        continue;
+      }
+      switch (visit) {
+        case Visit::kSkip:
+          break;
+        case Visit::kLink:
+          if (!link(b)) {  // refused: partly visible and still large
+            stack.push_back(node.child[1]);
+            stack.push_back(node.child[0]);
+          }
+          break;
+        case Visit::kNear:
+          near(h.order[std::size_t(node.begin)]);
+          break;
+        case Visit::kOpen:
+          stack.push_back(node.child[1]);
+          stack.push_back(node.child[0]);
+          break;
+      }
+    }
+    return counts;
+  }
+
+ private:
+  // Is the node's box hidden whole from r by one face? The faces that hid
+  // earlier nodes are tried first, then the face a ray from r towards the
+  // box's centre hits first (if it is not the node's own).
+  bool is_hidden(const Receiver& r, const Hierarchy::Node& node,
+                 std::array<int, kOccluderCache>& occluders, std::uint64_t& rays_used) const {
+    auto hides = [&](int f) {
+      const scene::Face& face = scene.faces[std::size_t(f)];
+      return box_hidden_by_polygon(r.x, node.box, face.frame, face.local, margin);
+    };
+    for (int k = 0; k < kOccluderCache && occluders[std::size_t(k)] >= 0; ++k) {
+      if (!hides(occluders[std::size_t(k)])) continue;
+      std::rotate(occluders.begin(), occluders.begin() + k, occluders.begin() + k + 1);
+      return true;
+    }
+    // A small node costs few rays of its own, not many more than looking
+    // for its occluder would: only the faces already found are tried on it.
+    if (node.end - node.begin < kRayTestElements) return false;
+    const Vec3 centre = (node.box.lo + node.box.hi) * 0.5;
+    const Vec3 d = centre - r.x;
+    const double dist = length(d);
+    if (!(dist > 2 * margin)) return false;
+    const Vec3 dir = d / dist;
+    ++rays_used;
+    const raytrace::Hit hit = rays.intersect(r.x + dir * margin, dir, dist);
+    if (!hit.found || hit.face == r.face || !hides(hit.face)) return false;
+    std::rotate(occluders.begin(), occluders.end() - 1, occluders.end());
+    occluders[0] = hit.face;
+    return true;
+  }
+
+  Visit classify(const Receiver& r, const Hierarchy::Node& node, int b) const {
+    if (r.face >= 0 && node.face == r.face) return Visit::kSkip;  // coplanar: no exchange
+    // The box's extent along the receiver's normal, relative to its plane.
+    const Vec3 centre = (node.box.lo + node.box.hi) * 0.5, half = node.box.diagonal() * 0.5;
+    const double mid = dot(r.n, centre - r.x);
+    const double spread = std::abs(r.n.x) * half.x + std::abs(r.n.y) * half.y + std::abs(r.n.z) * half.z;
+    if (mid + spread <= slack) return Visit::kSkip;  // all behind the receiver's plane
+    // Is the receiver in front of every element of the node?
+    const Vec3 to_x = r.x - node.centroid;
+    const double distance = length(to_x);
+    bool facing;
+    if (node.face >= 0) {
+      const scene::Face& f = scene.faces[std::size_t(node.face)];
+      const double side = dot(f.normal, r.x - f.vertices[0]);
+      if (side <= slack) return Visit::kSkip;  // behind the node's plane
+      facing = true;
+    } else if (distance > node.radius) {
+      // The angle a between the cone's axis and the direction to x against
+      // theta = half-angle + the node's angular radius s seen from x: all
+      // elements face away if a >= pi/2 + theta, all face x if
+      // a < pi/2 - theta. Compared as cosines (cos a = axis . u), with
+      // sin theta and cos theta from the node's stored sine and cosine of its
+      // half-angle and sin s = radius / distance: no inverse trigonometry.
+      const double sin_s = std::min(1.0, node.radius / distance);
+      const double cos_s = std::sqrt(std::max(0.0, 1 - sin_s * sin_s));
+      const double sin_t = node.sin_half * cos_s + node.cos_half * sin_s;
+      const double cos_t = node.cos_half * cos_s - node.sin_half * sin_s;
+      const double cos_a = dot(node.axis, to_x) / distance;
+      const bool acute = cos_t >= 0 && sin_t >= 0;  // theta <= pi/2
+      if (acute && cos_a <= -sin_t) return Visit::kSkip;
+      facing = acute && cos_t > 0 && cos_a > sin_t;
+    } else {
+      facing = false;
+    }
+    if (node.child[0] < 0) return Visit::kNear;
+    if (facing && mid - spread >= -slack && node.radius <= ratio(b) * distance) return Visit::kLink;
+    return Visit::kOpen;
+  }
+
+  const scene::Scene& scene;
+  const Hierarchy& h;
+  const raytrace::RayScene& rays;
+  double tolerance;
+  const std::vector<float>* reach;  // per node, null: 1 everywhere
+  double slack, margin;
+};
+
+// Contribution-weighted refinement (Hanrahan, Salzman and Aupperle 1991
+// refine a link by its factor times its source's radiosity, "BF", not by
+// its size alone). Before the operator is built the direct term is known at
+// every collocation point, so each element's reflected radiosity can be
+// estimated as
+//     R^_e = max over channels of rho_e (max of H_direct over its points + H_amb),
+// H_amb the ambient irradiance of the classic estimate (Cohen, Chen, Wallace
+// and Greenberg 1988): the area mean of rho H_direct, times 1 / (1 - mean
+// rho) for the bounces after it. A node's R^ is its elements' largest, and
+// R_ref is the area mean of R^_e over the scene. A link's error grows as its
+// factor F ~ (r/D)^2 times R^ times the first-order remainder (r/D)^2, so a
+// node whose light is faint (R^_b < R_ref) keeps the error of a node of
+// R_ref at ratio tolerance if it is linked at
+//     r / D <= tolerance (R_ref / R^_b)^(1/4),
+// widened at most kMaxReach times (a node as bright as R_ref or brighter is
+// linked exactly as before). Its shadow rays follow its share of the light
+// the same way: the strata of factor f become those of f min(1, R^/R_ref),
+// and a near-field element whose weighted share is under one ray traces one.
+// The estimate only steers where the work goes: every value stays the
+// estimator it was (exact factors, unbiased visibility). The widening is
+// detail::faint_node_reach, at most detail::kMaxReach.
+struct ContributionScale {
+  std::vector<float> reach;           // per node: factor >= 1 on the tolerance
+  std::vector<float> node_weight;     // per node: min(1, R^_b / R_ref)
+  std::vector<float> element_weight;  // per element: min(1, R^_e / R_ref)
+};
+
+// The weights above for the direct term H_direct at the collocation points
+// (hierarchical_walk.cpp).
+ContributionScale contribution_scale(const scene::Scene& s, const mesh::Mesh& mesh, const Hierarchy& h,
+                                     const std::vector<Rgb>& direct);
+
+// Builds the links and near entries of one receiver point: a row of the
+// operator, or the gather at any other point (PointGather). Returns the
+// rays it traced and the nodes it found hidden. A function of the point
+// and `i` alone (its seeds are the row's and the pairs'), so a row built
+// twice comes out the same.
+class RowBuilder {
+ public:
+  RowBuilder(const scene::Scene& s, const mesh::Mesh& mesh, const Hierarchy& h,
+             const raytrace::RayScene& rays, const TransportOptions& o);
+
+  Walker::Counts build(int i, const Receiver& r, const Walker& walker, const ContributionScale* scale,
+                       std::vector<Hierarchy::Link>& row_links,
+                       std::vector<Hierarchy::Entry>& row_entries) const;
+
+ private:
+  const scene::Scene& s;
+  const mesh::Mesh& mesh;
+  const Hierarchy& h;
+  const raytrace::RayScene& rays;
+  const TransportOptions& o;
+  int fixed_strata;
+  std::vector<std::uint8_t> maybe_occluded;
+};
 
 }  // namespace penumbra::transport::detail

@@ -68,7 +68,7 @@ struct TransportOptions {
   // accurate and costs about 1/tolerance^2 more links.
   double link_tolerance = 0.15;
   // Hierarchical only: steer refinement and shadow rays by each node's share
-  // of the light, estimated from the direct term (hierarchical.cpp,
+  // of the light, estimated from the direct term (hierarchical_internal.h,
   // contribution_scale); false: by geometry alone, as a baseline for tests
   // and benchmarks.
   bool contribution_weighted = true;

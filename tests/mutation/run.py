@@ -175,14 +175,14 @@ MUTATIONS = [
         "the same, seen through the hierarchical transport's hidden nodes"),
     Mutation(
         "faint-pairs-traced-with-no-rays",
-        "src/transport/hierarchical.cpp",
+        "src/transport/hierarchical_walk.cpp",
         "if (per_element == 1 && 1024 * f * w <= 1) return 1;",
         "if (per_element == 1 && 1024 * f * w <= 1) return 0;",
         "test_output", "HierarchicalTransport.FaintLight*",
         "near-field pairs whose weighted share is under one ray are taken as unoccluded"),
     Mutation(
         "faint-nodes-reach-exponent-1",
-        "src/transport/hierarchical.cpp",
+        "src/transport/hierarchical_walk.cpp",
         "std::pow(ratio, -0.25)",
         "std::pow(ratio, -1.0)",
         "test_transport", "HierarchicalReach.*",
@@ -288,7 +288,7 @@ MUTATIONS = [
         "no fan rings in an angle narrower than a sector with an EEE polyline on one side"),
     Mutation(
         "gather-off-faces-skips-clusters",
-        "src/transport/hierarchical.cpp",
+        "src/transport/hierarchical_internal.h",
         "if (r.face >= 0 && node.face == r.face) return Visit::kSkip;",
         "if (node.face == r.face) return Visit::kSkip;",
         "test_transport", "PointGather.*",
