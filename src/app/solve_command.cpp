@@ -26,6 +26,7 @@ struct SolveCommand {
   bool no_eee = false;
   bool no_layers = false;
   bool no_mean_correction = false;
+  bool no_receiver_groups = false;
 };
 
 void run(SolveCommand& c, int threads) {
@@ -35,6 +36,7 @@ void run(SolveCommand& c, int threads) {
   sa.eee = !c.no_eee;
   sa.layers = !c.no_layers;
   sa.mean_correction = !c.no_mean_correction;
+  sa.receiver_groups = !c.no_receiver_groups;
   sa.threads = threads;
   pipeline::Solution s = pipeline::run(scene, pipeline::run_options(sa));
   // Everything is computed before the first file is written.
@@ -72,6 +74,7 @@ Command add_solve_command(CLI::App& app, int& threads) {
   solve_cmd->add_option("--direct-samples", sa.direct_samples, "shadow rays per emitter triangle (sampled direct)")->check(CLI::PositiveNumber);
   solve_cmd->add_option("--visibility-samples", sa.visibility_samples, "shadow rays per element pair (0: adaptive)")->check(CLI::NonNegativeNumber);
   solve_cmd->add_option("--transport", sa.transport, "interreflection: hierarchical (default) or dense (the n x n matrix)")->check(CLI::IsMember({"hierarchical", "dense"}));
+  solve_cmd->add_flag("--no-receiver-groups", c->no_receiver_groups, "hierarchical: every collocation point walks the hierarchy alone (the baseline of receiver groups; docs/architecture.md)");
   solve_cmd->add_option("--link-tolerance", sa.link_tolerance, "hierarchical: largest node radius / distance for a link (smaller: more accurate, ~1/t^2 more links)")->check(CLI::Range(pipeline::kMinLinkTolerance, pipeline::kMaxLinkTolerance));
   solve_cmd->add_option("--memory-limit", sa.memory_limit_gb, "refuse a transport estimated above this many GB (default: 3/4 of physical memory)")->check(CLI::PositiveNumber);
   solve_cmd->add_option("--solver", sa.solver, "sor|progressive")->check(CLI::IsMember({"sor", "progressive"}));

@@ -44,6 +44,7 @@ RunOptions run_options(const SolveArguments& a) {
   o.critical.eee = a.eee;
   o.layers = a.layers;
   o.transport.mean_correction = a.mean_correction;
+  o.transport.receiver_groups = a.receiver_groups;
   if (a.secondary_sources < 0 || a.secondary_sources > kMaxSecondarySources)
     throw InputError("--secondary-sources", "must lie in [0, " + std::to_string(kMaxSecondarySources) + "]");
   o.secondary_sources = a.secondary_sources;

@@ -29,6 +29,7 @@ struct SolveArguments {
   bool eee = true;                         // off with --no-eee
   bool layers = true;                      // off with --no-layers
   bool mean_correction = true;             // off with --no-mean-correction
+  bool receiver_groups = true;             // off with --no-receiver-groups
   int secondary_sources = 0;               // --secondary-sources
   bool direct_only = false;                // --direct-only
   std::string direct = "exact";            // --direct exact|sampled

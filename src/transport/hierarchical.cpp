@@ -155,15 +155,40 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
   }
 
   const RowBuilder rows(s, mesh, *h, rays, o);
-  auto build_row = [&](int i, const Walker& walker, const ContributionScale* scale,
-                       std::vector<Hierarchy::Link>& row_links, std::vector<Hierarchy::Entry>& row_entries) {
-    return rows.build(i, receiver(i), walker, scale, row_links, row_entries);
+  std::vector<Receiver> receivers(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) receivers[std::size_t(i)] = receiver(i);
+
+  // Receiver groups (receiver_groups.cpp): each row's element, then the
+  // groups and their receivers.
+  std::vector<detail::ReceiverGroup> groups;
+  std::vector<int> group_of_row(static_cast<std::size_t>(n), -1);
+  if (o.receiver_groups) {
+    std::vector<int> row_element(static_cast<std::size_t>(n), -1);
+    if (dofs) {
+      for (std::size_t e = 0; e < elements; ++e)
+        for (int k = 0; k < h->per_element; ++k) {
+          const int i = dofs->dof_of(e, k);
+          if (row_element[std::size_t(i)] < 0) row_element[std::size_t(i)] = int(e);
+        }
+    } else {
+      for (int i = 0; i < n; ++i) row_element[std::size_t(i)] = i;
+    }
+    groups = detail::receiver_groups(s, *h, points.point, points.face, row_element);
+    for (std::size_t g = 0; g < groups.size(); ++g)
+      for (int i : groups[g].rows) group_of_row[std::size_t(i)] = int(g);
+  }
+  auto group_receivers = [&](const detail::ReceiverGroup& g) {
+    std::vector<Receiver> out;
+    out.reserve(g.rows.size());
+    for (int i : g.rows) out.push_back(receivers[std::size_t(i)]);
+    return out;
   };
 
   // Memory: the tree's is known; that of the links and entries is
   // extrapolated from 256 rows spread over the unknowns, built for real
   // (rays and all: counting candidates without rays overestimated the
-  // offices' links sixfold, most of them in other rooms and fully hidden).
+  // offices' links sixfold, most of them in other rooms and fully hidden),
+  // each after its group's walk.
   {
     const int samples = std::min(n, 256);
     std::vector<std::size_t> sample_links(static_cast<std::size_t>(samples), 0);
@@ -171,7 +196,15 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
     tbb::parallel_for(0, samples, [&](int k) {
       std::vector<Hierarchy::Link> l;
       std::vector<Hierarchy::Entry> e;
-      build_row(int((long long)(k) * n / samples), walker, nullptr, l, e);
+      const int i = int((long long)(k) * n / samples);
+      const int g = group_of_row[std::size_t(i)];
+      if (g >= 0) {
+        const detail::GroupWalk gw =
+            rows.walk_group(groups[std::size_t(g)], g, group_receivers(groups[std::size_t(g)]), walker, nullptr);
+        rows.build(i, receivers[std::size_t(i)], walker, nullptr, l, e, &gw);
+      } else {
+        rows.build(i, receivers[std::size_t(i)], walker, nullptr, l, e);
+      }
       sample_links[std::size_t(k)] = l.size();
       sample_entries[std::size_t(k)] = e.size();
     });
@@ -206,15 +239,38 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
   h->links.resize(std::size_t(n));
   h->entries.resize(std::size_t(n));
   std::vector<Walker::Counts> used(static_cast<std::size_t>(n));
+  HierarchyStats& st = t.hierarchy_stats;
   {
     Progress progress("links", std::size_t(n));
-    tbb::parallel_for(0, n, [&](int i) {
-      used[std::size_t(i)] =
-          build_row(i, weighted, weights, h->links[std::size_t(i)], h->entries[std::size_t(i)]);
-      progress.advance();
-    });
+    if (o.receiver_groups) {
+      std::vector<detail::GroupWalk> walks(groups.size());
+      tbb::parallel_for(0, int(groups.size()), [&](int g) {
+        const detail::ReceiverGroup& group = groups[std::size_t(g)];
+        detail::GroupWalk& gw = walks[std::size_t(g)];
+        gw = rows.walk_group(group, g, group_receivers(group), weighted, weights);
+        for (int i : group.rows) {
+          used[std::size_t(i)] = rows.build(i, receivers[std::size_t(i)], weighted, weights,
+                                            h->links[std::size_t(i)], h->entries[std::size_t(i)], &gw);
+          progress.advance();
+        }
+        gw.linked = gw.links.size();
+        std::vector<int>().swap(gw.links);
+        std::vector<int>().swap(gw.start);
+      });
+      st.receiver_groups = groups.size();
+      for (const detail::GroupWalk& gw : walks) {
+        t.matrix_rays += gw.rays;
+        st.group_hidden += gw.hidden;
+        st.group_links += gw.linked;
+      }
+    } else {
+      tbb::parallel_for(0, n, [&](int i) {
+        used[std::size_t(i)] = rows.build(i, receivers[std::size_t(i)], weighted, weights,
+                                          h->links[std::size_t(i)], h->entries[std::size_t(i)]);
+        progress.advance();
+      });
+    }
   }
-  HierarchyStats& st = t.hierarchy_stats;
   for (const Walker::Counts& u : used) {
     t.matrix_rays += u.rays;
     st.hidden_nodes += u.hidden;

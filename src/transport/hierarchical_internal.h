@@ -52,6 +52,39 @@ enum class Visit { kSkip, kLink, kNear, kOpen };
 // another occluder.
 constexpr int kOccluderCache = 4;
 
+// Receiver clustering (receiver_groups.cpp): the collocation points of one
+// planar node of at most kGroupElements elements walk the top of the
+// hierarchy once, together. A node wholly visible from all of them becomes
+// a link of each (its own exact factor, no rays of its own), one hidden
+// from all of them is dropped for all, and each point's own walk starts
+// from the nodes left (the near field, and nodes seen partly or from some
+// points only).
+struct ReceiverGroup {
+  int face = -1;
+  Vec3 normal;
+  std::vector<int> rows;        // its collocation points
+  std::array<Vec3, 4> corners;  // of the points' bounding rectangle in the face's frame
+  Vec3 centre;                  // of that rectangle, on the face's plane
+  double radius = 0;            // of the sphere about `centre` holding the points
+};
+
+// The largest group (elements of one planar node).
+constexpr int kGroupElements = 16;
+
+// What a group's walk decides for a node: as Visit, and kDefer: left to
+// each point's own walk (the near field is always each point's own).
+enum class GroupVisit { kSkip, kLink, kOpen, kDefer };
+
+// A group's walk: the nodes its points link without rays of their own, the
+// nodes their own walks start from, and what it cost.
+struct GroupWalk {
+  std::vector<int> links, start;
+  std::uint64_t hidden = 0, rays = 0;  // nodes dropped, rays traced
+  std::uint64_t linked = 0;            // links.size(), kept once the lists are freed
+  std::array<int, kOccluderCache> occluders{-1, -1, -1, -1};  // the faces that hid nodes last
+};
+
+
 // Nodes of at least this many elements look for an occluder with a ray of
 // their own. (Measured on the generated 1,000-face office, constant
 // elements at max-edge 1: matrix rays 203 M without the test, 130 M with a
@@ -83,11 +116,16 @@ class Walker {
   // tolerance, widened for nodes whose light is faint (contribution_scale).
   double ratio(int b) const { return reach ? tolerance * double((*reach)[std::size_t(b)]) : tolerance; }
 
+  // The walk starts from the root, or from the nodes `start` (a group's
+  // walk left them) in their order.
+  // `hiders`, if given, are the faces to try first (a group's last).
   template <class OnLink, class OnNear>
-  Counts walk(const Receiver& r, OnLink&& link, OnNear&& near) const {
-    std::vector<int> stack{0};
+  Counts walk(const Receiver& r, const std::vector<int>* start, const std::array<int, kOccluderCache>* hiders,
+              OnLink&& link, OnNear&& near) const {
+    std::vector<int> stack = start ? std::vector<int>(start->rbegin(), start->rend()) : std::vector<int>{0};
     std::array<int, kOccluderCache> occluders;
-    occluders.fill(-1);
+    if (hiders) occluders = *hiders;
+    else occluders.fill(-1);
     Counts counts;
     while (!stack.empty()) {
       const int b = stack.back();
@@ -118,6 +156,12 @@ class Walker {
     }
     return counts;
   }
+
+  // A group's walk (receiver_groups.cpp): the decision for node b, and
+  // whether one face hides the node's box from every point of the group.
+  GroupVisit classify_group(const ReceiverGroup& g, const Hierarchy::Node& node, int b) const;
+  bool hidden_from_group(const ReceiverGroup& g, const Hierarchy::Node& node,
+                         std::array<int, kOccluderCache>& occluders, std::uint64_t& rays_used) const;
 
  private:
   // Is the node's box hidden whole from r by one face? The faces that hid
@@ -239,9 +283,17 @@ class RowBuilder {
   RowBuilder(const scene::Scene& s, const mesh::Mesh& mesh, const Hierarchy& h,
              const raytrace::RayScene& rays, const TransportOptions& o);
 
+  // The row of point i. With `group` (the walk of i's group), the group's
+  // links first, then i's own walk from the group's start nodes.
   Walker::Counts build(int i, const Receiver& r, const Walker& walker, const ContributionScale* scale,
                        std::vector<Hierarchy::Link>& row_links,
-                       std::vector<Hierarchy::Entry>& row_entries) const;
+                       std::vector<Hierarchy::Entry>& row_entries,
+                       const GroupWalk* group = nullptr) const;
+
+  // The walk of group g (number `index`, which seeds its rays), whose
+  // points are `receivers` (receiver_groups.cpp).
+  GroupWalk walk_group(const ReceiverGroup& g, int index, const std::vector<Receiver>& receivers,
+                       const Walker& walker, const ContributionScale* scale) const;
 
  private:
   const scene::Scene& s;
@@ -251,6 +303,22 @@ class RowBuilder {
   const TransportOptions& o;
   int fixed_strata;
   std::vector<std::uint8_t> maybe_occluded;
+
+  // Node b's unoccluded factor from (x, n); a sample point on the node by
+  // area (stratum q of m) and its element; a link of visible fraction v.
+  double node_factor(const Vec3& x, const Vec3& n, const Hierarchy::Node& node) const;
+  Vec3 sample_node(const Hierarchy::Node& node, int q, int m, Rng& rng, int& element) const;
+  bool make_link(const Receiver& r, int b, double v, double f_est, Hierarchy::Link& link) const;
+  // Element e's near-field values at point i, appended to `near` (per
+  // unknown).
+  void add_near(int i, const Receiver& r, int e, const ContributionScale* scale,
+                std::vector<std::pair<std::uint32_t, double>>& near, std::uint64_t& rays_used) const;
 };
+
+// The receiver groups of the collocation points (`point`, `face` per row;
+// `row_element` an element of the mesh that each lies on).
+std::vector<ReceiverGroup> receiver_groups(const scene::Scene& s, const Hierarchy& h,
+                                           const std::vector<Vec3>& point, const std::vector<int>& face,
+                                           const std::vector<int>& row_element);
 
 }  // namespace penumbra::transport::detail

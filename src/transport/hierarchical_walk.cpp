@@ -121,51 +121,119 @@ RowBuilder::RowBuilder(const scene::Scene& s, const mesh::Mesh& mesh, const Hier
       maybe_occluded(s.faces.size() <= kOcclusionTableFaces ? face_pairs_maybe_occluded(s)
                                                             : std::vector<std::uint8_t>{}) {}
 
+double RowBuilder::node_factor(const Vec3& x, const Vec3& n, const Hierarchy::Node& node) const {
+  // Exact for a planar node (the contour sum over its boundary, which lies
+  // wholly in front of the receiver's plane), to first order otherwise.
+  double f = 0;
+  for (std::uint32_t k = node.edge_begin; k < node.edge_end; ++k)
+    f += lambert_edge_term(x, n, mesh.vertices[std::size_t(h.edges[k][0])].position,
+                           mesh.vertices[std::size_t(h.edges[k][1])].position);
+  return std::max(0.0, f);
+}
+
+Vec3 RowBuilder::sample_node(const Hierarchy::Node& node, int q, int m, Rng& rng, int& element) const {
+  const double target = h.area_prefix[std::size_t(node.begin)] + (q + rng.uniform()) / m * node.area;
+  auto it = std::upper_bound(h.area_prefix.begin() + node.begin + 1, h.area_prefix.begin() + node.end + 1,
+                             target);
+  const std::size_t k =
+      std::min<std::size_t>(std::size_t(it - h.area_prefix.begin()) - 1, std::size_t(node.end - 1));
+  element = h.order[k];
+  const mesh::Element& el = mesh.elements[std::size_t(element)];
+  return square_to_triangle(rng.uniform(), rng.uniform(), mesh.vertices[std::size_t(el.v[0])].position,
+                            mesh.vertices[std::size_t(el.v[1])].position,
+                            mesh.vertices[std::size_t(el.v[2])].position);
+}
+
+bool RowBuilder::make_link(const Receiver& r, int b, double v, double f_est, Hierarchy::Link& link) const {
+  const Hierarchy::Node& node = h.nodes[std::size_t(b)];
+  link = Hierarchy::Link{std::uint32_t(b), {0, 0, 0, 0}};
+  if (node.face >= 0) {
+    // A planar node (normal m): the kernel g(y) = (n . u)(-m . u) /
+    // (pi |u|^4), u = y - x, and its gradient at the centroid, so that
+    // g S + grad g . M is exact to first order in the node's size whatever
+    // the variation of R over it.
+    const Vec3 u = node.centroid - r.x;
+    const Vec3& m = h.element_normal[std::size_t(h.order[std::size_t(node.begin)])];
+    const double a = dot(r.n, u), bb = -dot(m, u), q = length_squared(u);
+    const Vec3 grad = (r.n * bb - m * a) / (kPi * q * q) - u * (4 * a * bb / (kPi * q * q * q));
+    link.w[0] = float(v * f_est / node.area);
+    link.w[1] = float(v * grad.x);
+    link.w[2] = float(v * grad.y);
+    link.w[3] = float(v * grad.z);
+    return true;
+  }
+  // The exact factor F shared among the node's faces as their projected
+  // areas towards x: v F (-d . P) / (-d . A).
+  const Vec3 d = normalize(node.centroid - r.x);
+  const double projected = -dot(d, node.vector_area);
+  if (!(projected > 0)) return false;
+  const Vec3 w = d * (-v * f_est / projected);
+  link.w[1] = float(w.x);
+  link.w[2] = float(w.y);
+  link.w[3] = float(w.z);
+  return true;
+}
+
+void RowBuilder::add_near(int i, const Receiver& r, int e, const ContributionScale* scale,
+                          std::vector<std::pair<std::uint32_t, double>>& near,
+                          std::uint64_t& rays_used) const {
+  const mesh::Element& el = mesh.elements[std::size_t(e)];
+  const std::array<Vec3, 3> tri{mesh.vertices[std::size_t(el.v[0])].position,
+                                mesh.vertices[std::size_t(el.v[1])].position,
+                                mesh.vertices[std::size_t(el.v[2])].position};
+  const double f = point_polygon_form_factor(r.x, r.n, {tri[0], tri[1], tri[2]});
+  if (f <= 0) return;
+  int strata = 0;
+  if (maybe_occluded.empty() || r.face < 0 ||
+      maybe_occluded[std::size_t(r.face) * s.faces.size() + std::size_t(el.face)]) {
+    strata = fixed_strata ? fixed_strata
+             : scale      ? weighted_strata(f, double(scale->element_weight[std::size_t(e)]), h.per_element)
+                          : adaptive_strata(f);
+    rays_used += std::uint64_t(strata) * std::uint64_t(strata);
+  }
+  const std::array<double, 6> m =
+      detail::occluded_element_values(rays, r.x, r.n, r.face, tri, h.element_normal[std::size_t(e)], el.face, f,
+                                      h.per_element, strata, o.seed, i, std::size_t(e));
+  for (int c = 0; c < h.per_element; ++c)
+    near.push_back(
+        {std::uint32_t(h.element_unknowns[std::size_t(e) * std::size_t(h.per_element) + std::size_t(c)]),
+         m[std::size_t(c)]});
+}
+
 Walker::Counts RowBuilder::build(int i, const Receiver& r, const Walker& walker,
                                  const ContributionScale* scale,
                                  std::vector<Hierarchy::Link>& row_links,
-                                 std::vector<Hierarchy::Entry>& row_entries) const {
+                                 std::vector<Hierarchy::Entry>& row_entries,
+                                 const GroupWalk* group) const {
   raytrace::set_ray_thread_flags();
   Rng rng(detail::matrix_row_seed(o.seed, i));
   std::vector<std::pair<std::uint32_t, double>> near;
   std::uint64_t rays_used = 0;
+  // The links its group found wholly visible from all of its points: the
+  // point's own exact factor, no rays.
+  if (group) {
+    for (int b : group->links) {
+      Hierarchy::Link link;
+      if (make_link(r, b, 1.0, node_factor(r.x, r.n, h.nodes[std::size_t(b)]), link)) row_links.push_back(link);
+    }
+  }
   const Walker::Counts counts = walker.walk(
-      r,
+      r, group ? &group->start : nullptr, group ? &group->occluders : nullptr,
       [&](int b) {
         const Hierarchy::Node& node = h.nodes[std::size_t(b)];
-        Vec3 d = node.centroid - r.x;
-        const double dist2 = length_squared(d);
-        d = d / std::sqrt(dist2);
-        // The node's unoccluded factor: exact (the contour sum over its
-        // boundary, which lies wholly in front of the receiver's plane)
-        // for a planar node, to first order otherwise.
-        double f_est = 0;
-        for (std::uint32_t k = node.edge_begin; k < node.edge_end; ++k)
-          f_est += lambert_edge_term(r.x, r.n, mesh.vertices[std::size_t(h.edges[k][0])].position,
-                                     mesh.vertices[std::size_t(h.edges[k][1])].position);
-        f_est = std::max(0.0, f_est);
+        const double dist = length(node.centroid - r.x);
+        const double f_est = node_factor(r.x, r.n, node);
         double weight = 0, visible = 0;
-        const double base = h.area_prefix[std::size_t(node.begin)];
         // m stratified samples by area over the node's elements.
         auto sample = [&](int m) {
           for (int q = 0; q < m; ++q) {
-            const double target = base + (q + rng.uniform()) / m * node.area;
-            auto it = std::upper_bound(h.area_prefix.begin() + node.begin + 1,
-                                       h.area_prefix.begin() + node.end + 1, target);
-            const std::size_t k = std::min<std::size_t>(
-                std::size_t(it - h.area_prefix.begin()) - 1, std::size_t(node.end - 1));
-            const int e = h.order[k];
-            const mesh::Element& el = mesh.elements[std::size_t(e)];
-            const Vec3 y = square_to_triangle(rng.uniform(), rng.uniform(),
-                                              mesh.vertices[std::size_t(el.v[0])].position,
-                                              mesh.vertices[std::size_t(el.v[1])].position,
-                                              mesh.vertices[std::size_t(el.v[2])].position);
-            const double w =
-                detail::kernel_weight(r.x, r.n, y, h.element_normal[std::size_t(e)]);
+            int e = 0;
+            const Vec3 y = sample_node(node, q, m, rng, e);
+            const double w = detail::kernel_weight(r.x, r.n, y, h.element_normal[std::size_t(e)]);
             ++rays_used;
             if (w == 0) continue;
             weight += w;
-            if (!rays.occluded(r.x, y, r.face, el.face)) visible += w;
+            if (!rays.occluded(r.x, y, r.face, mesh.elements[std::size_t(e)].face)) visible += w;
           }
         };
         const int strata =
@@ -175,8 +243,7 @@ Walker::Counts RowBuilder::build(int i, const Receiver& r, const Walker& walker,
         double v = weight > 0 ? visible / weight : 0.0;
         // Refused before any more rays are spent on it: its children
         // trace their own.
-        if (v > 0 && v < 1 && node.radius > kPartialRatio * walker.ratio(b) * std::sqrt(dist2))
-          return false;
+        if (v > 0 && v < 1 && node.radius > kPartialRatio * walker.ratio(b) * dist) return false;
         if (v > 0 && v < 1 && !fixed_strata) {
           // Partly hidden: kPartialRays times the rays, so that a link
           // of few rays does not carry a coarse fraction of a whole node.
@@ -184,56 +251,12 @@ Walker::Counts RowBuilder::build(int i, const Receiver& r, const Walker& walker,
           v = weight > 0 ? visible / weight : 0.0;
         }
         if (v == 0) return true;
-        Hierarchy::Link link{std::uint32_t(b), {0, 0, 0, 0}};
-        if (node.face >= 0) {
-          // A planar node (normal m): the kernel g(y) = (n . u)(-m . u) /
-          // (pi |u|^4), u = y - x, and its gradient at the centroid, so
-          // that g S + grad g . M is exact to first order in the node's
-          // size whatever the variation of R over it.
-          const Vec3 u = node.centroid - r.x;
-          const Vec3& m = h.element_normal[std::size_t(h.order[std::size_t(node.begin)])];
-          const double a = dot(r.n, u), bb = -dot(m, u), q = length_squared(u);
-          const Vec3 grad = (r.n * bb - m * a) / (kPi * q * q) - u * (4 * a * bb / (kPi * q * q * q));
-          link.w[0] = float(v * f_est / node.area);
-          link.w[1] = float(v * grad.x);
-          link.w[2] = float(v * grad.y);
-          link.w[3] = float(v * grad.z);
-        } else {
-          // The exact factor F shared among the node's faces as their
-          // projected areas towards x: v F (-d . P) / (-d . A).
-          const double projected = -dot(d, node.vector_area);
-          if (!(projected > 0)) return false;
-          const Vec3 w = d * (-v * f_est / projected);
-          link.w[1] = float(w.x);
-          link.w[2] = float(w.y);
-          link.w[3] = float(w.z);
-        }
+        Hierarchy::Link link;
+        if (!make_link(r, b, v, f_est, link)) return false;
         row_links.push_back(link);
         return true;
       },
-      [&](int e) {
-        const mesh::Element& el = mesh.elements[std::size_t(e)];
-        const std::array<Vec3, 3> tri{mesh.vertices[std::size_t(el.v[0])].position,
-                                      mesh.vertices[std::size_t(el.v[1])].position,
-                                      mesh.vertices[std::size_t(el.v[2])].position};
-        const double f = point_polygon_form_factor(r.x, r.n, {tri[0], tri[1], tri[2]});
-        if (f <= 0) return;
-        int strata = 0;
-        if (maybe_occluded.empty() || r.face < 0 ||
-            maybe_occluded[std::size_t(r.face) * s.faces.size() + std::size_t(el.face)]) {
-          strata = fixed_strata ? fixed_strata
-                   : scale        ? weighted_strata(f, double(scale->element_weight[std::size_t(e)]), h.per_element)
-                                  : adaptive_strata(f);
-          rays_used += std::uint64_t(strata) * std::uint64_t(strata);
-        }
-        const std::array<double, 6> m = detail::occluded_element_values(
-            rays, r.x, r.n, r.face, tri, h.element_normal[std::size_t(e)], el.face, f,
-            h.per_element, strata, o.seed, i, std::size_t(e));
-        for (int c = 0; c < h.per_element; ++c)
-          near.push_back({std::uint32_t(h.element_unknowns[std::size_t(e) * std::size_t(h.per_element) +
-                                                             std::size_t(c)]),
-                          m[std::size_t(c)]});
-      });
+      [&](int e) { add_near(i, r, e, scale, near, rays_used); });
   std::sort(near.begin(), near.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
   for (std::size_t k = 0; k < near.size();) {

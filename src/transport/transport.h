@@ -43,6 +43,9 @@ struct HierarchyStats {
   std::size_t links = 0;         // point-to-node links
   std::size_t near_entries = 0;  // exact sparse entries of the near field
   std::size_t hidden_nodes = 0;  // nodes dropped, summed over points: one face hid them whole
+  std::size_t receiver_groups = 0;  // groups of points that walk the top of the tree together
+  std::size_t group_links = 0;      // links a group found free for all its points, summed over groups
+  std::size_t group_hidden = 0;     // nodes a group dropped for all its points, summed over groups
   std::size_t bytes = 0;         // memory of nodes, links and entries
   std::size_t estimated_bytes = 0;  // the estimate made before building
   double seconds_links = 0;
@@ -72,6 +75,10 @@ struct TransportOptions {
   // contribution_scale); false: by geometry alone, as a baseline for tests
   // and benchmarks.
   bool contribution_weighted = true;
+  // Hierarchical only: the points of small planar nodes walk the top of the
+  // hierarchy together (receiver_groups.cpp); false: every point walks it
+  // alone, as a baseline for tests and benchmarks.
+  bool receiver_groups = true;
   // Refuse (InputError) a transport whose estimated memory exceeds this many
   // bytes; 0: three quarters of the machine's physical memory.
   double memory_limit_bytes = 0;

@@ -23,8 +23,9 @@ scene::Scene cornell() {
 }
 
 pipeline::Solution solve_with(const scene::Scene& s, basis::Kind basis, transport::TransportKind kind,
-                           double tolerance = 0.15, double max_edge = 0) {
+                           double tolerance = 0.15, double max_edge = 0, bool receiver_groups = true) {
   pipeline::RunOptions o;
+  o.transport.receiver_groups = receiver_groups;
   o.mesh = "uniform";
   o.basis = basis;
   o.max_edge = max_edge;
@@ -39,8 +40,10 @@ double difference(const scene::Scene& s, const pipeline::Solution& a, const pipe
 
 // The bound is 0.2% for every basis. Measured at the default link
 // tolerance 0.15 on the default Cornell mesh (quadratic at max-edge 0.07),
-// with contribution weighting: constant 0.117%, linear 0.107%, quadratic
-// 0.128% (0.084%, 0.101%, 0.124% by geometry alone; one ray per faint
+// with contribution weighting and receiver groups: constant 0.092%, linear
+// 0.096%, quadratic 0.112% (without groups 0.105%, 0.108%, 0.128%; groups
+// deciding links whatever their size, a deliberate bug: quadratic 0.227%;
+// 0.084%, 0.101%, 0.124% by geometry alone; one ray per faint
 // near-field pair for P2 as well measured 0.209%); two dense solutions with
 // different seeds differ by 0.056% (ray noise), the floor under any
 // comparison.
@@ -102,20 +105,31 @@ TEST(HierarchicalTransport, LinkToleranceHalvedLowersTheError) {
 // two_rooms.json: each wall with the door is one U-shaped face; the lamp in
 // one room, a block in the other, which the door lets light into). Most of
 // the second room is hidden from the first by one wall, and the walk drops
-// those nodes without rays (box_hidden_by_polygon); what it drops must be
-// what every ray would have found blocked, so the solution stays the dense
-// one's. Measured at max-edge 0.3 (2,766 elements): 0.120% from dense, where
-// two dense solutions of different seeds differ by 0.049%, with 28,622
-// nodes dropped. A drop that ignores the door (no edge crossing test in
+// those nodes without rays (box_hidden_by_polygon; with receiver groups,
+// polygon_hidden_by_polygon from the group's rectangle); what it drops must
+// be what every ray would have found blocked, so the solution stays the
+// dense one's. Measured at max-edge 0.3 (2,766 elements): 0.137% from
+// dense without groups, 26,855 nodes dropped by the points' walks; with
+// groups 0.120%, 2,582 nodes dropped by 203 groups and 115,821 by the
+// points' own walks (which start from the faces that hid their group's
+// nodes); two dense solutions of different seeds differ by 0.049%. A
+// drop that ignores the door (no edge crossing test in
 // box_hidden_by_polygon) measured 1.46%.
 TEST(HierarchicalTransport, NodesHiddenBehindAWallAreDroppedWithoutChangingTheSolution) {
   const scene::Scene s =
       scene::load_scene(std::string(PENUMBRA_SOURCE_DIR) + "/tests/data/scenes/two_rooms.json");
-  pipeline::Solution h = solve_with(s, basis::Kind::kConstant, transport::TransportKind::kHierarchical, 0.15, 0.3);
   pipeline::Solution d = solve_with(s, basis::Kind::kConstant, transport::TransportKind::kDense, 0.15, 0.3);
-  ASSERT_TRUE(h.converged);
-  EXPECT_GT(h.hierarchy.hidden_nodes, 10'000u);
-  EXPECT_LT(difference(s, h, d), 0.002);
+  for (bool groups : {false, true}) {
+    SCOPED_TRACE(groups ? "receiver groups" : "every point alone");
+    pipeline::Solution h =
+        solve_with(s, basis::Kind::kConstant, transport::TransportKind::kHierarchical, 0.15, 0.3, groups);
+    ASSERT_TRUE(h.converged);
+    std::printf("%s: %.4f%% from dense, %zu nodes dropped by points, %zu by %zu groups\n",
+                groups ? "groups" : "points", 100 * difference(s, h, d), h.hierarchy.hidden_nodes,
+                h.hierarchy.group_hidden, h.hierarchy.receiver_groups);
+    EXPECT_GT(h.hierarchy.hidden_nodes + h.hierarchy.group_hidden, groups ? 1'000u : 10'000u);
+    EXPECT_LT(difference(s, h, d), 0.002);
+  }
 }
 
 // Relative RMS difference of B - E between two solutions of one mesh,
