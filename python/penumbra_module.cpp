@@ -187,6 +187,7 @@ py::dict options_dict(const pipeline::RunOptions& o) {
   d["visibility_samples"] = o.transport.visibility_samples;
   d["transport"] = o.transport.kind == transport::TransportKind::kDense ? "dense" : "hierarchical";
   d["link_tolerance"] = o.transport.link_tolerance;
+  d["receiver_groups"] = o.transport.receiver_groups;
   d["memory_limit"] = o.transport.memory_limit_bytes / 1e9;
   d["solver"] = o.solver.method == solve::Method::kSor ? "sor" : "progressive";
   d["relaxation"] = o.solver.relaxation;
@@ -731,7 +732,7 @@ PYBIND11_MODULE(penumbra, m) {
          double max_edge, double significance, bool contact, bool eee, bool layers,
          bool mean_correction, int secondary_sources, bool direct_only,
          const std::string& direct, int direct_samples, int visibility_samples,
-         const std::string& transport, double link_tolerance, double memory_limit,
+         const std::string& transport, double link_tolerance, bool receiver_groups, double memory_limit,
          const std::string& solver, double relaxation, double tolerance, std::uint64_t seed,
          int threads) {
         pipeline::SolveArguments a;
@@ -750,6 +751,7 @@ PYBIND11_MODULE(penumbra, m) {
         a.visibility_samples = visibility_samples;
         a.transport = transport;
         a.link_tolerance = link_tolerance;
+        a.receiver_groups = receiver_groups;
         a.memory_limit_gb = memory_limit;
         a.solver = solver;
         a.relaxation = relaxation;
@@ -769,12 +771,13 @@ PYBIND11_MODULE(penumbra, m) {
       py::arg("visibility_samples") = defaults.visibility_samples,
       py::arg("transport") = defaults.transport,
       py::arg("link_tolerance") = defaults.link_tolerance,
+      py::arg("receiver_groups") = defaults.receiver_groups,
       py::arg("memory_limit") = defaults.memory_limit_gb, py::arg("solver") = defaults.solver,
       py::arg("relaxation") = defaults.relaxation, py::arg("tolerance") = defaults.tolerance,
       py::arg("seed") = defaults.seed, py::arg("threads") = defaults.threads,
       "Mesh and solve a scene (a Scene, or a path to load one from), as `penumbra solve`: each "
       "keyword is the command-line option of the same name, with its default (contact=False "
-      "is --no-contact, eee=False --no-eee, layers=False --no-layers, mean_correction=False --no-mean-correction, memory_limit in GB, max_edge=0 the default "
+      "is --no-contact, eee=False --no-eee, layers=False --no-layers, mean_correction=False --no-mean-correction, receiver_groups=False --no-receiver-groups, memory_limit in GB, max_edge=0 the default "
       "size). Raises InputError for bad options or input.");
 
   m.def(

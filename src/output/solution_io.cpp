@@ -80,8 +80,7 @@ json options_json(const pipeline::Solution& s) {
           {"seed", o.transport.seed},
           {"transport", o.transport.kind == transport::TransportKind::kDense ? "dense" : "hierarchical"},
           {"link_tolerance", o.transport.link_tolerance},
-          {"receiver_groups", o.transport.kind == transport::TransportKind::kHierarchical &&
-                                  o.transport.receiver_groups},
+          {"receiver_groups", o.transport.receiver_groups},
           {"solver", solver_name(o.solver.method)},
           {"relaxation", o.solver.relaxation},
           {"tolerance", o.solver.tolerance},
@@ -218,6 +217,8 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
             ? transport::TransportKind::kDense
             : transport::TransportKind::kHierarchical;
     s.options.transport.link_tolerance = o.value("link_tolerance", 0.15);
+    // Solutions written before receiver groups walked every point alone.
+    s.options.transport.receiver_groups = o.value("receiver_groups", false);
     // Solutions written before the correction existed gathered plain P1.
     s.mean_corrected = o.value("mean_correction", false);
     s.options.secondary_sources = o.value("secondary_sources", 0);

@@ -64,8 +64,9 @@ struct ReceiverGroup {
   Vec3 normal;
   std::vector<int> rows;        // its collocation points
   std::array<Vec3, 4> corners;  // of the points' bounding rectangle in the face's frame
-  Vec3 centre;                  // of that rectangle, on the face's plane
+  Vec3 centre;                  // of that rectangle, on the points' mean plane
   double radius = 0;            // of the sphere about `centre` holding the points
+  double low = 0, high = 0;     // the least and greatest of normal . x over its points x
 };
 
 // The largest group (elements of one planar node).

@@ -56,10 +56,12 @@ constexpr int kGroupRays = 8;
 // A group decides a link by its rays only while its radius is at most this
 // fraction of the link ratio times the node's distance, so that the
 // points see the node from nearly one direction. (Measured on the Cornell
-// box against the dense transport, constant / linear / quadratic: 0.108%,
-// 0.115%, 0.227% without the bound, 0.109%, 0.108%, 0.185% at 1, 0.092%,
-// 0.096%, 0.112% at 0.5; every point alone: 0.105%, 0.108%, 0.128%. On the
-// 1,000-face office the bound of 0.5 cost 4% more CPU than none.)
+// box against the dense transport, constant / linear / quadratic: 0.092%,
+// 0.096%, 0.112% with the bound, 0.103%, 0.107%, 0.126% without; every
+// point alone 0.105%, 0.108%, 0.128%. On a generated 300-face office the
+// share of the group links' factor that 64 rays per point find blocked is
+// 0.082% with it, 0.098% without. On the 1,000-face office it costs 4% more
+// CPU than none.)
 constexpr double kGroupReach = 0.5;
 
 }  // namespace
@@ -110,12 +112,17 @@ std::vector<ReceiverGroup> receiver_groups(const scene::Scene& s, const Hierarch
     Vec2 lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
     Vec2 hi{-lo.x, -lo.y};
     double height = 0;
+    group.low = std::numeric_limits<double>::infinity();
+    group.high = -group.low;
     for (int i : group.rows) {
       PENUMBRA_CHECK_EQ(face[std::size_t(i)], group.face);
-      const Vec2 q = f.frame.to_local(point[std::size_t(i)]);
+      const Vec3& x = point[std::size_t(i)];
+      const Vec2 q = f.frame.to_local(x);
       lo = {std::min(lo.x, q.x), std::min(lo.y, q.y)};
       hi = {std::max(hi.x, q.x), std::max(hi.y, q.y)};
-      height += f.frame.height(point[std::size_t(i)]);
+      height += f.frame.height(x);
+      group.low = std::min(group.low, dot(group.normal, x));
+      group.high = std::max(group.high, dot(group.normal, x));
     }
     // The rectangle on the points' mean plane (their heights above the
     // face's plane are rounding).
@@ -136,10 +143,12 @@ GroupVisit Walker::classify_group(const ReceiverGroup& g, const Hierarchy::Node&
   // The box's extent along the face's normal, relative to its plane (every
   // point of the group lies on it).
   const Vec3 centre = (node.box.lo + node.box.hi) * 0.5, half = node.box.diagonal() * 0.5;
+  // (Against the lowest point for "behind every point", the highest for "in
+  // front of every point": the points lie on one plane to rounding.)
   const Vec3& n = g.normal;
-  const double mid = dot(n, centre - g.centre);
   const double spread = std::abs(n.x) * half.x + std::abs(n.y) * half.y + std::abs(n.z) * half.z;
-  if (mid + spread <= slack) return GroupVisit::kSkip;  // all behind the plane
+  if (dot(n, centre) + spread - g.low <= slack) return GroupVisit::kSkip;  // all behind the plane
+  const bool in_front = dot(n, centre) - spread - g.high >= -slack;
   const double distance = length(g.centre - node.centroid);
   bool facing;
   if (node.face >= 0) {
@@ -151,8 +160,10 @@ GroupVisit Walker::classify_group(const ReceiverGroup& g, const Hierarchy::Node&
       lo = std::min(lo, side);
       hi = std::max(hi, side);
     }
-    if (hi <= slack) return GroupVisit::kSkip;
-    if (lo <= slack) return GroupVisit::kDefer;
+    // The points lie within high - low of the rectangle's plane.
+    const double thick = g.high - g.low;
+    if (hi + thick <= slack) return GroupVisit::kSkip;
+    if (lo - thick <= slack) return GroupVisit::kDefer;
     facing = true;
   } else if (distance > node.radius + g.radius) {
     // The cone test of Walker::classify, with the node's angular radius seen
@@ -171,7 +182,7 @@ GroupVisit Walker::classify_group(const ReceiverGroup& g, const Hierarchy::Node&
     facing = false;
   }
   if (node.child[0] < 0) return GroupVisit::kDefer;  // the near field is each point's
-  if (facing && mid - spread >= -slack && node.radius <= ratio(b) * (distance - g.radius) &&
+  if (facing && in_front && node.radius <= ratio(b) * (distance - g.radius) &&
       g.radius <= kGroupReach * ratio(b) * distance)
     return GroupVisit::kLink;
   // Larger than the group: its children may be decided for all. Smaller:

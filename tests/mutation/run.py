@@ -199,7 +199,7 @@ MUTATIONS = [
         "src/transport/receiver_groups.cpp",
         "      g.radius <= kGroupReach * ratio(b) * distance)",
         "      g.radius <= 1e9 * ratio(b) * distance)",
-        "test_output", "HierarchicalTransport.AgreesWithDense*",
+        "test_transport", "ReceiverGroups.*",
         "a receiver group decides links by its rays whatever its size seen from the node"),
     Mutation(
         "group-hidden-from-centre",

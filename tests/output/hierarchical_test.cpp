@@ -42,8 +42,8 @@ double difference(const scene::Scene& s, const pipeline::Solution& a, const pipe
 // tolerance 0.15 on the default Cornell mesh (quadratic at max-edge 0.07),
 // with contribution weighting and receiver groups: constant 0.092%, linear
 // 0.096%, quadratic 0.112% (without groups 0.105%, 0.108%, 0.128%; groups
-// deciding links whatever their size, a deliberate bug: quadratic 0.227%;
-// 0.084%, 0.101%, 0.124% by geometry alone; one ray per faint
+// deciding links whatever their size seen from the node: 0.103%, 0.107%,
+// 0.126%; 0.084%, 0.101%, 0.124% by geometry alone; one ray per faint
 // near-field pair for P2 as well measured 0.209%); two dense solutions with
 // different seeds differ by 0.056% (ray noise), the floor under any
 // comparison.

@@ -5,6 +5,7 @@
 // traced, and every ray from every point to a node a face was said to hide.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include "scene/generate.h"
 #include "scene/scene.h"
 #include "support/cli.h"
+#include "support/scenes.h"
 #include "transport/hierarchical_internal.h"
 #include "util/rng.h"
 
@@ -114,12 +116,17 @@ TEST(ReceiverGroups, PartitionThePointsByFace) {
 // link) pairs checked, 0.082% of their factor blocked (0.25% with half the
 // group's rays, kGroupRays). Bound 0.15%: the measured share with a margin of
 // 1.8, under the 0.2% the operator may differ from the dense one.
-TEST(ReceiverGroups, LinkOnlyWhatEveryPointWouldLinkAndSeesWhole) {
-  const GroupedScene t(office(300), 1.0);
-  Rng rng(11);
-  double linked = 0, blocked = 0;
+// What the group links of every `stride`-th group of t come to, checked
+// point by point: the point walk's link criterion (expectations), and the
+// factor-weighted share that 64 rays per (point, link) find blocked.
+struct LinkCheck {
   std::size_t pairs = 0;
-  for (std::size_t gi = 0; gi < t.groups.size(); gi += 8) {
+  double linked = 0, blocked = 0;
+};
+LinkCheck check_group_links(const GroupedScene& t, std::size_t stride) {
+  Rng rng(11);
+  LinkCheck c;
+  for (std::size_t gi = 0; gi < t.groups.size(); gi += stride) {
     const ReceiverGroup& g = t.groups[gi];
     const GroupWalk w = t.rows.walk_group(g, int(gi), t.of(g), t.walker, nullptr);
     for (int b : w.links) {
@@ -132,7 +139,8 @@ TEST(ReceiverGroups, LinkOnlyWhatEveryPointWouldLinkAndSeesWhole) {
         for (int k = node.begin; k < node.end; ++k) {
           const mesh::Element& el = t.m.elements[std::size_t(t.h->order[std::size_t(k)])];
           const scene::Face& face = t.s.faces[std::size_t(el.face)];
-          EXPECT_GT(dot(face.normal, r.x - face.vertices[0]), 0) << "point behind an element it links";
+          EXPECT_GT(dot(face.normal, r.x - face.vertices[0]), 0)
+              << "point " << i << " behind an element of node " << b;
           std::vector<Vec3> tri;
           for (int v : el.v) {
             const Vec3& p = t.m.vertices[std::size_t(v)].position;
@@ -147,16 +155,55 @@ TEST(ReceiverGroups, LinkOnlyWhatEveryPointWouldLinkAndSeesWhole) {
           const Vec3 y = t.sample(node, rng, e);
           hidden += t.rays.occluded(r.x, y, r.face, t.m.elements[std::size_t(e)].face);
         }
-        linked += f;
-        blocked += f * hidden / 64.0;
-        ++pairs;
+        c.linked += f;
+        c.blocked += f * hidden / 64.0;
+        ++c.pairs;
       }
     }
   }
+  return c;
+}
+
+TEST(ReceiverGroups, LinkOnlyWhatEveryPointWouldLinkAndSeesWhole) {
+  const GroupedScene t(office(300), 1.0);
+  const LinkCheck c = check_group_links(t, 8);
   std::printf("%zu groups, %zu (point, group link) pairs, blocked share %.4f%% of the linked factor %.3f\n",
-              t.groups.size(), pairs, 100 * blocked / linked, linked);
-  EXPECT_GT(pairs, 500u);  // the groups do link
-  EXPECT_LE(blocked, 0.0015 * linked);
+              t.groups.size(), c.pairs, 100 * c.blocked / c.linked, c.linked);
+  EXPECT_GT(c.pairs, 500u);  // the groups do link
+  EXPECT_LE(c.blocked, 0.0015 * c.linked);
+}
+
+// A cluster whose elements all face a group's centre need not face every
+// point of the group: two small faces (5 cm) meeting in a ridge 10 m above
+// a floor, facing down and out at 89 degrees from the vertical, so that the
+// far slope turns its back on floor points more than 0.17 m to the side.
+// The cone test must widen the node's angular radius by the group's
+// (Walker::classify_group): the group under the ridge (radius 0.31 m) is
+// left to its points, which then skip the slope that faces away. Measured:
+// 34 groups, 36 (point, group link) pairs (the slopes' own groups linking
+// the floor), every one facing; with the group's radius left out of the
+// cone test (a deliberate bug) the group under the ridge links it, and 12
+// of its (point, element) pairs lie behind the far slope.
+TEST(ReceiverGroups, AClusterIsLinkedOnlyWhereItFacesEveryPoint) {
+  scene::Scene s;
+  const int grey = test::add_material(s, "grey", Rgb::all(0.5));
+  test::add_face(s, {{-1.3, 0, -1}, {-1.3, 0, 1}, {2.7, 0, 1}, {2.7, 0, -1}}, grey);
+  const double theta = 89 * kPi / 180, half = 0.025;
+  for (const double side : {1.0, -1.0}) {
+    // The slope through (side 0.03 - 0.01, 10, -0.29), over the centre of
+    // a group (the floor's median splits put one at (-0.01, 0, -0.29)),
+    // with normal (side sin, -cos, 0).
+    const Vec3 c{side * 0.03 - 0.01, 10, -0.29}, t{std::cos(theta) * side, std::sin(theta), 0}, z{0, 0, 1};
+    std::vector<Vec3> quad{c - t * half - z * half, c + t * half - z * half, c + t * half + z * half,
+                           c - t * half + z * half};
+    const Vec3 n = normalize(cross(quad[1] - quad[0], quad[2] - quad[1]));
+    if (dot(n, Vec3{side * std::sin(theta), -std::cos(theta), 0}) < 0) std::reverse(quad.begin(), quad.end());
+    test::add_face(s, quad, grey);
+  }
+  const GroupedScene t(std::move(s), 0.3);
+  const LinkCheck c = check_group_links(t, 1);
+  std::printf("%zu groups, %zu (point, group link) pairs\n", t.groups.size(), c.pairs);
+  EXPECT_GT(c.pairs, 0u);
 }
 
 // A node one face hides from a group's rectangle (hidden_from_group) is
