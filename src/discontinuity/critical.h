@@ -80,7 +80,7 @@ struct CriticalOptions {
   bool eee_culls = true;
   // Leave out the occluders that one other face hides from the whole light
   // (a lamp's view of the rooms behind its room's walls): the same output,
-  // fewer wedges (critical.cpp, drop_hidden_faces; off to check that).
+  // fewer wedges (critical_culling.cpp, drop_hidden_faces; off to check that).
   bool hidden_culls = true;
 };
 

@@ -80,18 +80,24 @@
 // are not safe to share between threads) is created and destroyed inside one
 // call. Each thread keeps its own scratch buffers (doubles and filtered-kernel
 // points only) between calls.
+//
+// The files: this one answers the queries (ExactDirect::factor: the
+// projections, the umbra tests, the subtraction in doubles and the boolean's
+// call); exact_direct_data.cpp precomputes the per-face and per-emitter
+// data; exact_direct_search.cpp walks the BVH for the occluders;
+// exact_direct_hulls.cpp, exact_direct_union.cpp and
+// exact_direct_boolean.cpp hold the polygon operations;
+// exact_direct_point_lights.cpp the point lights; exact_direct_internal.h
+// what they share.
 #include "transport/exact_direct.h"
 
-#include <CGAL/Boolean_set_operations_2.h>
 #include <CGAL/Polygon_2_algorithms.h>
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <cmath>
-#include <iterator>
-#include <numeric>
-#include <optional>
+#include <cstdint>
+#include <vector>
 
 #include "discontinuity/face_bvh.h"
 #include "geometry/lambert.h"
@@ -104,58 +110,6 @@ using namespace backprojection;
 
 namespace {
 
-// EmitterData::clip_sides for the emitter's convex hull `hull` (local,
-// counter-clockwise, the cone base's vertices in the same order).
-std::vector<int> clip_sides_of(const std::vector<Vec2>& hull) {
-  const int nb = int(hull.size());
-  std::vector<int> all(std::size_t(std::max(nb, 0)));
-  std::iota(all.begin(), all.end(), 0);
-  if (nb <= kMaxClipSides) return all;
-  std::vector<int> some;
-  for (int k = 0; k < kMaxClipSides; ++k) some.push_back(int(std::int64_t(k) * nb / kMaxClipSides));
-  // The edges' directions turn counter-clockwise; the gap between two chosen
-  // sides' outward normals is the turn from one's direction to the next's.
-  const auto direction = [&](int i) {
-    const Vec2 d = hull[std::size_t((i + 1) % nb)] - hull[std::size_t(i)];
-    return std::atan2(d.y, d.x);
-  };
-  for (std::size_t k = 0; k < some.size(); ++k) {
-    double gap = direction(some[(k + 1) % some.size()]) - direction(some[k]);
-    while (gap < 0) gap += 2 * kPi;
-    if (!(gap < kPi * 150 / 180)) return all;
-  }
-  return some;
-}
-
-// The inward normals of the culling cone's side planes seen from x (apex
-// x, base: the pushed-out hull of the emitter), one per edge of the base.
-void cone_sides(const EmitterData& ed, const Vec3& x, std::vector<Vec3>& side) {
-  const std::size_t nb = ed.cone_base.size();
-  side.resize(nb);
-  Vec3 centre;
-  for (const Vec3& p : ed.cone_base) centre += p / double(nb);
-  for (std::size_t i = 0; i < nb; ++i) {
-    Vec3 m = cross(ed.cone_base[i] - x, ed.cone_base[(i + 1) % nb] - x);
-    side[i] = dot(centre - x, m) < 0 ? -m : m;
-  }
-}
-
-// The BVH's node tests for the search from x (normal n) towards the
-// emitter (frame ef, data ed, cone sides `side` from x): the whole-face
-// tests of project_face as half-spaces a box must reach (box_reaches),
-// beside the pyramid's bounds. `extent`: Impl::scene_extent.
-void node_tests(const Frame& ef, const EmitterData& ed, const Vec3& x, const Vec3& n,
-                double extent, const std::vector<Vec3>& side, std::vector<HalfSpace>& out) {
-  const double r = std::max(extent, max_abs_coordinate(x));
-  out.clear();
-  out.push_back(half_space(ef.n, ef.height(x), r));  // reaches in front of the emitter's plane
-  out.push_back(half_space(-ef.n, 0, r));             // below x's level
-  out.push_back(half_space(n, 0, r));                 // in front of x
-  for (const int c : ed.clip_sides) out.push_back(half_space(side[std::size_t(c)], 0, r));
-}
-
-std::atomic<std::uint64_t> next_instance_id{1};
-
 // Per thread: for the instance `owner`, the face whose piece last covered
 // each emitter (-1: none yet). Any face index answers correctly (the test
 // is exact); a good one saves the search.
@@ -165,150 +119,6 @@ struct HiderCache {
 };
 
 }  // namespace
-
-struct ExactDirect::Impl {
-  std::vector<FaceData> faces;
-  std::vector<EmitterData> emitters;
-  std::optional<discontinuity::FaceBvh> tree;  // over the faces' boxes
-  double scene_extent = 0;  // the largest absolute coordinate of any vertex
-  // Tells the threads' hider caches (ExactDirectOptions::hider_cache) of
-  // different instances apart.
-  std::uint64_t id = 0;
-};
-
-// Several points of one face (irradiance_in_doubles of a batch) and, for
-// the emitter at hand, the faces a search from any of them could reach:
-// the BVH walked once, keeping a node when, for each test, it passes that
-// test of some point (walk_for_all).
-struct ExactDirect::SharedWalk {
-  const Vec3* x = nullptr;
-  std::size_t count = 0;
-  Vec3 n;
-  int emitter = -1;
-  bool walked = false;          // `faces` found for this emitter
-  std::vector<int> faces;       // in the order the walk met them
-  std::vector<HalfSpace> tests;  // the points' node tests, point by point
-  std::vector<HalfSpace> one;    // one point's
-  std::vector<Vec3> side;
-};
-
-ExactDirect::ExactDirect(const scene::Scene& scene_, const ExactDirectOptions& options_)
-    : scene(scene_), options(options_), impl(new Impl) {
-  impl->id = next_instance_id.fetch_add(1, std::memory_order_relaxed);
-  const int m = int(scene.faces.size());
-  impl->faces.resize(m);
-  for (int f = 0; f < m; ++f) {
-    const scene::Face& face = scene.faces[f];
-    FaceData& d = impl->faces[f];
-    d.bounds = polygon_bounds(face.vertices);
-    for (const Vec3& p : face.vertices)
-      impl->scene_extent = std::max(impl->scene_extent, max_abs_coordinate(p));
-    if (face.vertices.size() < 3) continue;
-    if (is_convex_ccw(face.local) || face.triangles.empty()) {
-      d.pieces.push_back(face.vertices);
-    } else {
-      for (const auto& t : face.triangles)
-        d.pieces.push_back({face.vertices[t[0]], face.vertices[t[1]], face.vertices[t[2]]});
-    }
-    for (const auto& piece : d.pieces) d.piece_planes.push_back(spanning_triangle(piece));
-  }
-  for (int f = 0; f < m; ++f) {
-    if (!scene.material_of(f).emits() || scene.faces[f].vertices.size() < 3) continue;
-    emitters.push_back(f);
-  }
-  // Every face gets the cheap part of the emitter data, so visible_form_factor
-  // accepts any face as `emitter`, emitting or not.
-  impl->emitters.resize(m);
-  for (int e = 0; e < m; ++e) {
-    const scene::Face& face = scene.faces[e];
-    EmitterData& d = impl->emitters[e];
-    d.face = e;
-    if (face.vertices.size() < 3) continue;
-    d.bounds = polygon_bounds(face.vertices);
-    std::vector<Vec2> hull = convex_hull_double(face.local);
-    Vec2 lo = face.local[0], hi = face.local[0];
-    for (const Vec2& q : face.local) {
-      lo = {std::min(lo.x, q.x), std::min(lo.y, q.y)};
-      hi = {std::max(hi.x, q.x), std::max(hi.y, q.y)};
-    }
-    d.lo_x = lo.x, d.lo_y = lo.y, d.hi_x = hi.x, d.hi_y = hi.y;
-    d.convex_polygon = exactly_convex_ccw(face.local);
-    // As the subtraction in doubles makes its one piece of a convex emitter
-    // wholly in front of x (exact_direct.cpp, factor).
-    if (!d.convex_polygon.empty()) {
-      std::vector<Vec2> p = face.local;
-      if (signed_area(p) < 0) std::reverse(p.begin(), p.end());
-      if (p.size() >= 3 && signed_area(p) > 0) d.local_ccw = std::move(p);
-    }
-    Vec2 centre{0, 0};
-    for (const Vec2& q : hull) centre = centre + q * (1.0 / double(hull.size()));
-    // Push every hull vertex away from the vertex mean: the mean is inside the
-    // convex hull, so each hull edge moves outward.
-    double size = std::max(hi.x - lo.x, hi.y - lo.y);
-    for (const Vec2& q : hull) {
-      Vec2 dq = q - centre;
-      double len = length(dq);
-      Vec2 pushed = len > 0 ? q + dq * (kConeMargin * size / len) : q;
-      d.cone_base.push_back(face.frame.to_world(pushed));
-    }
-    d.clip_sides = clip_sides_of(hull);
-    if (!scene.material_of(e).emits()) continue;
-    d.has_candidates = true;
-    d.is_candidate.assign(std::size_t(m), false);
-    for (int f = 0; f < m; ++f) {
-      if (f == e) continue;
-      bool in_front = false;
-      for (const Vec3& p : scene.faces[f].vertices)
-        if (face.frame.height(p) > 0) in_front = true;
-      if (in_front) d.is_candidate[std::size_t(f)] = true;
-    }
-  }
-  impl->tree.emplace(scene);
-}
-
-ExactDirect::~ExactDirect() { delete impl; }
-
-// A node that the search from one point k of the batch keeps overlaps k's
-// pyramid, so the union of the pyramids' bounds, and reaches each of k's
-// half-spaces; so it passes here (test by test, point k among those tried).
-// Every face k's own search would give project_face is in the list, in
-// another order; project_face then applies k's own whole-face tests, and
-// the shadows are sorted into face order after it: the same shadows, and
-// the same umbrae (any piece that covers the emitter answers 0; the order
-// only decides which is met first, and which face the hider cache keeps).
-void ExactDirect::walk_for_all(SharedWalk& w) const {
-  const EmitterData& ed = impl->emitters[std::size_t(w.emitter)];
-  const Frame& ef = scene.faces[std::size_t(w.emitter)].frame;
-  Bounds3 pyramid = ed.bounds;
-  w.tests.clear();
-  std::size_t per = 0;
-  for (std::size_t k = 0; k < w.count; ++k) {
-    pyramid.extend(w.x[k]);
-    cone_sides(ed, w.x[k], w.side);
-    node_tests(ef, ed, w.x[k], w.n, impl->scene_extent, w.side, w.one);
-    per = w.one.size();
-    w.tests.insert(w.tests.end(), w.one.begin(), w.one.end());
-  }
-  auto keep = [&](const Bounds3& b) {
-    if (!b.overlaps(pyramid)) return false;
-    for (std::size_t j = 0; j < per; ++j) {
-      bool reaches = false;
-      for (std::size_t k = 0; k < w.count && !reaches; ++k)
-        reaches = box_reaches(b, w.x[k], w.tests[k * per + j]);
-      if (!reaches) return false;
-    }
-    return true;
-  };
-  w.faces.clear();
-  impl->tree->search(
-      w.x[w.count / 2], keep,
-      [&](int f) {
-        w.faces.push_back(f);
-        return false;
-      },
-      nullptr);
-  w.walked = true;
-}
 
 double ExactDirect::visible_form_factor(const Vec3& x, const Vec3& n, int receiver, int emitter,
                                         ExactDirectCounters* counters) const {
@@ -744,58 +554,6 @@ Rgb ExactDirect::irradiance_impl(const Vec3& x, const Vec3& n, int receiver,
   }
   add_point_lights(x, n, receiver, h);
   return h;
-}
-
-void ExactDirect::add_point_lights(const Vec3& x, const Vec3& n, int receiver, Rgb& h) const {
-  const FilteredPoint3 xp = filtered(x);
-  for (const scene::PointLight& light : scene.point_lights) {
-    Vec3 d = light.position - x;
-    double r2 = length_squared(d);
-    double cos_theta = dot(n, d) / std::sqrt(r2);
-    if (!(r2 > 0) || !(cos_theta > 0)) continue;
-    // Visibility: the open segment (x, light) must cross no face. Exact
-    // orientation predicates on the faces' triangles. A segment that only
-    // touches a face's plane at an end point (x on a wall, a light mounted
-    // flush on the ceiling) or lies in the plane (grazing) is not blocked: only
-    // a crossing with x and the light strictly on opposite sides of a triangle's
-    // plane, through the closed triangle, blocks.
-    const FilteredPoint3 lp = filtered(light.position);
-    Bounds3 seg;
-    seg.extend(x);
-    seg.extend(light.position);
-    // Whether some face blocks does not depend on the order the faces are
-    // tried in: the hierarchy (boxes that meet the segment's box) gives the
-    // same answer as the loop over all faces.
-    auto blocks = [&](int f) {
-      if (f == receiver) return false;
-      const scene::Face& face = scene.faces[f];
-      if (!impl->faces[f].bounds.overlaps(seg)) return false;
-      for (const auto& t : face.triangles) {
-        FilteredPoint3 a = filtered(face.vertices[t[0]]), b = filtered(face.vertices[t[1]]),
-                       c = filtered(face.vertices[t[2]]);
-        CGAL::Orientation ox = CGAL::orientation(a, b, c, xp);
-        CGAL::Orientation ol = CGAL::orientation(a, b, c, lp);
-        if (ox == CGAL::COPLANAR || ol == CGAL::COPLANAR || ox == ol) continue;
-        // The line through x and the light passes through the closed triangle
-        // iff the three edge orientations agree (or vanish).
-        CGAL::Orientation o1 = CGAL::orientation(xp, lp, a, b);
-        CGAL::Orientation o2 = CGAL::orientation(xp, lp, b, c);
-        CGAL::Orientation o3 = CGAL::orientation(xp, lp, c, a);
-        bool has_pos = o1 == CGAL::POSITIVE || o2 == CGAL::POSITIVE || o3 == CGAL::POSITIVE;
-        bool has_neg = o1 == CGAL::NEGATIVE || o2 == CGAL::NEGATIVE || o3 == CGAL::NEGATIVE;
-        if (!(has_pos && has_neg)) return true;
-      }
-      return false;
-    };
-    bool blocked = false;
-    if (options.bvh_cull) {
-      blocked = impl->tree->search(
-          x, [&](const Bounds3& box) { return box.overlaps(seg); }, blocks, nullptr);
-    } else {
-      for (int f = 0; f < int(scene.faces.size()) && !blocked; ++f) blocked = blocks(f);
-    }
-    if (!blocked) h += light.intensity * (cos_theta / r2);
-  }
 }
 
 }  // namespace penumbra::transport

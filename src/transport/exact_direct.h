@@ -98,7 +98,7 @@ class ExactDirect {
   // points close together (the five across a column place of the lit
   // mesher's strips): for each emitter, the occluders' BVH is walked once
   // for all of them, and each point tests the faces found as its own
-  // search would (exact_direct.cpp, walk_for_all).
+  // search would (exact_direct_search.cpp, walk_for_all).
   void irradiance_in_doubles(const Vec3* x, std::size_t count, const Vec3& n, int receiver,
                              Rgb* out) const;
 

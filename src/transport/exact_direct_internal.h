@@ -1,9 +1,13 @@
 // The parts of the exact direct light (exact_direct.h) that its files share:
-// the kernels, the per-face and per-emitter data and the face BVH, the
-// culling half-spaces, the per-thread buffers, and the polygon operations of
-// the back-projection: convex hulls and clipping (exact_direct_hulls.cpp)
-// and the union umbra test (exact_direct_union.cpp). Included by those files
-// and exact_direct.cpp only: it brings in CGAL's exact kernels.
+// the kernels, the per-face and per-emitter data and the face BVH
+// (ExactDirect::Impl, built in exact_direct_data.cpp), the culling
+// half-spaces and the BVH's node tests (exact_direct_search.cpp), the
+// per-thread buffers, and the polygon operations of the back-projection:
+// convex hulls and clipping (exact_direct_hulls.cpp), the union umbra test
+// (exact_direct_union.cpp) and the exact boolean (exact_direct_boolean.cpp).
+// The queries themselves are exact_direct.cpp's, the point lights'
+// visibility exact_direct_point_lights.cpp's. Included by those files only:
+// it brings in CGAL's exact kernels.
 #pragma once
 
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
@@ -17,10 +21,13 @@
 #include <cmath>
 #include <cstdint>
 #include <numeric>
+#include <optional>
 #include <vector>
 
+#include "discontinuity/face_bvh.h"
 #include "geometry/polygon.h"
 #include "geometry/vec.h"
+#include "transport/exact_direct.h"
 
 namespace penumbra::transport::backprojection {
 
@@ -131,6 +138,19 @@ inline bool box_reaches(const Bounds3& b, const Vec3& x, const HalfSpace& h) {
 inline double max_abs_coordinate(const Vec3& p) {
   return std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
 }
+
+// ---- The search for the occluders (exact_direct_search.cpp).
+
+// The inward normals of the culling cone's side planes seen from x (apex
+// x, base: the pushed-out hull of the emitter), one per edge of the base.
+void cone_sides(const EmitterData& ed, const Vec3& x, std::vector<Vec3>& side);
+
+// The BVH's node tests for the search from x (normal n) towards the
+// emitter (frame ef, data ed, cone sides `side` from x): the whole-face
+// tests of project_face as half-spaces a box must reach (box_reaches),
+// beside the pyramid's bounds. `extent`: Impl::scene_extent.
+void node_tests(const Frame& ef, const EmitterData& ed, const Vec3& x, const Vec3& n, double extent,
+                const std::vector<Vec3>& side, std::vector<HalfSpace>& out);
 
 // A projected piece that survived culling: its exact convex hull, whose
 // vertices are shadow_points[first, first + count), counter-clockwise.
@@ -295,3 +315,34 @@ bool union_covers(std::vector<ConvexPiece> left, const std::vector<std::vector<E
                   const std::vector<Box2>& hull_boxes);
 
 }  // namespace penumbra::transport::backprojection
+
+namespace penumbra::transport {
+
+// What the constructor precomputes (exact_direct_data.cpp).
+struct ExactDirect::Impl {
+  std::vector<backprojection::FaceData> faces;
+  std::vector<backprojection::EmitterData> emitters;
+  std::optional<discontinuity::FaceBvh> tree;  // over the faces' boxes
+  double scene_extent = 0;                     // the largest absolute coordinate of any vertex
+  // Tells the threads' hider caches (ExactDirectOptions::hider_cache) of
+  // different instances apart.
+  std::uint64_t id = 0;
+};
+
+// Several points of one face (irradiance_in_doubles of a batch) and, for
+// the emitter at hand, the faces a search from any of them could reach:
+// the BVH walked once, keeping a node when, for each test, it passes that
+// test of some point (walk_for_all).
+struct ExactDirect::SharedWalk {
+  const Vec3* x = nullptr;
+  std::size_t count = 0;
+  Vec3 n;
+  int emitter = -1;
+  bool walked = false;                           // `faces` found for this emitter
+  std::vector<int> faces;                        // in the order the walk met them
+  std::vector<backprojection::HalfSpace> tests;  // the points' node tests, point by point
+  std::vector<backprojection::HalfSpace> one;    // one point's
+  std::vector<Vec3> side;
+};
+
+}  // namespace penumbra::transport

@@ -1,5 +1,5 @@
 // Occluders that one face hides from the whole light are left out of the
-// critical-curve pass (critical.cpp, drop_hidden_objects): the oracle is
+// critical-curve pass (critical_culling.cpp, drop_hidden_faces): the oracle is
 // the same pass with CriticalOptions::hidden_culls off, which builds the
 // wedges of every occluder in front of each light; the segments must be
 // the same bit for bit.

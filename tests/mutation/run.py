@@ -232,7 +232,7 @@ MUTATIONS = [
         "under a tilted face the rings are offset by the gap at its first vertex everywhere"),
     Mutation(
         "ev-wedges-of-emitter-vertex-0-dropped",
-        "src/discontinuity/critical.cpp",
+        "src/discontinuity/critical_wedges.cpp",
         "for (int j = 0; j < n; ++j) {\n      const Vec3& apex = e.vertices[std::size_t(j)];",
         "for (int j = 1; j < n; ++j) {\n      const Vec3& apex = e.vertices[std::size_t(j)];",
         "test_pipeline", "DiscontinuityPipeline.OneViewPerCellOnEveryFaceOfTheShippedScenes",
@@ -274,7 +274,7 @@ MUTATIONS = [
         "every third piece of each EEE polyline left out"),
     Mutation(
         "eee-occluder-order-reversed",
-        "src/discontinuity/eee.cpp",
+        "src/discontinuity/eee_tracing.cpp",
         "if (!(l.la > 0 && l.lb > l.la)) return false;",
         "if (!(l.la > 0 && l.lb < l.la)) return false;",
         "test_discontinuity", "EeeEvents.*",
@@ -302,16 +302,16 @@ MUTATIONS = [
         "an element crossing the tangent plane is taken for hidden when no sample fell in front"),
     Mutation(
         "eee-proof-range",
-        "src/discontinuity/eee.cpp",
+        "src/discontinuity/eee_visibility.cpp",
         "lo = std::max(0.0, std::min(u0, u1) - kProofMargin);\n"
-        "    hi = std::min(1.0, std::max(u0, u1) + kProofMargin);",
+        "  hi = std::min(1.0, std::max(u0, u1) + kProofMargin);",
         "lo = std::max(0.0, u0 - kProofMargin);\n"
-        "    hi = std::min(1.0, u0 + 0 * u1 + kProofMargin);",
+        "  hi = std::min(1.0, u0 + 0 * u1 + kProofMargin);",
         "test_discontinuity", "EeeEvents.CullsLeaveTheSegmentsOfRandomClutter",
         "the EEE triple proof takes a piece's lines to meet a at u_a(t0) only, not up to u_a(t1)"),
     Mutation(
         "eee-shaft-three-corners",
-        "src/discontinuity/eee.cpp",
+        "src/discontinuity/eee_visibility.cpp",
         "  for (int i = 0; i < 2; ++i)\n    for (int j = 0; j < 2; ++j) {",
         "  for (int i = 0; i < 1; ++i)\n    for (int j = 0; j < 2; ++j) {",
         "test_discontinuity", "EeeEvents.CullsLeaveTheSegmentsOfRandomClutter",

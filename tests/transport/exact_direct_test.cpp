@@ -922,7 +922,7 @@ std::vector<Receiver> points_on_faces(const scene::Scene& s, std::size_t count, 
 }
 
 // irradiance_in_doubles of a batch of points (one walk of the BVH per
-// emitter for all of them, exact_direct.cpp walk_for_all) must give the
+// emitter for all of them, exact_direct_search.cpp walk_for_all) must give the
 // same bits as asking the points one by one: its walk keeps a superset of
 // the faces each point's own search reaches, and each point applies its own
 // tests to them. Batches of 1 to 6 points along segments from 1 mm to 2 m
