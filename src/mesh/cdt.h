@@ -116,6 +116,26 @@ CdtMesh mesh_polygon(const CdtInput& input);
 // Number of the first point of `edge_points[edge]` in the input numbering.
 int first_edge_point_number(const CdtInput& input, int edge);
 
+// The length of the longest edge of `mesh`'s triangles (frame coordinates):
+// what CdtMesh::size_bound_met compares with max_edge.
+double longest_edge(const CdtMesh& mesh);
+
+// Meshing without splitting constraints (split_constraints false) whose
+// constraint pieces and boundary pieces are all at most kPieceLength *
+// max_edge meets the size bound: a refinement point that encroaches a piece
+// of length s sees it at 90 degrees or more, so it is within s / sqrt(2) of
+// one of its ends; it is the circumcentre of the triangle being refined,
+// whose empty circle holds neither end, so that triangle's circumradius is
+// at most s / sqrt(2), its longest edge at most sqrt(2) s <= max_edge: it was
+// refined for its angle, not its size, and a triangle too large is always
+// refined. Up to rounding: the circumcentre and the pieces' ends are
+// rounded, which can let an edge exceed max_edge by a few units in the last
+// place, so the meshers check the bound (longest_edge) with a relative
+// slack of kSizeBoundSlack, 10^3 times that, and take a larger edge for a
+// bug (uniform_mesher.cpp, step 4; face_triangulation.cpp, the fallback).
+constexpr double kPieceLength = 0.70710678118654752;  // 1 / sqrt(2), in units of max_edge
+constexpr double kSizeBoundSlack = 1e-12;
+
 // Thin parts of a refine_outside_thin_parts input, at h = max_edge *
 // kThinFraction: a point is in one when two constraints (segments, or
 // boundary pieces between consecutive boundary points) both pass within h of

@@ -32,10 +32,6 @@ namespace penumbra::mesh::detail {
 
 namespace {
 
-// Boundary pieces are at most this long, in units of max_edge (the uniform
-// mesher's kPieceLength: refinement for size then never splits them).
-constexpr double kPieceLength = 0.70710678118654752;  // 1 / sqrt(2)
-
 // Refinement that works makes no edge far below the arrangement's feature
 // size (tol); the guard refuses refinements that would make one under this
 // many tol (cdt.h, min_edge_length).
@@ -150,13 +146,15 @@ void FaceMesher::triangulate(const Snapshot& s, FaceResult& result) const {
   // encroached on each other down to edges 1e-81 long (regression test
   // RefinementCascadeNextToACluster).
   //
-  // Should refinement still stop at the Steiner budget (steiner_budget),
-  // or miss the size bound because the guard refused a split (never seen),
-  // the face is meshed again without splitting constrained edges (as the
-  // uniform mesher's step 4), its inner critical edges cut beforehand into
-  // pieces at most max_edge / sqrt(2) long (boundary pieces are that short
-  // already). That keeps the size bound (uniform_mesher.cpp, kPieceLength)
-  // and gives up the angle bound next to constraints.
+  // Should refinement still stop at the Steiner budget (steiner_budget:
+  // DiscontinuityMesh.StoppedRefinementFallsBackWithoutSplittingConstraints
+  // meets it), or miss the size bound because the guard refused a split
+  // (never seen), the face is meshed again without splitting constrained
+  // edges (as the uniform mesher's step 4), its inner critical edges cut
+  // beforehand into pieces at most kPieceLength * max_edge long (boundary
+  // pieces are that short already). That keeps the size bound (cdt.h,
+  // kPieceLength: checked, a larger edge is a bug) and gives up the angle
+  // bound next to constraints.
   const bool fall_back = cdt.refinement_stopped || !cdt.size_bound_met;
   if (!fall_back) {
     result.stats.steiner_points += refinement.steiner_points;
@@ -170,42 +168,38 @@ void FaceMesher::triangulate(const Snapshot& s, FaceResult& result) const {
         result.stats.min_angle_outside_thin_parts, refinement.min_angle_outside_thin_parts);
   } else {
     ++result.stats.faces_without_constraint_splitting;
-    const std::size_t point_count = world.size();
-    for (double piece = kPieceLength * max_edge;; piece *= 0.5) {
-      world.resize(point_count);
-      CdtInput cut = in;
-      cut.segments.clear();
-      degree.clear();
-      const int first_interior = int(point_count - in.interior_points.size());
-      auto local = [&](int number) {
-        if (number < n) return in.outer[number];
-        if (number < first_interior) return edge_point(in, number);
-        return in.interior_points[number - first_interior];
-      };
-      for (std::size_t i = 0; i < curve_edges.size(); ++i) {
-        const auto [na, nb] = curve_edges[i];
-        const Vec2 pa = local(na), pb = local(nb);
-        const int parts =
-            curve_on_boundary[i] ? 1 : std::max(1, int(std::ceil(length(pb - pa) / piece)));
-        int prev = na;
-        for (int j = 1; j <= parts; ++j) {
-          int next = nb;
-          if (j < parts) {
-            const Vec2 q = pa + (pb - pa) * (double(j) / parts);
-            next = int(world.size());
-            cut.interior_points.push_back(q);
-            world.push_back(face.frame.to_world(q));
-          }
-          cut.segments.push_back({prev, next});
-          degree.push_back(curve_degree[i]);
-          prev = next;
+    const double piece = kPieceLength * max_edge;
+    CdtInput cut = in;
+    cut.segments.clear();
+    degree.clear();
+    const int first_interior = int(world.size() - in.interior_points.size());
+    auto local = [&](int number) {
+      if (number < n) return in.outer[number];
+      if (number < first_interior) return edge_point(in, number);
+      return in.interior_points[number - first_interior];
+    };
+    for (std::size_t i = 0; i < curve_edges.size(); ++i) {
+      const auto [na, nb] = curve_edges[i];
+      const Vec2 pa = local(na), pb = local(nb);
+      const int parts =
+          curve_on_boundary[i] ? 1 : std::max(1, int(std::ceil(length(pb - pa) / piece)));
+      int prev = na;
+      for (int j = 1; j <= parts; ++j) {
+        int next = nb;
+        if (j < parts) {
+          const Vec2 q = pa + (pb - pa) * (double(j) / parts);
+          next = int(world.size());
+          cut.interior_points.push_back(q);
+          world.push_back(face.frame.to_world(q));
         }
+        cut.segments.push_back({prev, next});
+        degree.push_back(curve_degree[i]);
+        prev = next;
       }
-      cut.split_constraints = false;
-      cdt = mesh_polygon(cut);
-      // Never seen to miss the size bound; if it does, shorter pieces.
-      if (cdt.size_bound_met || piece < 0.05 * max_edge) break;
     }
+    cut.split_constraints = false;
+    cdt = mesh_polygon(cut);
+    PENUMBRA_CHECK_LE(longest_edge(cdt), max_edge * (1 + kSizeBoundSlack));
   }
 
   for (const CdtVertex& v : cdt.vertices) {

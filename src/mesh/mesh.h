@@ -73,7 +73,6 @@ struct UniformMeshStats {
   int rounds = 0;                            // meshing passes until faces agreed
   std::size_t shared_points = 0;             // boundary splits handed to neighbours
   std::size_t faces_with_boundary_kept = 0;  // meshed at last without boundary splitting
-  std::size_t halved_faces = 0;              // boundary halvings to meet max_edge (none seen)
 };
 Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* stats);
 

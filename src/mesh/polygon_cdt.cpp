@@ -177,6 +177,15 @@ int first_edge_point_number(const CdtInput& input, int edge) {
   return n;
 }
 
+double longest_edge(const CdtMesh& mesh) {
+  double longest = 0;
+  for (const CdtTriangle& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k)
+      longest = std::max(longest, length(mesh.vertices[std::size_t(t.v[std::size_t((k + 1) % 3)])].p -
+                                         mesh.vertices[std::size_t(t.v[std::size_t(k)])].p));
+  return longest;
+}
+
 CdtMesh mesh_polygon(const CdtInput& in) {
   const int n = int(in.outer.size());
   // Input points, numbered as cdt.h says.

@@ -23,9 +23,8 @@
 //     neighbours, without end) is meshed without splitting its boundary
 //     (CdtInput::split_constraints false), which ends the rounds; its
 //     triangles next to the boundary may then be skinnier than 20 degrees,
-//     never larger than max_edge (kPieceLength; should one be, its boundary
-//     pieces are halved, canonically as in step 2, with the same pieces of
-//     its neighbours).
+//     never larger than max_edge (cdt.h, kPieceLength: checked, a larger one
+//     is a bug).
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -74,8 +73,7 @@ double smallest_corner_degrees(const std::vector<Vec2>& poly) {
 
 namespace {
 
-// Rounds with Ruppert's boundary splitting (step 3), and all rounds (step 4
-// and halving). The cube and L-prism tests settle in one round, the comb
+// Rounds with Ruppert's boundary splitting (step 3), and all rounds (step 4). The cube and L-prism tests settle in one round, the comb
 // prism in up to four with splitting (with three, its last two faces keep
 // their boundary in the fourth, at the same 20.3-degree minimum). Around a
 // 4-degree cone apex the splits never settle, and after about 30 rounds
@@ -84,19 +82,13 @@ namespace {
 constexpr int kSplittingRounds = 3;
 constexpr int kMaxRounds = 8;
 
-// Boundary pieces are at most max_edge / sqrt(2) long, so that refinement for
-// size never splits them. A refinement point p that encroaches a piece ab of
-// length s (or falls outside the domain beyond it, Ruppert's lemma) sees ab at
-// 90 degrees or more, so min(|pa|, |pb|) <= s / sqrt(2); p is the
-// circumcentre of the bad triangle being refined, whose empty circle cannot
-// hold a or b, so its circumradius R <= s / sqrt(2) and its longest edge
-// <= 2R <= sqrt(2) s <= max_edge: the triangle was too skinny, not too large.
-// That keeps the rounds of step 3 few (with pieces of max_edge, cube faces
-// took up to 10 rounds to agree and ended with more boundary points than this
-// gives in one), and makes meshing without boundary splitting (step 4) safe
-// for the size bound (20,000 random star polygons met it; a face missing it
-// is still caught, by CdtMesh::size_bound_met).
-constexpr double kPieceLength = 0.70710678118654752;  // 1 / sqrt(2), in units of max_edge
+// Boundary pieces are at most kPieceLength * max_edge long (cdt.h), so that
+// refinement for size never splits them (a refinement point that encroaches
+// a piece comes from a triangle refined for its angle, not its size). That
+// keeps the rounds of step 3 few (with pieces of max_edge, cube faces took up
+// to 10 rounds to agree and ended with more boundary points than this gives
+// in one), and makes meshing without boundary splitting (step 4) keep the
+// size bound (20,000 random star polygons met it).
 
 bool lexicographic_less(const Vec3& a, const Vec3& b) {
   if (a.x != b.x) return a.x < b.x;
@@ -168,8 +160,8 @@ class UniformMesher {
       for (std::size_t f = 0; f < state.size(); ++f)
         if (state[f].dirty) dirty.push_back(int(f));
       if (dirty.empty()) break;
-      // After kSplittingRounds no round adds points but by halving, which
-      // converges; not settling is a bug, or geometry this was not made for.
+      // After kSplittingRounds no round adds points, so one more settles;
+      // not settling is a bug, or geometry this was not made for.
       PENUMBRA_CHECK_LT(round, kMaxRounds);
       stats.rounds = round + 1;
       const bool split_boundary = round < kSplittingRounds;
@@ -180,13 +172,12 @@ class UniformMesher {
         s.boundary_kept = !split_boundary;
       });
       // Sequential and in face order, so the points added do not depend on
-      // thread scheduling.
+      // thread scheduling. Every mesh meets the size bound: with boundary
+      // splitting always, without it because no boundary piece is longer
+      // than kPieceLength * max_edge (cdt.h; up to rounding, kSizeBoundSlack).
       for (int f : dirty) {
         share_steiner_points(f);
-        if (!state[f].cdt.size_bound_met) {
-          ++stats.halved_faces;
-          halve_boundary(f);
-        }
+        PENUMBRA_CHECK_LE(longest_edge(state[f].cdt), max_edge * (1 + kSizeBoundSlack));
       }
     }
     for (const FaceState& s : state) stats.faces_with_boundary_kept += s.boundary_kept;
@@ -263,8 +254,8 @@ class UniformMesher {
 
   // Adds p, a point on edge k of face f, to every edge of a neighbour it lies
   // on, and to f's edge k if it went to any (a point on an edge that no other
-  // face shares stays a Steiner point unless `always`).
-  void add_shared_point(int f, int k, const Vec3& p, bool always) {
+  // face shares stays a Steiner point).
+  void add_shared_point(int f, int k, const Vec3& p) {
     bool shared = false;
     for (int g : state[f].neighbors)
       for (std::size_t j = 0; j < scene.faces[g].vertices.size(); ++j)
@@ -272,7 +263,7 @@ class UniformMesher {
           add_point(g, int(j), p);
           shared = true;
         }
-    if ((shared || always) && add_point(f, k, p) && shared) ++stats.shared_points;
+    if (shared && add_point(f, k, p)) ++stats.shared_points;
   }
 
   // The points of edge k of face f from corner to corner.
@@ -298,16 +289,6 @@ class UniformMesher {
         for (int i = 1; i < pieces; ++i)
           add_point(f, k, split_point(breaks[j], breaks[j + 1], i, pieces));
       }
-    }
-  }
-
-  // Halving (step 4 of the file comment). The faces sharing a piece hold the
-  // same points along it, so they compute the same midpoints.
-  void halve_boundary(int f) {
-    for (int k = 0; k < int(scene.faces[f].vertices.size()); ++k) {
-      const std::vector<Vec3> chain = edge_chain(f, k);
-      for (std::size_t j = 0; j + 1 < chain.size(); ++j)
-        add_shared_point(f, k, split_point(chain[j], chain[j + 1], 1, 2), /*always=*/true);
     }
   }
 
@@ -344,8 +325,7 @@ class UniformMesher {
   void share_steiner_points(int f) {
     for (const CdtVertex& v : state[f].cdt.vertices)
       if (v.input < 0 && v.outer_edge >= 0)
-        add_shared_point(f, v.outer_edge, boundary_steiner_world(f, v.outer_edge, v.p),
-                         /*always=*/false);
+        add_shared_point(f, v.outer_edge, boundary_steiner_world(f, v.outer_edge, v.p));
   }
 
   Mesh assemble() const {

@@ -457,6 +457,48 @@ TEST(DiscontinuityMesh, NearlyParallelSegmentsFartherApartThanTheTolerance) {
                 0.3 * (1 + 1e-12));
 }
 
+// The triangulation's fallback (face_triangulation.cpp): refinement that
+// stops at its Steiner budget (1000 + 100 per input point + 20 area /
+// max_edge^2) meshes the face again without splitting constraints, its
+// critical edges cut into pieces at most kPieceLength * max_edge long (cdt.h),
+// which keeps the size bound. The input that reaches it: on a 2 m x 0.2 m
+// face, a zigzag of 400 pieces between two lines 5 cm apart, each corner
+// 1e-8 m from its line (50 snap tolerances: it stays a feature). The corners
+// are 4.75 mm apart, so the zigzag's parallel pieces (9.5 mm apart) are no
+// thin strip (narrower than max_edge / 8 = 7.8 mm), and each corner's gap to
+// its line is a feature 1e-8 wide that Ruppert's refinement grades up to
+// max_edge with about 150 Steiner points, more than the 100 the budget gives
+// per input point. Oracles: the face covered (check_mesh: element areas sum
+// to the face's), every segment on element edges of its degree (the lines
+// degree 1, the zigzag 2: an edge given the wrong degree fails this), no
+// element edge over max_edge (1e-12: rounding of the world coordinates; the
+// bound is what the fallback keeps). Tried: the fallback without cutting the
+// curves (each a constraint up to 1.96 m long) stops at its check of the
+// size bound; the curve degrees dropped to 2 fail check_mesh.
+TEST(DiscontinuityMesh, StoppedRefinementFallsBackWithoutSplittingConstraints) {
+  const double length_x = 2, max_edge = 0.0625, gap = 1e-8, y0 = 0.075, height = 0.05;
+  const int corners = 400;
+  const Scene s =
+      test::scene_of_polygons({in_plane({{0, 0}, {length_x, 0}, {length_x, 0.2}, {0, 0.2}})}, {0});
+  std::vector<CriticalSegment> segs{
+      segment(0, {0.02, y0}, {length_x - 0.02, y0}, 1),
+      segment(0, {0.02, y0 + height}, {length_x - 0.02, y0 + height}, 1)};
+  Vec2 prev{0.05, y0 + gap};
+  for (int i = 1; i <= corners; ++i) {
+    const Vec2 next{0.05 + (length_x - 0.1) * i / corners, i % 2 ? y0 + height - gap : y0 + gap};
+    segs.push_back(segment(0, prev, next, 2));
+    prev = next;
+  }
+  DiscontinuityMeshStats stats;
+  const Mesh m = discontinuity_mesh(s, segs, max_edge, &stats);
+  EXPECT_EQ(stats.faces_without_constraint_splitting, 1u);
+  check_mesh(s, segs, m);
+  for (const Element& e : m.elements)
+    for (int k = 0; k < 3; ++k)
+      EXPECT_LE(length(m.vertices[e.v[(k + 1) % 3]].position - m.vertices[e.v[k]].position),
+                max_edge * (1 + 1e-12));
+}
+
 // Regression: face 313 of the random test (seed 2024). Five segments leave
 // one point (after snapping) nearly along one line, two of them repeating
 // each other to 1e-12. Snapping leaves faces of three points of nearly

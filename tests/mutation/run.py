@@ -143,21 +143,27 @@ MUTATIONS = [
         "discontinuity mesher: meshing a face again without splitting constraints aborts",
         timeout=900),
     Mutation(
-        "mesher-fallback-retry-aborts",
+        "mesher-fallback-curves-uncut",
         "src/mesh/face_triangulation.cpp",
-        "      if (cdt.size_bound_met || piece < 0.05 * max_edge) break;\n",
-        "      if (cdt.size_bound_met || piece < 0.05 * max_edge) break;\n"
-        "      PENUMBRA_CHECK(false);\n",
-        "test_mesh", "*",
-        "discontinuity mesher: the fallback's retry with shorter constraint pieces aborts",
-        timeout=900),
+        "curve_on_boundary[i] ? 1 : std::max(1, int(std::ceil(length(pb - pa) / piece)));",
+        "curve_on_boundary[i] ? 1 : 1 + 0 * int(std::ceil(length(pb - pa) / piece));",
+        "test_mesh", "DiscontinuityMesh.StoppedRefinement*",
+        "discontinuity mesher: the fallback keeps each critical edge whole, however long"),
     Mutation(
-        "uniform-halving-aborts",
+        "mesher-fallback-degrees-lost",
+        "src/mesh/face_triangulation.cpp",
+        "        degree.push_back(curve_degree[i]);",
+        "        degree.push_back(2 + 0 * curve_degree[i]);",
+        "test_mesh", "DiscontinuityMesh.StoppedRefinement*",
+        "discontinuity mesher: the fallback's element edges on curves all degree 2"),
+    Mutation(
+        "uniform-boundary-pieces-too-long",
         "src/mesh/uniform_mesher.cpp",
-        "          ++stats.halved_faces;",
-        "          PENUMBRA_CHECK(false);",
+        "std::max(1, int(std::ceil(len / (kPieceLength * max_edge))));",
+        "std::max(1, int(std::ceil(len / (2 * kPieceLength * max_edge))));",
         "test_mesh", "UniformMesh.*",
-        "uniform mesher: halving a face's boundary pieces to meet max_edge aborts",
+        "uniform mesher: boundary pieces up to sqrt(2) max_edge, which meshing without boundary "
+        "splitting (step 4) keeps as element edges",
         timeout=900),
     Mutation(
         "box-hidden-without-edge-crossing",
