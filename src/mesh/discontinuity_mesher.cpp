@@ -62,7 +62,7 @@
 // without splitting constraints, which keeps the size bound and gives up the
 // angle bound next to them
 // (DiscontinuityMeshStats::faces_without_constraint_splitting; no face in
-// the tests and benchmarks).
+// the benchmarks, one made for it in the tests).
 //
 // Why 1e-10 of the face diameter: rounding errors of the critical-segment
 // computation are about 1e-15 relative (1e-12 at grazing wedges), so misses

@@ -100,8 +100,9 @@ struct DiscontinuityMeshStats {
   int snap_rounds = 0;              // most arrangement passes of one face (1: nothing to snap)
   std::size_t unsnapped_faces = 0;  // faces still violating the tolerance after the last pass
   // Faces meshed again without splitting constraints, after Delaunay
-  // refinement reached its Steiner budget (discontinuity_mesher.cpp; none
-  // seen since thin parts are left unrefined for angle).
+  // refinement reached its Steiner budget (discontinuity_mesher.cpp; none in
+  // the benchmarks and shipped scenes since thin parts are left unrefined
+  // for angle, one in DiscontinuityMesh.StoppedRefinement*).
   std::size_t faces_without_constraint_splitting = 0;
   // Delaunay refinement of the other faces (mesh/cdt.h,
   // refine_outside_thin_parts): vertices it added; elements in thin parts
