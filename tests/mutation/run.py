@@ -143,21 +143,27 @@ MUTATIONS = [
         "discontinuity mesher: meshing a face again without splitting constraints aborts",
         timeout=900),
     Mutation(
-        "mesher-fallback-retry-aborts",
+        "mesher-fallback-curves-uncut",
         "src/mesh/face_triangulation.cpp",
-        "      if (cdt.size_bound_met || piece < 0.05 * max_edge) break;\n",
-        "      if (cdt.size_bound_met || piece < 0.05 * max_edge) break;\n"
-        "      PENUMBRA_CHECK(false);\n",
-        "test_mesh", "*",
-        "discontinuity mesher: the fallback's retry with shorter constraint pieces aborts",
-        timeout=900),
+        "curve_on_boundary[i] ? 1 : std::max(1, int(std::ceil(length(pb - pa) / piece)));",
+        "curve_on_boundary[i] ? 1 : 1 + 0 * int(std::ceil(length(pb - pa) / piece));",
+        "test_mesh", "DiscontinuityMesh.StoppedRefinement*",
+        "discontinuity mesher: the fallback keeps each critical edge whole, however long"),
     Mutation(
-        "uniform-halving-aborts",
+        "mesher-fallback-degrees-lost",
+        "src/mesh/face_triangulation.cpp",
+        "        degree.push_back(curve_degree[i]);",
+        "        degree.push_back(2 + 0 * curve_degree[i]);",
+        "test_mesh", "DiscontinuityMesh.StoppedRefinement*",
+        "discontinuity mesher: the fallback's element edges on curves all degree 2"),
+    Mutation(
+        "uniform-boundary-pieces-too-long",
         "src/mesh/uniform_mesher.cpp",
-        "          ++stats.halved_faces;",
-        "          PENUMBRA_CHECK(false);",
+        "std::max(1, int(std::ceil(len / (kPieceLength * max_edge))));",
+        "std::max(1, int(std::ceil(len / (2 * kPieceLength * max_edge))));",
         "test_mesh", "UniformMesh.*",
-        "uniform mesher: halving a face's boundary pieces to meet max_edge aborts",
+        "uniform mesher: boundary pieces up to sqrt(2) max_edge, which meshing without boundary "
+        "splitting (step 4) keeps as element edges",
         timeout=900),
     Mutation(
         "box-hidden-without-edge-crossing",
@@ -267,7 +273,7 @@ MUTATIONS = [
         "under a tilted face the rings are offset by the gap at its first vertex everywhere"),
     Mutation(
         "ev-wedges-of-emitter-vertex-0-dropped",
-        "src/discontinuity/critical.cpp",
+        "src/discontinuity/critical_wedges.cpp",
         "for (int j = 0; j < n; ++j) {\n      const Vec3& apex = e.vertices[std::size_t(j)];",
         "for (int j = 1; j < n; ++j) {\n      const Vec3& apex = e.vertices[std::size_t(j)];",
         "test_pipeline", "DiscontinuityPipeline.OneViewPerCellOnEveryFaceOfTheShippedScenes",
@@ -309,7 +315,7 @@ MUTATIONS = [
         "every third piece of each EEE polyline left out"),
     Mutation(
         "eee-occluder-order-reversed",
-        "src/discontinuity/eee.cpp",
+        "src/discontinuity/eee_tracing.cpp",
         "if (!(l.la > 0 && l.lb > l.la)) return false;",
         "if (!(l.la > 0 && l.lb < l.la)) return false;",
         "test_discontinuity", "EeeEvents.*",
@@ -337,16 +343,16 @@ MUTATIONS = [
         "an element crossing the tangent plane is taken for hidden when no sample fell in front"),
     Mutation(
         "eee-proof-range",
-        "src/discontinuity/eee.cpp",
+        "src/discontinuity/eee_visibility.cpp",
         "lo = std::max(0.0, std::min(u0, u1) - kProofMargin);\n"
-        "    hi = std::min(1.0, std::max(u0, u1) + kProofMargin);",
+        "  hi = std::min(1.0, std::max(u0, u1) + kProofMargin);",
         "lo = std::max(0.0, u0 - kProofMargin);\n"
-        "    hi = std::min(1.0, u0 + 0 * u1 + kProofMargin);",
+        "  hi = std::min(1.0, u0 + 0 * u1 + kProofMargin);",
         "test_discontinuity", "EeeEvents.CullsLeaveTheSegmentsOfRandomClutter",
         "the EEE triple proof takes a piece's lines to meet a at u_a(t0) only, not up to u_a(t1)"),
     Mutation(
         "eee-shaft-three-corners",
-        "src/discontinuity/eee.cpp",
+        "src/discontinuity/eee_visibility.cpp",
         "  for (int i = 0; i < 2; ++i)\n    for (int j = 0; j < 2; ++j) {",
         "  for (int i = 0; i < 1; ++i)\n    for (int j = 0; j < 2; ++j) {",
         "test_discontinuity", "EeeEvents.CullsLeaveTheSegmentsOfRandomClutter",
