@@ -65,17 +65,17 @@ MUTATIONS = [
     Mutation(
         "visible-fraction-unweighted",
         "src/transport/transport.cpp",
-        "      double w = detail::kernel_weight(x, n, y, tn);\n      if (w == 0) continue;",
-        "      double w = detail::kernel_weight(x, n, y, tn) > 0 ? 1.0 : 0.0;\n"
-        "      if (w == 0) continue;",
+        "    const double w = detail::kernel_weight(x, n, y, tn);\n    if (w == 0) return;",
+        "    const double w = detail::kernel_weight(x, n, y, tn) > 0 ? 1.0 : 0.0;\n"
+        "    if (w == 0) return;",
         "test_transport", "VisibleFraction.*",
         "constant elements: the visible fraction counts rays without their kernel weight"),
     Mutation(
         "node-moments-unweighted",
         "src/transport/higher_order_transport.cpp",
-        "      double w = detail::kernel_weight(x, n, y, tn);\n      if (w == 0) continue;",
-        "      double w = detail::kernel_weight(x, n, y, tn) > 0 ? 1.0 : 0.0;\n"
-        "      if (w == 0) continue;",
+        "    const double w = detail::kernel_weight(x, n, y, tn);\n    if (w == 0) return;",
+        "    const double w = detail::kernel_weight(x, n, y, tn) > 0 ? 1.0 : 0.0;\n"
+        "    if (w == 0) return;",
         "test_transport", "VisibleFraction.*",
         "P1 and P2 elements: the occluded moments count rays without their kernel weight"),
     Mutation(
