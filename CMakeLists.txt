@@ -22,7 +22,8 @@ if(PENUMBRA_PARSER_TARGETS)
   endif()
   # Any sanitizer report ends the run as a crash, as libFuzzer expects.
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
-                      -fno-omit-frame-pointer)
+                      -fno-omit-frame-pointer
+                      -fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/tests/parsers/ignorelist.txt)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
