@@ -7,7 +7,9 @@ packages=(cmake ninja-build g++ pkgconf ccache
           libtinyobjloader-dev libtinygltf-dev libopenexr-dev libstb-dev libcli11-dev libgtest-dev
           libbenchmark-dev
           pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
-          chromium chromium-driver)  # headless Chromium for the viewer's test
+          chromium chromium-driver   # headless Chromium for the viewer's test
+          clang libclang-rt-14-dev llvm)  # the parser targets (preset `parsers`): clang 14,
+                                          # libFuzzer, llvm-symbolizer for their reports
 missing=()
 # Node and npm build the viewer (viewer/CMakeLists.txt); a Node installed
 # otherwise (nodesource, nvm) is used as it is.

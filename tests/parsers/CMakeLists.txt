@@ -14,7 +14,7 @@ set(parser_library_json penumbra_scene)
 set(parser_library_gltf penumbra_scene)
 set(parser_library_points penumbra_output)
 set(parser_library_solution penumbra_output)
-set(parser_library_mesh penumbra_mesh)
+set(parser_library_mesh penumbra_mesh TBB::tbb)
 # Seed inputs, by folder and the ending of the files taken from it: the
 # target's own folder of tests/data/parsers/ (whole inputs, several files
 # joined by `%%` lines, and every input a long run found a defect with),
@@ -35,6 +35,9 @@ foreach(input ${parser_inputs})
     target_link_libraries(parse_${input} PRIVATE ${lib})
     target_include_directories(parse_${input} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
     target_link_options(parse_${input} PRIVATE -fsanitize=fuzzer)
+    # The seeds for tests/parsers/short_runs.sh, one argument a line.
+    string(REPLACE ";" "\n" seed_lines "${parser_seeds_${input}}")
+    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/parse_${input}.seeds "${seed_lines}\n")
   endif()
   if(PENUMBRA_BUILD_TESTS)
     add_executable(replay_${input} ${input}_input.cpp replay.cpp)

@@ -5,7 +5,12 @@
 // default element size. Either may refuse with InputError; otherwise each
 // mesh must cover every face exactly: its elements' areas sum to the
 // face's. Scenes of more than kMaxFaces faces are skipped, so that one
-// input stays a small job.
+// input stays a small job. The meshers run on one thread: TBB's splitting
+// of their loops (instrumented header code) would otherwise cover edges by
+// counts that vary from run to run, and so would the corpus a run keeps,
+// which tests/parsers/short_runs.sh needs to be the same every time.
+#include <tbb/global_control.h>
+
 #include "discontinuity/critical.h"
 #include "mesh/mesh.h"
 #include "parsers/parser_input.h"
@@ -30,6 +35,7 @@ void check_covers(const penumbra::scene::Scene& s, const penumbra::mesh::Mesh& m
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace penumbra;
+  static const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
   static const parsers::InputFolder folder;
   const std::string path = folder.write(data, size, {"scene.obj", "scene.mtl"}).string();
   return parsers::expect_value_or_input_error(
