@@ -37,10 +37,21 @@ namespace penumbra::parsers {
 constexpr std::string_view kFileSeparator = "\n%%\n";
 
 // A folder under $TMPDIR (or /tmp) for the files of one input, removed when
-// the process ends normally.
+// the process ends normally. PENUMBRA_PARSER_FOLDER names it instead
+// (created if missing): the loaders read the path and put it in their
+// messages, so that a random name changes the comparisons libFuzzer
+// learns from, and with them the inputs; tests/parsers/short_runs.sh sets
+// a fixed one, relative to the source tree, so that its runs make the same
+// inputs every time and in every clone.
 class InputFolder {
  public:
   InputFolder() {
+    const char* fixed = std::getenv("PENUMBRA_PARSER_FOLDER");
+    if (fixed && *fixed) {
+      folder = fixed;
+      std::filesystem::create_directories(folder);
+      return;
+    }
     const char* tmp = std::getenv("TMPDIR");
     std::string pattern = std::string(tmp && *tmp ? tmp : "/tmp") + "/penumbra-parser-XXXXXX";
     PENUMBRA_CHECK(mkdtemp(pattern.data()) != nullptr);

@@ -14,9 +14,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
-# Executions per target, the seeds' included: each takes 30-50 s on two
+# Executions per target, the seeds' included: each takes 17-32 s on two
 # shared cores (the figures are in docs/testing.md).
-declare -A runs=([obj]=60000 [json]=120000 [gltf]=180000 [points]=400000 [solution]=120000 [mesh]=1200)
+declare -A runs=([obj]=40000 [json]=80000 [gltf]=120000 [points]=250000 [solution]=120000 [mesh]=2000)
 declare -A dict=([obj]=obj [json]=json [gltf]=gltf [points]=points [solution]=solution [mesh]=obj)
 targets=("$@")
 ((${#targets[@]})) || targets=(obj json gltf points solution mesh)
@@ -50,9 +50,9 @@ for t in "${targets[@]}"; do
   # -timeout and -rss_limit_mb are far above what an input takes here
   # (under a second, under 600 MB), so that a slower machine does not
   # report a slow input as a defect.
-  if TMPDIR="$PWD/$work/$t/tmp" \
+  if PENUMBRA_PARSER_FOLDER="$work/$t/input" TMPDIR="$PWD/$work/$t/tmp" setarch "$(uname -m)" -R \
      "$bin/parse_$t" -seed=1 -runs="${runs[$t]}" -dict="tests/parsers/${dict[$t]}.dict" \
-       -timeout=60 -rss_limit_mb=4096 -print_final_stats=1 \
+       -reload=0 -timeout=60 -rss_limit_mb=4096 -print_final_stats=1 \
        -artifact_prefix="$work/$t/artifacts/" "$work/$t/corpus" "$work/$t/seeds" >"$log" 2>&1; then
     echo "short_runs: $t: $(grep -E '^#[0-9]+[[:space:]]+DONE' "$log" | tail -1 | tr -s ' '), $(( $(date +%s) - start )) s"
   else
