@@ -27,6 +27,12 @@ done
 cmake --preset parsers >/dev/null
 cmake --build --preset parsers
 
+# Address randomisation off, so that a run makes the same inputs each time;
+# where the kernel or a container refuses (personality is often filtered),
+# the runs go on with it, deterministic in their inputs but for that.
+norandom=(setarch "$(uname -m)" -R)
+"${norandom[@]}" true 2>/dev/null || norandom=()
+
 bin=build/parsers/tests/parsers
 work=build/parsers/short_runs
 failed=()
@@ -50,7 +56,7 @@ for t in "${targets[@]}"; do
   # -timeout and -rss_limit_mb are far above what an input takes here
   # (under a second, under 600 MB), so that a slower machine does not
   # report a slow input as a defect.
-  if PENUMBRA_PARSER_FOLDER="$work/$t/input" TMPDIR="$PWD/$work/$t/tmp" setarch "$(uname -m)" -R \
+  if PENUMBRA_PARSER_FOLDER="$work/$t/input" TMPDIR="$PWD/$work/$t/tmp" "${norandom[@]}" \
      "$bin/parse_$t" -seed=1 -runs="${runs[$t]}" -dict="tests/parsers/${dict[$t]}.dict" \
        -reload=0 -timeout=60 -rss_limit_mb=4096 -print_final_stats=1 \
        -artifact_prefix="$work/$t/artifacts/" "$work/$t/corpus" "$work/$t/seeds" >"$log" 2>&1; then
