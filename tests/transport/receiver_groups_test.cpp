@@ -110,9 +110,9 @@ TEST(ReceiverGroups, PartitionThePointsByFace) {
 // times the distance: the point walk's criterion written out here), and
 // seen whole: the factor-weighted part of the group links that 64 rays per
 // (point, link) find blocked is pinned. On a generated 300-face office at
-// max-edge 1 m (every eighth group; the Cornell box is too small for a
-// group to link anything: a group's radius must be at most half the
-// tolerance times the distance). Measured: 693 groups, 26,171 (point,
+// max-edge 1 m (every eighth group; the Cornell box at max-edge 0.1 links
+// nothing by groups: a group's radius must be at most half the tolerance
+// times the distance). Measured: 693 groups, 26,171 (point,
 // link) pairs checked, 0.082% of their factor blocked (0.25% with half the
 // group's rays, kGroupRays). Bound 0.15%: the measured share with a margin of
 // 1.8, under the 0.2% the operator may differ from the dense one.
