@@ -19,6 +19,22 @@
 namespace penumbra::discontinuity::detail {
 namespace {
 
+// The segment every curve of one wedge starts from: its kind and sources,
+// degree 1 where an edge of the other side lies in the wedge's plane
+// (Heckbert's figure 6: the two events coincide and the radiosity's
+// derivative jumps), 2 otherwise.
+CriticalSegment wedge_prototype(CurveKind kind, bool coincident, int emitter, int occluder, int vertex,
+                                int edge) {
+  CriticalSegment proto;
+  proto.degree = coincident ? 1 : 2;
+  proto.emitter = emitter;
+  proto.kind = kind;
+  proto.occluder = occluder;
+  proto.vertex = vertex;
+  proto.edge = edge;
+  return proto;
+}
+
 // The ranges of s in [0, 1] where occluder vertex v is on its object's
 // silhouette seen from D(s) = d0 + s (d1 - d0): where one of its edges is a
 // silhouette edge. Elsewhere the lines through v from the emitter edge pass
@@ -182,14 +198,9 @@ class UnitRunner {
             break;
           }
         }
-        CriticalSegment proto;
-        proto.degree = group_j >= 0 ? 1 : 2;
-        proto.emitter = unit.emitter;
-        proto.kind = CurveKind::kEV;
-        proto.occluder = edge.face;
-        proto.vertex = j;
-        proto.edge = edge.index;
-        jobs.push_back({std::move(w), proto, group_j, id, {}, 0});
+        jobs.push_back({std::move(w),
+                        wedge_prototype(CurveKind::kEV, group_j >= 0, unit.emitter, edge.face, j, edge.index),
+                        group_j, id, {}, 0});
       }
     }
 
@@ -221,14 +232,9 @@ class UnitRunner {
             break;
           }
         }
-        CriticalSegment proto;
-        proto.degree = group_k >= 0 ? 1 : 2;
-        proto.emitter = unit.emitter;
-        proto.kind = CurveKind::kVE;
-        proto.occluder = v.face;
-        proto.vertex = v.index;
-        proto.edge = jj;
-        jobs.push_back({std::move(w), proto, group_k >= 0 ? jj : -1, group_k, {}, 0});
+        jobs.push_back({std::move(w),
+                        wedge_prototype(CurveKind::kVE, group_k >= 0, unit.emitter, v.face, v.index, jj),
+                        group_k >= 0 ? jj : -1, group_k, {}, 0});
       }
     }
   }
