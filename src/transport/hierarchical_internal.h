@@ -293,8 +293,11 @@ class RowBuilder {
 
   // The walk of group g (number `index`, which seeds its rays), whose
   // points are `receivers` (receiver_groups.cpp).
+  // With `from` (the walk of a group that holds g's points): g's walk
+  // starts from what that one left, and keeps its links.
   GroupWalk walk_group(const ReceiverGroup& g, int index, const std::vector<Receiver>& receivers,
-                       const Walker& walker, const ContributionScale* scale) const;
+                       const Walker& walker, const ContributionScale* scale,
+                       const GroupWalk* from = nullptr) const;
 
  private:
   const scene::Scene& s;
@@ -317,9 +320,16 @@ class RowBuilder {
 };
 
 // The receiver groups of the collocation points (`point`, `face` per row;
-// `row_element` an element of the mesh that each lies on).
+// `row_element` an element of the mesh that each lies on): the first
+// planar node of at most `elements` elements down every branch of the tree.
 std::vector<ReceiverGroup> receiver_groups(const scene::Scene& s, const Hierarchy& h,
                                            const std::vector<Vec3>& point, const std::vector<int>& face,
-                                           const std::vector<int>& row_element);
+                                           const std::vector<int>& row_element,
+                                           int elements = kGroupElements);
+
+// The outer groups that hold them (a wall, a floor): planar nodes of at
+// most this many elements, whose walk their groups start from. (Measured
+// on the 3,000-face office: 86.5 CPU s with outer groups, 92.7 s without.)
+constexpr int kOuterGroupElements = 256;
 
 }  // namespace penumbra::transport::detail

@@ -25,7 +25,9 @@
 // of the tree, so the far field's cost is divided among its points (Smits,
 // Arvo and Greenberg 1994 and Sillion 1995 cluster receivers as well as
 // sources; here the receiver clusters stop at small planar nodes, so every
-// point keeps its own exact factor and near field).
+// point keeps its own exact factor and near field). Groups come in two
+// levels: the outer groups (walls, floors: kOuterGroupElements) walk
+// first, and the groups inside each start from what it left.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -68,7 +70,7 @@ constexpr double kGroupReach = 0.5;
 
 std::vector<ReceiverGroup> receiver_groups(const scene::Scene& s, const Hierarchy& h,
                                            const std::vector<Vec3>& point, const std::vector<int>& face,
-                                           const std::vector<int>& row_element) {
+                                           const std::vector<int>& row_element, int elements) {
   std::vector<int> group_of(h.order.size(), -1);  // per element
   std::vector<int> roots;
   if (!h.nodes.empty()) {
@@ -77,7 +79,7 @@ std::vector<ReceiverGroup> receiver_groups(const scene::Scene& s, const Hierarch
       const int b = stack.back();
       stack.pop_back();
       const Hierarchy::Node& node = h.nodes[std::size_t(b)];
-      if (node.face >= 0 && node.end - node.begin <= kGroupElements) {
+      if (node.face >= 0 && node.end - node.begin <= elements) {
         for (int k = node.begin; k < node.end; ++k) group_of[std::size_t(h.order[std::size_t(k)])] = int(roots.size());
         roots.push_back(b);
         continue;
@@ -221,7 +223,8 @@ bool Walker::hidden_from_group(const ReceiverGroup& g, const Hierarchy::Node& no
 }
 
 GroupWalk RowBuilder::walk_group(const ReceiverGroup& g, int index, const std::vector<Receiver>& receivers,
-                                 const Walker& walker, const ContributionScale* scale) const {
+                                 const Walker& walker, const ContributionScale* scale,
+                                 const GroupWalk* from) const {
   raytrace::set_ray_thread_flags();
   Rng rng(Rng::mix(0x5BD1E9955BD1E995ULL ^ o.seed) ^ Rng::mix(std::uint64_t(index) + 1));
   GroupWalk out;
@@ -229,6 +232,12 @@ GroupWalk RowBuilder::walk_group(const ReceiverGroup& g, int index, const std::v
   occluders.fill(-1);
   const std::size_t points = receivers.size();
   std::vector<int> stack{0};
+  if (from) {
+    // What the enclosing group decided holds for this one's points.
+    out.links = from->links;
+    occluders = from->occluders;
+    stack.assign(from->start.rbegin(), from->start.rend());
+  }
   while (!stack.empty()) {
     const int b = stack.back();
     stack.pop_back();

@@ -56,6 +56,20 @@ struct GroupedScene {
                            m.elements[e].face});
     }
     groups = receiver_groups(s, *h, point, face, row_element);
+    outer = receiver_groups(s, *h, point, face, row_element, kOuterGroupElements);
+    std::vector<int> outer_of_row(point.size(), -1);
+    for (std::size_t q = 0; q < outer.size(); ++q)
+      for (int i : outer[q].rows) outer_of_row[std::size_t(i)] = int(q);
+    for (const ReceiverGroup& g : groups) outer_of.push_back(outer_of_row[std::size_t(g.rows[0])]);
+  }
+  // Group gi's walk as the operator makes it: from its outer group's walk
+  // when that holds more points than gi.
+  GroupWalk walk(std::size_t gi) const {
+    const ReceiverGroup& g = groups[gi];
+    const ReceiverGroup& q = outer[std::size_t(outer_of[gi])];
+    if (q.rows.size() == g.rows.size()) return rows.walk_group(g, int(gi), of(g), walker, nullptr);
+    const GroupWalk w = rows.walk_group(q, int(groups.size()) + outer_of[gi], of(q), walker, nullptr);
+    return rows.walk_group(g, int(gi), of(g), walker, nullptr, &w);
   }
   std::vector<Receiver> of(const ReceiverGroup& g) const {
     std::vector<Receiver> out;
@@ -82,7 +96,8 @@ struct GroupedScene {
   RowBuilder rows;
   std::vector<Vec3> point;
   std::vector<Receiver> receivers;
-  std::vector<ReceiverGroup> groups;
+  std::vector<ReceiverGroup> groups, outer;
+  std::vector<int> outer_of;  // per group
 };
 
 // Every point belongs to one group, on the group's face, inside its sphere
@@ -103,6 +118,12 @@ TEST(ReceiverGroups, PartitionThePointsByFace) {
     for (const Vec3& c : g.corners) EXPECT_NEAR(f.frame.height(c), 0, 1e-12);
   }
   for (int k : seen) EXPECT_EQ(k, 1);
+  // Every group lies in one outer group, on its face.
+  for (std::size_t gi = 0; gi < t.groups.size(); ++gi) {
+    const ReceiverGroup& q = t.outer[std::size_t(t.outer_of[gi])];
+    EXPECT_EQ(q.face, t.groups[gi].face);
+    for (int i : t.groups[gi].rows) EXPECT_NE(std::find(q.rows.begin(), q.rows.end(), i), q.rows.end());
+  }
 }
 
 // A node a group links for all its points must be one each point would
@@ -112,10 +133,12 @@ TEST(ReceiverGroups, PartitionThePointsByFace) {
 // (point, link) find blocked is pinned. On a generated 300-face office at
 // max-edge 1 m (every eighth group; the Cornell box at max-edge 0.1 links
 // nothing by groups: a group's radius must be at most half the tolerance
-// times the distance). Measured: 693 groups, 26,171 (point,
-// link) pairs checked, 0.082% of their factor blocked (0.25% with half the
-// group's rays, kGroupRays). Bound 0.15%: the measured share with a margin of
-// 1.8, under the 0.2% the operator may differ from the dense one.
+// times the distance). Each group walks as the operator walks it, from
+// its outer group's walk. Measured: 693 groups, 26,418 (point, link) pairs
+// checked, 0.059% of their factor blocked (0.082% with groups of one
+// level; 0.25% with half the group's rays, kGroupRays). Bound 0.15%: the
+// one-level share with a margin of 1.8, under the 0.2% the operator may
+// differ from the dense one.
 // What the group links of every `stride`-th group of t come to, checked
 // point by point: the point walk's link criterion (expectations), and the
 // factor-weighted share that 64 rays per (point, link) find blocked.
@@ -128,7 +151,7 @@ LinkCheck check_group_links(const GroupedScene& t, std::size_t stride) {
   LinkCheck c;
   for (std::size_t gi = 0; gi < t.groups.size(); gi += stride) {
     const ReceiverGroup& g = t.groups[gi];
-    const GroupWalk w = t.rows.walk_group(g, int(gi), t.of(g), t.walker, nullptr);
+    const GroupWalk w = t.walk(gi);
     for (int b : w.links) {
       const Hierarchy::Node& node = t.h->nodes[std::size_t(b)];
       for (int i : g.rows) {
