@@ -173,7 +173,8 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
       for (std::size_t e = 0; e < elements; ++e)
         for (int k = 0; k < h->per_element; ++k) {
           const int i = dofs->dof_of(e, k);
-          if (row_element[std::size_t(i)] < 0) row_element[std::size_t(i)] = int(e);
+          if (row_element[std::size_t(i)] < 0 && mesh.elements[e].face == points.face[std::size_t(i)])
+            row_element[std::size_t(i)] = int(e);
         }
     } else {
       for (int i = 0; i < n; ++i) row_element[std::size_t(i)] = i;
@@ -186,6 +187,8 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
     for (std::size_t g = 0; g < outer.size(); ++g)
       for (int i : outer[g].rows) outer_of_row[std::size_t(i)] = int(g);
     inner.resize(outer.size());
+    // (A point on no element of its own face, which no mesh makes, stays
+    // out of every group and walks alone.)
     for (std::size_t g = 0; g < groups.size(); ++g)
       inner[std::size_t(outer_of_row[std::size_t(groups[g].rows[0])])].push_back(int(g));
   }
@@ -299,6 +302,15 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
         t.matrix_rays += outer_rays[q];
         st.group_hidden += outer_hidden[q];
       }
+      std::vector<int> alone;
+      for (int i = 0; i < n; ++i)
+        if (group_of_row[std::size_t(i)] < 0) alone.push_back(i);
+      tbb::parallel_for(0, int(alone.size()), [&](int k) {
+        const int i = alone[std::size_t(k)];
+        used[std::size_t(i)] = rows.build(i, receivers[std::size_t(i)], weighted, weights,
+                                          h->links[std::size_t(i)], h->entries[std::size_t(i)]);
+        progress.advance();
+      });
     } else {
       tbb::parallel_for(0, n, [&](int i) {
         used[std::size_t(i)] = rows.build(i, receivers[std::size_t(i)], weighted, weights,

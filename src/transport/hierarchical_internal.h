@@ -320,7 +320,8 @@ class RowBuilder {
 };
 
 // The receiver groups of the collocation points (`point`, `face` per row;
-// `row_element` an element of the mesh that each lies on): the first
+// `row_element` an element of its face that each lies on, -1 for none: such
+// a point belongs to no group): the first
 // planar node of at most `elements` elements down every branch of the tree.
 std::vector<ReceiverGroup> receiver_groups(const scene::Scene& s, const Hierarchy& h,
                                            const std::vector<Vec3>& point, const std::vector<int>& face,

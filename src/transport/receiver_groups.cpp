@@ -90,6 +90,7 @@ std::vector<ReceiverGroup> receiver_groups(const scene::Scene& s, const Hierarch
   }
   std::vector<ReceiverGroup> groups(roots.size());
   for (std::size_t i = 0; i < point.size(); ++i) {
+    if (row_element[i] < 0) continue;  // on no element of its face: walks alone
     const int g = group_of[std::size_t(row_element[i])];
     groups[std::size_t(g)].rows.push_back(int(i));
   }
