@@ -141,8 +141,7 @@ bool box_hidden_by_polygon(const Vec3& x, const Bounds3& box, const Frame& f,
   std::array<Vec3, 8> corner3;
   std::array<double, 8> height;
   for (int k = 0; k < 8; ++k) {
-    corner3[std::size_t(k)] = {(k & 1) ? box.hi.x : box.lo.x, (k & 2) ? box.hi.y : box.lo.y,
-                               (k & 4) ? box.hi.z : box.lo.z};
+    corner3[std::size_t(k)] = box.corner(k);
     height[std::size_t(k)] = f.height(corner3[std::size_t(k)]);
     if (!(side * height[std::size_t(k)] < -margin)) return false;  // not wholly beyond the plane
   }
@@ -152,8 +151,8 @@ bool box_hidden_by_polygon(const Vec3& x, const Bounds3& box, const Frame& f,
   return hull_inside_polygon(projected, local, margin);
 }
 
-bool polygon_hidden_by_polygon(const std::vector<Vec3>& from, const std::vector<Vec3>& target,
-                               const Frame& f, const std::vector<Vec2>& local, double margin) {
+bool polygon_hidden_by_polygon(std::span<const Vec3> from, std::span<const Vec3> target, const Frame& f,
+                               const std::vector<Vec2>& local, double margin) {
   if (local.size() < 3 || from.empty() || target.empty()) return false;
   std::vector<double> hf(from.size()), ht(target.size());
   const double side = f.height(from[0]) > 0 ? 1.0 : -1.0;

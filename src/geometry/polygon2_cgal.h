@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <span>
 #include <vector>
 
 #include "geometry/polygon.h"
@@ -47,7 +48,7 @@ bool box_hidden_by_polygon(const Vec3& x, const Bounds3& box, const Frame& f,
 // the hull of its points' crossings). So the polygon alone hides the whole
 // of `target` from the whole of `from` (an emitter from an occluder behind a
 // wall).
-bool polygon_hidden_by_polygon(const std::vector<Vec3>& from, const std::vector<Vec3>& target,
-                               const Frame& f, const std::vector<Vec2>& local, double margin);
+bool polygon_hidden_by_polygon(std::span<const Vec3> from, std::span<const Vec3> target, const Frame& f,
+                               const std::vector<Vec2>& local, double margin);
 
 }  // namespace penumbra

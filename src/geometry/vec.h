@@ -98,6 +98,8 @@ struct Bounds3 {
   }
   bool empty() const { return lo.x > hi.x; }
   Vec3 diagonal() const { return hi - lo; }
+  // Corner k in 0..7: bit 0 picks hi.x over lo.x, bit 1 hi.y, bit 2 hi.z.
+  Vec3 corner(int k) const { return {(k & 1) ? hi.x : lo.x, (k & 2) ? hi.y : lo.y, (k & 4) ? hi.z : lo.z}; }
   bool overlaps(const Bounds3& b) const {
     return lo.x <= b.hi.x && b.lo.x <= hi.x && lo.y <= b.hi.y && b.lo.y <= hi.y &&
            lo.z <= b.hi.z && b.lo.z <= hi.z;

@@ -159,14 +159,10 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
   std::vector<Receiver> receivers(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) receivers[std::size_t(i)] = receiver(i);
 
-  // Receiver groups (receiver_groups.cpp): each row's element, then the
-  // groups and their receivers.
-  // Two levels: groups of at most kGroupElements elements, inside outer
-  // groups of at most kOuterGroupElements, whose walk the inner ones start
-  // from.
-  std::vector<detail::ReceiverGroup> groups, outer;
-  std::vector<std::vector<int>> inner;  // per outer group, its groups
-  std::vector<int> group_of_row(static_cast<std::size_t>(n), -1);
+  // Receiver groups (receiver_groups.cpp), of two levels: each row's
+  // element, then the groups.
+  detail::ReceiverGroups groups;
+  groups.group_of_row.assign(std::size_t(n), -1);
   if (o.receiver_groups) {
     std::vector<int> row_element(static_cast<std::size_t>(n), -1);
     if (dofs) {
@@ -180,33 +176,7 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
       for (int i = 0; i < n; ++i) row_element[std::size_t(i)] = i;
     }
     groups = detail::receiver_groups(s, *h, points.point, points.face, row_element);
-    outer = detail::receiver_groups(s, *h, points.point, points.face, row_element, detail::kOuterGroupElements);
-    for (std::size_t g = 0; g < groups.size(); ++g)
-      for (int i : groups[g].rows) group_of_row[std::size_t(i)] = int(g);
-    std::vector<int> outer_of_row(static_cast<std::size_t>(n), -1);
-    for (std::size_t g = 0; g < outer.size(); ++g)
-      for (int i : outer[g].rows) outer_of_row[std::size_t(i)] = int(g);
-    inner.resize(outer.size());
-    // (A point on no element of its own face, which no mesh makes, stays
-    // out of every group and walks alone.)
-    for (std::size_t g = 0; g < groups.size(); ++g)
-      inner[std::size_t(outer_of_row[std::size_t(groups[g].rows[0])])].push_back(int(g));
   }
-  auto group_receivers = [&](const detail::ReceiverGroup& g) {
-    std::vector<Receiver> out;
-    out.reserve(g.rows.size());
-    for (int i : g.rows) out.push_back(receivers[std::size_t(i)]);
-    return out;
-  };
-  // The walk of outer group q (none if it is its one inner group), seeded
-  // apart from the inner groups'.
-  auto outer_walk = [&](int q, const Walker& w, const ContributionScale* scale) {
-    std::optional<detail::GroupWalk> out;
-    if (inner[std::size_t(q)].size() > 1)
-      out = rows.walk_group(outer[std::size_t(q)], int(groups.size()) + q,
-                            group_receivers(outer[std::size_t(q)]), w, scale);
-    return out;
-  };
 
   // Memory: the tree's is known; that of the links and entries is
   // extrapolated from 256 rows spread over the unknowns, built for real
@@ -221,13 +191,9 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
       std::vector<Hierarchy::Link> l;
       std::vector<Hierarchy::Entry> e;
       const int i = int((long long)(k) * n / samples);
-      const int g = group_of_row[std::size_t(i)];
+      const int g = groups.group_of_row[std::size_t(i)];
       if (g >= 0) {
-        int q = 0;
-        while (std::find(inner[std::size_t(q)].begin(), inner[std::size_t(q)].end(), g) == inner[std::size_t(q)].end()) ++q;
-        const std::optional<detail::GroupWalk> ow = outer_walk(q, walker, nullptr);
-        const detail::GroupWalk gw = rows.walk_group(groups[std::size_t(g)], g, group_receivers(groups[std::size_t(g)]),
-                                                     walker, nullptr, ow ? &*ow : nullptr);
+        const detail::GroupWalk gw = rows.walk_in_outer(groups, g, receivers, walker, nullptr);
         rows.build(i, receivers[std::size_t(i)], walker, nullptr, l, e, &gw);
       } else {
         rows.build(i, receivers[std::size_t(i)], walker, nullptr, l, e);
@@ -269,55 +235,45 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
   HierarchyStats& st = t.hierarchy_stats;
   {
     Progress progress("links", std::size_t(n));
-    if (o.receiver_groups) {
-      std::vector<detail::GroupWalk> walks(groups.size());
-      std::vector<std::uint64_t> outer_rays(outer.size(), 0), outer_hidden(outer.size(), 0);
-      tbb::parallel_for(0, int(outer.size()), [&](int q) {
-        const std::optional<detail::GroupWalk> ow = outer_walk(q, weighted, weights);
-        if (ow) {
-          outer_rays[std::size_t(q)] = ow->rays;
-          outer_hidden[std::size_t(q)] = ow->hidden;
-        }
-        for (int g : inner[std::size_t(q)]) {
-          const detail::ReceiverGroup& group = groups[std::size_t(g)];
-          detail::GroupWalk& gw = walks[std::size_t(g)];
-          gw = rows.walk_group(group, g, group_receivers(group), weighted, weights, ow ? &*ow : nullptr);
-          for (int i : group.rows) {
-            used[std::size_t(i)] = rows.build(i, receivers[std::size_t(i)], weighted, weights,
-                                              h->links[std::size_t(i)], h->entries[std::size_t(i)], &gw);
-            progress.advance();
-          }
-          gw.linked = gw.links.size();
-          std::vector<int>().swap(gw.links);
-          std::vector<int>().swap(gw.start);
-        }
-      });
-      st.receiver_groups = groups.size();
-      for (const detail::GroupWalk& gw : walks) {
-        t.matrix_rays += gw.rays;
-        st.group_hidden += gw.hidden;
-        st.group_links += gw.linked;
+    // The groups' rows, an outer group's groups after its walk.
+    std::vector<std::uint64_t> group_links(groups.inner.size(), 0);
+    std::vector<std::uint64_t> group_hidden(groups.outer.size(), 0), group_rays(groups.outer.size(), 0);
+    tbb::parallel_for(0, int(groups.outer.size()), [&](int q) {
+      const std::optional<detail::GroupWalk> outer = rows.walk_outer(groups, q, receivers, weighted, weights);
+      if (outer) {
+        group_rays[std::size_t(q)] += outer->rays;
+        group_hidden[std::size_t(q)] += outer->hidden;
       }
-      for (std::size_t q = 0; q < outer.size(); ++q) {
-        t.matrix_rays += outer_rays[q];
-        st.group_hidden += outer_hidden[q];
+      for (int g : groups.inner_of[std::size_t(q)]) {
+        const detail::ReceiverGroup& group = groups.inner[std::size_t(g)];
+        const detail::GroupWalk gw =
+            rows.walk_group(group, g, receivers, weighted, weights, outer ? &*outer : nullptr);
+        group_rays[std::size_t(q)] += gw.rays;
+        group_hidden[std::size_t(q)] += gw.hidden;
+        group_links[std::size_t(g)] = gw.links.size();
+        for (int i : group.rows) {
+          used[std::size_t(i)] = rows.build(i, receivers[std::size_t(i)], weighted, weights,
+                                            h->links[std::size_t(i)], h->entries[std::size_t(i)], &gw);
+          progress.advance();
+        }
       }
-      std::vector<int> alone;
-      for (int i = 0; i < n; ++i)
-        if (group_of_row[std::size_t(i)] < 0) alone.push_back(i);
-      tbb::parallel_for(0, int(alone.size()), [&](int k) {
-        const int i = alone[std::size_t(k)];
-        used[std::size_t(i)] = rows.build(i, receivers[std::size_t(i)], weighted, weights,
-                                          h->links[std::size_t(i)], h->entries[std::size_t(i)]);
-        progress.advance();
-      });
-    } else {
-      tbb::parallel_for(0, n, [&](int i) {
-        used[std::size_t(i)] = rows.build(i, receivers[std::size_t(i)], weighted, weights,
-                                          h->links[std::size_t(i)], h->entries[std::size_t(i)]);
-        progress.advance();
-      });
+    });
+    st.receiver_groups = groups.inner.size();
+    for (std::uint64_t k : group_links) st.group_links += k;
+    for (std::size_t q = 0; q < groups.outer.size(); ++q) {
+      t.matrix_rays += group_rays[q];
+      st.group_hidden += group_hidden[q];
     }
+    // The rows in no group (all of them without groups) walk alone.
+    std::vector<int> alone;
+    for (int i = 0; i < n; ++i)
+      if (groups.group_of_row[std::size_t(i)] < 0) alone.push_back(i);
+    tbb::parallel_for(0, int(alone.size()), [&](int k) {
+      const int i = alone[std::size_t(k)];
+      used[std::size_t(i)] = rows.build(i, receivers[std::size_t(i)], weighted, weights,
+                                        h->links[std::size_t(i)], h->entries[std::size_t(i)]);
+      progress.advance();
+    });
   }
   for (const Walker::Counts& u : used) {
     t.matrix_rays += u.rays;

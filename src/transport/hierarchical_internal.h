@@ -6,8 +6,10 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "basis/dofs.h"
@@ -81,8 +83,15 @@ enum class GroupVisit { kSkip, kLink, kOpen, kDefer };
 struct GroupWalk {
   std::vector<int> links, start;
   std::uint64_t hidden = 0, rays = 0;  // nodes dropped, rays traced
-  std::uint64_t linked = 0;            // links.size(), kept once the lists are freed
   std::array<int, kOccluderCache> occluders{-1, -1, -1, -1};  // the faces that hid nodes last
+};
+
+// Both levels of receiver groups over the rows (receiver_groups).
+struct ReceiverGroups {
+  std::vector<ReceiverGroup> inner, outer;
+  std::vector<int> outer_of;               // per inner group, the outer group holding it
+  std::vector<std::vector<int>> inner_of;  // per outer group, its inner groups
+  std::vector<int> group_of_row;           // per row, its inner group, -1 for none
 };
 
 
@@ -92,6 +101,36 @@ struct GroupWalk {
 // ray for every inner node, 117 M from 16 elements, 118 M from 64, which
 // spends the fewest closest-hit rays and took the least time.)
 constexpr int kRayTestElements = 64;
+
+// The box's centre, and its half extent along the unit vector n: the box
+// lies within that of its centre's height along n.
+inline Vec3 box_centre(const Bounds3& box) { return (box.lo + box.hi) * 0.5; }
+inline double half_extent(const Bounds3& box, const Vec3& n) {
+  const Vec3 half = box.diagonal() * 0.5;
+  return std::abs(n.x) * half.x + std::abs(n.y) * half.y + std::abs(n.z) * half.z;
+}
+
+// How a cluster's elements face the points within `radius` (at least the
+// node's own) of the direction `to` (length `distance`) from its centroid:
+// all away, all toward them, or either. The angle a between the node's
+// normal cone axis and `to` against theta = half-angle + s, s = asin(radius
+// / distance) the angular radius: all elements face away if a >= pi/2 +
+// theta, all face the points if a < pi/2 - theta. Compared as cosines (cos
+// a = axis . to / distance), with sin theta and cos theta from the node's
+// stored sine and cosine of its half-angle: no inverse trigonometry. Either,
+// when the points may lie within the node's sphere.
+enum class ConeSide { kAway, kToward, kEither };
+inline ConeSide cone_side(const Hierarchy::Node& node, const Vec3& to, double distance, double radius) {
+  if (!(distance > radius)) return ConeSide::kEither;
+  const double sin_s = std::min(1.0, radius / distance);
+  const double cos_s = std::sqrt(std::max(0.0, 1 - sin_s * sin_s));
+  const double sin_t = node.sin_half * cos_s + node.cos_half * sin_s;
+  const double cos_t = node.cos_half * cos_s - node.sin_half * sin_s;
+  const double cos_a = dot(node.axis, to) / distance;
+  const bool acute = cos_t >= 0 && sin_t >= 0;  // theta <= pi/2
+  if (acute && cos_a <= -sin_t) return ConeSide::kAway;
+  return acute && cos_t > 0 && cos_a > sin_t ? ConeSide::kToward : ConeSide::kEither;
+}
 
 class Walker {
  public:
@@ -198,9 +237,7 @@ class Walker {
   Visit classify(const Receiver& r, const Hierarchy::Node& node, int b) const {
     if (r.face >= 0 && node.face == r.face) return Visit::kSkip;  // coplanar: no exchange
     // The box's extent along the receiver's normal, relative to its plane.
-    const Vec3 centre = (node.box.lo + node.box.hi) * 0.5, half = node.box.diagonal() * 0.5;
-    const double mid = dot(r.n, centre - r.x);
-    const double spread = std::abs(r.n.x) * half.x + std::abs(r.n.y) * half.y + std::abs(r.n.z) * half.z;
+    const double mid = dot(r.n, box_centre(node.box) - r.x), spread = half_extent(node.box, r.n);
     if (mid + spread <= slack) return Visit::kSkip;  // all behind the receiver's plane
     // Is the receiver in front of every element of the node?
     const Vec3 to_x = r.x - node.centroid;
@@ -211,23 +248,10 @@ class Walker {
       const double side = dot(f.normal, r.x - f.vertices[0]);
       if (side <= slack) return Visit::kSkip;  // behind the node's plane
       facing = true;
-    } else if (distance > node.radius) {
-      // The angle a between the cone's axis and the direction to x against
-      // theta = half-angle + the node's angular radius s seen from x: all
-      // elements face away if a >= pi/2 + theta, all face x if
-      // a < pi/2 - theta. Compared as cosines (cos a = axis . u), with
-      // sin theta and cos theta from the node's stored sine and cosine of its
-      // half-angle and sin s = radius / distance: no inverse trigonometry.
-      const double sin_s = std::min(1.0, node.radius / distance);
-      const double cos_s = std::sqrt(std::max(0.0, 1 - sin_s * sin_s));
-      const double sin_t = node.sin_half * cos_s + node.cos_half * sin_s;
-      const double cos_t = node.cos_half * cos_s - node.sin_half * sin_s;
-      const double cos_a = dot(node.axis, to_x) / distance;
-      const bool acute = cos_t >= 0 && sin_t >= 0;  // theta <= pi/2
-      if (acute && cos_a <= -sin_t) return Visit::kSkip;
-      facing = acute && cos_t > 0 && cos_a > sin_t;
     } else {
-      facing = false;
+      const ConeSide side = cone_side(node, to_x, distance, node.radius);
+      if (side == ConeSide::kAway) return Visit::kSkip;
+      facing = side == ConeSide::kToward;
     }
     if (node.child[0] < 0) return Visit::kNear;
     if (facing && mid - spread >= -slack && node.radius <= ratio(b) * distance) return Visit::kLink;
@@ -291,13 +315,21 @@ class RowBuilder {
                        std::vector<Hierarchy::Entry>& row_entries,
                        const GroupWalk* group = nullptr) const;
 
-  // The walk of group g (number `index`, which seeds its rays), whose
-  // points are `receivers` (receiver_groups.cpp).
-  // With `from` (the walk of a group that holds g's points): g's walk
-  // starts from what that one left, and keeps its links.
+  // The walk of group g (number `index`, which seeds its rays), its points
+  // g.rows of `receivers` (every row's; receiver_groups.cpp). With `from`
+  // (the walk of a group that holds g's points): g's walk starts from what
+  // that one left, and keeps its links.
   GroupWalk walk_group(const ReceiverGroup& g, int index, const std::vector<Receiver>& receivers,
                        const Walker& walker, const ContributionScale* scale,
                        const GroupWalk* from = nullptr) const;
+  // The walk of outer group q of `groups`, or none when q holds a single
+  // group (whose own walk is then the whole of it).
+  std::optional<GroupWalk> walk_outer(const ReceiverGroups& groups, int q, const std::vector<Receiver>& receivers,
+                                      const Walker& walker, const ContributionScale* scale) const;
+  // The walk of group g of `groups` as the operator makes it: from its
+  // outer group's walk.
+  GroupWalk walk_in_outer(const ReceiverGroups& groups, int g, const std::vector<Receiver>& receivers,
+                          const Walker& walker, const ContributionScale* scale) const;
 
  private:
   const scene::Scene& s;
@@ -319,18 +351,18 @@ class RowBuilder {
                 std::vector<std::pair<std::uint32_t, double>>& near, std::uint64_t& rays_used) const;
 };
 
+// The outer groups that hold the groups (a wall, a floor): planar nodes of
+// at most this many elements, whose walk their groups start from.
+// (Measured on the 3,000-face office: 86.5 CPU s with outer groups, 92.7 s
+// without.)
+constexpr int kOuterGroupElements = 256;
+
 // The receiver groups of the collocation points (`point`, `face` per row;
 // `row_element` an element of its face that each lies on, -1 for none: such
-// a point belongs to no group): the first
-// planar node of at most `elements` elements down every branch of the tree.
-std::vector<ReceiverGroup> receiver_groups(const scene::Scene& s, const Hierarchy& h,
-                                           const std::vector<Vec3>& point, const std::vector<int>& face,
-                                           const std::vector<int>& row_element,
-                                           int elements = kGroupElements);
-
-// The outer groups that hold them (a wall, a floor): planar nodes of at
-// most this many elements, whose walk their groups start from. (Measured
-// on the 3,000-face office: 86.5 CPU s with outer groups, 92.7 s without.)
-constexpr int kOuterGroupElements = 256;
+// a point belongs to no group and walks alone), at both levels: the first
+// planar node of at most kGroupElements (inner) and kOuterGroupElements
+// (outer) elements down every branch of the tree.
+ReceiverGroups receiver_groups(const scene::Scene& s, const Hierarchy& h, const std::vector<Vec3>& point,
+                               const std::vector<int>& face, const std::vector<int>& row_element);
 
 }  // namespace penumbra::transport::detail

@@ -73,8 +73,7 @@ class TreeBuilder {
     for (const Hierarchy::Node* c : {&a, &b})
       spheres = std::max(spheres, length(c->centroid - node.centroid) + c->radius);
     for (int k = 0; k < 8; ++k) {
-      const Vec3 corner{(k & 1) ? node.box.hi.x : node.box.lo.x, (k & 2) ? node.box.hi.y : node.box.lo.y,
-                        (k & 4) ? node.box.hi.z : node.box.lo.z};
+      const Vec3 corner = node.box.corner(k);
       corners = std::max(corners, length(corner - node.centroid));
     }
     node.radius = std::min(spheres, corners);

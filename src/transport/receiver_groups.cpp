@@ -33,6 +33,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "geometry/lambert.h"
@@ -68,9 +69,13 @@ constexpr double kGroupReach = 0.5;
 
 }  // namespace
 
-std::vector<ReceiverGroup> receiver_groups(const scene::Scene& s, const Hierarchy& h,
-                                           const std::vector<Vec3>& point, const std::vector<int>& face,
-                                           const std::vector<int>& row_element, int elements) {
+namespace {
+
+// One level of groups: the first planar node of at most `elements` elements
+// down every branch of the tree.
+std::vector<ReceiverGroup> groups_of(const scene::Scene& s, const Hierarchy& h, const std::vector<Vec3>& point,
+                                     const std::vector<int>& face, const std::vector<int>& row_element,
+                                     int elements) {
   std::vector<int> group_of(h.order.size(), -1);  // per element
   std::vector<int> roots;
   if (!h.nodes.empty()) {
@@ -141,17 +146,39 @@ std::vector<ReceiverGroup> receiver_groups(const scene::Scene& s, const Hierarch
   return out;
 }
 
+}  // namespace
+
+ReceiverGroups receiver_groups(const scene::Scene& s, const Hierarchy& h, const std::vector<Vec3>& point,
+                               const std::vector<int>& face, const std::vector<int>& row_element) {
+  ReceiverGroups out;
+  out.inner = groups_of(s, h, point, face, row_element, kGroupElements);
+  out.outer = groups_of(s, h, point, face, row_element, kOuterGroupElements);
+  out.group_of_row.assign(point.size(), -1);
+  for (std::size_t g = 0; g < out.inner.size(); ++g)
+    for (int i : out.inner[g].rows) out.group_of_row[std::size_t(i)] = int(g);
+  // A group's node lies inside its outer group's (the first node of at most
+  // kOuterGroupElements down its branch holds the first of kGroupElements),
+  // so its first point tells which.
+  std::vector<int> outer_of_row(point.size(), -1);
+  for (std::size_t q = 0; q < out.outer.size(); ++q)
+    for (int i : out.outer[q].rows) outer_of_row[std::size_t(i)] = int(q);
+  out.inner_of.resize(out.outer.size());
+  for (std::size_t g = 0; g < out.inner.size(); ++g) {
+    const int q = outer_of_row[std::size_t(out.inner[g].rows[0])];
+    out.outer_of.push_back(q);
+    out.inner_of[std::size_t(q)].push_back(int(g));
+  }
+  return out;
+}
+
 GroupVisit Walker::classify_group(const ReceiverGroup& g, const Hierarchy::Node& node, int b) const {
   if (node.face == g.face) return GroupVisit::kSkip;  // coplanar: no exchange
-  // The box's extent along the face's normal, relative to its plane (every
-  // point of the group lies on it).
-  const Vec3 centre = (node.box.lo + node.box.hi) * 0.5, half = node.box.diagonal() * 0.5;
-  // (Against the lowest point for "behind every point", the highest for "in
-  // front of every point": the points lie on one plane to rounding.)
-  const Vec3& n = g.normal;
-  const double spread = std::abs(n.x) * half.x + std::abs(n.y) * half.y + std::abs(n.z) * half.z;
-  if (dot(n, centre) + spread - g.low <= slack) return GroupVisit::kSkip;  // all behind the plane
-  const bool in_front = dot(n, centre) - spread - g.high >= -slack;
+  // The box's extent along the face's normal against the lowest point for
+  // "behind every point", the highest for "in front of every point" (the
+  // points lie on one plane to rounding).
+  const double mid = dot(g.normal, box_centre(node.box)), spread = half_extent(node.box, g.normal);
+  if (mid + spread - g.low <= slack) return GroupVisit::kSkip;  // all behind the plane
+  const bool in_front = mid - spread - g.high >= -slack;
   const double distance = length(g.centre - node.centroid);
   bool facing;
   if (node.face >= 0) {
@@ -168,21 +195,13 @@ GroupVisit Walker::classify_group(const ReceiverGroup& g, const Hierarchy::Node&
     if (hi + thick <= slack) return GroupVisit::kSkip;
     if (lo - thick <= slack) return GroupVisit::kDefer;
     facing = true;
-  } else if (distance > node.radius + g.radius) {
-    // The cone test of Walker::classify, with the node's angular radius seen
-    // from the group's sphere: every direction from a point of the node to
-    // a point of the group lies within asin((r_b + r_g) / D) of the
-    // direction between the centres.
-    const double sin_s = std::min(1.0, (node.radius + g.radius) / distance);
-    const double cos_s = std::sqrt(std::max(0.0, 1 - sin_s * sin_s));
-    const double sin_t = node.sin_half * cos_s + node.cos_half * sin_s;
-    const double cos_t = node.cos_half * cos_s - node.sin_half * sin_s;
-    const double cos_a = dot(node.axis, g.centre - node.centroid) / distance;
-    const bool acute = cos_t >= 0 && sin_t >= 0;
-    if (acute && cos_a <= -sin_t) return GroupVisit::kSkip;
-    facing = acute && cos_t > 0 && cos_a > sin_t;
   } else {
-    facing = false;
+    // The cone test with the group's sphere: every direction from a point
+    // of the node to a point of the group lies within asin((r_b + r_g) / D)
+    // of the direction between the centres.
+    const ConeSide side = cone_side(node, g.centre - node.centroid, distance, node.radius + g.radius);
+    if (side == ConeSide::kAway) return GroupVisit::kSkip;
+    facing = side == ConeSide::kToward;
   }
   if (node.child[0] < 0) return GroupVisit::kDefer;  // the near field is each point's
   if (facing && in_front && node.radius <= ratio(b) * (distance - g.radius) &&
@@ -196,13 +215,10 @@ GroupVisit Walker::classify_group(const ReceiverGroup& g, const Hierarchy::Node&
 bool Walker::hidden_from_group(const ReceiverGroup& g, const Hierarchy::Node& node,
                                std::array<int, kOccluderCache>& occluders, std::uint64_t& rays_used) const {
   std::array<Vec3, 8> corner;
-  for (int k = 0; k < 8; ++k)
-    corner[std::size_t(k)] = {(k & 1) ? node.box.hi.x : node.box.lo.x, (k & 2) ? node.box.hi.y : node.box.lo.y,
-                              (k & 4) ? node.box.hi.z : node.box.lo.z};
-  const std::vector<Vec3> from(g.corners.begin(), g.corners.end()), target(corner.begin(), corner.end());
+  for (int k = 0; k < 8; ++k) corner[std::size_t(k)] = node.box.corner(k);
   auto hides = [&](int f) {
     const scene::Face& face = scene.faces[std::size_t(f)];
-    return polygon_hidden_by_polygon(from, target, face.frame, face.local, margin);
+    return polygon_hidden_by_polygon(g.corners, corner, face.frame, face.local, margin);
   };
   for (int k = 0; k < kOccluderCache && occluders[std::size_t(k)] >= 0; ++k) {
     if (!hides(occluders[std::size_t(k)])) continue;
@@ -211,7 +227,7 @@ bool Walker::hidden_from_group(const ReceiverGroup& g, const Hierarchy::Node& no
   }
   if (node.end - node.begin < kRayTestElements) return false;
   const Vec3 origin = g.centre + g.normal * margin;
-  const Vec3 d = (node.box.lo + node.box.hi) * 0.5 - origin;
+  const Vec3 d = box_centre(node.box) - origin;
   const double dist = length(d);
   if (!(dist > 2 * margin)) return false;
   const Vec3 dir = d / dist;
@@ -231,7 +247,7 @@ GroupWalk RowBuilder::walk_group(const ReceiverGroup& g, int index, const std::v
   GroupWalk out;
   std::array<int, kOccluderCache> occluders;
   occluders.fill(-1);
-  const std::size_t points = receivers.size();
+  const std::size_t points = g.rows.size();
   std::vector<int> stack{0};
   if (from) {
     // What the enclosing group decided holds for this one's points.
@@ -271,7 +287,7 @@ GroupWalk RowBuilder::walk_group(const ReceiverGroup& g, int index, const std::v
       const std::size_t which = std::size_t(m) <= points
                                     ? (std::size_t(2 * q + 1) * points) / std::size_t(2 * m)
                                     : std::size_t(q) % points;
-      const Receiver& r = receivers[which];
+      const Receiver& r = receivers[std::size_t(g.rows[which])];
       int e = 0;
       const Vec3 y = sample_node(node, q, m, rng, e);
       ++out.rays;
@@ -285,6 +301,20 @@ GroupWalk RowBuilder::walk_group(const ReceiverGroup& g, int index, const std::v
   }
   out.occluders = occluders;
   return out;
+}
+
+std::optional<GroupWalk> RowBuilder::walk_outer(const ReceiverGroups& groups, int q,
+                                                const std::vector<Receiver>& receivers, const Walker& walker,
+                                                const ContributionScale* scale) const {
+  if (groups.inner_of[std::size_t(q)].size() < 2) return std::nullopt;
+  // Seeded apart from the inner groups.
+  return walk_group(groups.outer[std::size_t(q)], int(groups.inner.size()) + q, receivers, walker, scale);
+}
+
+GroupWalk RowBuilder::walk_in_outer(const ReceiverGroups& groups, int g, const std::vector<Receiver>& receivers,
+                                    const Walker& walker, const ContributionScale* scale) const {
+  const std::optional<GroupWalk> outer = walk_outer(groups, groups.outer_of[std::size_t(g)], receivers, walker, scale);
+  return walk_group(groups.inner[std::size_t(g)], g, receivers, walker, scale, outer ? &*outer : nullptr);
 }
 
 }  // namespace penumbra::transport::detail

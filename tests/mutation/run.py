@@ -210,8 +210,8 @@ MUTATIONS = [
     Mutation(
         "group-hidden-from-centre",
         "src/transport/receiver_groups.cpp",
-        "  const std::vector<Vec3> from(g.corners.begin(), g.corners.end()), target(corner.begin(), corner.end());",
-        "  const std::vector<Vec3> from{g.centre}, target(corner.begin(), corner.end());",
+        "    return polygon_hidden_by_polygon(g.corners, corner, face.frame, face.local, margin);",
+        "    return polygon_hidden_by_polygon(std::span<const Vec3>(&g.centre, 1), corner, face.frame, face.local, margin);",
         "test_transport", "ReceiverGroups.*",
         "a node is dropped for a receiver group when a face hides it from the group's centre only"),
     Mutation(
@@ -224,8 +224,8 @@ MUTATIONS = [
     Mutation(
         "group-cone-without-group-radius",
         "src/transport/receiver_groups.cpp",
-        "    const double sin_s = std::min(1.0, (node.radius + g.radius) / distance);",
-        "    const double sin_s = std::min(1.0, node.radius / distance);",
+        "    const ConeSide side = cone_side(node, g.centre - node.centroid, distance, node.radius + g.radius);",
+        "    const ConeSide side = cone_side(node, g.centre - node.centroid, distance, node.radius);",
         "test_transport", "ReceiverGroups.*",
         "a cluster faces a receiver group when it faces the group's centre"),
     Mutation(

@@ -56,26 +56,9 @@ struct GroupedScene {
                            m.elements[e].face});
     }
     groups = receiver_groups(s, *h, point, face, row_element);
-    outer = receiver_groups(s, *h, point, face, row_element, kOuterGroupElements);
-    std::vector<int> outer_of_row(point.size(), -1);
-    for (std::size_t q = 0; q < outer.size(); ++q)
-      for (int i : outer[q].rows) outer_of_row[std::size_t(i)] = int(q);
-    for (const ReceiverGroup& g : groups) outer_of.push_back(outer_of_row[std::size_t(g.rows[0])]);
   }
-  // Group gi's walk as the operator makes it: from its outer group's walk
-  // when that holds more points than gi.
-  GroupWalk walk(std::size_t gi) const {
-    const ReceiverGroup& g = groups[gi];
-    const ReceiverGroup& q = outer[std::size_t(outer_of[gi])];
-    if (q.rows.size() == g.rows.size()) return rows.walk_group(g, int(gi), of(g), walker, nullptr);
-    const GroupWalk w = rows.walk_group(q, int(groups.size()) + outer_of[gi], of(q), walker, nullptr);
-    return rows.walk_group(g, int(gi), of(g), walker, nullptr, &w);
-  }
-  std::vector<Receiver> of(const ReceiverGroup& g) const {
-    std::vector<Receiver> out;
-    for (int i : g.rows) out.push_back(receivers[std::size_t(i)]);
-    return out;
-  }
+  // Group gi's walk as the operator makes it: from its outer group's walk.
+  GroupWalk walk(std::size_t gi) const { return rows.walk_in_outer(groups, int(gi), receivers, walker, nullptr); }
   // A point on node b's elements, by area.
   Vec3 sample(const Hierarchy::Node& node, Rng& rng, int& e) const {
     const double target = h->area_prefix[std::size_t(node.begin)] + rng.uniform() * node.area;
@@ -96,8 +79,7 @@ struct GroupedScene {
   RowBuilder rows;
   std::vector<Vec3> point;
   std::vector<Receiver> receivers;
-  std::vector<ReceiverGroup> groups, outer;
-  std::vector<int> outer_of;  // per group
+  ReceiverGroups groups;
 };
 
 // Every point belongs to one group, on the group's face, inside its sphere
@@ -105,7 +87,7 @@ struct GroupedScene {
 TEST(ReceiverGroups, PartitionThePointsByFace) {
   const GroupedScene t(project_scene("/scenes/cornell_box.json"), 0.1);
   std::vector<int> seen(t.point.size(), 0);
-  for (const ReceiverGroup& g : t.groups) {
+  for (const ReceiverGroup& g : t.groups.inner) {
     ASSERT_FALSE(g.rows.empty());
     EXPECT_LE(g.rows.size(), std::size_t(kGroupElements));  // constant elements: a point each
     const scene::Face& f = t.s.faces[std::size_t(g.face)];
@@ -119,10 +101,10 @@ TEST(ReceiverGroups, PartitionThePointsByFace) {
   }
   for (int k : seen) EXPECT_EQ(k, 1);
   // Every group lies in one outer group, on its face.
-  for (std::size_t gi = 0; gi < t.groups.size(); ++gi) {
-    const ReceiverGroup& q = t.outer[std::size_t(t.outer_of[gi])];
-    EXPECT_EQ(q.face, t.groups[gi].face);
-    for (int i : t.groups[gi].rows) EXPECT_NE(std::find(q.rows.begin(), q.rows.end(), i), q.rows.end());
+  for (std::size_t gi = 0; gi < t.groups.inner.size(); ++gi) {
+    const ReceiverGroup& q = t.groups.outer[std::size_t(t.groups.outer_of[gi])];
+    EXPECT_EQ(q.face, t.groups.inner[gi].face);
+    for (int i : t.groups.inner[gi].rows) EXPECT_NE(std::find(q.rows.begin(), q.rows.end(), i), q.rows.end());
   }
 }
 
@@ -149,8 +131,8 @@ struct LinkCheck {
 LinkCheck check_group_links(const GroupedScene& t, std::size_t stride) {
   Rng rng(11);
   LinkCheck c;
-  for (std::size_t gi = 0; gi < t.groups.size(); gi += stride) {
-    const ReceiverGroup& g = t.groups[gi];
+  for (std::size_t gi = 0; gi < t.groups.inner.size(); gi += stride) {
+    const ReceiverGroup& g = t.groups.inner[gi];
     const GroupWalk w = t.walk(gi);
     for (int b : w.links) {
       const Hierarchy::Node& node = t.h->nodes[std::size_t(b)];
@@ -191,7 +173,7 @@ TEST(ReceiverGroups, LinkOnlyWhatEveryPointWouldLinkAndSeesWhole) {
   const GroupedScene t(office(300), 1.0);
   const LinkCheck c = check_group_links(t, 8);
   std::printf("%zu groups, %zu (point, group link) pairs, blocked share %.4f%% of the linked factor %.3f\n",
-              t.groups.size(), c.pairs, 100 * c.blocked / c.linked, c.linked);
+              t.groups.inner.size(), c.pairs, 100 * c.blocked / c.linked, c.linked);
   EXPECT_GT(c.pairs, 500u);  // the groups do link
   EXPECT_LE(c.blocked, 0.0015 * c.linked);
 }
@@ -225,7 +207,7 @@ TEST(ReceiverGroups, AClusterIsLinkedOnlyWhereItFacesEveryPoint) {
   }
   const GroupedScene t(std::move(s), 0.3);
   const LinkCheck c = check_group_links(t, 1);
-  std::printf("%zu groups, %zu (point, group link) pairs\n", t.groups.size(), c.pairs);
+  std::printf("%zu groups, %zu (point, group link) pairs\n", t.groups.inner.size(), c.pairs);
   EXPECT_GT(c.pairs, 0u);
 }
 
@@ -240,7 +222,7 @@ TEST(ReceiverGroups, NodesAFaceHidesFromTheGroupAreHiddenFromEveryPoint) {
   const GroupedScene t(project_scene("/tests/data/scenes/two_rooms.json"), 0.4);
   Rng rng(5);
   std::size_t hidden_pairs = 0, rays = 0, through = 0;
-  for (const ReceiverGroup& g : t.groups) {
+  for (const ReceiverGroup& g : t.groups.inner) {
     std::array<int, kOccluderCache> occluders;
     occluders.fill(-1);
     std::uint64_t used = 0;
