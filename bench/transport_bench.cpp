@@ -36,6 +36,7 @@
 #include "raytrace/ray_scene.h"
 #include "scene/generate.h"
 #include "scene/scene.h"
+#include "support/surface_points.h"
 #include "transport/exact_direct.h"
 #include "transport/higher_order_transport.h"
 #include "transport/transport.h"
@@ -178,28 +179,12 @@ const scene::Scene& office(int faces) {
   return cache.emplace(faces, scene::load_scene((dir / "office.json").string())).first->second;
 }
 
-struct Receiver {
-  Vec3 x, n;
-  int face = -1;
-};
+using Receiver = test::SurfacePoint;
 
 // `count` points uniform on random triangles of random faces, fixed seed.
 std::vector<Receiver> office_points(const scene::Scene& s, int count) {
   Rng rng(2024);
-  std::vector<Receiver> pts;
-  while (int(pts.size()) < count) {
-    const int f = int(rng.uniform() * double(s.faces.size()));
-    const scene::Face& face = s.faces[std::size_t(f)];
-    if (face.triangles.empty()) continue;
-    const auto& t = face.triangles[std::size_t(rng.uniform() * double(face.triangles.size()))];
-    double a = rng.uniform(), c = rng.uniform();
-    if (a + c > 1) a = 1 - a, c = 1 - c;
-    const Vec3& p0 = face.vertices[std::size_t(t[0])];
-    pts.push_back({p0 + (face.vertices[std::size_t(t[1])] - p0) * a +
-                       (face.vertices[std::size_t(t[2])] - p0) * c,
-                   face.normal, f});
-  }
-  return pts;
+  return test::random_surface_points(s, std::size_t(count), rng);
 }
 
 // CPU time of this thread: the machine the figures come from is shared, and

@@ -24,6 +24,7 @@
 #include "scene/scene.h"
 #include "util/rng.h"
 #include "support/cli.h"
+#include "support/surface_points.h"
 
 namespace penumbra::transport {
 namespace {
@@ -735,10 +736,7 @@ std::vector<ExactDirectOptions> all_paths() {
   return out;
 }
 
-struct Receiver {
-  Vec3 x, n;
-  int face = -1;
-};
+using Receiver = test::SurfacePoint;
 
 // Every (receiver, emitting face) factor and every irradiance, under every
 // path, must be the same bits as the plain path's: the culling only removes
@@ -902,25 +900,6 @@ TEST(ExactDirect, SubtractionInDoublesAgreesWithTheExactBoolean) {
   }
 }
 
-// `count` points uniform on random triangles of random faces of s (faces
-// drawn uniformly), each with its face's normal.
-std::vector<Receiver> points_on_faces(const scene::Scene& s, std::size_t count, Rng& rng) {
-  std::vector<Receiver> pts;
-  while (pts.size() < count) {
-    const int f = int(rng.uniform() * double(s.faces.size()));
-    const scene::Face& face = s.faces[std::size_t(f)];
-    if (face.triangles.empty()) continue;
-    const auto& t = face.triangles[std::size_t(rng.uniform() * double(face.triangles.size()))];
-    double a = rng.uniform(), c = rng.uniform();
-    if (a + c > 1) a = 1 - a, c = 1 - c;
-    const Vec3& p0 = face.vertices[std::size_t(t[0])];
-    pts.push_back({p0 + (face.vertices[std::size_t(t[1])] - p0) * a +
-                       (face.vertices[std::size_t(t[2])] - p0) * c,
-                   face.normal, f});
-  }
-  return pts;
-}
-
 // irradiance_in_doubles of a batch of points (one walk of the BVH per
 // emitter for all of them, exact_direct_search.cpp walk_for_all) must give the
 // same bits as asking the points one by one: its walk keeps a superset of
@@ -949,7 +928,7 @@ TEST(ExactDirect, BatchOfPointsGivesTheSameBitsAsOneByOne) {
       o.hider_cache = cache;
       const ExactDirect one_by_one(*s, o), batched(*s, o);
       Rng rng(cache ? 7 : 8);
-      const std::vector<Receiver> starts = s == &office ? points_on_faces(office, 150, rng) : clutter;
+      const std::vector<Receiver> starts = s == &office ? test::random_surface_points(office, 150, rng) : clutter;
       int mismatches = 0, lit = 0, dark = 0;
       for (std::size_t i = 0; i < starts.size(); ++i) {
         const Receiver& r = starts[i];
@@ -1051,7 +1030,7 @@ TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnGeneratedOffice) {
   scene::write_generated_interior(dir / "office.json", o);
   const scene::Scene s = scene::load_scene((dir / "office.json").string());
   Rng rng(41);
-  const std::vector<Receiver> pts = points_on_faces(s, 100, rng);
+  const std::vector<Receiver> pts = test::random_surface_points(s, 100, rng);
   const ExactDirectCounters c = expect_paths_agree(s, pts);
   EXPECT_GT(c.umbrae, 100u);
   EXPECT_GT(c.cached_umbrae, 10u);
