@@ -33,11 +33,7 @@ void expect_same(const std::vector<CriticalSegment>& with, const std::vector<Cri
 // room, furniture at arbitrary angles, a distant sun through windows): most
 // of what a lamp has in front of it lies in other rooms.
 TEST(HiddenOccluders, LeftOutWithoutChangingTheSegmentsOfAGeneratedOffice) {
-  const std::filesystem::path dir = test::scratch("penumbra_hidden_occluders_", "office");
-  scene::GenerateOptions g;
-  g.faces = 600;
-  scene::write_generated_interior(dir / "office.json", g);
-  const scene::Scene s = scene::load_scene((dir / "office.json").string());
+  const scene::Scene s = test::generated_office(600);
   for (bool eee : {false, true}) {
     SCOPED_TRACE(eee ? "with EEE" : "without EEE");
     CriticalOptions on, off;

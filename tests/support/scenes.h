@@ -2,11 +2,14 @@
 #pragma once
 
 #include <algorithm>
+#include <filesystem>
 #include <string>
 #include <vector>
 
 #include "discontinuity/critical.h"
+#include "scene/generate.h"
 #include "scene/scene.h"
+#include "support/cli.h"
 
 namespace penumbra::test {
 
@@ -118,6 +121,19 @@ inline scene::Scene lit_floor() {
   add_rect_z(s, -0.25, 0.25, -0.25, 0.25, 1.0, false, light);
   add_rect_z(s, -1, 1, -1, 1, 0.0, true, white);
   add_rect_z(s, 0.2, 0.4, -0.1, 0.1, 0.5, true, white);
+  return s;
+}
+
+// A generated office of about `faces` faces (`penumbra generate`, seed 1:
+// rooms behind walls with doors, luminaires, furniture at arbitrary angles,
+// a distant sun through windows), written to a scratch folder and loaded.
+inline scene::Scene generated_office(int faces) {
+  const std::filesystem::path dir = scratch("penumbra_generated_office_", std::to_string(faces));
+  scene::GenerateOptions g;
+  g.faces = faces;
+  scene::write_generated_interior(dir / "office.json", g);
+  scene::Scene s = scene::load_scene((dir / "office.json").string());
+  std::filesystem::remove_all(dir);
   return s;
 }
 

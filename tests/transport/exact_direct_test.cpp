@@ -24,6 +24,7 @@
 #include "scene/scene.h"
 #include "util/rng.h"
 #include "support/cli.h"
+#include "support/scenes.h"
 #include "support/surface_points.h"
 
 namespace penumbra::transport {
@@ -916,12 +917,7 @@ TEST(ExactDirect, BatchOfPointsGivesTheSameBitsAsOneByOne) {
   Builder b;
   std::vector<Receiver> clutter;
   random_clutter(b, clutter);
-  const std::filesystem::path dir = test::scratch("penumbra_exact_direct_", "batch");
-  scene::GenerateOptions go;
-  go.faces = 1000;
-  scene::write_generated_interior(dir / "office.json", go);
-  const scene::Scene office = scene::load_scene((dir / "office.json").string());
-  std::filesystem::remove_all(dir);
+  const scene::Scene office = test::generated_office(1000);
   for (const bool cache : {true, false}) {
     for (const scene::Scene* s : {static_cast<const scene::Scene*>(&b.s), &office}) {
       ExactDirectOptions o;
@@ -1024,11 +1020,7 @@ TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnGeneratedOffice) {
   // A generated office of 1,000 faces (16 luminaires and a distant sun; walls
   // with door notches, which are split into triangles; furniture turned by
   // arbitrary angles): random points on random faces.
-  const std::filesystem::path dir = test::scratch("penumbra_exact_direct_", "office");
-  scene::GenerateOptions o;
-  o.faces = 1000;
-  scene::write_generated_interior(dir / "office.json", o);
-  const scene::Scene s = scene::load_scene((dir / "office.json").string());
+  const scene::Scene s = test::generated_office(1000);
   Rng rng(41);
   const std::vector<Receiver> pts = test::random_surface_points(s, 100, rng);
   const ExactDirectCounters c = expect_paths_agree(s, pts);
@@ -1036,7 +1028,6 @@ TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnGeneratedOffice) {
   EXPECT_GT(c.cached_umbrae, 10u);
   EXPECT_GT(c.union_umbrae, 10u);
   EXPECT_GT(c.booleans, 10u);
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -30,15 +30,6 @@ scene::Scene project_scene(const std::string& path) {
   return scene::load_scene(std::string(PENUMBRA_SOURCE_DIR) + path);
 }
 
-// A generated office of about `faces` faces (scene/generate.h, seed 1).
-scene::Scene office(int faces) {
-  const std::filesystem::path dir = test::scratch("penumbra_receiver_groups_", "office");
-  scene::GenerateOptions g;
-  g.faces = faces;
-  scene::write_generated_interior(dir / "office.json", g);
-  return scene::load_scene((dir / "office.json").string());
-}
-
 struct GroupedScene {
   GroupedScene(scene::Scene scene, double max_edge)
       : s(std::move(scene)),
@@ -170,7 +161,7 @@ LinkCheck check_group_links(const GroupedScene& t, std::size_t stride) {
 }
 
 TEST(ReceiverGroups, LinkOnlyWhatEveryPointWouldLinkAndSeesWhole) {
-  const GroupedScene t(office(300), 1.0);
+  const GroupedScene t(test::generated_office(300), 1.0);
   const LinkCheck c = check_group_links(t, 8);
   std::printf("%zu groups, %zu (point, group link) pairs, blocked share %.4f%% of the linked factor %.3f\n",
               t.groups.inner.size(), c.pairs, 100 * c.blocked / c.linked, c.linked);
