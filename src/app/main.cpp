@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/option_flags.h"
 #include "util/error.h"
 
 using namespace penumbra;
@@ -49,7 +50,8 @@ int main(int argc, char** argv) {
         break;
       }
   } catch (const InputError& e) {
-    std::fprintf(stderr, "penumbra: error: %s\n", e.what());
+    // The library names options by their fields; the user gave flags.
+    std::fprintf(stderr, "penumbra: error: %s\n", e.message(command_line_spelling).c_str());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "penumbra: error: %s\n", e.what());
