@@ -11,8 +11,9 @@
 // view would make it disagree with itself (B = E + R).
 //
 // Errors: InputError becomes penumbra.InputError (a ValueError) with the
-// message the command line prints after "penumbra: error: ", an option named
-// by its keyword first (python_message).
+// library's message (what()), which names an option by its field, the same
+// name as the keyword; the command line prints the same message with the
+// option's flag in place of the field.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -67,12 +68,12 @@ struct SolvedScene {
 using SolvedPtr = std::shared_ptr<SolvedScene>;
 
 // Limits oneTBB's worker threads for the duration of a call (0: all cores),
-// as `--threads` does for a command.
+// as the option threads does for a command.
 class ThreadLimit {
  public:
   explicit ThreadLimit(int threads) {
     if (threads < 0)
-      throw InputError("--threads", "value " + std::to_string(threads) + " is negative");
+      throw OptionError("threads", "value " + std::to_string(threads) + " is negative");
     if (threads > 0)
       limit.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
   }
@@ -332,27 +333,6 @@ fs::path solution_file(const fs::path& path) {
   return fs::is_directory(path) ? path / "solution.json" : path;
 }
 
-// The library names a bad option by its flag ("--max-edge: value -1 is not a
-// positive number"); Python callers gave it as a keyword: "max_edge
-// (--max-edge): value -1 ...". Other messages (a file, a line, a face) pass
-// unchanged.
-std::string python_message(const std::string& message) {
-  if (message.rfind("--", 0) != 0) return message;
-  const std::size_t colon = message.find(": ");
-  if (colon == std::string::npos) return message;
-  std::string flags = message.substr(0, colon);
-  while (!flags.empty() && flags.back() == ' ') flags.pop_back();
-  std::string keywords;
-  for (std::size_t i = 0; i < flags.size(); ++i) {
-    if (flags.compare(i, 2, "--") == 0) {
-      ++i;
-      continue;
-    }
-    keywords += flags[i] == '-' ? '_' : flags[i];
-  }
-  return keywords + " (" + flags + ")" + message.substr(colon);
-}
-
 }  // namespace
 
 PYBIND11_MODULE(penumbra, m) {
@@ -361,14 +341,15 @@ PYBIND11_MODULE(penumbra, m) {
       "exitance, radiosity and irradiance in W/m^2, point light intensity in W/sr. "
       "docs/usage.md, 'Python'.";
 
-  // Bad input: a ValueError whose message is what the command line prints,
-  // with an option named by its keyword (python_message).
+  // Bad input: a ValueError with the library's message, which names an
+  // option by its field, the keyword ("max_edge: value -1 is not a positive
+  // number"; util/error.h).
   static py::exception<InputError> input_error(m, "InputError", PyExc_ValueError);
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const InputError& e) {
-      input_error(python_message(e.what()).c_str());
+      input_error(e.what());
     }
   });
 
@@ -752,7 +733,7 @@ PYBIND11_MODULE(penumbra, m) {
         a.transport = transport;
         a.link_tolerance = link_tolerance;
         a.receiver_groups = receiver_groups;
-        a.memory_limit_gb = memory_limit;
+        a.memory_limit = memory_limit;
         a.solver = solver;
         a.relaxation = relaxation;
         a.tolerance = tolerance;
@@ -772,7 +753,7 @@ PYBIND11_MODULE(penumbra, m) {
       py::arg("transport") = defaults.transport,
       py::arg("link_tolerance") = defaults.link_tolerance,
       py::arg("receiver_groups") = defaults.receiver_groups,
-      py::arg("memory_limit") = defaults.memory_limit_gb, py::arg("solver") = defaults.solver,
+      py::arg("memory_limit") = defaults.memory_limit, py::arg("solver") = defaults.solver,
       py::arg("relaxation") = defaults.relaxation, py::arg("tolerance") = defaults.tolerance,
       py::arg("seed") = defaults.seed, py::arg("threads") = defaults.threads,
       "Mesh and solve a scene (a Scene, or a path to load one from), as `penumbra solve`: each "

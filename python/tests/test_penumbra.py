@@ -110,16 +110,21 @@ def test_missing_scene_file_raises_input_error(tmp_path):
 
 
 @pytest.mark.parametrize("options, message", [
-    ({"mesh": "adaptive"}, "mesh (--mesh): unknown mesh 'adaptive'"),
-    ({"basis": "cubic"}, "basis (--basis): unknown basis 'cubic'"),
-    ({"direct": "guessed"}, "direct (--direct): unknown direct light"),
-    ({"transport": "sparse"}, "transport (--transport): unknown transport"),
-    ({"solver": "cg"}, "solver (--solver): unknown solver"),
-    ({"max_edge": -1.0}, "max_edge (--max-edge): value -1 is not a positive number"),
-    ({"link_tolerance": 2.0}, "link_tolerance (--link-tolerance): value 2 is not in"),
-    ({"relaxation": float("nan")}, "relaxation (--relaxation)"),
-    ({"threads": -2}, "threads (--threads)"),
-    ({"memory_limit": 1e-9}, "memory_limit (--memory-limit): "),
+    ({"mesh": "adaptive"}, "mesh: unknown mesh 'adaptive'"),
+    ({"basis": "cubic"}, "basis: unknown basis 'cubic'"),
+    ({"direct": "guessed"}, "direct: unknown direct light"),
+    ({"transport": "sparse"}, "transport: unknown transport"),
+    ({"solver": "cg"}, "solver: unknown solver"),
+    ({"max_edge": -1.0}, "max_edge: value -1 is not a positive number"),
+    ({"link_tolerance": 2.0}, "link_tolerance: value 2 is not in"),
+    ({"relaxation": float("nan")}, "relaxation: value nan is not in [0.01, 1.99]"),
+    ({"threads": -2}, "threads: value -2 is negative"),
+    # Other options a message names are named by their keywords too.
+    ({"memory_limit": 1e-9}, "memory_limit: the hierarchical transport of "),
+    ({"memory_limit": 1e-9}, "; a coarser mesh (max_edge) or a larger link_tolerance (now 0.15) "
+                             "would take less"),
+    ({"memory_limit": 1e-9, "transport": "dense"}, "GB; transport = hierarchical stores O(n log n)"),
+    ({"solver": "progressive"}, "solver: progressive refinement needs transport = dense (the "),
 ])
 def test_bad_options_raise_input_error(plate_scene, options, message):
     scene = penumbra.load_scene(plate_scene)

@@ -76,7 +76,7 @@ Command add_solve_command(CLI::App& app, int& threads) {
   solve_cmd->add_option("--transport", sa.transport, "interreflection: hierarchical (default) or dense (the n x n matrix)")->check(CLI::IsMember({"hierarchical", "dense"}));
   solve_cmd->add_flag("--no-receiver-groups", c->no_receiver_groups, "hierarchical: every collocation point walks the hierarchy alone (the baseline of receiver groups; docs/architecture.md)");
   solve_cmd->add_option("--link-tolerance", sa.link_tolerance, "hierarchical: largest node radius / distance for a link (smaller: more accurate, ~1/t^2 more links)")->check(CLI::Range(pipeline::kMinLinkTolerance, pipeline::kMaxLinkTolerance));
-  solve_cmd->add_option("--memory-limit", sa.memory_limit_gb, "refuse a transport estimated above this many GB (default: 3/4 of physical memory)")->check(CLI::PositiveNumber);
+  solve_cmd->add_option("--memory-limit", sa.memory_limit, "refuse a transport estimated above this many GB (default: 3/4 of physical memory)")->check(CLI::PositiveNumber);
   solve_cmd->add_option("--solver", sa.solver, "sor|progressive")->check(CLI::IsMember({"sor", "progressive"}));
   solve_cmd->add_option("--relaxation", sa.relaxation, "SOR relaxation factor")->check(CLI::Range(pipeline::kMinRelaxation, pipeline::kMaxRelaxation));
   solve_cmd->add_option("--tolerance", sa.tolerance, "relative residual to stop at")->check(CLI::PositiveNumber);

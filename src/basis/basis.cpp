@@ -12,8 +12,8 @@ Kind parse_kind(const std::string& name) {
   if (name == "gouraud") return Kind::kGouraud;
   if (name == "linear") return Kind::kLinear;
   if (name == "quadratic") return Kind::kQuadratic;
-  throw InputError(
-      "--basis", "unknown basis '" + name + "' (expected constant, gouraud, linear or quadratic)");
+  throw OptionError(
+      "basis", "unknown basis '" + name + "' (expected constant, gouraud, linear or quadratic)");
 }
 
 std::string kind_name(Kind kind) {

@@ -116,9 +116,9 @@ Mesh discontinuity_mesh(const scene::Scene& scene, const std::vector<CriticalSeg
                         const LightFunction& light, const LightSamples& light_samples) {
   const auto start = std::chrono::steady_clock::now();
   if (!(max_edge > 0) || !std::isfinite(max_edge))
-    throw InputError("--max-edge",
-                     "the maximum element edge must be a positive number of metres, not " +
-                         std::to_string(max_edge));
+    throw OptionError("max_edge",
+                      "the maximum element edge must be a positive number of metres, not " +
+                          std::to_string(max_edge));
   const std::size_t face_count = scene.faces.size();
   for (const scene::Face& face : scene.faces) {
     PENUMBRA_CHECK_GE(face.vertices.size(), 3u);

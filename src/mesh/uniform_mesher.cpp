@@ -387,9 +387,9 @@ std::vector<std::vector<std::vector<Vec3>>> shared_boundary_points(const scene::
 
 Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* stats) {
   if (!(max_edge > 0) || !std::isfinite(max_edge))
-    throw InputError("--max-edge",
-                     "the maximum element edge must be a positive number of metres, not " +
-                         std::to_string(max_edge));
+    throw OptionError("max_edge",
+                      "the maximum element edge must be a positive number of metres, not " +
+                          std::to_string(max_edge));
   for (const scene::Face& face : scene.faces) {
     PENUMBRA_CHECK_GE(face.vertices.size(), 3u);
     PENUMBRA_CHECK_EQ(face.local.size(), face.vertices.size());  // finish_face was called

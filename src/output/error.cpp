@@ -102,9 +102,9 @@ const TriangleRule& dunavant7() {
 L2Difference l2_difference(const mesh::Mesh& m, const SurfaceFunction& f,
                            const SurfaceFunction& ref, const L2Options& o) {
   if (o.level < 0 || o.level > kMaxErrorLevel)
-    throw InputError("--level", "subdivision level must be between 0 and " +
-                                    std::to_string(kMaxErrorLevel) + ", got " +
-                                    std::to_string(o.level));
+    throw OptionError("level", "subdivision level must be between 0 and " +
+                                   std::to_string(kMaxErrorLevel) + ", got " +
+                                   std::to_string(o.level));
   const TriangleRule& rule = dunavant7();
   const int n = 1 << o.level;
   const std::size_t count = m.elements.size();
@@ -156,7 +156,8 @@ L2Difference error_against_exact(const scene::Scene& scene, const pipeline::Solu
   if (!s.options.transport.direct_only)
     throw InputError(where,
                      "the solution includes interreflection, but the exact reference is direct "
-                     "light only (solve with --direct-only, or compare with a finer solution)");
+                     "light only (solve with " +
+                         option("direct_only") + ", or compare with a finer solution)");
   RadiosityField field(scene, s);
   transport::ExactDirect exact(scene);
   SurfaceFunction reference = [&](int face, const Vec3& x) {

@@ -54,36 +54,36 @@ GridOptions parse_plane(const std::string& text) {
     o.sign = t[k] == '-' ? -1 : 1;
     ++k;
   }
-  if (k >= t.size()) throw InputError("--plane " + text, rule);
+  if (k >= t.size()) throw OptionError(option("plane", text), rule);
   const char a = char(std::tolower((unsigned char)t[k]));
-  if (a < 'x' || a > 'z') throw InputError("--plane " + text, rule);
+  if (a < 'x' || a > 'z') throw OptionError(option("plane", text), rule);
   o.axis = a - 'x';
   ++k;
-  if (k >= t.size() || t[k] != '=') throw InputError("--plane " + text, rule);
+  if (k >= t.size() || t[k] != '=') throw OptionError(option("plane", text), rule);
   ++k;
   const std::string number = t.substr(k);
   char* end = nullptr;
   o.value = std::strtod(number.c_str(), &end);
   if (number.empty() || end == number.c_str() || *end != '\0')
-    throw InputError("--plane " + text, "'" + number + "' is not a number (" + rule + ")");
-  if (!std::isfinite(o.value)) throw InputError("--plane " + text, "non-finite coordinate");
+    throw OptionError(option("plane", text), "'" + number + "' is not a number (" + rule + ")");
+  if (!std::isfinite(o.value)) throw OptionError(option("plane", text), "non-finite coordinate");
   return o;
 }
 
 IlluminanceGrid layout_grid(const scene::Scene& scene, const raytrace::RayScene& rays,
                             const GridOptions& o) {
   if (!(o.spacing > 0) || !std::isfinite(o.spacing))
-    throw InputError("--spacing", "must be a positive number of metres (got " +
-                                      format_number(o.spacing) + ")");
+    throw OptionError("spacing", "must be a positive number of metres (got " +
+                                     format_number(o.spacing) + ")");
   IlluminanceGrid g;
   g.options = o;
   Vec2 lo, hi;  // the rectangle in (u, v) coordinates
   Vec3 base;    // the world point of (u, v) = (0, 0)
   if (o.face >= 0) {
     if (std::size_t(o.face) >= scene.faces.size())
-      throw InputError("--face " + std::to_string(o.face),
-                       "no such face (the scene has faces 0 to " +
-                           std::to_string(scene.faces.size() - 1) + ", docs/scene-format.md)");
+      throw OptionError(option("face", std::to_string(o.face)),
+                        "no such face (the scene has faces 0 to " +
+                            std::to_string(scene.faces.size() - 1) + ", docs/scene-format.md)");
     const scene::Face& f = scene.faces[std::size_t(o.face)];
     g.u = f.frame.u;
     g.v = f.frame.v;
@@ -96,15 +96,15 @@ IlluminanceGrid layout_grid(const scene::Scene& scene, const raytrace::RayScene&
       hi = {std::max(hi.x, q.x), std::max(hi.y, q.y)};
     }
   } else {
-    if (o.axis < 0 || o.axis > 2) throw InputError("--plane", "no plane given");
+    if (o.axis < 0 || o.axis > 2) throw OptionError("plane", "no plane given");
     const Bounds3 b = scene.bounds();
     const double lo_a = b.lo[o.axis], hi_a = b.hi[o.axis];
     if (o.value < lo_a || o.value > hi_a)
-      throw InputError("--plane " + std::string(o.sign < 0 ? "-" : "") + kAxisName[o.axis] + "=" +
-                           format_number(o.value),
-                       std::string("the plane lies outside the scene, whose faces span ") +
-                           kAxisName[o.axis] + " from " + format_number(lo_a) + " to " +
-                           format_number(hi_a));
+      throw OptionError(option("plane", std::string(o.sign < 0 ? "-" : "") + kAxisName[o.axis] +
+                                            "=" + format_number(o.value)),
+                        std::string("the plane lies outside the scene, whose faces span ") +
+                            kAxisName[o.axis] + " from " + format_number(lo_a) + " to " +
+                            format_number(hi_a));
     // u x v = the sensors' normal.
     const int ua = o.sign > 0 ? (o.axis + 1) % 3 : (o.axis + 2) % 3;
     const int va = o.sign > 0 ? (o.axis + 2) % 3 : (o.axis + 1) % 3;
@@ -118,10 +118,10 @@ IlluminanceGrid layout_grid(const scene::Scene& scene, const raytrace::RayScene&
   const double s = o.spacing;
   const int nu = nodes_along(hi.x - lo.x, s), nv = nodes_along(hi.y - lo.y, s);
   if (double(nu) * double(nv) > double(kMaxGridPoints))
-    throw InputError("--spacing " + format_number(s),
-                     "the grid would have " + format_number(double(nu) * nv) +
-                         " points, more than " + std::to_string(kMaxGridPoints) +
-                         ": use a larger spacing");
+    throw OptionError(option("spacing", format_number(s)),
+                      "the grid would have " + format_number(double(nu) * nv) +
+                          " points, more than " + std::to_string(kMaxGridPoints) +
+                          ": use a larger spacing");
   g.columns = nu;
   g.rows = nv;
   const Vec2 first{lo.x + 0.5 * ((hi.x - lo.x) - (nu - 1) * s),
@@ -167,10 +167,10 @@ IlluminanceGrid layout_grid(const scene::Scene& scene, const raytrace::RayScene&
       g.points.push_back(p);
     }
   if (g.points.empty())
-    throw InputError(o.face >= 0 ? "--face " + std::to_string(o.face) : "--plane",
-                     "no grid point lies " +
-                         std::string(o.face >= 0 ? "on the face" : "inside the scene") +
-                         " at spacing " + format_number(s) + " m");
+    throw OptionError(o.face >= 0 ? option("face", std::to_string(o.face)) : option("plane"),
+                      "no grid point lies " +
+                          std::string(o.face >= 0 ? "on the face" : "inside the scene") +
+                          " at spacing " + format_number(s) + " m");
   return g;
 }
 
@@ -267,9 +267,12 @@ std::string grid_json(const IlluminanceGrid& g, const GridSummary& s, const std:
     grid["plane"] = nullptr;
   } else {
     grid["face"] = nullptr;
+    // Two chars, not "-" + std::string: GCC 12 misreads that as an
+    // overlapping copy (-Wrestrict) when this is inlined.
+    const std::string facing{g.options.sign < 0 ? '-' : '+', kAxisName[g.options.axis]};
     grid["plane"] = {{"axis", std::string(1, kAxisName[g.options.axis])},
                      {"value", g.options.value},
-                     {"facing", (g.options.sign < 0 ? "-" : "+") + std::string(1, kAxisName[g.options.axis])}};
+                     {"facing", facing}};
   }
   grid["normal"] = vec(g.normal);
   grid["origin"] = vec(g.origin);

@@ -32,8 +32,8 @@ struct GridOptions {
   double scale_max = 0;
 };
 
-// "y=0.75" (sensors facing +y) or "-y=2.4" (facing -y); throws InputError
-// naming --plane and the form expected.
+// "y=0.75" (sensors facing +y) or "-y=2.4" (facing -y); throws OptionError
+// naming the option plane and the form expected.
 GridOptions parse_plane(const std::string& text);
 
 struct GridPoint {

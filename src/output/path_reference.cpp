@@ -227,11 +227,11 @@ std::vector<PathReferenceRow> path_reference(const scene::Scene& scene,
                                              const std::vector<ProbePoint>& points,
                                              const PathReferenceOptions& options) {
   if (options.paths < kBatches || options.paths % kBatches != 0)
-    throw InputError("--paths", "the paths per point must be a positive multiple of " +
-                                    std::to_string(kBatches) +
-                                    " (independent batches, whose spread gives the standard "
-                                    "error), not " +
-                                    std::to_string(options.paths));
+    throw OptionError("paths", "the paths per point must be a positive multiple of " +
+                                   std::to_string(kBatches) +
+                                   " (independent batches, whose spread gives the standard "
+                                   "error), not " +
+                                   std::to_string(options.paths));
   raytrace::RayScene rays(scene);
   transport::ExactDirect exact(scene);
   const std::vector<EmitterSampler> emitters = emitter_samplers(scene);

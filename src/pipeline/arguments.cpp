@@ -15,16 +15,16 @@ std::string format_number(double v) {
   return buf;
 }
 
-void check_range(double v, double lo, double hi, const char* option) {
+void check_range(double v, double lo, double hi, const char* field) {
   // Written so that NaN fails too.
   if (!(v >= lo && v <= hi))
-    throw InputError(option, "value " + format_number(v) + " is not in [" + format_number(lo) +
+    throw OptionError(field, "value " + format_number(v) + " is not in [" + format_number(lo) +
                                  ", " + format_number(hi) + "]");
 }
 
-void check_positive(double v, const char* option) {
+void check_positive(double v, const char* field) {
   if (!(v > 0) || !std::isfinite(v))
-    throw InputError(option, "value " + format_number(v) + " is not a positive number");
+    throw OptionError(field, "value " + format_number(v) + " is not a positive number");
 }
 
 }  // namespace
@@ -32,13 +32,13 @@ void check_positive(double v, const char* option) {
 RunOptions run_options(const SolveArguments& a) {
   RunOptions o;
   if (a.mesh != "uniform" && a.mesh != "discontinuity")
-    throw InputError("--mesh", "unknown mesh '" + a.mesh + "' (expected uniform or discontinuity)");
+    throw OptionError("mesh", "unknown mesh '" + a.mesh + "' (expected uniform or discontinuity)");
   o.mesh = a.mesh;
   o.basis = basis::parse_kind(a.basis);
-  // 0 stands for the default size, as when --max-edge is not given.
-  if (a.max_edge != 0) check_positive(a.max_edge, "--max-edge");
+  // 0 stands for the default size, as when max_edge is not given.
+  if (a.max_edge != 0) check_positive(a.max_edge, "max_edge");
   o.max_edge = a.max_edge;
-  check_range(a.significance, kMinSignificance, kMaxSignificance, "--significance");
+  check_range(a.significance, kMinSignificance, kMaxSignificance, "significance");
   o.critical.significance = a.significance;
   o.critical.contact = a.contact;
   o.critical.eee = a.eee;
@@ -46,25 +46,25 @@ RunOptions run_options(const SolveArguments& a) {
   o.transport.mean_correction = a.mean_correction;
   o.transport.receiver_groups = a.receiver_groups;
   if (a.secondary_sources < 0 || a.secondary_sources > kMaxSecondarySources)
-    throw InputError("--secondary-sources", "must lie in [0, " + std::to_string(kMaxSecondarySources) + "]");
+    throw OptionError("secondary_sources", "must lie in [0, " + std::to_string(kMaxSecondarySources) + "]");
   o.secondary_sources = a.secondary_sources;
   if (a.threads < 0)
-    throw InputError("--threads", "value " + std::to_string(a.threads) + " is negative");
+    throw OptionError("threads", "value " + std::to_string(a.threads) + " is negative");
   o.threads = a.threads;
   if (a.direct == "exact")
     o.transport.direct = transport::DirectMode::kExact;
   else if (a.direct == "sampled")
     o.transport.direct = transport::DirectMode::kSampled;
   else
-    throw InputError("--direct",
+    throw OptionError("direct",
                      "unknown direct light '" + a.direct + "' (expected exact or sampled)");
   o.transport.direct_only = a.direct_only;
   if (a.direct_samples <= 0)
-    throw InputError("--direct-samples",
+    throw OptionError("direct_samples",
                      "value " + std::to_string(a.direct_samples) + " is not a positive number");
   o.transport.direct_samples = a.direct_samples;
   if (a.visibility_samples < 0)
-    throw InputError("--visibility-samples",
+    throw OptionError("visibility_samples",
                      "value " + std::to_string(a.visibility_samples) + " is negative");
   o.transport.visibility_samples = a.visibility_samples;
   o.transport.seed = a.seed;
@@ -73,22 +73,22 @@ RunOptions run_options(const SolveArguments& a) {
   else if (a.transport == "dense")
     o.transport.kind = transport::TransportKind::kDense;
   else
-    throw InputError("--transport",
+    throw OptionError("transport",
                      "unknown transport '" + a.transport + "' (expected hierarchical or dense)");
-  check_range(a.link_tolerance, kMinLinkTolerance, kMaxLinkTolerance, "--link-tolerance");
+  check_range(a.link_tolerance, kMinLinkTolerance, kMaxLinkTolerance, "link_tolerance");
   o.transport.link_tolerance = a.link_tolerance;
-  // 0 stands for the default limit, as when --memory-limit is not given.
-  if (a.memory_limit_gb != 0) check_positive(a.memory_limit_gb, "--memory-limit");
-  o.transport.memory_limit_bytes = a.memory_limit_gb * 1e9;
+  // 0 stands for the default limit, as when memory_limit is not given.
+  if (a.memory_limit != 0) check_positive(a.memory_limit, "memory_limit");
+  o.transport.memory_limit_bytes = a.memory_limit * 1e9;
   if (a.solver == "sor")
     o.solver.method = solve::Method::kSor;
   else if (a.solver == "progressive")
     o.solver.method = solve::Method::kProgressive;
   else
-    throw InputError("--solver", "unknown solver '" + a.solver + "' (expected sor or progressive)");
-  check_range(a.relaxation, kMinRelaxation, kMaxRelaxation, "--relaxation");
+    throw OptionError("solver", "unknown solver '" + a.solver + "' (expected sor or progressive)");
+  check_range(a.relaxation, kMinRelaxation, kMaxRelaxation, "relaxation");
   o.solver.relaxation = a.relaxation;
-  check_positive(a.tolerance, "--tolerance");
+  check_positive(a.tolerance, "tolerance");
   o.solver.tolerance = a.tolerance;
   return o;
 }

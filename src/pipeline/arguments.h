@@ -1,7 +1,10 @@
-// The options of `penumbra solve` as the command line and the Python module
-// spell them (names of methods as strings, the memory limit in GB, flags for
-// what is on by default), their defaults and ranges, and the one mapping from
-// them to RunOptions, so that both front ends solve the same way.
+// The options of a solve as both front ends take them (names of methods as
+// strings, the memory limit in GB, switches for what is on by default),
+// their defaults and ranges, and the one mapping from them to RunOptions, so
+// that the command line and the Python module solve the same way. The
+// fields' names are the options' names: the Python keywords, and in errors
+// (util/error.h); the command line's flags are spelt from them
+// (app/option_flags.h, docs/usage.md).
 #pragma once
 
 #include <cstdint>
@@ -21,33 +24,32 @@ constexpr double kMinRelaxation = 0.01, kMaxRelaxation = 1.99;
 constexpr int kMaxSecondarySources = 64;
 
 struct SolveArguments {
-  std::string mesh = "discontinuity";      // --mesh uniform|discontinuity
-  std::string basis = "quadratic";         // --basis constant|gouraud|linear|quadratic
-  double max_edge = 0;                     // --max-edge (0: scene diagonal / 16)
-  double significance = 0;                 // --significance
-  bool contact = true;                     // off with --no-contact
-  bool eee = true;                         // off with --no-eee
-  bool layers = true;                      // off with --no-layers
-  bool mean_correction = true;             // off with --no-mean-correction
-  bool receiver_groups = true;             // off with --no-receiver-groups
-  int secondary_sources = 0;               // --secondary-sources
-  bool direct_only = false;                // --direct-only
-  std::string direct = "exact";            // --direct exact|sampled
-  int direct_samples = 256;                // --direct-samples
-  int visibility_samples = 0;              // --visibility-samples (0: adaptive)
-  std::string transport = "hierarchical";  // --transport hierarchical|dense
-  double link_tolerance = 0.15;            // --link-tolerance
-  double memory_limit_gb = 0;              // --memory-limit (0: 3/4 of physical memory)
-  std::string solver = "sor";              // --solver sor|progressive
-  double relaxation = 1.0;                 // --relaxation
-  double tolerance = 1e-6;                 // --tolerance
-  std::uint64_t seed = 1;                  // --seed
-  int threads = 0;                         // --threads (0: all cores)
+  std::string mesh = "discontinuity";      // uniform or discontinuity
+  std::string basis = "quadratic";         // constant, gouraud, linear or quadratic
+  double max_edge = 0;                     // metres (0: scene diagonal / 16)
+  double significance = 0;                 // docs/significance.md
+  bool contact = true;                     // contact curves
+  bool eee = true;                         // EEE curves
+  bool layers = true;                      // layers across penumbra strips
+  bool mean_correction = true;             // linear elements' mean correction
+  bool receiver_groups = true;             // hierarchical: receiver groups
+  int secondary_sources = 0;               // reflectors given critical curves
+  bool direct_only = false;                // first bounce only
+  std::string direct = "exact";            // exact or sampled
+  int direct_samples = 256;                // shadow rays per emitter triangle (sampled)
+  int visibility_samples = 0;              // shadow rays per element pair (0: adaptive)
+  std::string transport = "hierarchical";  // hierarchical or dense
+  double link_tolerance = 0.15;            // hierarchical: node radius / distance
+  double memory_limit = 0;                 // GB (0: 3/4 of physical memory)
+  std::string solver = "sor";              // sor or progressive
+  double relaxation = 1.0;                 // SOR
+  double tolerance = 1e-6;                 // relative residual to stop at
+  std::uint64_t seed = 1;
+  int threads = 0;                         // 0: all cores
 };
 
-// The RunOptions the arguments stand for. Throws InputError naming the
-// command-line option ("--max-edge: ...") for an unknown name or a value
-// out of its range.
+// The RunOptions the arguments stand for. Throws OptionError naming the
+// field ("max_edge: ...") for an unknown name or a value out of its range.
 RunOptions run_options(const SolveArguments& arguments);
 
 }  // namespace penumbra::pipeline

@@ -119,8 +119,8 @@ void refuse_closed_reflectors(const scene::Scene& scene, const raytrace::RayScen
       " only see each other: the light they reflect can never leave them, so the "
       "interreflection has no finite solution (rule: a face of reflectance 1 must see, "
       "directly or through others, a face of lower reflectance or the outside); lower the "
-      "reflectance, or solve with --direct-only";
-  throw InputError(scene.faces[std::size_t(first)].source, rule);
+      "reflectance, or solve with ";
+  throw InputError(scene.faces[std::size_t(first)].source, rule + option("direct_only"));
 }
 
 }  // namespace penumbra::pipeline

@@ -105,7 +105,7 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
     s.mesh = lit_discontinuity_mesh(scene, s.critical, s.max_edge, &s.discontinuity.mesh,
                                     o.layers && o.basis == basis::Kind::kLinear);
   } else {
-    throw InputError("--mesh", "unknown mesh kind '" + o.mesh + "' (uniform or discontinuity)");
+    throw OptionError("mesh", "unknown mesh kind '" + o.mesh + "' (uniform or discontinuity)");
   }
   s.collocation_inset = collocation_inset_for(scene);
   s.dofs = basis::dofs_for(o.basis, s.mesh, s.collocation_inset);
@@ -119,8 +119,8 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   transport::Transport t;
   const bool hierarchical = o.transport.kind == transport::TransportKind::kHierarchical;
   if (!o.transport.direct_only && hierarchical && o.solver.method == solve::Method::kProgressive)
-    throw InputError("--solver", "progressive refinement needs --transport dense (the "
-                                 "hierarchical operator gathers whole sweeps)");
+    throw OptionError("solver", "progressive refinement needs " + option("transport", "dense") +
+                                    " (the hierarchical operator gathers whole sweeps)");
   if (!o.transport.direct_only && !hierarchical) {
     const int n = unknown_count(s);
     const double bytes = transport::dense_transport_bytes(n);
@@ -129,9 +129,10 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
       char msg[400];
       std::snprintf(msg, sizeof msg,
                     "the dense transport of %d unknowns would take %.2f GB, over the limit of "
-                    "%.2f GB; --transport hierarchical stores O(n log n)",
+                    "%.2f GB; ",
                     n, bytes / 1e9, limit / 1e9);
-      throw InputError("--memory-limit", msg);
+      throw OptionError("memory_limit",
+                        msg + option("transport", "hierarchical") + " stores O(n log n)");
     }
   }
   if (hierarchical && !o.transport.direct_only)

@@ -56,9 +56,9 @@ using namespace interior;
 
 GeneratedInterior generate_interior(const GenerateOptions& options, const std::string& obj_stem) {
   if (options.faces < kMinGeneratedFaces || options.faces > kMaxGeneratedFaces)
-    throw InputError("--faces", "face count " + std::to_string(options.faces) + " outside [" +
-                                    std::to_string(kMinGeneratedFaces) + ", " +
-                                    std::to_string(kMaxGeneratedFaces) + "]");
+    throw OptionError("faces", "face count " + std::to_string(options.faces) + " outside [" +
+                                   std::to_string(kMinGeneratedFaces) + ", " +
+                                   std::to_string(kMaxGeneratedFaces) + "]");
   GeneratedInterior out;
   GenerateStats& st = out.stats;
 

@@ -136,7 +136,7 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
   t.n = int(points.point.size());
   const int n = t.n;
   if (!(o.link_tolerance > 0) || !(o.link_tolerance < 1))
-    throw InputError("--link-tolerance", "must lie strictly between 0 and 1");
+    throw OptionError("link_tolerance", "must lie strictly between 0 and 1");
 
   auto h = build_hierarchy(s, mesh, dofs, !o.direct_only);
 
@@ -215,10 +215,12 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
       char msg[512];
       std::snprintf(msg, sizeof msg,
                     "the hierarchical transport of %d unknowns would take about %.2f GB, over the "
-                    "limit of %.2f GB; a coarser mesh (--max-edge) or a larger --link-tolerance "
-                    "(now %g) would take less",
-                    n, estimate / 1e9, limit / 1e9, o.link_tolerance);
-      throw InputError("--memory-limit", msg);
+                    "limit of %.2f GB; a coarser mesh (",
+                    n, estimate / 1e9, limit / 1e9);
+      char now[64];
+      std::snprintf(now, sizeof now, " (now %g) would take less", o.link_tolerance);
+      throw OptionError("memory_limit",
+                        msg + option("max_edge") + ") or a larger " + option("link_tolerance") + now);
     }
   }
 
@@ -317,7 +319,7 @@ PointGather::PointGather(const scene::Scene& scene, const mesh::Mesh& mesh, cons
                          const raytrace::RayScene& rays, const TransportOptions& options,
                          const std::vector<Rgb>& reflected) {
   if (!(options.link_tolerance > 0) || !(options.link_tolerance < 1))
-    throw InputError("--link-tolerance", "must lie strictly between 0 and 1");
+    throw OptionError("link_tolerance", "must lie strictly between 0 and 1");
   impl = std::make_unique<Impl>(scene, mesh, dofs, rays, options, reflected);
 }
 PointGather::~PointGather() = default;

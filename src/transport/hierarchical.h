@@ -125,8 +125,8 @@ class Hierarchy {
 // element centroids (dofs null: constant and Gouraud elements) or the DOF
 // points of linear or quadratic elements (`dofs` from basis::linear_dofs or
 // basis::quadratic_dofs). Before building it estimates the memory it will
-// take (from the links of a sample of points) and throws InputError naming
-// `--memory-limit` if that exceeds options.memory_limit_bytes.
+// take (from the links of a sample of points) and throws OptionError naming
+// memory_limit if that exceeds options.memory_limit_bytes.
 Transport compute_hierarchical_transport(const scene::Scene& scene, const mesh::Mesh& mesh,
                                          const basis::Dofs* dofs,
                                          const raytrace::RayScene& rays,

@@ -240,7 +240,8 @@ TEST(ErrorAgainstExact, RefusesASolutionWithInterreflection) {
   } catch (const InputError& e) {
     std::string m = e.what();
     EXPECT_NE(m.find("out/solution.json"), std::string::npos) << m;
-    EXPECT_NE(m.find("--direct-only"), std::string::npos) << m;
+    // The option that makes a solution the reference fits, by its field.
+    EXPECT_NE(m.find("solve with direct_only,"), std::string::npos) << m;
   }
 }
 

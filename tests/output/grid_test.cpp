@@ -184,8 +184,11 @@ TEST(IlluminanceGrid, ParsesPlanesAndNamesTheRule) {
     try {
       parse_plane(bad);
       ADD_FAILURE() << "'" << bad << "' accepted";
-    } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find("--plane"), std::string::npos) << e.what();
+    } catch (const OptionError& e) {
+      EXPECT_EQ(e.option(), "plane") << e.what();
+      // The text given is its value (none for "").
+      const std::string where = *bad ? "plane = " + std::string(bad) : "plane";
+      EXPECT_EQ(std::string(e.what()).rfind(where + ": ", 0), 0u) << e.what();
     }
   }
 }

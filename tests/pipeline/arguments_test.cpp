@@ -51,7 +51,7 @@ TEST(RunOptionsFromArguments, MapsEveryOption) {
   a.visibility_samples = 16;
   a.transport = "dense";
   a.link_tolerance = 0.3;
-  a.memory_limit_gb = 2;
+  a.memory_limit = 2;
   a.solver = "progressive";
   a.relaxation = 1.5;
   a.tolerance = 1e-4;
@@ -78,63 +78,70 @@ TEST(RunOptionsFromArguments, MapsEveryOption) {
   EXPECT_EQ(o.threads, 3);
 }
 
-// The message of the InputError run_options throws for `a`, or "".
+// The message of the OptionError run_options throws for `a`, or "". The
+// message starts with the option's field, which the front ends spell their
+// way (app/option_flags.h).
 std::string error_of(const SolveArguments& a) {
   try {
     run_options(a);
-  } catch (const InputError& e) {
-    return e.what();
+  } catch (const OptionError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind(e.option() + ": ", 0), 0u) << m;
+    return m;
   }
   return "";
 }
 
-TEST(RunOptionsFromArguments, BadValuesNameTheOption) {
+TEST(RunOptionsFromArguments, BadValuesNameTheOptionByItsField) {
   SolveArguments a;
   a.mesh = "adaptive";
-  EXPECT_EQ(error_of(a), "--mesh: unknown mesh 'adaptive' (expected uniform or discontinuity)");
+  EXPECT_EQ(error_of(a), "mesh: unknown mesh 'adaptive' (expected uniform or discontinuity)");
   a = {};
   a.basis = "cubic";
-  EXPECT_EQ(error_of(a).rfind("--basis: unknown basis 'cubic'", 0), 0u);
+  EXPECT_EQ(error_of(a).rfind("basis: unknown basis 'cubic'", 0), 0u);
   a = {};
   a.max_edge = -1;
-  EXPECT_EQ(error_of(a), "--max-edge: value -1 is not a positive number");
+  EXPECT_EQ(error_of(a), "max_edge: value -1 is not a positive number");
   a = {};
   a.max_edge = INFINITY;
-  EXPECT_EQ(error_of(a), "--max-edge: value inf is not a positive number");
+  EXPECT_EQ(error_of(a), "max_edge: value inf is not a positive number");
   a = {};
   a.link_tolerance = 1;
-  EXPECT_EQ(error_of(a), "--link-tolerance: value 1 is not in [0.001, 0.999]");
+  EXPECT_EQ(error_of(a), "link_tolerance: value 1 is not in [0.001, 0.999]");
   a = {};
   a.relaxation = NAN;
-  EXPECT_EQ(error_of(a), "--relaxation: value nan is not in [0.01, 1.99]");
+  EXPECT_EQ(error_of(a), "relaxation: value nan is not in [0.01, 1.99]");
   a = {};
   a.significance = 1.5;
-  EXPECT_EQ(error_of(a), "--significance: value 1.5 is not in [0, 1]");
+  EXPECT_EQ(error_of(a), "significance: value 1.5 is not in [0, 1]");
   a = {};
   a.tolerance = 0;
-  EXPECT_EQ(error_of(a), "--tolerance: value 0 is not a positive number");
+  EXPECT_EQ(error_of(a), "tolerance: value 0 is not a positive number");
   a = {};
   a.direct_samples = 0;
-  EXPECT_EQ(error_of(a), "--direct-samples: value 0 is not a positive number");
+  EXPECT_EQ(error_of(a), "direct_samples: value 0 is not a positive number");
   a = {};
   a.visibility_samples = -1;
-  EXPECT_EQ(error_of(a), "--visibility-samples: value -1 is negative");
+  EXPECT_EQ(error_of(a), "visibility_samples: value -1 is negative");
+  a = {};
+  a.secondary_sources = kMaxSecondarySources + 1;
+  EXPECT_EQ(error_of(a), "secondary_sources: must lie in [0, 64]");
   a = {};
   a.threads = -1;
-  EXPECT_EQ(error_of(a), "--threads: value -1 is negative");
+  EXPECT_EQ(error_of(a), "threads: value -1 is negative");
   a = {};
-  a.memory_limit_gb = -3;
-  EXPECT_EQ(error_of(a), "--memory-limit: value -3 is not a positive number");
+  a.memory_limit = -3;
+  EXPECT_EQ(error_of(a), "memory_limit: value -3 is not a positive number");
   a = {};
   a.direct = "guessed";
-  EXPECT_EQ(error_of(a), "--direct: unknown direct light 'guessed' (expected exact or sampled)");
+  EXPECT_EQ(error_of(a), "direct: unknown direct light 'guessed' (expected exact or sampled)");
   a = {};
   a.transport = "sparse";
   EXPECT_EQ(error_of(a),
-            "--transport: unknown transport 'sparse' (expected hierarchical or dense)");
+            "transport: unknown transport 'sparse' (expected hierarchical or dense)");
   a = {};
   a.solver = "cg";
-  EXPECT_EQ(error_of(a), "--solver: unknown solver 'cg' (expected sor or progressive)");
+  EXPECT_EQ(error_of(a), "solver: unknown solver 'cg' (expected sor or progressive)");
 }
 
 }  // namespace
