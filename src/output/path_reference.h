@@ -1,5 +1,5 @@
 // An unbiased path-traced reference of the total light at probe points
-// (`penumbra reference SCENE POINTS.csv --total`): irradiance H and radiosity
+// (the total light of the `reference` command, docs/usage.md): irradiance H and radiosity
 // B = E + rho H, each with its standard error, from nothing but the scene, so
 // that a solution of any mesh and basis can be checked against it.
 //
@@ -143,7 +143,7 @@ double depth_cap_bias_factor(const scene::Scene& scene);
 // H's standard error relative to H; 0 if there are none.
 double rms_relative_se(const std::vector<PathReferenceRow>& rows);
 
-// The CSV of `reference --total`: probe_csv's columns, then
+// The CSV of the total light's reference: probe_csv's columns, then
 // H_se_r,H_se_g,H_se_b,B_se_r,B_se_g,B_se_b,paths.
 std::string path_reference_csv(const std::vector<PathReferenceRow>& rows);
 void write_path_reference_csv(const std::filesystem::path& path,

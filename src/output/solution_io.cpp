@@ -190,8 +190,8 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
     s.options.mesh = read_name(o.at("mesh"), file, "options.mesh", {"uniform", "discontinuity"}) == 0
                          ? "uniform"
                          : "discontinuity";
-    // parse_kind's error names the command-line option (--basis); here the
-    // name comes from the file.
+    // parse_kind's error names the option basis; here the name comes from
+    // the file.
     const std::string basis_name = o.at("basis").get<std::string>();
     try {
       s.options.basis = basis::parse_kind(basis_name);

@@ -12,8 +12,9 @@
 // are given, in a copy of the scene, an exitance equal to their mean
 // first-bounce radiosity, with every real light switched off, and the
 // copy's critical curves (VE and EV only: no EEE, no contact curves, which
-// are the primary pass's) join the primary ones. --significance culls their
-// (source, occluder) pairs by that exitance as it culls the lamps'. Their
+// are the primary pass's) join the primary ones. The significance
+// (CriticalOptions::significance) culls their (source, occluder) pairs by
+// that exitance as it culls the lamps'. Their
 // segments name the reflector as their emitter, which is how stats.json
 // counts them (`secondary_segments`).
 //

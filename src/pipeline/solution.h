@@ -24,12 +24,12 @@ struct RunOptions {
   std::string mesh = "discontinuity";  // discontinuity | uniform
   basis::Kind basis = basis::Kind::kQuadratic;
   double max_edge = 0;  // 0: mesh::default_max_edge
-  discontinuity::CriticalOptions critical;  // --mesh discontinuity only
-  // --mesh discontinuity with linear elements only: layers across thin
+  discontinuity::CriticalOptions critical;  // mesh "discontinuity" only
+  // mesh "discontinuity" with linear elements only: layers across thin
   // strips and refinement where they end, sized by the exact direct light
   // (lit_discontinuity_mesh).
   bool layers = true;
-  // --mesh discontinuity only: the VE and EV events of this many of the
+  // mesh "discontinuity" only: the VE and EV events of this many of the
   // strongest reflectors too (secondary_sources.h).
   int secondary_sources = 0;
   transport::TransportOptions transport;
@@ -79,7 +79,7 @@ struct Solution {
   bool mean_corrected = false;
   std::vector<double> residual_history;
   std::uint64_t matrix_rays = 0, direct_rays = 0;
-  transport::HierarchyStats hierarchy;  // --transport hierarchical
+  transport::HierarchyStats hierarchy;  // transport kHierarchical
   Timings seconds;
 };
 

@@ -1,5 +1,5 @@
-// A deterministic generator of furnished office interiors:
-// `penumbra generate OUT.json --faces N [--seed S]`. An office floor of rooms
+// A deterministic generator of furnished office interiors of N faces from a
+// seed S (GenerateOptions; the `generate` command, docs/usage.md). An office floor of rooms
 // on a grid, with walls, partitions with door gaps, floors, ceilings, ceiling
 // luminaires, windows in every outer wall, a distant sun outside one facade,
 // and furniture (desks, chairs, laptops, bookcases with books, leaning
@@ -26,7 +26,7 @@ namespace penumbra::scene {
 // an OBJ file (with its MTL) beside it that the JSON includes with "obj".
 enum class GeneratedFormat { kInline, kObj };
 
-// The range of --faces the generator accepts: below the minimum the shell of
+// The range of GenerateOptions::faces the generator accepts: below the minimum the shell of
 // one room alone overshoots the target; above the maximum the inline JSON
 // would pass a gigabyte.
 constexpr std::size_t kMinGeneratedFaces = 200;

@@ -87,7 +87,7 @@ class ExactDirect {
   // faster in penumbrae, and equal to irradiance() to rounding (1e-12 of
   // the unoccluded light in the tests), but a sliver that rounding opens
   // between two occluders' pieces counts as light here and not there. For
-  // the solve's direct term (DirectLight, --direct exact) and the mesher's
+  // the solve's direct term (DirectLight, DirectMode::kExact) and the mesher's
   // layers (pipeline::lit_discontinuity_mesh); the references (penumbra
   // reference, error) keep irradiance(). Umbrae are exactly 0 as in
   // irradiance(); point lights are tested exactly.
