@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "util/error.h"
 
@@ -15,16 +16,16 @@ std::string format_number(double v) {
   return buf;
 }
 
-void check_range(double v, double lo, double hi, const char* field) {
+void check_range(double v, double lo, double hi, OptionName name) {
   // Written so that NaN fails too.
   if (!(v >= lo && v <= hi))
-    throw OptionError(field, "value " + format_number(v) + " is not in [" + format_number(lo) +
-                                 ", " + format_number(hi) + "]");
+    throw OptionError(std::move(name), "value " + format_number(v) + " is not in [" +
+                                           format_number(lo) + ", " + format_number(hi) + "]");
 }
 
-void check_positive(double v, const char* field) {
+void check_positive(double v, OptionName name) {
   if (!(v > 0) || !std::isfinite(v))
-    throw OptionError(field, "value " + format_number(v) + " is not a positive number");
+    throw OptionError(std::move(name), "value " + format_number(v) + " is not a positive number");
 }
 
 }  // namespace
@@ -36,9 +37,9 @@ RunOptions run_options(const SolveArguments& a) {
   o.mesh = a.mesh;
   o.basis = basis::parse_kind(a.basis);
   // 0 stands for the default size, as when max_edge is not given.
-  if (a.max_edge != 0) check_positive(a.max_edge, "max_edge");
+  if (a.max_edge != 0) check_positive(a.max_edge, option("max_edge"));
   o.max_edge = a.max_edge;
-  check_range(a.significance, kMinSignificance, kMaxSignificance, "significance");
+  check_range(a.significance, kMinSignificance, kMaxSignificance, option("significance"));
   o.critical.significance = a.significance;
   o.critical.contact = a.contact;
   o.critical.eee = a.eee;
@@ -75,10 +76,10 @@ RunOptions run_options(const SolveArguments& a) {
   else
     throw OptionError("transport",
                      "unknown transport '" + a.transport + "' (expected hierarchical or dense)");
-  check_range(a.link_tolerance, kMinLinkTolerance, kMaxLinkTolerance, "link_tolerance");
+  check_range(a.link_tolerance, kMinLinkTolerance, kMaxLinkTolerance, option("link_tolerance"));
   o.transport.link_tolerance = a.link_tolerance;
   // 0 stands for the default limit, as when memory_limit is not given.
-  if (a.memory_limit != 0) check_positive(a.memory_limit, "memory_limit");
+  if (a.memory_limit != 0) check_positive(a.memory_limit, option("memory_limit"));
   o.transport.memory_limit_bytes = a.memory_limit * 1e9;
   if (a.solver == "sor")
     o.solver.method = solve::Method::kSor;
@@ -86,9 +87,9 @@ RunOptions run_options(const SolveArguments& a) {
     o.solver.method = solve::Method::kProgressive;
   else
     throw OptionError("solver", "unknown solver '" + a.solver + "' (expected sor or progressive)");
-  check_range(a.relaxation, kMinRelaxation, kMaxRelaxation, "relaxation");
+  check_range(a.relaxation, kMinRelaxation, kMaxRelaxation, option("relaxation"));
   o.solver.relaxation = a.relaxation;
-  check_positive(a.tolerance, "tolerance");
+  check_positive(a.tolerance, option("tolerance"));
   o.solver.tolerance = a.tolerance;
   return o;
 }
