@@ -37,5 +37,8 @@ target_link_libraries(test_output PRIVATE TinyGLTF::TinyGLTF OpenEXR::OpenEXR)
 # installed by scripts/setup.sh); without it that test fails and says so.
 find_program(PENUMBRA_CHROMIUM NAMES chromium chromium-browser)
 target_compile_definitions(test_app PRIVATE PENUMBRA_CHROMIUM="${PENUMBRA_CHROMIUM}")
+# The command line's spelling of options, tested on its own as well as
+# through the binary (app/option_flags_cli_test.cpp).
+target_sources(test_app PRIVATE ${PROJECT_SOURCE_DIR}/src/app/option_flags.cpp)
 # The parsers' entry points (no GoogleTest): their seed inputs replayed.
 add_subdirectory(parsers)

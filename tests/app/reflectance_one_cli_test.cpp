@@ -51,6 +51,9 @@ TEST(ReflectanceOneCli, ClosedBoxLinesRunsSolveRefuses) {
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("of reflectance 1 in red only see each other"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find(scene.string() + ": polygons["), std::string::npos) << r.err;
+  // The way out, by the flag (the library names the field direct_only).
+  EXPECT_NE(r.err.find("lower the reflectance, or solve with --direct-only"), std::string::npos)
+      << r.err;
   EXPECT_FALSE(fs::exists(out));
 
   r = run("solve " + scene.string() + " -o " + out.string() + " --direct-only --no-image", dir);
