@@ -7,12 +7,16 @@
 // a command-line flag. An OptionError is about one option; any rule may name
 // other options (option("transport", "dense")). Each front end spells them
 // its own way: what() as "max_edge" and "transport = dense", the command line
-// as "--max-edge" and "--transport dense" (app/option_flags.h).
+// as "--max-edge" and "--transport dense" (app/option_flags.h). A field is
+// written as a string literal in OptionError("...") or option("...") only:
+// tests/app/option_flags_cli_test.cpp reads the fields there from the
+// source and checks that each is a flag of the command line.
 // docs/conventions.md, "Options and errors".
 #pragma once
 
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace penumbra {
