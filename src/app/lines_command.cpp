@@ -32,15 +32,15 @@ void run(const LinesCommand& c) {
   const auto& sa = c.sa;
   const auto& out_dir = c.out_dir;
   scene::Scene scene = load(c.scene_path);
+  const double max_edge = sa.max_edge > 0 ? sa.max_edge : mesh::default_max_edge(scene);
   discontinuity::CriticalOptions co;
   co.significance = sa.significance;
+  co.element_size = max_edge;
   co.contact = !c.no_contact;
   co.eee = !c.no_eee;
   discontinuity::CriticalStats cs;
   auto segments = pipeline::critical_segments_with_reflectors(scene, co, sa.secondary_sources, &cs, nullptr);
-  mesh::Mesh m = pipeline::lit_discontinuity_mesh(
-      scene, segments, sa.max_edge > 0 ? sa.max_edge : mesh::default_max_edge(scene), nullptr,
-      !c.no_layers);
+  mesh::Mesh m = pipeline::lit_discontinuity_mesh(scene, segments, max_edge, nullptr, !c.no_layers);
   {
     OutputFolder folder{fs::path(out_dir), "lines.json"};
     output::write_lines(folder.path(), scene, segments, m);

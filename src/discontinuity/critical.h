@@ -68,8 +68,14 @@ struct CriticalSegment {
 struct CriticalOptions {
   // Drop (emitter, occluder) pairs whose largest possible effect on direct
   // irradiance is below this fraction of the emitter's largest contribution
-  // (docs/significance.md). 0 keeps everything.
+  // (docs/significance.md), and, with element_size h > 0, those whose
+  // shadow can hold, over all receivers together, less light than this
+  // fraction of what an h x h patch gets at the emitter's largest
+  // contribution. 0 keeps everything.
   double significance = 0;
+  // The mesh's element size (its max-edge) for the power bound above; 0
+  // leaves the power bound out.
+  double element_size = 0;
   // Add the contact and intersection curves of faces touching or crossing
   // each other (contact.h, docs/contact-curves.md).
   bool contact = true;
@@ -88,6 +94,7 @@ struct CriticalStats {
   std::uint64_t wedges = 0;           // wedges built
   std::uint64_t candidate_pairs = 0;  // (emitter, occluder) pairs considered
   std::uint64_t culled_pairs = 0;     // dropped by significance
+  std::uint64_t power_culled_pairs = 0;  // of those, by the power bound alone
   std::uint64_t hidden_pairs = 0;     // dropped: one face hides the occluder from the whole light
   // Faces whose bounds passed a wedge's spatial query and were intersected
   // with its plane, summed over wedges (face_visits / wedges is the cost of

@@ -72,6 +72,7 @@ std::vector<int> emitter_occluders(const Context& ctx, int e, const CriticalOpti
   std::sort(candidates.begin(), candidates.end());
   std::vector<int> kept;
   const double reference = threshold > 0 ? emitter_reference_factor(scene, e) : 0;
+  const double patch = options.element_size * options.element_size;  // 0: no power bound
   for (int f : candidates) {
     if (f == e) continue;
     // Exact test on the vertices (the query tested bounds).
@@ -82,6 +83,11 @@ std::vector<int> emitter_occluders(const Context& ctx, int e, const CriticalOpti
     ++stats.candidate_pairs;
     if (threshold > 0 && emitter_pair_bound(scene, e, f) < threshold * reference) {
       ++stats.culled_pairs;
+      continue;
+    }
+    if (threshold > 0 && emitter_power_bound(scene, e, f) < threshold * reference * patch) {
+      ++stats.culled_pairs;
+      ++stats.power_culled_pairs;
       continue;
     }
     kept.push_back(f);
@@ -96,11 +102,17 @@ std::vector<int> point_light_occluders(const Context& ctx, int light,
   const double threshold = options.significance;
   const Vec3 x = scene.point_lights[std::size_t(light)].position;
   const double reference = threshold > 0 ? point_light_reference(scene, x) : 0;
+  const double patch = options.element_size * options.element_size;  // 0: no power bound
   std::vector<int> kept;
   for (std::size_t f = 0; f < scene.faces.size(); ++f) {
     ++stats.candidate_pairs;
     if (threshold > 0 && point_light_pair_bound(scene, x, int(f)) < threshold * reference) {
       ++stats.culled_pairs;
+      continue;
+    }
+    if (threshold > 0 && point_light_power_bound(scene, x, int(f)) < threshold * reference * patch) {
+      ++stats.culled_pairs;
+      ++stats.power_culled_pairs;
       continue;
     }
     kept.push_back(int(f));

@@ -60,6 +60,25 @@ double emitter_pair_bound(const scene::Scene& scene, int emitter, int occluder) 
   return std::min(1.0, e.area / (kPi * h * h));
 }
 
+double emitter_power_bound(const scene::Scene& scene, int emitter, int occluder) {
+  const scene::Face& e = scene.faces[std::size_t(emitter)];
+  const scene::Face& o = scene.faces[std::size_t(occluder)];
+  Bounds3 be, bo;
+  for (const Vec3& p : e.vertices) be.extend(p);
+  for (const Vec3& p : o.vertices) bo.extend(p);
+  // The gap between the boxes along each axis; its length is at most the
+  // distance between any point of one face and any point of the other.
+  const Vec3 gap{std::max({0.0, bo.lo.x - be.hi.x, be.lo.x - bo.hi.x}),
+                 std::max({0.0, bo.lo.y - be.hi.y, be.lo.y - bo.hi.y}),
+                 std::max({0.0, bo.lo.z - be.hi.z, be.lo.z - bo.hi.z})};
+  const double d2 = length_squared(gap);
+  // A_E F(E -> O) is at most A_E (F <= 1) and, by reciprocity, A_O; with
+  // both cosines at most 1 and every distance at least d, at most
+  // A_E A_O / (pi d^2).
+  const double bound = std::min(e.area, o.area);
+  return d2 > 0 ? std::min(bound, e.area * o.area / (kPi * d2)) : bound;
+}
+
 double point_light_reference(const scene::Scene& scene, const Vec3& x) {
   double best = 0;
   for (const scene::Face& r : scene.faces) {
@@ -77,6 +96,14 @@ double point_light_pair_bound(const scene::Scene& scene, const Vec3& x, int occl
   const Vec3 p = closest_point_on_face(scene.faces[std::size_t(occluder)], x);
   const double d2 = length_squared(p - x);
   return d2 > 0 ? 1 / d2 : INFINITY;
+}
+
+double point_light_power_bound(const scene::Scene& scene, const Vec3& x, int occluder) {
+  const scene::Face& o = scene.faces[std::size_t(occluder)];
+  const double d2 = length_squared(closest_point_on_face(o, x) - x);
+  // A plane polygon's solid angle is at most a hemisphere's, and at most
+  // its area over the square of its nearest distance.
+  return d2 > 0 ? std::min(2 * kPi, o.area / d2) : 2 * kPi;
 }
 
 }  // namespace penumbra::discontinuity

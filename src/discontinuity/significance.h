@@ -1,7 +1,8 @@
-// Significance of (emitter, occluder) pairs: an upper bound on how much an
+// Significance of (emitter, occluder) pairs: upper bounds on how much an
 // occluder can change the direct irradiance from one emitter anywhere in its
-// shadow, and a reference for the emitter's largest contribution. The
-// formulas and why they are bounds: docs/significance.md.
+// shadow (the peak bound) and on how much light its shadow can hold in all
+// (the power bound), and a reference for the emitter's largest
+// contribution. The formulas and why they are bounds: docs/significance.md.
 #pragma once
 
 #include <vector>
@@ -24,6 +25,11 @@ Vec3 closest_point_on_face(const scene::Face& face, const Vec3& p);
 //   from any point of its shadow to E, hence on what it can take away).
 double emitter_reference_factor(const scene::Scene& scene, int emitter);
 double emitter_pair_bound(const scene::Scene& scene, int emitter, int occluder);
+//   Power bound, in m^2 (the power over M): min(A_E, A_O, A_E A_O / (pi d^2)),
+//   d the distance between the two faces' bounding boxes (at most their
+//   distance), an upper bound on the light E sends onto O, hence on the
+//   light O's shadow keeps from every receiver together.
+double emitter_power_bound(const scene::Scene& scene, int emitter, int occluder);
 
 // Point light at x (intensity I): irradiances are I times the returned
 // values, in 1/m^2.
@@ -32,5 +38,9 @@ double emitter_pair_bound(const scene::Scene& scene, int emitter, int occluder);
 //   Pair bound: 1 / d^2, d the distance from the light to the occluder.
 double point_light_reference(const scene::Scene& scene, const Vec3& x);
 double point_light_pair_bound(const scene::Scene& scene, const Vec3& x, int occluder);
+//   Power bound, in sr (the power over I): min(2 pi, A_O / d^2), d the
+//   distance from the light to the occluder, an upper bound on its solid
+//   angle from the light.
+double point_light_power_bound(const scene::Scene& scene, const Vec3& x, int occluder);
 
 }  // namespace penumbra::discontinuity

@@ -143,5 +143,106 @@ TEST(Significance, ADroppedOccluderChangesTheExactLightByLessThanTheThreshold) {
               dropped_everywhere, closest);
 }
 
+// The power bound (docs/significance.md, "What a shadow holds"): with an
+// element size h, a pair is also dropped when the light its shadow can keep
+// from every receiver together is below T times what an h x h patch gets at
+// the emitter's peak. Checked against the shadow itself: the exact direct
+// light with and without the occluder, their difference integrated over the
+// floor by the midpoint rule on 6.7 mm cells (the difference is continuous,
+// a penumbra's, so the rule's error is far below the 2% margin between the
+// bound and the largest shadow dropped). Square occluders of three sizes at
+// three heights under the light, one at a time, facing it; the floor
+// catches everything that passes them. The peak bound alone drops none of
+// them (a receiver right behind an occluder is in its umbra however small
+// it is), so every drop here is the power bound's.
+TEST(Significance, ADroppedShadowHoldsLessLightThanTheThresholdOfAnElement) {
+  const double threshold = 0.05, h = 0.25;
+  int dropped = 0, kept = 0;
+  double closest = 0;  // the largest shadow dropped, over T times the peak times h^2
+  for (double side : {0.02, 0.05, 0.1}) {
+    for (double z : {0.5, 1.0, 1.3}) {
+      SCOPED_TRACE(testing::Message() << "side " << side << ", z " << z);
+      scene::Scene s;
+      const int grey = test::add_material(s, "grey", Rgb::all(0.5));
+      const int lamp = test::add_material(s, "lamp", Rgb::all(0), Rgb::all(kExitance));
+      const int floor = test::add_rect_z(s, -2, 2, -2, 2, 0, true, grey, 0);
+      const int light = test::add_rect_z(s, -0.1, 0.1, -0.1, 0.1, 2, false, lamp, 1);
+      test::add_rect_z(s, 0.3, 0.6, -0.15, 0.15, 1.5, true, grey, 2);  // shelf: sets the peak
+      const double a = side / 2;
+      const int occluder = test::add_rect_z(s, -a, a, -a, a, z, false, grey, 3);
+      discontinuity::CriticalOptions options;
+      options.significance = threshold;
+      options.element_size = h;
+      discontinuity::CriticalStats stats;
+      const auto cut = discontinuity::critical_segments(s, options, &stats);
+      const bool gone = std::none_of(cut.begin(), cut.end(), [&](const discontinuity::CriticalSegment& c) {
+        return c.occluder == occluder;
+      });
+      // The peak as the first test takes it (at each face's point nearest
+      // the light's centre, the reference's own points; the shelf's edge).
+      double peak = 0;
+      for (std::size_t f = 0; f < s.faces.size(); ++f) {
+        if (int(f) == light) continue;
+        for (const Vec3& p : points_of(s.faces[f], {0, 0, 2}))
+          peak = std::max(peak, kExitance * point_polygon_form_factor(p, s.faces[f].normal,
+                                                                      s.faces[light].vertices));
+      }
+      scene::Scene moved = s;
+      for (Vec3& v : moved.faces[std::size_t(occluder)].vertices) v.x += 100;
+      scene::finish_face(moved.faces[std::size_t(occluder)]);
+      const ExactDirect with(s), without(moved);
+      // The shadow reaches at most a + (a + 0.1) z / (2 - z) <= 0.33 m from
+      // the axis; the grid covers 0.4 m, and its rim must be unshadowed.
+      const int n = 120;
+      const double half = 0.4, cell = 2 * half / n;
+      double power = 0, rim = 0;
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+          const Vec3 p{-half + (i + 0.5) * cell, -half + (j + 0.5) * cell, 0};
+          const double d = without.irradiance(p, {0, 0, 1}, floor)[0] -
+                           with.irradiance(p, {0, 0, 1}, floor)[0];
+          power += d * cell * cell;
+          if (i == 0 || j == 0 || i == n - 1 || j == n - 1) rim = std::max(rim, std::abs(d));
+        }
+      EXPECT_EQ(rim, 0);
+      const double ratio = power / (threshold * peak * h * h);
+      std::printf("side %.2f z %.1f: %s, its shadow holds %.3g of T times the peak times h^2\n",
+                  side, z, gone ? "dropped" : "kept", ratio);
+      if (gone) {
+        ++dropped;
+        closest = std::max(closest, ratio);
+        EXPECT_LT(ratio, 1);  // the promise
+      } else {
+        ++kept;
+      }
+    }
+  }
+  // Some dropped, some kept, and a dropped shadow close to the bound (a
+  // bound a few times too small would drop shadows over the threshold).
+  EXPECT_GE(dropped, 3);
+  EXPECT_GE(kept, 2);
+  EXPECT_GT(closest, 0.5);
+}
+
+// Without an element size the power bound is off: the pairs above are kept.
+TEST(Significance, ThePowerBoundNeedsAnElementSize) {
+  scene::Scene s;
+  const int grey = test::add_material(s, "grey", Rgb::all(0.5));
+  const int lamp = test::add_material(s, "lamp", Rgb::all(0), Rgb::all(kExitance));
+  test::add_rect_z(s, -2, 2, -2, 2, 0, true, grey, 0);
+  test::add_rect_z(s, -0.1, 0.1, -0.1, 0.1, 2, false, lamp, 1);
+  test::add_rect_z(s, 0.3, 0.6, -0.15, 0.15, 1.5, true, grey, 2);
+  test::add_rect_z(s, -0.01, 0.01, -0.01, 0.01, 1.0, false, grey, 3);
+  discontinuity::CriticalOptions options;
+  options.significance = 0.05;
+  discontinuity::CriticalStats off, on;
+  discontinuity::critical_segments(s, options, &off);
+  options.element_size = 0.25;
+  discontinuity::critical_segments(s, options, &on);
+  EXPECT_EQ(off.culled_pairs, 0u);
+  EXPECT_EQ(on.power_culled_pairs, 1u);
+  EXPECT_EQ(on.culled_pairs, 1u);
+}
+
 }  // namespace
 }  // namespace penumbra::transport
