@@ -189,6 +189,7 @@ py::dict options_dict(const pipeline::RunOptions& o) {
   d["transport"] = o.transport.kind == transport::TransportKind::kDense ? "dense" : "hierarchical";
   d["link_tolerance"] = o.transport.link_tolerance;
   d["receiver_groups"] = o.transport.receiver_groups;
+  d["indirect_mesh"] = o.indirect_mesh;
   d["memory_limit"] = o.transport.memory_limit_bytes / 1e9;
   d["solver"] = o.solver.method == solve::Method::kSor ? "sor" : "progressive";
   d["relaxation"] = o.solver.relaxation;
@@ -711,7 +712,7 @@ PYBIND11_MODULE(penumbra, m) {
       "solve",
       [](const py::object& scene, const std::string& mesh, const std::string& basis,
          double max_edge, double significance, bool contact, bool eee, bool layers,
-         bool mean_correction, int secondary_sources, bool direct_only,
+         bool mean_correction, int secondary_sources, double indirect_mesh, bool direct_only,
          const std::string& direct, int direct_samples, int visibility_samples,
          const std::string& transport, double link_tolerance, bool receiver_groups, double memory_limit,
          const std::string& solver, double relaxation, double tolerance, std::uint64_t seed,
@@ -726,6 +727,7 @@ PYBIND11_MODULE(penumbra, m) {
         a.layers = layers;
         a.mean_correction = mean_correction;
         a.secondary_sources = secondary_sources;
+        a.indirect_mesh = indirect_mesh;
         a.direct_only = direct_only;
         a.direct = direct;
         a.direct_samples = direct_samples;
@@ -747,6 +749,7 @@ PYBIND11_MODULE(penumbra, m) {
       py::arg("eee") = defaults.eee, py::arg("layers") = defaults.layers,
       py::arg("mean_correction") = defaults.mean_correction,
       py::arg("secondary_sources") = defaults.secondary_sources,
+      py::arg("indirect_mesh") = defaults.indirect_mesh,
       py::arg("direct_only") = defaults.direct_only,
       py::arg("direct") = defaults.direct, py::arg("direct_samples") = defaults.direct_samples,
       py::arg("visibility_samples") = defaults.visibility_samples,
@@ -811,12 +814,14 @@ PYBIND11_MODULE(penumbra, m) {
 
   m.def(
       "critical_segments",
-      [](const scene::Scene& scene, double significance, bool contact, int threads) {
+      [](const scene::Scene& scene, double significance, double max_edge, bool contact, int threads) {
         pipeline::SolveArguments a;
         a.significance = significance;
+        a.max_edge = max_edge;
         a.contact = contact;
         a.threads = threads;
         discontinuity::CriticalOptions co = pipeline::run_options(a).critical;
+        co.element_size = max_edge > 0 ? max_edge : mesh::default_max_edge(scene);
         std::vector<discontinuity::CriticalSegment> segments;
         {
           py::gil_scoped_release release;
@@ -827,12 +832,14 @@ PYBIND11_MODULE(penumbra, m) {
         return segments_dict(scene, segments);
       },
       py::arg("scene"), py::kw_only(), py::arg("significance") = defaults.significance,
-      py::arg("contact") = defaults.contact, py::arg("threads") = defaults.threads,
+      py::arg("max_edge") = defaults.max_edge, py::arg("contact") = defaults.contact,
+      py::arg("threads") = defaults.threads,
       "The critical segments of the scene's direct light, as `penumbra lines` finds them: a "
       "dict of arrays over S segments: face (S,), a and b (S, 3) world end points, a_local and "
       "b_local (S, 2) in the face's frame, degree (S,), kind (list of 'EV', 'VE', 'contact', "
       "'plane'), emitter (S,; a face, -1 - k for point light k, INT_MIN for contact) and "
-      "occluder (S,).");
+      "occluder (S,). significance > 0 drops insignificant (emitter, occluder) pairs; its power "
+      "bound is per element of max_edge (0: the default size), docs/significance.md.");
 
   m.attr("__version__") = "0.1.0";
 }

@@ -81,6 +81,7 @@ json options_json(const pipeline::Solution& s) {
           {"transport", o.transport.kind == transport::TransportKind::kDense ? "dense" : "hierarchical"},
           {"link_tolerance", o.transport.link_tolerance},
           {"receiver_groups", o.transport.receiver_groups},
+          {"indirect_mesh", o.indirect_mesh},
           {"solver", solver_name(o.solver.method)},
           {"relaxation", o.solver.relaxation},
           {"tolerance", o.solver.tolerance},
@@ -219,6 +220,7 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
     s.options.transport.link_tolerance = o.value("link_tolerance", 0.15);
     // Solutions written before receiver groups walked every point alone.
     s.options.transport.receiver_groups = o.value("receiver_groups", false);
+    s.options.indirect_mesh = o.value("indirect_mesh", 0.0);
     // Solutions written before the correction existed gathered plain P1.
     s.mean_corrected = o.value("mean_correction", false);
     s.options.secondary_sources = o.value("secondary_sources", 0);
@@ -357,6 +359,7 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
                           {"eee_curves", dc.eee_curves},
                           {"candidate_pairs", dc.candidate_pairs},
                           {"culled_pairs", dc.culled_pairs},
+                          {"power_culled_pairs", dc.power_culled_pairs},
                           {"hidden_pairs", dc.hidden_pairs},
                           {"secondary_sources", secondary_faces},
                           {"secondary_segments", secondary_count},
@@ -395,6 +398,18 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
                       {"links_per_unknown", pipeline::unknown_count(s) > 0
                                                 ? double(h.links) / pipeline::unknown_count(s)
                                                 : 0.0}};
+  }
+  if (s.options.indirect_mesh > 0 && !s.options.transport.direct_only) {
+    const auto& g = s.indirect;
+    j["indirect"] = {{"max_edge", s.options.indirect_mesh},
+                     {"unknowns", g.unknowns},
+                     {"iterations", g.iterations},
+                     {"matrix_rays", g.matrix_rays},
+                     {"links", g.hierarchy.links},
+                     {"near_entries", g.hierarchy.near_entries},
+                     {"bytes", g.hierarchy.bytes},
+                     {"seconds_solve", g.seconds_solve},
+                     {"seconds_gather", g.seconds_gather}};
   }
   j["seconds"] = {{"critical", s.seconds.critical},
                   {"mesh", s.seconds.mesh},

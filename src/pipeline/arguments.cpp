@@ -60,6 +60,9 @@ RunOptions run_options(const SolveArguments& a) {
     throw OptionError("direct",
                      "unknown direct light '" + a.direct + "' (expected exact or sampled)");
   o.transport.direct_only = a.direct_only;
+  // 0 stands for one pass, as when indirect_mesh is not given.
+  if (a.indirect_mesh != 0) check_positive(a.indirect_mesh, option("indirect_mesh"));
+  o.indirect_mesh = a.indirect_mesh;
   if (a.direct_samples <= 0)
     throw OptionError("direct_samples",
                      "value " + std::to_string(a.direct_samples) + " is not a positive number");

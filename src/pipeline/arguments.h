@@ -34,6 +34,7 @@ struct SolveArguments {
   bool mean_correction = true;             // linear elements' mean correction
   bool receiver_groups = true;             // hierarchical: receiver groups
   int secondary_sources = 0;               // reflectors given critical curves
+  double indirect_mesh = 0;                // metres (0: interreflection on the mesh itself)
   bool direct_only = false;                // first bounce only
   std::string direct = "exact";            // exact or sampled
   int direct_samples = 256;                // shadow rays per emitter triangle (sampled)

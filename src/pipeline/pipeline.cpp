@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cstdio>
 
+#include <tbb/parallel_for.h>
+
 #include "basis/mean_correction.h"
 #include "pipeline/secondary_sources.h"
 #include "raytrace/ray_scene.h"
@@ -14,6 +16,7 @@
 #include "transport/hierarchical.h"
 #include "transport/higher_order_transport.h"
 #include "util/error.h"
+#include "util/progress.h"
 
 namespace penumbra::pipeline {
 
@@ -21,20 +24,84 @@ double collocation_inset_for(const scene::Scene& scene) {
   return 10 * raytrace::RayScene::epsilon_for(scene);
 }
 
-void finish_solution(const scene::Scene& scene, const transport::Transport& t, Solution& s) {
+namespace {
+
+// B, H and the DOF values from R, the direct light and the gathered
+// interreflection at each unknown.
+void finish_from(const scene::Scene& scene, const std::vector<Rgb>& direct,
+                 const std::vector<Rgb>& gathered, Solution& s) {
   const int n = unknown_count(s);
-  std::vector<Rgb> gathered;
-  transport::gather(t, s.reflected, gathered);
   s.radiosity.resize(n);
   s.irradiance.resize(n);
   for (int i = 0; i < n; ++i) {
     const auto& mat = scene.material_of(unknown_face(s, i));
     s.radiosity[i] = mat.exitance + s.reflected[i];
-    s.irradiance[i] = t.direct[i] + gathered[std::size_t(i)];
+    s.irradiance[i] = direct[std::size_t(i)] + gathered[std::size_t(i)];
   }
   s.nodal_radiosity = basis::solves_on_dofs(s.options.basis)
                           ? s.radiosity
                           : basis::dof_averages(s.mesh, s.dofs, s.radiosity);
+}
+
+// The two-pass interreflection (RunOptions::indirect_mesh): the scene
+// solved on a uniform mesh of constant elements of that size (every
+// bounce, by the hierarchical or dense transport the options ask for),
+// then its reflected radiosity gathered once at each of this run's
+// collocation points, through its hierarchy as `probe` gathers a solution
+// (transport::PointGather, at the run's link tolerance). Each unknown's R
+// is then rho (H_direct + H_gathered), its own exact direct light and one
+// bounce of the global solution: the final gather of Lischinski, Tampieri
+// and Greenberg (1993). No operator is built on this run's mesh, so its
+// unknowns cost a walk each and no links.
+constexpr double kFinalGatherToleranceScale = 0.5;
+
+std::vector<Rgb> indirect_by_final_gather(const scene::Scene& scene, const RunOptions& o,
+                                          const raytrace::RayScene& rays, Solution& s) {
+  using clock = std::chrono::steady_clock;
+  auto t0 = clock::now();
+  RunOptions global = o;
+  global.mesh = "uniform";
+  global.basis = basis::Kind::kConstant;
+  global.max_edge = o.indirect_mesh;
+  global.indirect_mesh = 0;
+  global.secondary_sources = 0;
+  const Solution g = run(scene, global);
+  s.indirect.unknowns = unknown_count(g);
+  s.indirect.iterations = g.iterations;
+  s.indirect.matrix_rays = g.matrix_rays;
+  s.indirect.hierarchy = g.hierarchy;
+  s.indirect.seconds_solve = std::chrono::duration<double>(clock::now() - t0).count();
+
+  t0 = clock::now();
+  const int n = unknown_count(s);
+  std::vector<Rgb> gathered(static_cast<std::size_t>(n));
+  const bool on_dofs = basis::solves_on_dofs(o.basis);
+  // Through a hierarchy over the global mesh whichever transport solved it
+  // (PointGather builds its own).
+  transport::TransportOptions at = o.transport;
+  at.link_tolerance *= kFinalGatherToleranceScale;
+  const transport::PointGather gather(scene, g.mesh, nullptr, rays, at, g.reflected);
+  {
+    Progress progress("final gather", std::size_t(n));
+    tbb::parallel_for(0, n, [&](int i) {
+      const int face = unknown_face(s, i);
+      const Vec3 x =
+          on_dofs ? s.dofs.point[std::size_t(i)] : s.mesh.elements[std::size_t(i)].centroid;
+      gathered[std::size_t(i)] =
+          gather.gather(x, scene.faces[std::size_t(face)].normal, face, std::uint64_t(i));
+      progress.advance();
+    });
+  }
+  s.indirect.seconds_gather = std::chrono::duration<double>(clock::now() - t0).count();
+  return gathered;
+}
+
+}  // namespace
+
+void finish_solution(const scene::Scene& scene, const transport::Transport& t, Solution& s) {
+  std::vector<Rgb> gathered;
+  transport::gather(t, s.reflected, gathered);
+  finish_from(scene, t.direct, gathered, s);
 }
 
 mesh::Mesh lit_discontinuity_mesh(const scene::Scene& scene,
@@ -94,7 +161,9 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   if (o.mesh == "uniform") {
     s.mesh = mesh::uniform_mesh(scene, s.max_edge);
   } else if (o.mesh == "discontinuity") {
-    s.critical = critical_segments_with_reflectors(scene, o.critical, o.secondary_sources,
+    discontinuity::CriticalOptions critical = o.critical;
+    critical.element_size = s.max_edge;  // the significance's power bound is per element
+    s.critical = critical_segments_with_reflectors(scene, critical, o.secondary_sources,
                                                    &s.discontinuity.curves, &s.discontinuity.secondary);
     s.seconds.critical = std::chrono::duration<double>(clock::now() - t0).count();
     t0 = clock::now();
@@ -116,15 +185,21 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   // Reflectance 1 is accepted by the loaders; a closed set of such faces
   // would make (I - K) singular (pipeline/closure.h).
   if (!o.transport.direct_only) refuse_closed_reflectors(scene, rays);
+  // Two passes (RunOptions::indirect_mesh): this mesh gets its exact
+  // direct light only, the interreflection comes from the global pass,
+  // which checks its own options and memory.
+  const bool two_pass = o.indirect_mesh > 0 && !o.transport.direct_only;
+  transport::TransportOptions to = o.transport;
+  to.direct_only = to.direct_only || two_pass;
   transport::Transport t;
-  const bool hierarchical = o.transport.kind == transport::TransportKind::kHierarchical;
-  if (!o.transport.direct_only && hierarchical && o.solver.method == solve::Method::kProgressive)
+  const bool hierarchical = to.kind == transport::TransportKind::kHierarchical;
+  if (!to.direct_only && hierarchical && o.solver.method == solve::Method::kProgressive)
     throw OptionError("solver", "progressive refinement needs " + option("transport", "dense") +
                                     " (the hierarchical operator gathers whole sweeps)");
-  if (!o.transport.direct_only && !hierarchical) {
+  if (!to.direct_only && !hierarchical) {
     const int n = unknown_count(s);
     const double bytes = transport::dense_transport_bytes(n);
-    const double limit = transport::memory_limit(o.transport);
+    const double limit = transport::memory_limit(to);
     if (bytes > limit) {
       char msg[400];
       std::snprintf(msg, sizeof msg,
@@ -135,15 +210,15 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
                         msg + option("transport", "hierarchical") + " stores O(n log n)");
     }
   }
-  if (hierarchical && !o.transport.direct_only)
+  if (hierarchical && !to.direct_only)
     t = transport::compute_hierarchical_transport(
-        scene, s.mesh, basis::solves_on_dofs(o.basis) ? &s.dofs : nullptr, rays, o.transport);
+        scene, s.mesh, basis::solves_on_dofs(o.basis) ? &s.dofs : nullptr, rays, to);
   else if (o.basis == basis::Kind::kQuadratic)
-    t = transport::compute_quadratic_transport(scene, s.mesh, s.dofs, rays, o.transport);
+    t = transport::compute_quadratic_transport(scene, s.mesh, s.dofs, rays, to);
   else if (basis::solves_on_dofs(o.basis))
-    t = transport::compute_linear_transport(scene, s.mesh, s.dofs, rays, o.transport);
+    t = transport::compute_linear_transport(scene, s.mesh, s.dofs, rays, to);
   else
-    t = transport::compute_transport(scene, s.mesh, rays, o.transport);
+    t = transport::compute_transport(scene, s.mesh, rays, to);
   if (o.basis == basis::Kind::kLinear && o.transport.mean_correction && t.has_interreflection())
     transport::apply_mean_correction(t, std::make_shared<basis::MeanCorrection>(s.mesh, s.dofs));
   s.mean_corrected = t.mean_corrected;
@@ -153,6 +228,21 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   s.hierarchy = t.hierarchy_stats;
   s.seconds.direct = t.seconds_direct;
   s.seconds.interreflection = t.seconds_matrix;
+
+  if (two_pass) {
+    std::vector<Rgb> gathered = indirect_by_final_gather(scene, o, rays, s);
+    t0 = clock::now();
+    const int n = t.n;
+    s.reflected.resize(std::size_t(n));
+    for (int i = 0; i < n; ++i)
+      s.reflected[std::size_t(i)] = scene.material_of(unknown_face(s, i)).reflectance *
+                                    (t.direct[std::size_t(i)] + gathered[std::size_t(i)]);
+    finish_from(scene, t.direct, gathered, s);
+    s.seconds.interreflection = s.indirect.seconds_solve + s.indirect.seconds_gather;
+    s.seconds.solve = std::chrono::duration<double>(clock::now() - t0).count();
+    s.seconds.total = std::chrono::duration<double>(clock::now() - start).count();
+    return s;
+  }
 
   t0 = clock::now();
   const int n = t.n;

@@ -32,6 +32,12 @@ struct RunOptions {
   // mesh "discontinuity" only: the VE and EV events of this many of the
   // strongest reflectors too (secondary_sources.h).
   int secondary_sources = 0;
+  // > 0: the interreflection in two passes (Lischinski, Tampieri and
+  // Greenberg 1993): solved on a uniform mesh of constant elements of this
+  // size, then gathered once at this run's own collocation points, with
+  // their exact direct light (pipeline.cpp, indirect_by_final_gather). 0:
+  // solved on this run's mesh itself.
+  double indirect_mesh = 0;
   transport::TransportOptions transport;
   solve::SolveOptions solver;
   int threads = 0;  // 0: all cores
@@ -43,6 +49,17 @@ struct Timings {
   // Of transport: the direct term at the collocation points, and the
   // interreflection operator (dense matrix or hierarchy's links).
   double direct = 0, interreflection = 0;
+};
+
+// The global pass of a two-pass solve (RunOptions::indirect_mesh): the
+// uniform solution's size and cost, and the final gather's.
+struct IndirectPass {
+  int unknowns = 0;          // elements of the uniform mesh
+  int iterations = 0;        // its solver's sweeps
+  std::uint64_t matrix_rays = 0;
+  transport::HierarchyStats hierarchy;
+  double seconds_solve = 0;   // the whole uniform solve
+  double seconds_gather = 0;  // the gather at this run's collocation points
 };
 
 // What the discontinuity stages did (zero for a uniform mesh).
@@ -80,6 +97,7 @@ struct Solution {
   std::vector<double> residual_history;
   std::uint64_t matrix_rays = 0, direct_rays = 0;
   transport::HierarchyStats hierarchy;  // transport kHierarchical
+  IndirectPass indirect;                // options.indirect_mesh > 0 only
   Timings seconds;
 };
 

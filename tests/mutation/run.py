@@ -201,6 +201,20 @@ MUTATIONS = [
         "test_transport", "ReceiverGroups.*",
         "a receiver group links a node for all its points when most of its rays are free, not all"),
     Mutation(
+        "two-pass-gathers-radiosity",
+        "src/pipeline/pipeline.cpp",
+        "const transport::PointGather gather(scene, g.mesh, nullptr, rays, at, g.reflected);",
+        "const transport::PointGather gather(scene, g.mesh, nullptr, rays, at, g.radiosity);",
+        "test_output", "TwoPass.*",
+        "the final gather reads the global solution's B, emission and all, in place of its R"),
+    Mutation(
+        "power-bound-halved",
+        "src/discontinuity/significance.cpp",
+        "  return d2 > 0 ? std::min(bound, e.area * o.area / (kPi * d2)) : bound;",
+        "  return d2 > 0 ? std::min(bound, e.area * o.area / (kPi * d2)) / 2 : bound;",
+        "test_transport", "Significance.*",
+        "the significance's power bound two times too small: shadows holding more than T of an element dropped"),
+    Mutation(
         "group-reach-unbounded",
         "src/transport/receiver_groups.cpp",
         "      g.radius <= kGroupReach * ratio(b) * distance)",

@@ -1,0 +1,96 @@
+// The two-pass interreflection (RunOptions::indirect_mesh): a uniform
+// constant solution of the whole scene, gathered once at the run's own
+// collocation points with their exact direct light. Checked against the
+// furnace's closed form and against the Cornell box's path-traced
+// reference, whose distance must shrink as the global mesh is refined.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "output/error.h"
+#include "pipeline/pipeline.h"
+#include "scene/scene.h"
+#include "output/probe.h"
+#include "support/csv.h"
+#include "support/scenes.h"
+
+namespace penumbra::pipeline {
+namespace {
+
+// Closed cube of inward faces and a floating block inside, every face
+// rho = 0.5 and E = 1: B = E / (1 - rho) = 2 everywhere. Quadratic
+// elements on the discontinuity mesh, the global pass at 1/3 m. The
+// deviation is ray noise, of both passes: measured 0.21% with the adaptive
+// shadow rays (1 to 64 a pair), 0.052% with 64 a pair, 0.018% with 256
+// (the global pass alone 0.17% with the adaptive rays). Pinned with 64 a
+// pair at 0.1%, twice the measured: a bias in the gather of 0.1% would
+// show, ray noise at this count does not.
+TEST(TwoPass, FurnaceWithFloatingBlock) {
+  scene::Scene s;
+  const int m = test::add_material(s, "furnace", Rgb::all(0.5), Rgb::all(1));
+  test::add_box(s, {0, 0, 0}, {1, 1, 1}, true, m, 0);
+  test::add_box(s, {0.3, 0.3, 0.1}, {0.6, 0.7, 0.4}, false, m, 1);
+  RunOptions o;
+  o.max_edge = 1.0 / 3;
+  o.indirect_mesh = 1.0 / 3;
+  o.transport.visibility_samples = 64;
+  const Solution sol = run(s, o);
+  EXPECT_GT(sol.indirect.unknowns, 0);
+  EXPECT_EQ(sol.hierarchy.links, 0u);  // no operator on the fine mesh
+  double worst = 0;
+  for (const Rgb& b : sol.radiosity) worst = std::max(worst, std::abs(b[0] - 2.0) / 2.0);
+  std::printf("furnace, two passes: %d DOFs from %d global elements, worst |B - 2| / 2 %.5f\n",
+              unknown_count(sol), sol.indirect.unknowns, worst);
+  EXPECT_LT(worst, 0.001);
+}
+
+const std::string kSource = PENUMBRA_SOURCE_DIR;
+
+// The stored B (as probe interpolates it from the basis) of the default
+// method (discontinuity mesh, quadratic elements) in two passes, at the 679
+// points of bench/scale/cornell_points.csv against the path-traced
+// reference bench/scale/cornell_reference.csv (exact direct light plus
+// 262,144 paths a point; its RMS relative standard error 0.146%, so errors
+// above about 0.3% are resolved): relative RMS over points and channels,
+// sqrt(sum (B - B_ref)^2 / sum B_ref^2). Measured: 0.62% with the global
+// mesh at 0.1 m (966 elements), 0.29% at 0.05 m (3,988); the one-pass
+// solution of the same mesh is 0.26%. Pinned at 0.8% and 0.4%, a margin
+// of about 1.3 (ray noise of both passes moves them by a few hundredths of
+// a percent), and the finer must be better. Deliberate bugs tried: the
+// global solution's B gathered in place of its R (the lamp's light counted
+// twice) and the gather left out: both far over.
+TEST(TwoPass, StoredRadiosityAgreesWithThePathTracedReference) {
+  const scene::Scene s = scene::load_scene(kSource + "/scenes/cornell_box.json");
+  const test::Table ref = test::read_csv(kSource + "/bench/scale/cornell_reference.csv");
+  const std::vector<output::ProbePoint> points =
+      output::read_probe_points(kSource + "/bench/scale/cornell_points.csv");
+  ASSERT_EQ(points.size(), ref.rows.size());
+  const int b[3] = {ref.column("B_r"), ref.column("B_g"), ref.column("B_b")};
+  double previous = 1;
+  for (const auto& [global, bound] : {std::pair{0.1, 0.008}, std::pair{0.05, 0.004}}) {
+    RunOptions o;
+    o.indirect_mesh = global;
+    const Solution sol = run(s, o);
+    const auto probed = output::probe(s, sol, points);
+    double e2 = 0, n2 = 0;
+    for (std::size_t k = 0; k < points.size(); ++k)
+      for (int c = 0; c < 3; ++c) {
+        const double r = ref.rows[k][std::size_t(b[c])];
+        e2 += (probed[k].radiosity[c] - r) * (probed[k].radiosity[c] - r);
+        n2 += r * r;
+      }
+    const double e = std::sqrt(e2 / n2);
+    std::printf("global mesh %.2f m (%d elements), %d DOFs: relative RMS %.3f%%\n", global,
+                sol.indirect.unknowns, unknown_count(sol), 100 * e);
+    EXPECT_LT(e, bound) << "global mesh " << global;
+    EXPECT_LT(e, previous);
+    previous = e;
+  }
+}
+
+}  // namespace
+}  // namespace penumbra::pipeline
