@@ -43,33 +43,141 @@ void finish_from(const scene::Scene& scene, const std::vector<Rgb>& direct,
                           : basis::dof_averages(s.mesh, s.dofs, s.radiosity);
 }
 
-// The two-pass interreflection (RunOptions::indirect_mesh): the scene
-// solved on a uniform mesh of constant elements of that size (every
-// bounce, by the hierarchical or dense transport the options ask for),
-// then its reflected radiosity gathered once at each of this run's
-// collocation points, through its hierarchy as `probe` gathers a solution
-// (transport::PointGather, at the run's link tolerance). Each unknown's R
-// is then rho (H_direct + H_gathered), its own exact direct light and one
-// bounce of the global solution: the final gather of Lischinski, Tampieri
-// and Greenberg (1993). No operator is built on this run's mesh, so its
-// unknowns cost a walk each and no links.
+// The dense matrix of n unknowns, refused up front if over the memory limit.
+void refuse_dense_over_limit(int n, const transport::TransportOptions& o) {
+  const double bytes = transport::dense_transport_bytes(n);
+  const double limit = transport::memory_limit(o);
+  if (bytes > limit) {
+    char msg[400];
+    std::snprintf(msg, sizeof msg,
+                  "the dense transport of %d unknowns would take %.2f GB, over the limit of "
+                  "%.2f GB; ",
+                  n, bytes / 1e9, limit / 1e9);
+    throw OptionError("memory_limit",
+                      msg + option("transport", "hierarchical") + " stores O(n log n)");
+  }
+}
+
+// The element of `global` on `face` containing the point `c` of the face's
+// frame: the first whose three edge tests pass, or the one it is nearest
+// to being inside of (rounding on a shared edge).
+int containing_element(const mesh::Mesh& global, int face, const Vec2& c) {
+  int best = -1;
+  double best_margin = -INFINITY;
+  for (int g : global.face_elements[std::size_t(face)]) {
+    const mesh::Element& ge = global.elements[std::size_t(g)];
+    const Vec2 a = global.vertices[std::size_t(ge.v[0])].local;
+    const Vec2 b = global.vertices[std::size_t(ge.v[1])].local;
+    const Vec2 d = global.vertices[std::size_t(ge.v[2])].local;
+    const double margin =
+        std::min({cross(b - a, c - a), cross(d - b, c - b), cross(a - d, c - d)}) /
+        std::abs(cross(b - a, d - a));
+    if (margin >= 0) return g;
+    if (margin > best_margin) {
+      best_margin = margin;
+      best = g;
+    }
+  }
+  return best;
+}
+
+// Per element of `global` (a uniform mesh): the mean over it of the direct
+// light as the fine mesh holds it. Each fine element's integral of H (its
+// basis' mean of the unknowns' values times its area) goes to the global
+// element of its face that contains it; one that straddles global elements
+// (its corners in different ones) is split into 16 congruent parts, each
+// given by its centroid. A sharp sun patch smaller than a global element
+// thus lights it with the patch's power, where the element's centroid
+// would see all of the patch or none of it, and each face's direct power
+// is kept exactly. An element no fine part falls in keeps its centroid's
+// value (marked -1 here).
+std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& direct,
+                              const mesh::Mesh& global) {
+  std::vector<Rgb> sum(global.elements.size());
+  std::vector<double> area(global.elements.size(), 0.0);
+  const bool on_dofs = basis::solves_on_dofs(fine.options.basis);
+  const bool p2 = on_dofs && fine.dofs.nodes_per_element() == 6;
+  constexpr int kSplit = 4;  // 4 x 4 = 16 parts of a straddling element
+  for (std::size_t e = 0; e < fine.mesh.elements.size(); ++e) {
+    const mesh::Element& el = fine.mesh.elements[e];
+    Rgb mean;
+    if (!on_dofs) {
+      mean = direct[e];
+    } else {
+      for (int k = 0; k < 3; ++k) mean += direct[std::size_t(fine.dofs.dof_of(e, p2 ? 3 + k : k))];
+      mean = mean * (1.0 / 3);
+    }
+    const Vec2 p[3] = {fine.mesh.vertices[std::size_t(el.v[0])].local,
+                       fine.mesh.vertices[std::size_t(el.v[1])].local,
+                       fine.mesh.vertices[std::size_t(el.v[2])].local};
+    const int g0 = containing_element(global, el.face, p[0]);
+    if (g0 >= 0 && g0 == containing_element(global, el.face, p[1]) &&
+        g0 == containing_element(global, el.face, p[2])) {
+      sum[std::size_t(g0)] += mean * el.area;
+      area[std::size_t(g0)] += el.area;
+      continue;
+    }
+    // The centroids of the k^2 congruent parts: (i + 1/3, j + 1/3) and, for
+    // the inverted ones, (i + 2/3, j + 2/3), in units of 1/k along the two
+    // edges from p[0].
+    const double part = el.area / (kSplit * kSplit);
+    for (int i = 0; i < kSplit; ++i)
+      for (int j = 0; i + j < kSplit; ++j)
+        for (int up = 0; up < (i + j + 1 < kSplit ? 2 : 1); ++up) {
+          const double u = (i + (up ? 2.0 : 1.0) / 3) / kSplit;
+          const double v = (j + (up ? 2.0 : 1.0) / 3) / kSplit;
+          const Vec2 c = p[0] + (p[1] - p[0]) * u + (p[2] - p[0]) * v;
+          const int g = containing_element(global, el.face, c);
+          if (g < 0) continue;
+          sum[std::size_t(g)] += mean * part;
+          area[std::size_t(g)] += part;
+        }
+  }
+  std::vector<Rgb> out(global.elements.size());
+  for (std::size_t g = 0; g < out.size(); ++g)
+    out[g] = area[g] > 0 ? sum[g] * (1.0 / area[g]) : Rgb::all(-1);
+  return out;
+}
+
+// The two-pass interreflection (RunOptions::indirect_mesh). The global
+// pass: the scene on a uniform mesh of constant elements of that size,
+// every bounce, by the transport the options ask for, each element's
+// direct light the mean over it of the fine mesh's (direct_means). The
+// local pass: its reflected radiosity gathered once at each of this run's
+// collocation points, through a hierarchy over the global mesh as `probe`
+// gathers a solution (transport::PointGather, at half the run's link
+// tolerance). Each unknown's R is then rho (H_direct + H_gathered), its own
+// exact direct light and one bounce of the global solution: the final
+// gather of Lischinski, Tampieri and Greenberg (1993). No operator is
+// built on this run's mesh, so its unknowns cost a walk each and no links.
 constexpr double kFinalGatherToleranceScale = 0.5;
 
 std::vector<Rgb> indirect_by_final_gather(const scene::Scene& scene, const RunOptions& o,
-                                          const raytrace::RayScene& rays, Solution& s) {
+                                          const raytrace::RayScene& rays,
+                                          const std::vector<Rgb>& direct, Solution& s) {
   using clock = std::chrono::steady_clock;
   auto t0 = clock::now();
-  RunOptions global = o;
-  global.mesh = "uniform";
-  global.basis = basis::Kind::kConstant;
-  global.max_edge = o.indirect_mesh;
-  global.indirect_mesh = 0;
-  global.secondary_sources = 0;
-  const Solution g = run(scene, global);
-  s.indirect.unknowns = unknown_count(g);
-  s.indirect.iterations = g.iterations;
+  const mesh::Mesh global = mesh::uniform_mesh(scene, o.indirect_mesh);
+  const int m = int(global.elements.size());
+  transport::Transport g;
+  if (o.transport.kind == transport::TransportKind::kHierarchical) {
+    g = transport::compute_hierarchical_transport(scene, global, nullptr, rays, o.transport);
+  } else {
+    refuse_dense_over_limit(m, o.transport);
+    g = transport::compute_transport(scene, global, rays, o.transport);
+  }
+  const std::vector<Rgb> means = direct_means(s, direct, global);
+  std::vector<Rgb> rho(static_cast<std::size_t>(m)), e(static_cast<std::size_t>(m));
+  for (int i = 0; i < m; ++i) {
+    if (means[std::size_t(i)][0] >= 0) g.direct[std::size_t(i)] = means[std::size_t(i)];
+    rho[std::size_t(i)] = scene.material_of(global.elements[std::size_t(i)].face).reflectance;
+    e[std::size_t(i)] = rho[std::size_t(i)] * g.direct[std::size_t(i)];
+  }
+  const solve::SolveResult r = solve::solve(g, rho, e, o.solver);
+  s.indirect.unknowns = m;
+  s.indirect.iterations = r.iterations;
   s.indirect.matrix_rays = g.matrix_rays;
-  s.indirect.hierarchy = g.hierarchy;
+  s.indirect.hierarchy = g.hierarchy_stats;
   s.indirect.seconds_solve = std::chrono::duration<double>(clock::now() - t0).count();
 
   t0 = clock::now();
@@ -80,7 +188,7 @@ std::vector<Rgb> indirect_by_final_gather(const scene::Scene& scene, const RunOp
   // (PointGather builds its own).
   transport::TransportOptions at = o.transport;
   at.link_tolerance *= kFinalGatherToleranceScale;
-  const transport::PointGather gather(scene, g.mesh, nullptr, rays, at, g.reflected);
+  const transport::PointGather gather(scene, global, nullptr, rays, at, r.reflected);
   {
     Progress progress("final gather", std::size_t(n));
     tbb::parallel_for(0, n, [&](int i) {
@@ -196,20 +304,7 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   if (!to.direct_only && hierarchical && o.solver.method == solve::Method::kProgressive)
     throw OptionError("solver", "progressive refinement needs " + option("transport", "dense") +
                                     " (the hierarchical operator gathers whole sweeps)");
-  if (!to.direct_only && !hierarchical) {
-    const int n = unknown_count(s);
-    const double bytes = transport::dense_transport_bytes(n);
-    const double limit = transport::memory_limit(to);
-    if (bytes > limit) {
-      char msg[400];
-      std::snprintf(msg, sizeof msg,
-                    "the dense transport of %d unknowns would take %.2f GB, over the limit of "
-                    "%.2f GB; ",
-                    n, bytes / 1e9, limit / 1e9);
-      throw OptionError("memory_limit",
-                        msg + option("transport", "hierarchical") + " stores O(n log n)");
-    }
-  }
+  if (!to.direct_only && !hierarchical) refuse_dense_over_limit(unknown_count(s), to);
   if (hierarchical && !to.direct_only)
     t = transport::compute_hierarchical_transport(
         scene, s.mesh, basis::solves_on_dofs(o.basis) ? &s.dofs : nullptr, rays, to);
@@ -230,7 +325,7 @@ Solution run(const scene::Scene& scene, const RunOptions& o) {
   s.seconds.interreflection = t.seconds_matrix;
 
   if (two_pass) {
-    std::vector<Rgb> gathered = indirect_by_final_gather(scene, o, rays, s);
+    std::vector<Rgb> gathered = indirect_by_final_gather(scene, o, rays, t.direct, s);
     t0 = clock::now();
     const int n = t.n;
     s.reflected.resize(std::size_t(n));

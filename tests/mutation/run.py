@@ -208,6 +208,13 @@ MUTATIONS = [
         "test_output", "TwoPass.*",
         "the final gather reads the global solution's B, emission and all, in place of its R"),
     Mutation(
+        "two-pass-centroid-direct",
+        "src/pipeline/pipeline.cpp",
+        "    if (means[std::size_t(i)][0] >= 0) g.direct[std::size_t(i)] = means[std::size_t(i)];",
+        "    if (false && means[std::size_t(i)][0] >= 0) g.direct[std::size_t(i)] = means[std::size_t(i)];",
+        "test_output", "TwoPass.*",
+        "the global pass samples the direct light at its elements' centroids instead of taking its mean"),
+    Mutation(
         "power-bound-halved",
         "src/discontinuity/significance.cpp",
         "  return d2 > 0 ? std::min(bound, e.area * o.area / (kPi * d2)) : bound;",

@@ -14,6 +14,7 @@
 #include "output/error.h"
 #include "pipeline/pipeline.h"
 #include "scene/scene.h"
+#include "output/path_reference.h"
 #include "output/probe.h"
 #include "support/csv.h"
 #include "support/scenes.h"
@@ -56,13 +57,15 @@ const std::string kSource = PENUMBRA_SOURCE_DIR;
 // reference bench/scale/cornell_reference.csv (exact direct light plus
 // 262,144 paths a point; its RMS relative standard error 0.146%, so errors
 // above about 0.3% are resolved): relative RMS over points and channels,
-// sqrt(sum (B - B_ref)^2 / sum B_ref^2). Measured: 0.62% with the global
-// mesh at 0.1 m (966 elements), 0.29% at 0.05 m (3,988); the one-pass
-// solution of the same mesh is 0.26%. Pinned at 0.8% and 0.4%, a margin
-// of about 1.3 (ray noise of both passes moves them by a few hundredths of
-// a percent), and the finer must be better. Deliberate bugs tried: the
-// global solution's B gathered in place of its R (the lamp's light counted
-// twice) and the gather left out: both far over.
+// sqrt(sum (B - B_ref)^2 / sum B_ref^2). Measured: 0.79% with the global
+// mesh at 0.1 m (966 elements), 0.38% at 0.05 m (3,988); the one-pass
+// solution of the same mesh is 0.26% (with the global elements' direct
+// light taken at their centroids instead of their means, 0.62% and 0.27%
+// here, but 6.6% median at desks in a sunlit office: docs/PERFORMANCE.md,
+// "Two passes"). Pinned at 1.0% and 0.5%, a margin of about 1.3 (ray noise
+// of both passes moves them by a few hundredths of a percent), and the
+// finer must be better. Deliberate bug tried: the global solution's B
+// gathered in place of its R (the lamp's light counted twice): 57%.
 TEST(TwoPass, StoredRadiosityAgreesWithThePathTracedReference) {
   const scene::Scene s = scene::load_scene(kSource + "/scenes/cornell_box.json");
   const test::Table ref = test::read_csv(kSource + "/bench/scale/cornell_reference.csv");
@@ -71,7 +74,7 @@ TEST(TwoPass, StoredRadiosityAgreesWithThePathTracedReference) {
   ASSERT_EQ(points.size(), ref.rows.size());
   const int b[3] = {ref.column("B_r"), ref.column("B_g"), ref.column("B_b")};
   double previous = 1;
-  for (const auto& [global, bound] : {std::pair{0.1, 0.008}, std::pair{0.05, 0.004}}) {
+  for (const auto& [global, bound] : {std::pair{0.1, 0.010}, std::pair{0.05, 0.005}}) {
     RunOptions o;
     o.indirect_mesh = global;
     const Solution sol = run(s, o);
@@ -90,6 +93,45 @@ TEST(TwoPass, StoredRadiosityAgreesWithThePathTracedReference) {
     EXPECT_LT(e, previous);
     previous = e;
   }
+}
+
+// A small lamp 2 cm over the floor of a closed room lights a sharp patch
+// a few centimetres wide; the ceiling sees only what the patch and the
+// rest reflect. The global mesh (0.25 m) is coarser than the patch: its
+// elements must carry the patch's power (the mean of the fine mesh's
+// direct light over each), not their centroid's sample of it. At nine
+// ceiling points against the path-traced reference (1,048,576 paths a
+// point, standard error 1.0% to 1.6%), measured: at worst 7.5% (the global
+// mesh's smearing of a source this concentrated; the one-pass solution of
+// the same fine mesh is 15% off at worst here); with centroid samples,
+// 82% too dark. Pinned at 10%.
+TEST(TwoPass, ASharpPatchSmallerThanAGlobalElementLightsTheRoomWithItsPower) {
+  scene::Scene s;
+  const int grey = test::add_material(s, "grey", Rgb::all(0.5));
+  const int lamp = test::add_material(s, "lamp", Rgb::all(0), Rgb::all(100));
+  test::add_box(s, {0, 0, 0}, {1, 1, 1}, true, grey, 0);
+  test::add_rect_z(s, 0.25, 0.29, 0.69, 0.73, 0.02, false, lamp, 1);
+  RunOptions o;
+  o.max_edge = 0.25;
+  o.indirect_mesh = 0.25;
+  const Solution sol = run(s, o);
+  std::vector<output::ProbePoint> points;
+  for (double x : {0.2, 0.5, 0.8})
+    for (double y : {0.2, 0.5, 0.8}) points.push_back({{x, y, 1.0}, {0, 0, -1}});
+  const auto probed = output::probe(s, sol, points);
+  output::PathReferenceOptions po;
+  po.paths = 1048576;
+  const auto ref = output::path_reference(s, points, po);
+  double worst = 0;
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const double b = probed[k].radiosity[0], r = ref[k].total.radiosity[0];
+    const double se = ref[k].radiosity_se[0];
+    std::printf("ceiling (%.1f, %.1f): B %.5f, reference %.5f +- %.5f\n", points[k].position.x,
+                points[k].position.y, b, r, se);
+    worst = std::max(worst, std::abs(b - r) / r);
+    EXPECT_LT(std::abs(b - r), 0.10 * r) << "at " << points[k].position << " (standard error " << se << ")";
+  }
+  std::printf("worst relative difference %.2f%%\n", 100 * worst);
 }
 
 }  // namespace
