@@ -145,12 +145,15 @@ std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& dire
 // direct light the mean over it of the fine mesh's (direct_means). The
 // local pass: its reflected radiosity gathered once at each of this run's
 // collocation points, through a hierarchy over the global mesh as `probe`
-// gathers a solution (transport::PointGather, at half the run's link
-// tolerance). Each unknown's R is then rho (H_direct + H_gathered), its own
+// gathers a solution (transport::PointGather, at the run's link tolerance:
+// a row of the global operator at that point; at half of it, as `probe`
+// gathers, the Cornell box's stored B was as close to the reference, 0.38%
+// against 0.40%, and the 300-face office's solve took 28% more CPU). Each
+// unknown's R is then rho (H_direct + H_gathered), its own
 // exact direct light and one bounce of the global solution: the final
 // gather of Lischinski, Tampieri and Greenberg (1993). No operator is
 // built on this run's mesh, so its unknowns cost a walk each and no links.
-constexpr double kFinalGatherToleranceScale = 0.5;
+constexpr double kFinalGatherToleranceScale = 1.0;
 
 std::vector<Rgb> indirect_by_final_gather(const scene::Scene& scene, const RunOptions& o,
                                           const raytrace::RayScene& rays,

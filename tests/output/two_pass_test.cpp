@@ -57,8 +57,8 @@ const std::string kSource = PENUMBRA_SOURCE_DIR;
 // reference bench/scale/cornell_reference.csv (exact direct light plus
 // 262,144 paths a point; its RMS relative standard error 0.146%, so errors
 // above about 0.3% are resolved): relative RMS over points and channels,
-// sqrt(sum (B - B_ref)^2 / sum B_ref^2). Measured: 0.79% with the global
-// mesh at 0.1 m (966 elements), 0.38% at 0.05 m (3,988); the one-pass
+// sqrt(sum (B - B_ref)^2 / sum B_ref^2). Measured: 0.78% with the global
+// mesh at 0.1 m (966 elements), 0.40% at 0.05 m (3,988); the one-pass
 // solution of the same mesh is 0.26% (with the global elements' direct
 // light taken at their centroids instead of their means, 0.62% and 0.27%
 // here, but 6.6% median at desks in a sunlit office: docs/PERFORMANCE.md,
