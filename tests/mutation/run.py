@@ -201,12 +201,12 @@ MUTATIONS = [
         "test_transport", "ReceiverGroups.*",
         "a receiver group links a node for all its points when most of its rays are free, not all"),
     Mutation(
-        "two-pass-gathers-radiosity",
+        "two-pass-gathers-first-bounce",
         "src/pipeline/pipeline.cpp",
-        "const transport::PointGather gather(scene, g.mesh, nullptr, rays, at, g.reflected);",
-        "const transport::PointGather gather(scene, g.mesh, nullptr, rays, at, g.radiosity);",
+        "  const transport::PointGather gather(scene, global, nullptr, rays, at, r.reflected);",
+        "  const transport::PointGather gather(scene, global, nullptr, rays, at, e);",
         "test_output", "TwoPass.*",
-        "the final gather reads the global solution's B, emission and all, in place of its R"),
+        "the final gather reads the global pass's first bounce rho H_direct in place of its solved R"),
     Mutation(
         "two-pass-centroid-direct",
         "src/pipeline/pipeline.cpp",
