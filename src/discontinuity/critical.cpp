@@ -19,7 +19,8 @@
 //     and the irradiance has a kink: a degree-1 event (an EV event of the
 //     face's own vertex and edge, missing from the paper's list). Measured on
 //     the Cornell box floor, where the footprint edges of both blocks run on
-//     under the lamp: the slope of H drops by a third across the line. The
+//     under the lamp, the slope of H drops across the line
+//     (docs/architecture.md, "The discontinuity mesh"). The
 //     points of the plane that see the chord through the face are those on
 //     the rays from the chord's ends through the face's far edges (EV wedges
 //     with the chord's ends as apices) and on the rays from the chord

@@ -148,7 +148,8 @@ constexpr double kSizeBoundSlack = 1e-12;
 //
 // Why 1/16: strips narrower than an eighth of the element size are left
 // unrefined for angle. On the paper's scenes and the benchmark's floors, 1/8
-// gave 6-18% fewer elements and 1/32 8-51% more (docs/PERFORMANCE.md).
+// gave fewer elements and 1/32 more (docs/PERFORMANCE.md, "What changed";
+// docs/tolerances.md, "Meshing").
 constexpr double kThinFraction = 1.0 / 16;
 // Ruppert's refinement is guaranteed to end only for input angles of at
 // least 60 degrees.
@@ -199,8 +200,7 @@ constexpr double kStripFraction = 0.25;
 // max_edge (w / D)^kStripLayerExponent) while its miss at the centroid
 // exceeds 4 kCornerMiss M D / w. kCornerMiss 1/16, not 1/4, because the
 // miss at the centroid understates the triangle's largest (measured on the
-// distant-light scene at max_edge 0.0625, with M = V max_edge^2 / (4 D^2):
-// error 0.0096% with 1/4, 0.0045% with 1/16, for 0.5% more elements).
+// distant-light scene: docs/tolerances.md, "Meshing").
 constexpr double kCornerMiss = 1.0 / 16;
 // M for a light that varies by V over D: linear elements max_edge long miss
 // the parabola V (1 - (2 x / D)^2) by V max_edge^2 / (4 D^2) at a centroid.

@@ -56,15 +56,15 @@ constexpr int kMaxSnapRounds = 12;
 // element; elements farther out miss f's curvature across theirs. Between
 // two consecutive curves at the apex f varies where one of them is of
 // degree 2 (an EV or VE event of the apex's edge: its image crosses the
-// emitter on both sides; measured on the Cornell floor, from 0.118 down to
-// 0 across the 22 degrees between a face plane and two EV curves behind the
-// tall block), and was measured constant to 0.5% (at 0.1 mm from the apex)
-// between two face planes or a plane and the footprint. So each angle at an
+// emitter on both sides; on the Cornell floor it falls to 0 between a face
+// plane and two EV curves behind the tall block), and was measured nearly
+// constant between two face planes or a plane and the footprint
+// (docs/PERFORMANCE.md, "Fans at the blocks' feet"). So each angle at an
 // apex that has a degree-2 curve on one side is cut into equal sectors no
 // wider than kFanSectorDegrees by rays kFanRadius * max_edge long (at
 // most half the shortest degree-0 curve at the apex: in a furnished office,
-// rays half a max-edge long from every foot crossed the other legs' grids,
-// six times the elements), and kFanRings rings at radii halving from there
+// rays half a max-edge long from every foot crossed the other legs' grids
+// and multiplied the elements), and kFanRings rings at radii halving from there
 // join the rays
 // and the angle's sides: a polar grid whose cells have the same shape at
 // every radius (a sector's width and a ring's depth both grow as r; cells
@@ -73,15 +73,12 @@ constexpr int kMaxSnapRounds = 12;
 // apex. The grid's edges are constraints of the triangulation and no
 // discontinuity (degree kFanDegree, kNoCurve in the mesh): the function
 // stays continuous across them.
-// Why 5 degrees, a half max-edge and five rings (measured on the Cornell
-// box's floor, direct light at 434 points 3 to 12 mm around the blocks'
-// feet, RMS error of the quadratic solution relative to the floor's
-// brightest value, with the mesh's element count; without fans 2.3% and
-// 3,500): sectors of 3, 5 and 8 degrees 0.012%, 0.020% and 0.074% (about
-// 6,680, 5,530 and 4,670 elements); four rings instead of five 0.044%; rays a
-// quarter of max-edge long, the same, but linear elements 1.5 times the
-// error in front of the tall block; a whole max-edge, 0.045%
-// (tests/pipeline/discontinuity_pipeline_test.cpp, the blocks' feet).
+// Why 5 degrees, a half max-edge and five rings: on the Cornell box's
+// floor around the blocks' feet, narrower sectors cost many more elements
+// for a smaller gain, wider sectors, fewer rings and longer rays left more
+// error, and shorter rays more error for linear elements (docs/tolerances.md,
+// "Meshing"; docs/PERFORMANCE.md, "Fans at the blocks' feet";
+// tests/pipeline/discontinuity_pipeline_test.cpp, the blocks' feet).
 constexpr double kFanSectorDegrees = 5;
 constexpr double kFanRadius = 0.5;
 constexpr int kFanRings = 5;

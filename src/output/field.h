@@ -14,9 +14,9 @@ class RadiosityField {
   // B at a location, as the basis interpolates it, each channel clamped at
   // 0: radiosity is never negative, but a P2 element whose nodes differ
   // twentyfold (the Cornell ceiling just under the lamp's edge, where the
-  // light falls to a thirtieth across a gap) dips below zero between them,
-  // by up to 1.3% of the face's largest B; the clamped value is nearer the
-  // truth wherever the interpolant is below it.
+  // light falls to a thirtieth across a gap) dips below zero between them
+  // (docs/PERFORMANCE.md, "The ceiling around the lamp"); the clamped value
+  // is nearer the truth wherever the interpolant is below it.
   Rgb radiosity(int face, const Vec3& point) const;
   Rgb radiosity(const basis::Location& at) const;
   // H at a location, interpolated by the basis from its values at the
