@@ -66,8 +66,8 @@ MeanCorrection::MeanCorrection(const mesh::Mesh& mesh, const Dofs& dofs)
   // mesh, never across a degree-0 curve, whose sides have their own DOFs),
   // exact for a quadratic radiosity, also at the face's boundary where a
   // mean of element gradients is one-sided. Measured on the empty Cornell
-  // box at max-edge 0.1, the gathered irradiance's bias went from -1.16%
-  // (P1) to -0.44% with that mean and to -0.30% with the fit. Where the fit
+  // box, the fit removes more of the gathered irradiance's bias than that
+  // mean (docs/PERFORMANCE.md, "Linear elements carry the mean"). Where the fit
   // is ill-posed (fewer than kMinFitPoints nodes, or nearly collinear) the
   // area-weighted mean of the elements' P1 gradients stands in.
   Triplets gx, gy;

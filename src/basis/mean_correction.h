@@ -6,9 +6,9 @@
 // edges) the chord lies under it, so each element reflects less than its
 // surface does, by about h^2 |f''| / 12, and the loss compounds bounce after
 // bounce. Measured on the empty Cornell box, the gathered irradiance of a P1
-// solution is 1.2% low at max-edge 0.1 and 0.4% at 0.05 (constant elements,
-// whose centroid value errs the other way by half as much, are within
-// 0.02%): docs/PERFORMANCE.md, "Linear elements carry the mean".
+// solution is low, by less as the elements shrink (constant elements, whose
+// centroid value errs the other way by half as much, are far closer):
+// docs/PERFORMANCE.md, "Linear elements carry the mean".
 //
 // The correction recovers the missing curvature from the solution itself.
 // With g_v the gradient at a DOF, recovered as the area-weighted mean of the

@@ -26,9 +26,10 @@
 // and Kirk, "Particle transport and image synthesis", SIGGRAPH 1990): 1 at
 // y1, the largest channel of rho(y_j) after. Dividing by q keeps the
 // estimate unbiased; choosing q as rho's largest channel keeps every channel
-// of T_k at most 1. Going on past y1 always is measured: on the Cornell box
-// the light that comes back through y1's own interreflection is most of the
-// variance, and a roulette at y1 needed 28% more time for a given error.
+// of T_k at most 1. Going on past y1 always: on the Cornell box the light
+// that comes back through y1's own interreflection is most of the variance,
+// and a roulette at y1 needed more time for a given error
+// (docs/PERFORMANCE.md, "The path-traced reference's estimator").
 //
 // H^_direct(y_k) is an unbiased estimate of the direct light at the vertex
 // (next-event estimation), per emitting face e (other than y_k's own, and
@@ -46,11 +47,11 @@
 // Point lights: I cos(theta) / r^2 if the segment is unblocked (a shadow
 // ray). Which way an emitter is treated depends on y_k alone, so the
 // estimate is unbiased either way. The back-projection at every vertex
-// (VertexDirect::kExact, the estimator before) costs about 200 rays a
-// vertex in the Cornell box on average (0.1 us behind the light's plane,
-// 370 us at a partly shadowed vertex: CGAL booleans), and the shadow ray
-// adds little variance per path: at equal error the sampled vertices are
-// about 60 times faster.
+// (VertexDirect::kExact, the estimator before) costs as much as many rays
+// a vertex (CGAL booleans at a partly shadowed one), and the shadow ray
+// adds little variance per path, so at equal error the sampled vertices
+// take far less time (docs/architecture.md, "Path-traced reference";
+// docs/PERFORMANCE.md, "The path-traced reference's estimator").
 //
 // Stratification and batches: the N paths of a point are kBatches
 // independent batches of M = N / kBatches paths. Within a batch, path i

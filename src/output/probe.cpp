@@ -115,14 +115,12 @@ bool place_on_face(const scene::Scene& scene, const ProbePoint& p, ProbeResult& 
 }  // namespace
 
 // The link tolerance of the hierarchical gather at probe and grid points,
-// relative to the solve's. Measured on the Cornell box's default solution
-// at the 679 points of bench/scale/cornell_points.csv, H against the
-// path-traced reference (bench/scale/cornell_reference.csv): relative RMS
-// 0.33% at the solve's tolerance (0.55 CPU s), 0.28% at half (1.10 s),
-// 0.25% at a quarter (1.55 s); the sum over every element 0.23% (1.55 s).
-// On the generated 1,000-face office a work-plane grid of 40,167 points
-// took 34 CPU s at half against 156 s for the sum, whose cost per point
-// grows with the mesh.
+// relative to the solve's. Half: on the Cornell box's default solution, H
+// against the path-traced reference, closer than at the solve's tolerance
+// and nearly as close as a quarter or the sum over every element, in
+// less time; and far cheaper than the sum on a large mesh, whose cost per
+// point grows with the mesh (docs/tolerances.md, "Unknowns and
+// transport"; docs/PERFORMANCE.md, "Gathers at probe and grid points").
 constexpr double kGatherToleranceScale = 0.5;
 
 struct IrradianceGather::Impl {

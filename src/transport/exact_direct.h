@@ -83,8 +83,9 @@ class ExactDirect {
 
   // The same back-projection, with the occluders' projections subtracted
   // from the emitter by cutting convex pieces in doubles instead of CGAL's
-  // exact boolean (which it falls back to past 512 pieces): 10 to 50 times
-  // faster in penumbrae, and equal to irradiance() to rounding (1e-12 of
+  // exact boolean (which it falls back to past 512 pieces): many times
+  // faster in penumbrae (docs/PERFORMANCE.md, "The lit mesher's light in
+  // doubles"), and equal to irradiance() to rounding (1e-12 of
   // the unoccluded light in the tests), but a sliver that rounding opens
   // between two occluders' pieces counts as light here and not there. For
   // the solve's direct term (DirectLight, DirectMode::kExact) and the mesher's

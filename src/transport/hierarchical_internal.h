@@ -96,10 +96,9 @@ struct ReceiverGroups {
 
 
 // Nodes of at least this many elements look for an occluder with a ray of
-// their own. (Measured on the generated 1,000-face office, constant
-// elements at max-edge 1: matrix rays 203 M without the test, 130 M with a
-// ray for every inner node, 117 M from 16 elements, 118 M from 64, which
-// spends the fewest closest-hit rays and took the least time.)
+// their own: the size, of those measured on the generated 1,000-face
+// office, that spent the fewest closest-hit rays and took the least time
+// (docs/tolerances.md, "Unknowns and transport").
 constexpr int kRayTestElements = 64;
 
 // The box's centre, and its half extent along the unit vector n: the box
@@ -352,9 +351,9 @@ class RowBuilder {
 };
 
 // The outer groups that hold the groups (a wall, a floor): planar nodes of
-// at most this many elements, whose walk their groups start from.
-// (Measured on the 3,000-face office: 86.5 CPU s with outer groups, 92.7 s
-// without.)
+// at most this many elements, whose walk their groups start from; they
+// save CPU time on the generated offices (docs/tolerances.md, "Unknowns
+// and transport").
 constexpr int kOuterGroupElements = 256;
 
 // The receiver groups of the collocation points (`point`, `face` per row;

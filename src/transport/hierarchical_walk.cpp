@@ -22,17 +22,16 @@ namespace {
 // (its node opened) while the node's radius exceeds this fraction of the
 // link tolerance times its distance: one visible fraction for a partly
 // hidden node ignores how the hidden part's radiosity differs from the rest.
-// (Measured on the Cornell box at link tolerance 0.25 against the dense
-// transport: 0.43% L2 without the refusal, 0.21% at 0.5, 0.24% at 0.25 for
-// 11% more rays.)
+// Measured against the dense transport on the Cornell box, the refusal
+// halves the error, and a smaller ratio buys nothing for more rays
+// (docs/tolerances.md, "Unknowns and transport").
 constexpr double kPartialRatio = 0.5;
 
 // A link found partly visible (and kept) traces this many times its rays
-// again. Measured on the furnace with a block (discontinuity mesh, max-edge
-// 1/3), the worst DOF's deviation from B = 2: linear 0.202% without, under
-// the 0.2% bound with; quadratic 0.230% without, 0.242% with (ray noise of
-// the P2 estimator: its test runs 64 rays per pair, where both transports
-// are at 0.034%).
+// again: it brings linear elements on the furnace with a block under the
+// test's bound on the worst DOF's deviation from B = 2; quadratic ones
+// gain nothing there, their deviation being the P2 estimator's ray noise
+// (docs/tolerances.md, "Unknowns and transport").
 constexpr int kPartialRays = 4;
 
 // The strata of a pair of unoccluded factor f whose share of the light is
@@ -40,8 +39,8 @@ constexpr int kPartialRays = 4;
 // ray (a single stratum) where the weighted share would not earn one (1024
 // rays per unit of weighted factor, adaptive_strata's rate). Linear and
 // quadratic elements keep at least 2 x 2: their 3 or 6 node moments from
-// one ray measured 0.209% from dense on the Cornell box (P2, max-edge
-// 0.07) against 0.124% before the weighting.
+// one ray measured farther from dense on the Cornell box than before the
+// weighting (docs/PERFORMANCE.md, "Smaller choices of the walk").
 int weighted_strata(double f, double w, int per_element) {
   if (per_element == 1 && 1024 * f * w <= 1) return 1;
   return adaptive_strata(f * w);

@@ -67,8 +67,8 @@ class TreeBuilder {
     const Hierarchy::Node& b = h.nodes[std::size_t(right)];
     // The smaller of two bounds: the children's spheres (tight low in the
     // tree) and the box's farthest corner (the spheres' sum loosens by a
-    // little at every level, which measured about twice the links per
-    // point at 15k elements).
+    // little at every level, which cost many more links per point:
+    // docs/PERFORMANCE.md, "Smaller choices of the walk").
     double spheres = 0, corners = 0;
     for (const Hierarchy::Node* c : {&a, &b})
       spheres = std::max(spheres, length(c->centroid - node.centroid) + c->radius);

@@ -50,21 +50,17 @@ namespace {
 // Shared rays of a group's link: this many times the strata a point would
 // trace, spread over the group's points. Unanimous answers are taken for
 // every point, so more rays than one point's make a missed partial
-// occluder less likely. (Measured on a generated 300-face office, the part
-// of the group links' factor that 64 rays per point find blocked: 0.25% at
-// 4, 0.084% at 8, 0.030% at 16; CPU of the 1,000-face office's solve +5%
-// from 4 to 8, +13% to 16.)
+// occluder less likely. 8 against 4 and 16: what more rays save in factor
+// found blocked, set against their CPU time on the generated offices
+// (docs/tolerances.md, "Unknowns and transport").
 constexpr int kGroupRays = 8;
 
 // A group decides a link by its rays only while its radius is at most this
 // fraction of the link ratio times the node's distance, so that the
-// points see the node from nearly one direction. (Measured on the Cornell
-// box against the dense transport, constant / linear / quadratic: 0.092%,
-// 0.096%, 0.112% with the bound, 0.103%, 0.107%, 0.126% without; every
-// point alone 0.105%, 0.108%, 0.128%. On a generated 300-face office the
-// share of the group links' factor that 64 rays per point find blocked is
-// 0.082% with it, 0.098% without. On the 1,000-face office it costs 4% more
-// CPU than none.)
+// points see the node from nearly one direction. With the bound the
+// Cornell box's solutions are closer to the dense transport's, and a
+// generated office's group links miss fewer occluders, for a little more
+// CPU time (docs/tolerances.md, "Unknowns and transport").
 constexpr double kGroupReach = 0.5;
 
 }  // namespace

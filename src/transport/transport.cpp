@@ -19,9 +19,10 @@ namespace penumbra::transport {
 int adaptive_strata(double f) {
   // About 1024 rays per unit of form factor, so a pair's share of the row's
   // visibility noise is proportional to its share of the light it carries;
-  // never fewer than 2 x 2 rays, never more than 16 x 16. (Measured on the
-  // furnace with a block inside: the worst element within 0.1% of the
-  // exact B = 2 at this rate; see tests/pipeline/furnace_test.cpp.)
+  // never fewer than 2 x 2 rays, never more than 16 x 16. (The rate holds
+  // the furnace with a block inside to the exact B = 2 within the bound of
+  // tests/pipeline/furnace_test.cpp: docs/tolerances.md, "Unknowns and
+  // transport".)
   constexpr double kRaysPerUnitFactor = 1024;
   int k = int(std::ceil(std::sqrt(kRaysPerUnitFactor * f)));
   return std::clamp(k, 2, 16);
@@ -174,8 +175,9 @@ DirectLight::~DirectLight() = default;
 Rgb DirectLight::irradiance(const Vec3& x, const Vec3& n, int receiver, std::uint64_t seed,
                             std::uint64_t* rays_used) const {
   const scene::Scene& s = impl->scene;
-  // The subtraction in doubles (50 times faster among many occluders, equal
-  // to rounding); penumbra reference and error keep the exact boolean.
+  // The subtraction in doubles (far faster among many occluders, equal to
+  // rounding: docs/PERFORMANCE.md, "The lit mesher's light in doubles");
+  // penumbra reference and error keep the exact boolean.
   if (impl->exact) return impl->exact->irradiance_in_doubles(x, n, receiver);
   Rgb h;
   Rng rng(seed);
