@@ -9,7 +9,8 @@
 // Shewchuk, "Delaunay refinement algorithms for triangular mesh generation",
 // Comput. Geom. 22, 2002, sections 2 and 3). The constrained Delaunay
 // triangulation is CGAL's, on the Exact_predicates_inexact_constructions_kernel
-// (docs/dependencies.md: the exact one is about 1,000 times slower here); the
+// (the exact one is far slower here: docs/dependencies.md, "Delaunay
+// refinement needs the inexact kernel"); the
 // refinement loop is ours, because CGAL's Delaunay_mesher_2 cannot be told
 // where not to refine.
 //
@@ -24,8 +25,8 @@
 // angle of them, or without end (CGAL's clusters next to an angle a little
 // over 60 degrees). That is what a 20-degree bound costs there, and it buys
 // nothing: the radiosity varies across a penumbra strip, not along it.
-// docs/PERFORMANCE.md has the numbers (a floor under 1,980 turned boxes: 18.7
-// million elements in 280 s; now 0.24 million).
+// docs/PERFORMANCE.md, "Critical curves and discontinuity meshing", has the
+// numbers (a floor under 1,980 turned boxes, before and now).
 //
 // Thin parts (ThinParts, thin_parts.h). With h = max_edge * kThinFraction, a point
 // is in a thin part when two constraints (segments or boundary pieces) pass

@@ -6,7 +6,8 @@
 // Refinement: CGAL's Delaunay mesher (Ruppert 1995, with Shewchuk's clusters
 // at small input angles, see cdt.h) on the
 // Exact_predicates_inexact_constructions_kernel; the exact-constructions
-// kernel was about 1,000 times slower (docs/dependencies.md).
+// kernel was far slower (docs/dependencies.md, "Delaunay refinement needs
+// the inexact kernel").
 #ifndef CGAL_NO_CDT_2_WARNING
 #define CGAL_NO_CDT_2_WARNING  // debug builds: no message per constraint intersection
 #endif

@@ -305,8 +305,8 @@ class UniformMesher {
     in.split_constraints = split_boundary;
     // A face with a corner sharper than kSliverCornerDegrees (a sliver):
     // CGAL's refinement crowds points into the tip, ever closer to rounding
-    // (a 0.8 m triangle 1e-4 m high took 14,836 elements and 41 s, 1e-5 ran
-    // out of memory, 2.7e-9 crashed inside CGAL). refine_outside_thin_parts
+    // (thinner slivers took ever more elements and time, ran out of memory,
+    // or crashed inside CGAL: docs/tolerances.md, "Meshing"). refine_outside_thin_parts
     // leaves the tip, a thin part, unrefined for angle and refines it for
     // size only, as the discontinuity mesher does for thin strips.
     if (smallest_corner_degrees(face.local) < kSliverCornerDegrees) return refine_outside_thin_parts(in);

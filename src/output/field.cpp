@@ -41,10 +41,11 @@ double auto_exposure(const scene::Scene& scene, const pipeline::Solution& s) {
   // surface, whatever the mesh's density: a fine mesh at the blocks' feet
   // or along a shadow must not change the whole picture. The 97th: on the
   // Cornell box the brightest 1% of the surface (the tall block's top, the
-  // nearest to the lamp) is twice as bright as the next 2%, and mapping it to white made
-  // the picture dim (exposure 0.38); the 97th percentile gives 0.82 on the
-  // default mesh and 0.82 on the uniform one (by elements instead, the
-  // default mesh's fine fans at the blocks' feet moved it from 0.60 to 0.75).
+  // nearest to the lamp) is far brighter than the next 2%, and mapping it to
+  // white made the picture dim; the 97th percentile gives the same exposure
+  // on the default mesh and the uniform one (by elements instead, the
+  // default mesh's fine fans at the blocks' feet moved it): docs/PERFORMANCE.md,
+  // "Fans at the blocks' feet".
   const bool on_dofs = basis::solves_on_dofs(s.options.basis) && s.dofs.count() > 0;
   std::vector<std::pair<double, double>> v;  // value, area
   auto collect = [&](bool emitters_too) {

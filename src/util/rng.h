@@ -2,8 +2,9 @@
 // Steele, Lea and Flood's SplitMix64 ("Fast splittable pseudorandom number
 // generators", OOPSLA 2014), which passes BigCrush, has one word of state
 // and costs a few multiplications per number: the visibility loop draws two
-// per shadow ray, where std::mt19937_64's block refills showed at 7% of the
-// transport time. The double conversion is done here, not by
+// per shadow ray, where std::mt19937_64's block refills showed in the
+// transport's profile (docs/PERFORMANCE.md, "Transport stage (Cornell
+// box)"). The double conversion is done here, not by
 // std::uniform_real_distribution, whose output the standard leaves open.
 #pragma once
 
