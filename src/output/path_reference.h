@@ -48,7 +48,7 @@
 // ray). Which way an emitter is treated depends on y_k alone, so the
 // estimate is unbiased either way. The back-projection at every vertex
 // (VertexDirect::kExact, the estimator before) costs as much as many rays
-// a vertex (CGAL booleans at a partly shadowed one), and the shadow ray
+// per vertex (CGAL booleans at a partly shadowed one), and the shadow ray
 // adds little variance per path, so at equal error the sampled vertices
 // take far less time (docs/architecture.md, "Path-traced reference";
 // docs/PERFORMANCE.md, "The path-traced reference's estimator").

@@ -115,11 +115,11 @@ bool place_on_face(const scene::Scene& scene, const ProbePoint& p, ProbeResult& 
 }  // namespace
 
 // The link tolerance of the hierarchical gather at probe and grid points,
-// relative to the solve's. Half: on the Cornell box's default solution, H
-// against the path-traced reference, closer than at the solve's tolerance
-// and nearly as close as a quarter or the sum over every element, in
-// less time; and far cheaper than the sum on a large mesh, whose cost per
-// point grows with the mesh (docs/tolerances.md, "Unknowns and
+// relative to the solve's. Half: on the Cornell box's default solution its
+// H is closer to the path-traced reference than at the solve's tolerance
+// and nearly as close as at a quarter or with the sum over every element,
+// in less time; on a large mesh it is far cheaper than the sum, whose cost
+// per point grows with the mesh (docs/tolerances.md, "Unknowns and
 // transport"; docs/PERFORMANCE.md, "Gathers at probe and grid points").
 constexpr double kGatherToleranceScale = 0.5;
 
