@@ -147,8 +147,9 @@ std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& dire
 // collocation points, through a hierarchy over the global mesh as `probe`
 // gathers a solution (transport::PointGather, at the run's link tolerance:
 // a row of the global operator at that point; at half of it, as `probe`
-// gathers, the Cornell box's stored B was as close to the reference, 0.38%
-// against 0.40%, and the 300-face office's solve took 28% more CPU). Each
+// gathers, the Cornell box's stored B was as close to the reference and
+// the 300-face office's solve took more CPU: docs/tolerances.md,
+// kFinalGatherToleranceScale). Each
 // unknown's R is then rho (H_direct + H_gathered), its own
 // exact direct light and one bounce of the global solution: the final
 // gather of Lischinski, Tampieri and Greenberg (1993). No operator is
