@@ -1,7 +1,8 @@
 // Constrained Delaunay refinement of one polygon (mesh_polygon, cdt.h),
 // shared by the uniform and the discontinuity meshers. This is the mesh
-// module's CGAL Delaunay-mesher translation unit (each one costs 10-22 s and
-// over 1 GB to compile), so the meshers around it stay CGAL-free.
+// module's CGAL Delaunay-mesher translation unit (such units are the
+// slowest of the project to compile and need the most memory), so the
+// meshers around it stay CGAL-free.
 //
 // Refinement: CGAL's Delaunay mesher (Ruppert 1995, with Shewchuk's clusters
 // at small input angles, see cdt.h) on the
