@@ -192,7 +192,8 @@ std::vector<Rgb> indirect_by_final_gather(const scene::Scene& scene, const RunOp
   // (PointGather builds its own).
   transport::TransportOptions at = o.transport;
   at.link_tolerance *= kFinalGatherToleranceScale;
-  const transport::PointGather gather(scene, global, nullptr, rays, at, r.reflected);
+  const transport::PointGather gather(scene, global, nullptr, rays, at, r.reflected,
+                                      o.transport.contribution_weighted ? &g.direct : nullptr);
   {
     Progress progress("final gather", std::size_t(n));
     tbb::parallel_for(0, n, [&](int i) {

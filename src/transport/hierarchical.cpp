@@ -300,15 +300,21 @@ Transport compute_hierarchical_transport(const scene::Scene& s, const mesh::Mesh
 
 struct PointGather::Impl {
   Impl(const scene::Scene& s, const mesh::Mesh& mesh, const basis::Dofs* dofs,
-       const raytrace::RayScene& rays, const TransportOptions& o, const std::vector<Rgb>& reflected)
+       const raytrace::RayScene& rays, const TransportOptions& o, const std::vector<Rgb>& reflected,
+       const std::vector<Rgb>* direct)
       : options(o),
         hierarchy(build_hierarchy(s, mesh, dofs, !mesh.elements.empty())),
-        walker(s, *hierarchy, rays, o.link_tolerance, nullptr),
+        scale(direct && !mesh.elements.empty() ? contribution_scale(s, mesh, *hierarchy, *direct)
+                                               : ContributionScale{}),
+        weighted(direct != nullptr && !mesh.elements.empty()),
+        walker(s, *hierarchy, rays, o.link_tolerance, weighted ? &scale.reach : nullptr),
         rows(s, mesh, *hierarchy, rays, options),
         reflected(reflected),
         sums(hierarchy->node_sums(reflected)) {}
   TransportOptions options;  // the rows keep a reference
   std::shared_ptr<Hierarchy> hierarchy;
+  ContributionScale scale;
+  bool weighted;
   Walker walker;
   RowBuilder rows;
   const std::vector<Rgb>& reflected;
@@ -317,10 +323,10 @@ struct PointGather::Impl {
 
 PointGather::PointGather(const scene::Scene& scene, const mesh::Mesh& mesh, const basis::Dofs* dofs,
                          const raytrace::RayScene& rays, const TransportOptions& options,
-                         const std::vector<Rgb>& reflected) {
+                         const std::vector<Rgb>& reflected, const std::vector<Rgb>* direct) {
   if (!(options.link_tolerance > 0) || !(options.link_tolerance < 1))
     throw OptionError("link_tolerance", "must lie strictly between 0 and 1");
-  impl = std::make_unique<Impl>(scene, mesh, dofs, rays, options, reflected);
+  impl = std::make_unique<Impl>(scene, mesh, dofs, rays, options, reflected, direct);
 }
 PointGather::~PointGather() = default;
 
@@ -328,7 +334,8 @@ Rgb PointGather::gather(const Vec3& x, const Vec3& n, int face, std::uint64_t ro
   if (impl->hierarchy->nodes.empty()) return {};
   std::vector<Hierarchy::Link> links;
   std::vector<Hierarchy::Entry> entries;
-  impl->rows.build(int(row), Receiver{x, n, face}, impl->walker, nullptr, links, entries);
+  impl->rows.build(int(row), Receiver{x, n, face}, impl->walker,
+                   impl->weighted ? &impl->scale : nullptr, links, entries);
   return impl->hierarchy->row_value(links, entries, impl->reflected, impl->sums);
 }
 

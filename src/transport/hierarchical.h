@@ -135,16 +135,18 @@ Transport compute_hierarchical_transport(const scene::Scene& scene, const mesh::
 // The gather G(x) = integral of kappa(x, y) R(y) v(x, y) dy of a solution's
 // reflected radiosity R at any surface point x (normal n, on face `face`),
 // through the same hierarchy, links and near field as the operator's rows
-// (the geometric walk, without contribution weighting): what a row of the
+// (the geometric walk, or contribution weighted given the direct term): what a row of the
 // operator would be at that point, applied to R. Its cost per point is a
 // row's (the walk), not the mesh's size as a sum over every element is.
 class PointGather {
  public:
   // `reflected` per unknown (elements, or the DOFs of `dofs`), kept by
-  // reference.
+  // reference. With `direct` (H_direct per unknown of the mesh), the walk
+  // is weighted by contribution as the operator's rows are (links of faint
+  // nodes earlier, their rays fewer); without, the geometric walk.
   PointGather(const scene::Scene& scene, const mesh::Mesh& mesh, const basis::Dofs* dofs,
               const raytrace::RayScene& rays, const TransportOptions& options,
-              const std::vector<Rgb>& reflected);
+              const std::vector<Rgb>& reflected, const std::vector<Rgb>* direct = nullptr);
   ~PointGather();
   // `row` seeds the point's shadow rays, so the answer does not depend on
   // the thread that computes it.

@@ -203,8 +203,8 @@ MUTATIONS = [
     Mutation(
         "two-pass-gathers-first-bounce",
         "src/pipeline/pipeline.cpp",
-        "  const transport::PointGather gather(scene, global, nullptr, rays, at, r.reflected);",
-        "  const transport::PointGather gather(scene, global, nullptr, rays, at, e);",
+        "  const transport::PointGather gather(scene, global, nullptr, rays, at, r.reflected,",
+        "  const transport::PointGather gather(scene, global, nullptr, rays, at, e,",
         "test_output", "TwoPass.*",
         "the final gather reads the global pass's first bounce rho H_direct in place of its solved R"),
     Mutation(
