@@ -119,6 +119,7 @@ def test_missing_scene_file_raises_input_error(tmp_path):
     ({"link_tolerance": 2.0}, "link_tolerance: value 2 is not in"),
     ({"relaxation": float("nan")}, "relaxation: value nan is not in [0.01, 1.99]"),
     ({"threads": -2}, "threads: value -2 is negative"),
+    ({"indirect_mesh": -0.5}, "indirect_mesh: value -0.5 is not a positive number"),
     # Other options a message names are named by their keywords too.
     ({"memory_limit": 1e-9}, "memory_limit: the hierarchical transport of "),
     ({"memory_limit": 1e-9}, "; a coarser mesh (max_edge) or a larger link_tolerance (now 0.15) "
@@ -130,6 +131,17 @@ def test_bad_options_raise_input_error(plate_scene, options, message):
     scene = penumbra.load_scene(plate_scene)
     with pytest.raises(penumbra.InputError, match=re.escape(message)):
         penumbra.solve(scene, **options)
+
+
+def test_two_passes_are_recorded_and_add_nothing_where_nothing_reflects(plate_scene):
+    scene = penumbra.load_scene(plate_scene)
+    one = penumbra.solve(scene, mesh="uniform", basis="constant")
+    two = penumbra.solve(scene, mesh="uniform", basis="constant", indirect_mesh=0.5)
+    assert one.options["indirect_mesh"] == 0
+    assert two.options["indirect_mesh"] == 0.5
+    # One flat plate sees nothing of itself: no interreflection, so both are
+    # the first bounce, to rounding.
+    np.testing.assert_allclose(two.radiosity, one.radiosity, rtol=1e-12)
 
 
 def test_options_are_keyword_only(plate_scene):
