@@ -4,6 +4,7 @@
 // furnace's closed form and against the Cornell box's path-traced
 // reference, whose distance must shrink as the global mesh is refined.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <cmath>
 #include <cstdio>
@@ -132,6 +133,24 @@ TEST(TwoPass, ASharpPatchSmallerThanAGlobalElementLightsTheRoomWithItsPower) {
     EXPECT_LT(std::abs(b - r), 0.10 * r) << "at " << points[k].position << " (standard error " << se << ")";
   }
   std::printf("worst relative difference %.2f%%\n", 100 * worst);
+}
+
+// Both passes seed their rays by the unknown, not the thread, and the
+// global elements' means are summed in element order: the same bits for
+// any thread count.
+TEST(TwoPass, IdenticalForAnyThreadCount) {
+  const scene::Scene s = scene::load_scene(kSource + "/scenes/cornell_box.json");
+  RunOptions o;
+  o.max_edge = 0.1;
+  o.indirect_mesh = 0.1;
+  const Solution many = run(s, o);
+  Solution one;
+  {
+    tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+    one = run(s, o);
+  }
+  ASSERT_EQ(many.radiosity.size(), one.radiosity.size());
+  for (std::size_t i = 0; i < one.radiosity.size(); ++i) EXPECT_EQ(many.radiosity[i], one.radiosity[i]);
 }
 
 }  // namespace
