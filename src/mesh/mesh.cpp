@@ -23,7 +23,11 @@ void finish_mesh(Mesh& mesh, std::size_t face_count) {
     Element& e = mesh.elements[i];
     std::array<Vec3, 3> p;
     for (int k = 0; k < 3; ++k) p[k] = mesh.vertices[e.v[k]].position;
-    e.area = 0.5 * length(cross(p[1] - p[0], p[2] - p[0]));
+    // In the face's frame, where mesh_defect checked it positive (the world
+    // coordinates of a sliver can round to collinear points).
+    const Vec2 a = mesh.vertices[e.v[0]].local, b = mesh.vertices[e.v[1]].local,
+               c = mesh.vertices[e.v[2]].local;
+    e.area = 0.5 * cross(b - a, c - a);
     e.centroid = (p[0] + p[1] + p[2]) / 3.0;
     for (int k = 0; k < 3; ++k) {
       const Vec3 e1 = p[(k + 1) % 3] - p[k], e2 = p[(k + 2) % 3] - p[k];
@@ -45,7 +49,7 @@ std::string mesh_defect(const Mesh& mesh, std::size_t face_count) {
   }
   for (std::size_t i = 0; i < mesh.elements.size(); ++i) {
     const Element& e = mesh.elements[i];
-    const std::string where = "element " + std::to_string(i) + ": ";
+    const std::string where = "element " + std::to_string(i) + " (face " + std::to_string(e.face) + "): ";
     if (e.face < 0 || std::size_t(e.face) >= face_count)
       return where + "face " + std::to_string(e.face) + " out of range";
     for (int k = 0; k < 3; ++k) {
@@ -56,13 +60,12 @@ std::string mesh_defect(const Mesh& mesh, std::size_t face_count) {
       if (e.edge_degree[k] < kBoundary || e.edge_degree[k] > 2)
         return where + "edge degree " + std::to_string(e.edge_degree[k]) + " not in -2..2";
     }
-    const Vec3 p0 = mesh.vertices[std::size_t(e.v[0])].position,
-               p1 = mesh.vertices[std::size_t(e.v[1])].position,
-               p2 = mesh.vertices[std::size_t(e.v[2])].position;
     const Vec2 a = mesh.vertices[std::size_t(e.v[0])].local, b = mesh.vertices[std::size_t(e.v[1])].local,
                c = mesh.vertices[std::size_t(e.v[2])].local;
-    if (!(0.5 * length(cross(p1 - p0, p2 - p0)) > 0) || !(cross(b - a, c - a) > 0))
-      return where + "no area, or clockwise in its face's frame";
+    // The area in the face's frame (orthonormal, so it is the area in 3-D):
+    // a sliver between three nearly collinear points of an arrangement can
+    // have a positive area there that its world coordinates, rounded, lose.
+    if (!(cross(b - a, c - a) > 0)) return where + "no area, or clockwise in its face's frame";
   }
   // An edge belongs to one element, or to two on either side of it: the
   // DOFs (basis/dofs.cpp) pair each edge with its one partner. The vertices
