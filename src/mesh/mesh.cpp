@@ -49,7 +49,7 @@ std::string mesh_defect(const Mesh& mesh, std::size_t face_count) {
   }
   for (std::size_t i = 0; i < mesh.elements.size(); ++i) {
     const Element& e = mesh.elements[i];
-    const std::string where = "element " + std::to_string(i) + " (face " + std::to_string(e.face) + "): ";
+    const std::string where = "element " + std::to_string(i) + ": ";
     if (e.face < 0 || std::size_t(e.face) >= face_count)
       return where + "face " + std::to_string(e.face) + " out of range";
     for (int k = 0; k < 3; ++k) {
@@ -65,7 +65,8 @@ std::string mesh_defect(const Mesh& mesh, std::size_t face_count) {
     // The area in the face's frame (orthonormal, so it is the area in 3-D):
     // a sliver between three nearly collinear points of an arrangement can
     // have a positive area there that its world coordinates, rounded, lose.
-    if (!(cross(b - a, c - a) > 0)) return where + "no area, or clockwise in its face's frame";
+    if (!(cross(b - a, c - a) > 0))
+      return where + "no area, or clockwise in the frame of face " + std::to_string(e.face);
   }
   // An edge belongs to one element, or to two on either side of it: the
   // DOFs (basis/dofs.cpp) pair each edge with its one partner. The vertices
