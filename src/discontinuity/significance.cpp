@@ -63,9 +63,7 @@ double emitter_pair_bound(const scene::Scene& scene, int emitter, int occluder) 
 double emitter_power_bound(const scene::Scene& scene, int emitter, int occluder) {
   const scene::Face& e = scene.faces[std::size_t(emitter)];
   const scene::Face& o = scene.faces[std::size_t(occluder)];
-  Bounds3 be, bo;
-  for (const Vec3& p : e.vertices) be.extend(p);
-  for (const Vec3& p : o.vertices) bo.extend(p);
+  const Bounds3 be = polygon_bounds(e.vertices), bo = polygon_bounds(o.vertices);
   // The gap between the boxes along each axis; its length is at most the
   // distance between any point of one face and any point of the other.
   const Vec3 gap{std::max({0.0, bo.lo.x - be.hi.x, be.lo.x - bo.hi.x}),

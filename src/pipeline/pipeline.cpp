@@ -9,6 +9,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "basis/basis.h"
 #include "basis/mean_correction.h"
 #include "pipeline/secondary_sources.h"
 #include "raytrace/ray_scene.h"
@@ -58,29 +59,6 @@ void refuse_dense_over_limit(int n, const transport::TransportOptions& o) {
   }
 }
 
-// The element of `global` on `face` containing the point `c` of the face's
-// frame: the first whose three edge tests pass, or the one it is nearest
-// to being inside of (rounding on a shared edge).
-int containing_element(const mesh::Mesh& global, int face, const Vec2& c) {
-  int best = -1;
-  double best_margin = -INFINITY;
-  for (int g : global.face_elements[std::size_t(face)]) {
-    const mesh::Element& ge = global.elements[std::size_t(g)];
-    const Vec2 a = global.vertices[std::size_t(ge.v[0])].local;
-    const Vec2 b = global.vertices[std::size_t(ge.v[1])].local;
-    const Vec2 d = global.vertices[std::size_t(ge.v[2])].local;
-    const double margin =
-        std::min({cross(b - a, c - a), cross(d - b, c - b), cross(a - d, c - d)}) /
-        std::abs(cross(b - a, d - a));
-    if (margin >= 0) return g;
-    if (margin > best_margin) {
-      best_margin = margin;
-      best = g;
-    }
-  }
-  return best;
-}
-
 // Per element of `global` (a uniform mesh): the mean over it of the direct
 // light as the fine mesh holds it. Each fine element's integral of H (its
 // basis' mean of the unknowns' values times its area) goes to the global
@@ -98,6 +76,8 @@ std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& dire
   const bool on_dofs = basis::solves_on_dofs(fine.options.basis);
   const bool p2 = on_dofs && fine.dofs.nodes_per_element() == 6;
   constexpr int kSplit = 4;  // 4 x 4 = 16 parts of a straddling element
+  const basis::Locator locator(global, global.face_elements.size());
+  auto containing = [&](int face, const Vec2& c) { return locator.locate(face, c).element; };
   for (std::size_t e = 0; e < fine.mesh.elements.size(); ++e) {
     const mesh::Element& el = fine.mesh.elements[e];
     Rgb mean;
@@ -110,9 +90,8 @@ std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& dire
     const Vec2 p[3] = {fine.mesh.vertices[std::size_t(el.v[0])].local,
                        fine.mesh.vertices[std::size_t(el.v[1])].local,
                        fine.mesh.vertices[std::size_t(el.v[2])].local};
-    const int g0 = containing_element(global, el.face, p[0]);
-    if (g0 >= 0 && g0 == containing_element(global, el.face, p[1]) &&
-        g0 == containing_element(global, el.face, p[2])) {
+    const int g0 = containing(el.face, p[0]);
+    if (g0 >= 0 && g0 == containing(el.face, p[1]) && g0 == containing(el.face, p[2])) {
       sum[std::size_t(g0)] += mean * el.area;
       area[std::size_t(g0)] += el.area;
       continue;
@@ -127,7 +106,7 @@ std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& dire
           const double u = (i + (up ? 2.0 : 1.0) / 3) / kSplit;
           const double v = (j + (up ? 2.0 : 1.0) / 3) / kSplit;
           const Vec2 c = p[0] + (p[1] - p[0]) * u + (p[2] - p[0]) * v;
-          const int g = containing_element(global, el.face, c);
+          const int g = containing(el.face, c);
           if (g < 0) continue;
           sum[std::size_t(g)] += mean * part;
           area[std::size_t(g)] += part;
