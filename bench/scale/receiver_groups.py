@@ -17,20 +17,11 @@ import argparse
 import json
 import os
 import re
-import resource
 import subprocess
 import sys
 import tempfile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-BIN = os.environ.get("PENUMBRA", os.path.join(ROOT, "build", "release", "src", "app", "penumbra"))
-
-
-def cpu_of(cmd):
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+from offices import BIN, cpu_of, generate_office
 
 
 def main():
@@ -45,9 +36,7 @@ def main():
     print("| office | run | unknowns | CPU s | peak MB | matrix rays | links | dropped by points / by groups | groups | L2 from alone |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for n in [int(x) for x in a.sizes.split(",")]:
-        scene = os.path.join(work, f"office{n}.json")
-        subprocess.run([BIN, "generate", scene, "--faces", str(n)], check=True,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        scene = generate_office(work, n)
         rows = {}
         for label, extra in (("groups", []), ("alone", ["--no-receiver-groups"])):
             out = os.path.join(work, f"office{n}_{label}")

@@ -31,21 +31,13 @@ import csv
 import json
 import math
 import os
-import resource
 import subprocess
 import sys
 import tempfile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-BIN = os.environ.get("PENUMBRA", os.path.join(ROOT, "build", "release", "src", "app", "penumbra"))
+from offices import BIN, cpu_of, generate_office
+
 HERE = os.path.dirname(os.path.abspath(__file__))
-
-
-def cpu_of(cmd):
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def desk_errors(reference, probed):
@@ -79,9 +71,7 @@ def main():
     print("| office | run | elements | DOFs | CPU s | peak MB | desk points | relative RMS | median | worst |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for n in [int(x) for x in a.sizes.split(",")]:
-        scene = os.path.join(work, f"office{n}.json")
-        subprocess.run([BIN, "generate", scene, "--faces", str(n)], check=True,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        scene = generate_office(work, n)
         points = os.path.join(work, f"desks{n}.csv")
         with open(points, "w") as f:
             subprocess.run([sys.executable, os.path.join(HERE, "desk_points.py"), scene, str(a.points)],

@@ -1,0 +1,27 @@
+"""What the office studies of bench/scale share: the binary, a child's CPU
+time, and a generated office (`penumbra generate`, seed 1).
+
+(PENUMBRA=BINARY runs another binary than build/release/src/app/penumbra.)
+"""
+import os
+import resource
+import subprocess
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BIN = os.environ.get("PENUMBRA", os.path.join(ROOT, "build", "release", "src", "app", "penumbra"))
+
+
+def cpu_of(cmd):
+    """Runs cmd; returns its user + system CPU seconds."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def generate_office(folder, faces):
+    """Writes folder/office{faces}.json (and its OBJ and MTL); returns its path."""
+    scene = os.path.join(folder, f"office{faces}.json")
+    subprocess.run([BIN, "generate", scene, "--faces", str(faces)], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return scene
