@@ -190,6 +190,7 @@ py::dict options_dict(const pipeline::RunOptions& o) {
   d["link_tolerance"] = o.transport.link_tolerance;
   d["receiver_groups"] = o.transport.receiver_groups;
   d["indirect_mesh"] = o.indirect_mesh;
+  d["gather_accuracy"] = o.gather_accuracy;
   d["memory_limit"] = o.transport.memory_limit_bytes / 1e9;
   d["solver"] = o.solver.method == solve::Method::kSor ? "sor" : "progressive";
   d["relaxation"] = o.solver.relaxation;
@@ -712,7 +713,8 @@ PYBIND11_MODULE(penumbra, m) {
       "solve",
       [](const py::object& scene, const std::string& mesh, const std::string& basis,
          double max_edge, double significance, bool contact, bool eee, bool layers,
-         bool mean_correction, int secondary_sources, double indirect_mesh, bool direct_only,
+         bool mean_correction, int secondary_sources, double indirect_mesh, double gather_accuracy,
+         bool direct_only,
          const std::string& direct, int direct_samples, int visibility_samples,
          const std::string& transport, double link_tolerance, bool receiver_groups, double memory_limit,
          const std::string& solver, double relaxation, double tolerance, std::uint64_t seed,
@@ -728,6 +730,7 @@ PYBIND11_MODULE(penumbra, m) {
         a.mean_correction = mean_correction;
         a.secondary_sources = secondary_sources;
         a.indirect_mesh = indirect_mesh;
+        a.gather_accuracy = gather_accuracy;
         a.direct_only = direct_only;
         a.direct = direct;
         a.direct_samples = direct_samples;
@@ -750,6 +753,7 @@ PYBIND11_MODULE(penumbra, m) {
       py::arg("mean_correction") = defaults.mean_correction,
       py::arg("secondary_sources") = defaults.secondary_sources,
       py::arg("indirect_mesh") = defaults.indirect_mesh,
+      py::arg("gather_accuracy") = defaults.gather_accuracy,
       py::arg("direct_only") = defaults.direct_only,
       py::arg("direct") = defaults.direct, py::arg("direct_samples") = defaults.direct_samples,
       py::arg("visibility_samples") = defaults.visibility_samples,

@@ -51,6 +51,12 @@ METHODS = [
     ("discontinuity quadratic, 1 reflector", ["--mesh", "discontinuity", "--basis", "quadratic", "--secondary-sources", "1"]),
     ("discontinuity quadratic, 2 reflectors", ["--mesh", "discontinuity", "--basis", "quadratic", "--secondary-sources", "2"]),
     ("discontinuity quadratic, 4 reflectors", ["--mesh", "discontinuity", "--basis", "quadratic", "--secondary-sources", "4"]),
+    # Two passes: a global 0.05 m solution gathered at every DOF, or at
+    # the gather cache's records (docs/architecture.md, "Two passes").
+    ("two passes 0.05, every point", ["--indirect-mesh", "0.05", "--gather-accuracy", "0"]),
+    ("two passes 0.05, accuracy 0.05", ["--indirect-mesh", "0.05", "--gather-accuracy", "0.05"]),
+    ("two passes 0.05, accuracy 0.1", ["--indirect-mesh", "0.05", "--gather-accuracy", "0.1"]),
+    ("two passes 0.05, accuracy 0.2", ["--indirect-mesh", "0.05", "--gather-accuracy", "0.2"]),
 ]
 
 

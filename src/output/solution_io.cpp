@@ -82,6 +82,7 @@ json options_json(const pipeline::Solution& s) {
           {"link_tolerance", o.transport.link_tolerance},
           {"receiver_groups", o.transport.receiver_groups},
           {"indirect_mesh", o.indirect_mesh},
+          {"gather_accuracy", o.gather_accuracy},
           {"solver", solver_name(o.solver.method)},
           {"relaxation", o.solver.relaxation},
           {"tolerance", o.solver.tolerance},
@@ -221,6 +222,8 @@ pipeline::Solution read_solution(const std::filesystem::path& path) {
     // Solutions written before receiver groups walked every point alone.
     s.options.transport.receiver_groups = o.value("receiver_groups", false);
     s.options.indirect_mesh = o.value("indirect_mesh", 0.0);
+    // Solutions written before the gather cache gathered at every point.
+    s.options.gather_accuracy = o.value("gather_accuracy", 0.0);
     // Solutions written before the correction existed gathered plain P1.
     s.mean_corrected = o.value("mean_correction", false);
     s.options.secondary_sources = o.value("secondary_sources", 0);
@@ -409,6 +412,8 @@ void write_stats(const std::filesystem::path& path, const scene::Scene& scene,
                      {"near_entries", g.hierarchy.near_entries},
                      {"bytes", g.hierarchy.bytes},
                      {"seconds_solve", g.seconds_solve},
+                     {"gathers", g.gathers},
+                     {"gather_levels", g.gather_levels},
                      {"seconds_gather", g.seconds_gather}};
   }
   j["seconds"] = {{"critical", s.seconds.critical},

@@ -63,6 +63,8 @@ RunOptions run_options(const SolveArguments& a) {
   // 0 stands for one pass, as when indirect_mesh is not given.
   if (a.indirect_mesh != 0) check_positive(a.indirect_mesh, option("indirect_mesh"));
   o.indirect_mesh = a.indirect_mesh;
+  check_range(a.gather_accuracy, kMinGatherAccuracy, kMaxGatherAccuracy, option("gather_accuracy"));
+  o.gather_accuracy = a.gather_accuracy;
   if (a.direct_samples <= 0)
     throw OptionError("direct_samples",
                      "value " + std::to_string(a.direct_samples) + " is not a positive number");

@@ -19,6 +19,9 @@ namespace penumbra::pipeline {
 constexpr double kMinSignificance = 0.0, kMaxSignificance = 1.0;
 constexpr double kMinLinkTolerance = 1e-3, kMaxLinkTolerance = 0.999;
 constexpr double kMinRelaxation = 0.01, kMaxRelaxation = 1.99;
+// A record of the gather cache trusted over at most this fraction of the
+// distance of what it sees: past it the light changes by its own size.
+constexpr double kMinGatherAccuracy = 0.0, kMaxGatherAccuracy = 1.0;
 // Reflectors given critical curves of their own, at most (each costs a
 // pass of the critical curves).
 constexpr int kMaxSecondarySources = 64;
@@ -35,6 +38,7 @@ struct SolveArguments {
   bool receiver_groups = true;             // hierarchical: receiver groups
   int secondary_sources = 0;               // reflectors given critical curves
   double indirect_mesh = 0;                // metres (0: interreflection on the mesh itself)
+  double gather_accuracy = 0.3;            // two passes: a record's reach / what it sees (0: every point)
   bool direct_only = false;                // first bounce only
   std::string direct = "exact";            // exact or sampled
   int direct_samples = 256;                // shadow rays per emitter triangle (sampled)

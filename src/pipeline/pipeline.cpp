@@ -1,6 +1,7 @@
 #include "pipeline/pipeline.h"
 
 #include "pipeline/closure.h"
+#include "pipeline/gather_cache.h"
 
 #include <algorithm>
 #include <atomic>
@@ -134,6 +135,11 @@ std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& dire
 // gather of Lischinski, Tampieri and Greenberg (1993). No operator is
 // built on this run's mesh, so its unknowns cost a walk each and no links.
 constexpr double kFinalGatherToleranceScale = 1.0;
+// The smallest reach of a record of the gather cache, in global elements:
+// near a contact the distance of what a point sees goes to zero, and so
+// would the records' spacing, though the light there changes over the
+// size of what touches, not the distance to it.
+constexpr double kSmallestReach = 0.003;
 
 std::vector<Rgb> indirect_by_final_gather(const scene::Scene& scene, const RunOptions& o,
                                           const raytrace::RayScene& rays,
@@ -173,16 +179,44 @@ std::vector<Rgb> indirect_by_final_gather(const scene::Scene& scene, const RunOp
   at.link_tolerance *= kFinalGatherToleranceScale;
   const transport::PointGather gather(scene, global, nullptr, rays, at, r.reflected,
                                       o.transport.contribution_weighted ? &g.direct : nullptr);
+  std::vector<Vec3> x(static_cast<std::size_t>(n));
+  std::vector<int> face(static_cast<std::size_t>(n)), region(static_cast<std::size_t>(n));
+  const std::vector<int> parts = smooth_regions(s.mesh);
+  for (int i = 0; i < n; ++i) {
+    face[std::size_t(i)] = unknown_face(s, i);
+    x[std::size_t(i)] =
+        on_dofs ? s.dofs.point[std::size_t(i)] : s.mesh.elements[std::size_t(i)].centroid;
+    region[std::size_t(i)] = parts[std::size_t(on_dofs ? s.dofs.element[std::size_t(i)] : i)];
+  }
+  const auto gather_at = [&](int i) {
+    GatheredPoint p;
+    const int f = face[std::size_t(i)];
+    const Vec3& n = scene.faces[std::size_t(f)].normal;
+    p.value = gather.gather(x[std::size_t(i)], n, f, std::uint64_t(i), &p.distance);
+    // What x sees changes within the distance to the nearest surface in
+    // front of it, seen or hidden (the harmonic mean counts only what x
+    // sees: a point under a lamp that hides everything else sees nothing).
+    p.distance = std::min(p.distance, gather.clearance(x[std::size_t(i)], n, f));
+    return p;
+  };
   {
     Progress progress("final gather", std::size_t(n));
-    tbb::parallel_for(0, n, [&](int i) {
-      const int face = unknown_face(s, i);
-      const Vec3 x =
-          on_dofs ? s.dofs.point[std::size_t(i)] : s.mesh.elements[std::size_t(i)].centroid;
-      gathered[std::size_t(i)] =
-          gather.gather(x, scene.faces[std::size_t(face)].normal, face, std::uint64_t(i));
-      progress.advance();
-    });
+    if (o.gather_accuracy > 0) {
+      GatherCacheStats cache;
+      GatherCacheOptions co;
+      co.accuracy = o.gather_accuracy;
+      co.spacing = o.indirect_mesh;
+      co.smallest_reach = kSmallestReach * o.indirect_mesh;
+      gathered = cached_gather(scene, x, face, region, co, gather_at, cache, &progress);
+      s.indirect.gathers = cache.gathers;
+      s.indirect.gather_levels = cache.levels;
+    } else {
+      tbb::parallel_for(0, n, [&](int i) {
+        gathered[std::size_t(i)] = gather_at(i).value;
+        progress.advance();
+      });
+      s.indirect.gathers = std::size_t(n);
+    }
   }
   s.indirect.seconds_gather = std::chrono::duration<double>(clock::now() - t0).count();
   return gathered;

@@ -38,6 +38,11 @@ struct RunOptions {
   // their exact direct light (pipeline.cpp, indirect_by_final_gather). 0:
   // solved on this run's mesh itself.
   double indirect_mesh = 0;
+  // Two passes: the final gather at a subset of the points, the rest
+  // interpolated, each gather trusted within this fraction of the harmonic
+  // mean distance of what it sees (gather_cache.h). 0: a gather at every
+  // point.
+  double gather_accuracy = 0.3;
   transport::TransportOptions transport;
   solve::SolveOptions solver;
   int threads = 0;  // 0: all cores
@@ -60,6 +65,8 @@ struct IndirectPass {
   transport::HierarchyStats hierarchy;
   double seconds_solve = 0;   // the whole uniform solve
   double seconds_gather = 0;  // the gather at this run's collocation points
+  std::size_t gathers = 0;    // points gathered (the rest interpolated)
+  int gather_levels = 0;      // lattices of the gather cache
 };
 
 // What the discontinuity stages did (zero for a uniform mesh).

@@ -7,7 +7,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "basis/mean_correction.h"
@@ -310,7 +312,8 @@ struct PointGather::Impl {
         walker(s, *hierarchy, rays, o.link_tolerance, weighted ? &scale.reach : nullptr),
         rows(s, mesh, *hierarchy, rays, options),
         reflected(reflected),
-        sums(hierarchy->node_sums(reflected)) {}
+        sums(hierarchy->node_sums(reflected)),
+        plane_tolerance(raytrace::RayScene::epsilon_for(s)) {}
   TransportOptions options;  // the rows keep a reference
   std::shared_ptr<Hierarchy> hierarchy;
   ContributionScale scale;
@@ -319,6 +322,7 @@ struct PointGather::Impl {
   RowBuilder rows;
   const std::vector<Rgb>& reflected;
   std::vector<Hierarchy::Sums> sums;
+  double plane_tolerance;
 };
 
 PointGather::PointGather(const scene::Scene& scene, const mesh::Mesh& mesh, const basis::Dofs* dofs,
@@ -330,13 +334,81 @@ PointGather::PointGather(const scene::Scene& scene, const mesh::Mesh& mesh, cons
 }
 PointGather::~PointGather() = default;
 
-Rgb PointGather::gather(const Vec3& x, const Vec3& n, int face, std::uint64_t row) const {
-  if (impl->hierarchy->nodes.empty()) return {};
+Rgb PointGather::gather(const Vec3& x, const Vec3& n, int face, std::uint64_t row,
+                        double* distance) const {
+  const Hierarchy& h = *impl->hierarchy;
+  if (distance) {
+    if (h.per_element != 1)
+      throw std::logic_error("PointGather: the distance needs constant elements");
+    *distance = std::numeric_limits<double>::infinity();
+  }
+  if (h.nodes.empty()) return {};
   std::vector<Hierarchy::Link> links;
   std::vector<Hierarchy::Entry> entries;
   impl->rows.build(int(row), Receiver{x, n, face}, impl->walker,
                    impl->weighted ? &impl->scale : nullptr, links, entries);
-  return impl->hierarchy->row_value(links, entries, impl->reflected, impl->sums);
+  if (distance) {
+    double f_sum = 0, f_over_d = 0;
+    auto add = [&](double f, const Vec3& c) {
+      const double d = length(c - x);
+      if (!(f > 0) || !(d > 0)) return;
+      f_sum += f;
+      f_over_d += f / d;
+    };
+    for (const Hierarchy::Entry& en : entries)
+      add(double(en.k), h.element_centroid[en.column]);
+    for (const Hierarchy::Link& l : links) {
+      const Hierarchy::Node& node = h.nodes[l.node];
+      // The link's visible factor: v F of its node (hierarchical.h, Link).
+      const double f = node.face >= 0
+                           ? double(l.w[0]) * node.area
+                           : dot(Vec3{l.w[1], l.w[2], l.w[3]}, node.vector_area);
+      add(f, node.centroid);
+    }
+    if (f_over_d > 0) *distance = f_sum / f_over_d;
+  }
+  return h.row_value(links, entries, impl->reflected, impl->sums);
+}
+
+double PointGather::clearance(const Vec3& x, const Vec3& n, int face) const {
+  const Hierarchy& h = *impl->hierarchy;
+  double best = std::numeric_limits<double>::infinity();
+  if (h.nodes.empty()) return best;
+  // A box lies in front of x's plane when one of its corners does, by more
+  // than the rounding of a point on a plane (so coplanar faces do not count).
+  const double eps = impl->plane_tolerance;
+  auto box_distance = [&](const Bounds3& b) {
+    const Vec3 c = min(max(x, b.lo), b.hi);
+    return length(c - x);
+  };
+  auto in_front = [&](const Bounds3& b) {
+    for (int k = 0; k < 8; ++k)
+      if (dot(b.corner(k) - x, n) > eps) return true;
+    return false;
+  };
+  std::vector<std::pair<double, int>> stack{{box_distance(h.nodes[0].box), 0}};
+  while (!stack.empty()) {
+    const auto [d, b] = stack.back();
+    stack.pop_back();
+    if (d >= best) continue;
+    const Hierarchy::Node& node = h.nodes[std::size_t(b)];
+    if (!in_front(node.box)) continue;
+    if (node.child[0] < 0) {
+      if (node.face != face) best = d;
+      continue;
+    }
+    const double d0 = box_distance(h.nodes[std::size_t(node.child[0])].box);
+    const double d1 = box_distance(h.nodes[std::size_t(node.child[1])].box);
+    // The nearer child on top, so it is opened first.
+    if (d0 <= d1) {
+      stack.push_back({d1, node.child[1]});
+      stack.push_back({d0, node.child[0]});
+    } else {
+      stack.push_back({d0, node.child[0]});
+      stack.push_back({d1, node.child[1]});
+    }
+  }
+  return best;
 }
 
 }  // namespace penumbra::transport

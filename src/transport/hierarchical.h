@@ -149,8 +149,20 @@ class PointGather {
               const std::vector<Rgb>& reflected, const std::vector<Rgb>* direct = nullptr);
   ~PointGather();
   // `row` seeds the point's shadow rays, so the answer does not depend on
-  // the thread that computes it.
-  Rgb gather(const Vec3& x, const Vec3& n, int face, std::uint64_t row) const;
+  // the thread that computes it. With `distance` (a mesh of constant
+  // elements only: its unknowns are its elements), also the harmonic mean
+  // distance of what x sees, weighted by visible factor: sum f / sum (f / D)
+  // over its links (f the node's visible factor, D the distance to its
+  // centroid) and near elements (f their entry, D to the centroid); the
+  // scale over which the gathered light changes (Ward, Rubinstein and
+  // Clear 1988). Infinite where x sees nothing.
+  Rgb gather(const Vec3& x, const Vec3& n, int face, std::uint64_t row,
+             double* distance = nullptr) const;
+  // The distance from x to the nearest element of another face with a part
+  // in front of x's plane (to its bounding box, so never more than the
+  // true distance), visible or not: within it, what x sees, occluders
+  // included, can change by its own size. Infinite when there is none.
+  double clearance(const Vec3& x, const Vec3& n, int face) const;
 
  private:
   struct Impl;

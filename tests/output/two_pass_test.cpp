@@ -135,6 +135,41 @@ TEST(TwoPass, ASharpPatchSmallerThanAGlobalElementLightsTheRoomWithItsPower) {
   std::printf("worst relative difference %.2f%%\n", 100 * worst);
 }
 
+// The gather cache (pipeline/gather_cache.h, on by default) against a
+// gather at every DOF, on a lit room with a block standing on the floor
+// (a contact) and one floating: the L2 difference of B - E over the
+// surfaces (output::error_between) and how many DOFs were gathered. The
+// gathered DOFs' values are the every-point run's own (the same seeds), so
+// the difference is the interpolation's alone. Measured: 5,754 of 7,094
+// DOFs gathered, 0.070%. Pinned at 0.15% and nine tenths of the DOFs.
+// Deliberate bugs tried: the distance ignored (every record reaching a
+// global element, 1,547 gathered) 0.91%; the clearance left out (the
+// harmonic mean distance alone, which counts only what a point sees)
+// 0.31%. (Records crossing a contact and disagreeing records left in
+// reach are caught by GatherCache.*, tests/pipeline.)
+TEST(TwoPass, TheGatherCacheAgreesWithAGatherAtEveryPoint) {
+  scene::Scene s;
+  const int grey = test::add_material(s, "grey", Rgb::all(0.6));
+  const int lamp = test::add_material(s, "lamp", Rgb::all(0), Rgb::all(20));
+  test::add_box(s, {0, 0, 0}, {2, 2, 1.5}, true, grey, 0);
+  test::add_box(s, {0.4, 0.5, 0}, {0.9, 0.9, 0.5}, false, grey, 1);
+  test::add_box(s, {1.1, 1.0, 0.3}, {1.5, 1.6, 0.6}, false, grey, 2);
+  test::add_rect_z(s, 0.8, 1.2, 0.8, 1.2, 1.49, false, lamp, 3);
+  RunOptions o;
+  o.max_edge = 0.25;
+  o.indirect_mesh = 0.25;
+  const Solution cached = run(s, o);
+  o.gather_accuracy = 0;
+  const Solution every = run(s, o);
+  const output::L2Difference d = output::error_between(s, cached, every, {2, false});
+  std::printf("gather cache: %zu of %d DOFs gathered in %d lattices, L2 of B - E from every point %.4f%%\n",
+              cached.indirect.gathers, unknown_count(cached), cached.indirect.gather_levels,
+              100 * d.summary_relative);
+  EXPECT_EQ(every.indirect.gathers, std::size_t(unknown_count(every)));
+  EXPECT_LT(cached.indirect.gathers, 0.9 * unknown_count(cached));
+  EXPECT_LT(d.summary_relative, 0.0015);
+}
+
 // Both passes seed their rays by the unknown, not the thread, and the
 // global elements' means are summed in element order: the same bits for
 // any thread count.
