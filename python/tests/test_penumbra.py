@@ -120,6 +120,7 @@ def test_missing_scene_file_raises_input_error(tmp_path):
     ({"relaxation": float("nan")}, "relaxation: value nan is not in [0.01, 1.99]"),
     ({"threads": -2}, "threads: value -2 is negative"),
     ({"indirect_mesh": -0.5}, "indirect_mesh: value -0.5 is not a positive number"),
+    ({"gather_accuracy": 1.5}, "gather_accuracy: value 1.5 is not in [0, 1]"),
     # Other options a message names are named by their keywords too.
     ({"memory_limit": 1e-9}, "memory_limit: the hierarchical transport of "),
     ({"memory_limit": 1e-9}, "; a coarser mesh (max_edge) or a larger link_tolerance (now 0.15) "
@@ -136,9 +137,11 @@ def test_bad_options_raise_input_error(plate_scene, options, message):
 def test_two_passes_are_recorded_and_add_nothing_where_nothing_reflects(plate_scene):
     scene = penumbra.load_scene(plate_scene)
     one = penumbra.solve(scene, mesh="uniform", basis="constant")
-    two = penumbra.solve(scene, mesh="uniform", basis="constant", indirect_mesh=0.5)
+    two = penumbra.solve(scene, mesh="uniform", basis="constant", indirect_mesh=0.5,
+                         gather_accuracy=0.2)
     assert one.options["indirect_mesh"] == 0
     assert two.options["indirect_mesh"] == 0.5
+    assert two.options["gather_accuracy"] == 0.2
     # One flat plate sees nothing of itself: no interreflection, so both are
     # the first bounce, to rounding.
     np.testing.assert_allclose(two.radiosity, one.radiosity, rtol=1e-12)

@@ -35,6 +35,8 @@ TEST(RunOptionsFromArguments, DefaultsAreTheRunOptionsDefaults) {
   EXPECT_EQ(o.solver.relaxation, d.solver.relaxation);
   EXPECT_EQ(o.solver.tolerance, d.solver.tolerance);
   EXPECT_EQ(o.threads, d.threads);
+  EXPECT_EQ(o.indirect_mesh, d.indirect_mesh);
+  EXPECT_EQ(o.gather_accuracy, d.gather_accuracy);
 }
 
 TEST(RunOptionsFromArguments, MapsEveryOption) {
@@ -57,7 +59,11 @@ TEST(RunOptionsFromArguments, MapsEveryOption) {
   a.tolerance = 1e-4;
   a.seed = 42;
   a.threads = 3;
+  a.indirect_mesh = 0.5;
+  a.gather_accuracy = 0.2;
   const RunOptions o = run_options(a);
+  EXPECT_EQ(o.indirect_mesh, 0.5);
+  EXPECT_EQ(o.gather_accuracy, 0.2);
   EXPECT_EQ(o.mesh, "discontinuity");
   EXPECT_EQ(o.basis, basis::Kind::kQuadratic);
   EXPECT_EQ(o.max_edge, 0.25);
@@ -108,6 +114,9 @@ TEST(RunOptionsFromArguments, BadValuesNameTheOptionByItsField) {
   a = {};
   a.link_tolerance = 1;
   EXPECT_EQ(error_of(a), "link_tolerance: value 1 is not in [0.001, 0.999]");
+  a = {};
+  a.gather_accuracy = -0.1;
+  EXPECT_EQ(error_of(a), "gather_accuracy: value -0.1 is not in [0, 1]");
   a = {};
   a.relaxation = NAN;
   EXPECT_EQ(error_of(a), "relaxation: value nan is not in [0.01, 1.99]");
