@@ -4,6 +4,7 @@
 #include <pmmintrin.h>
 #include <xmmintrin.h>
 
+#include <algorithm>
 #include <atomic>
 #include <stdexcept>
 #include <string>
@@ -15,6 +16,8 @@ namespace {
 struct IgnoreContext {
   RTCIntersectContext context;
   int face_a = -1, face_b = -1;
+  // Packets: the face of each ray's far end, by the ray's id.
+  const int* face_b_of = nullptr;
 };
 }  // namespace
 
@@ -75,7 +78,9 @@ RayScene::RayScene(const scene::Scene& s) : impl(std::make_unique<Impl>()) {
     for (unsigned k = 0; k < args->N; ++k) {
       if (args->valid[k] != -1) continue;
       int face = self->prim_face[RTCHitN_primID(args->hit, args->N, k)];
-      if (face == ctx->face_a || face == ctx->face_b) args->valid[k] = 0;
+      const int face_b =
+          ctx->face_b_of ? ctx->face_b_of[RTCRayN_id(args->ray, args->N, k)] : ctx->face_b;
+      if (face == ctx->face_a || face == face_b) args->valid[k] = 0;
     }
   });
   rtcCommitGeometry(geom);
@@ -125,6 +130,44 @@ bool RayScene::occluded(const Vec3& a, const Vec3& b, int face_a, int face_b) co
     tls_log->face_b.push_back(face_b);
   }
   return r.tfar < 0;  // Embree sets tfar to -inf on a hit
+}
+
+void RayScene::occluded_from(const Vec3& a, int face_a, const Vec3* b, const int* face_b,
+                             std::size_t count, std::uint8_t* blocked) const {
+  IgnoreContext ctx;
+  rtcInitIntersectContext(&ctx.context);
+  ctx.face_a = face_a;
+  for (std::size_t first = 0; first < count; first += 8) {
+    const std::size_t m = std::min<std::size_t>(8, count - first);
+    RTCRay8 packet;
+    alignas(32) int valid[8];
+    for (std::size_t k = 0; k < 8; ++k) {
+      valid[k] = k < m ? -1 : 0;
+      const RTCRay r = make_segment_ray(a, b[first + (k < m ? k : 0)], eps);
+      packet.org_x[k] = r.org_x;
+      packet.org_y[k] = r.org_y;
+      packet.org_z[k] = r.org_z;
+      packet.dir_x[k] = r.dir_x;
+      packet.dir_y[k] = r.dir_y;
+      packet.dir_z[k] = r.dir_z;
+      packet.tnear[k] = r.tnear;
+      packet.tfar[k] = r.tfar;
+      packet.time[k] = 0;
+      packet.mask[k] = 0xFFFFFFFF;
+      packet.id[k] = unsigned(k);
+      packet.flags[k] = 0;
+    }
+    ctx.face_b_of = face_b + first;
+    rtcOccluded8(valid, impl->scene, &ctx.context, &packet);
+    for (std::size_t k = 0; k < m; ++k) blocked[first + k] = packet.tfar[k] < 0 ? 1 : 0;
+  }
+  if (tls_log)
+    for (std::size_t k = 0; k < count; ++k) {
+      tls_log->a.push_back(a);
+      tls_log->b.push_back(b[k]);
+      tls_log->face_a.push_back(face_a);
+      tls_log->face_b.push_back(face_b[k]);
+    }
 }
 
 void RayScene::occluded(const SegmentLog& seg, std::vector<std::uint8_t>& result) const {

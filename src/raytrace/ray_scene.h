@@ -42,6 +42,14 @@ class RayScene {
   // either, for neighbours that touch an end point.
   bool occluded(const Vec3& a, const Vec3& b, int face_a = -1, int face_b = -1) const;
 
+  // Occlusion of the segments from a (on face_a) to each b[k] (on
+  // face_b[k]), k < count: blocked[k] = 1 where occluded(a, b[k], face_a,
+  // face_b[k]) is true. Traced as Embree packets of eight rays, which share
+  // their origin: the same rays, at about half the cost per ray
+  // (docs/PERFORMANCE.md, "Rays in packets").
+  void occluded_from(const Vec3& a, int face_a, const Vec3* b, const int* face_b,
+                     std::size_t count, std::uint8_t* blocked) const;
+
   // Occlusion of many segments at once; result[k] = 1 if segment k is blocked.
   void occluded(const SegmentLog& segments, std::vector<std::uint8_t>& result) const;
 
