@@ -35,6 +35,17 @@ Points grid(int k) {
 
 using Light = std::function<GatheredPoint(const Vec3&)>;
 
+GatherCacheOptions options(double accuracy, double spacing) {
+  GatherCacheOptions o;
+  o.accuracy = accuracy;
+  o.spacing = spacing;
+  return o;
+}
+
+// A step from 1 to 3 at x = 0.5 that no distance sees (every gather 1 m
+// from what it sees).
+GatheredPoint unseen_step(const Vec3& x) { return {Rgb::all(x.x < 0.5 ? 1.0 : 3.0), 1.0}; }
+
 std::vector<Rgb> run(const Points& p, const Light& light, const GatherCacheOptions& o,
                      GatherCacheStats& stats) {
   const scene::Scene s = test::unit_square();
@@ -58,9 +69,7 @@ std::vector<Rgb> run(const Points& p, const Light& light, const GatherCacheOptio
 // than a fifth of the points gathered.
 TEST(GatherCache, LightThatChangesLinearlyIsInterpolatedExactly) {
   const Points p = grid(60);
-  GatherCacheOptions o;
-  o.accuracy = 0.1;
-  o.spacing = 1;
+  const GatherCacheOptions o = options(0.1, 1);
   const Light light = [](const Vec3& x) {
     return GatheredPoint{Rgb{1 + 2 * x.x + 3 * x.y, 2 - x.x, 0.5 + x.y}, 1.0};
   };
@@ -87,9 +96,7 @@ TEST(GatherCache, LightThatChangesLinearlyIsInterpolatedExactly) {
 // blend of both sides.
 TEST(GatherCache, NoRecordReachesAcrossAStepItsDistanceSees) {
   const Points p = grid(60);
-  GatherCacheOptions o;
-  o.accuracy = 0.2;
-  o.spacing = 1;
+  const GatherCacheOptions o = options(0.2, 1);
   const Light light = [](const Vec3& x) {
     return GatheredPoint{Rgb::all(x.x < 0.5 ? 1.0 : 1.1), std::abs(x.x - 0.5)};
   };
@@ -105,12 +112,8 @@ TEST(GatherCache, NoRecordReachesAcrossAStepItsDistanceSees) {
 TEST(GatherCache, RecordsStayInTheirRegion) {
   Points p = grid(60);
   for (std::size_t i = 0; i < p.x.size(); ++i) p.region[i] = p.x[i].x < 0.5 ? 0 : 1;
-  GatherCacheOptions o;
-  o.accuracy = 0.1;
-  o.spacing = 1;
-  const Light light = [](const Vec3& x) {
-    return GatheredPoint{Rgb::all(x.x < 0.5 ? 1.0 : 3.0), 1.0};
-  };
+  const GatherCacheOptions o = options(0.1, 1);
+  const Light light = unseen_step;
   GatherCacheStats stats;
   const std::vector<Rgb> out = run(p, light, o, stats);
   for (std::size_t i = 0; i < out.size(); ++i)
@@ -126,12 +129,8 @@ TEST(GatherCache, RecordsStayInTheirRegion) {
 TEST(GatherCache, RecordsThatDisagreeCloseInOnAStepNoDistanceSees) {
   const int k = 60;
   const Points p = grid(k);
-  GatherCacheOptions o;
-  o.accuracy = 0.1;
-  o.spacing = 1;
-  const Light light = [](const Vec3& x) {
-    return GatheredPoint{Rgb::all(x.x < 0.5 ? 1.0 : 3.0), 1.0};
-  };
+  const GatherCacheOptions o = options(0.1, 1);
+  const Light light = unseen_step;
   GatherCacheStats stats;
   const std::vector<Rgb> out = run(p, light, o, stats);
   double farthest = 0;
@@ -147,9 +146,7 @@ TEST(GatherCache, RecordsThatDisagreeCloseInOnAStepNoDistanceSees) {
 // bit for bit, with one thread or several.
 TEST(GatherCache, SameForAnyThreadCount) {
   const Points p = grid(50);
-  GatherCacheOptions o;
-  o.accuracy = 0.15;
-  o.spacing = 0.5;
+  const GatherCacheOptions o = options(0.15, 0.5);
   const Light light = [](const Vec3& x) {
     return GatheredPoint{Rgb{std::sin(7 * x.x) + 2, std::cos(5 * x.y) + 2, x.x * x.y + 1},
                          0.05 + x.x};
