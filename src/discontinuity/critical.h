@@ -88,13 +88,21 @@ struct CriticalOptions {
   // (a lamp's view of the rooms behind its room's walls): the same output,
   // fewer wedges (critical_culling.cpp, drop_hidden_faces; off to check that).
   bool hidden_culls = true;
+  // With significance and an element size: leave out, a BVH node at a time,
+  // the faces the power bound drops (out of the light's reach): the same
+  // occluders kept, without a look at every face of the scene per light
+  // (critical_culling.cpp; off to check that, and for the benchmark).
+  bool reach_culls = true;
 };
 
 struct CriticalStats {
   std::uint64_t wedges = 0;           // wedges built
   std::uint64_t candidate_pairs = 0;  // (emitter, occluder) pairs considered
   std::uint64_t culled_pairs = 0;     // dropped by significance
-  std::uint64_t power_culled_pairs = 0;  // of those, by the power bound alone
+  std::uint64_t power_culled_pairs = 0;  // of those, by the power bound alone, looked at one by one
+  // Of the culled: pairs the power bound dropped a whole BVH node of at
+  // once (out of the light's reach, not looked at one by one).
+  std::uint64_t out_of_reach_pairs = 0;
   std::uint64_t hidden_pairs = 0;     // dropped: one face hides the occluder from the whole light
   // Faces whose bounds passed a wedge's spatial query and were intersected
   // with its plane, summed over wedges (face_visits / wedges is the cost of

@@ -20,6 +20,11 @@ namespace {
 // grazing the hider's edge is counted blocked.
 constexpr double kHiddenMarginScale = 10;
 
+// A node is left out of reach only when its power bound is below the
+// threshold by this much more than the rounding of the bound of a face
+// inside it could move that one's.
+constexpr double kReachMargin = 1e-9;
+
 // The mean of the points.
 Vec3 vertex_mean(const std::vector<Vec3>& points) {
   Vec3 mean;
@@ -67,19 +72,34 @@ std::vector<int> emitter_occluders(const Context& ctx, int e, const CriticalOpti
   const scene::Scene& scene = ctx.scene;
   const double threshold = options.significance;
   const scene::Face& emitter = scene.faces[std::size_t(e)];
+  const double reference = threshold > 0 ? emitter_reference_factor(scene, e, &ctx.bvh) : 0;
+  const double patch = options.element_size * options.element_size;  // 0: no power bound
+  // Exact test on the vertices (the query tests bounds).
+  auto in_front = [&](int f) {
+    for (const Vec3& p : scene.faces[std::size_t(f)].vertices)
+      if (emitter.frame.height(p) > ctx.plane_tolerance) return true;
+    return false;
+  };
+  // The nodes whose every face the power bound drops are left out whole
+  // (out of reach: counted, not looked at), so the pass costs what lies
+  // within the light's reach, not the whole scene (docs/significance.md).
+  const double limit = threshold * reference * patch;
+  const Bounds3 emitter_box = polygon_bounds(emitter.vertices);
+  auto reach = [&](const Bounds3& box, double largest_area) {
+    return !options.reach_culls || !(limit > 0) ||
+           !(emitter_power_bound(emitter.area, emitter_box, largest_area, box) * (1 + kReachMargin) < limit);
+  };
   std::vector<int> candidates;
-  ctx.bvh.query_half_space(emitter.vertices[0], emitter.normal, ctx.plane_tolerance, candidates);
+  const std::uint64_t beyond = ctx.bvh.query_half_space(emitter.vertices[0], emitter.normal,
+                                                        ctx.plane_tolerance, reach, in_front, candidates);
+  stats.candidate_pairs += beyond;
+  stats.culled_pairs += beyond;
+  stats.out_of_reach_pairs += beyond;
   std::sort(candidates.begin(), candidates.end());
   std::vector<int> kept;
-  const double reference = threshold > 0 ? emitter_reference_factor(scene, e) : 0;
-  const double patch = options.element_size * options.element_size;  // 0: no power bound
   for (int f : candidates) {
     if (f == e) continue;
-    // Exact test on the vertices (the query tested bounds).
-    bool in_front = false;
-    for (const Vec3& p : scene.faces[std::size_t(f)].vertices)
-      in_front = in_front || emitter.frame.height(p) > ctx.plane_tolerance;
-    if (!in_front) continue;
+    if (!in_front(f)) continue;
     ++stats.candidate_pairs;
     if (threshold > 0 && emitter_pair_bound(scene, e, f) < threshold * reference) {
       ++stats.culled_pairs;
@@ -101,10 +121,24 @@ std::vector<int> point_light_occluders(const Context& ctx, int light,
   const scene::Scene& scene = ctx.scene;
   const double threshold = options.significance;
   const Vec3 x = scene.point_lights[std::size_t(light)].position;
-  const double reference = threshold > 0 ? point_light_reference(scene, x) : 0;
+  const double reference = threshold > 0 ? point_light_reference(scene, x, &ctx.bvh) : 0;
   const double patch = options.element_size * options.element_size;  // 0: no power bound
+  // As for emitters: the nodes the power bound drops whole are counted,
+  // not looked at.
+  const double limit = threshold * reference * patch;
+  std::vector<int> faces;
+  const std::uint64_t beyond = ctx.bvh.for_each_within(
+      [&](const Bounds3& box, double largest_area) {
+        return !options.reach_culls || !(limit > 0) ||
+               !(point_light_power_bound(x, largest_area, box) * (1 + kReachMargin) < limit);
+      },
+      [&](int f) { faces.push_back(f); });
+  stats.candidate_pairs += beyond;
+  stats.culled_pairs += beyond;
+  stats.out_of_reach_pairs += beyond;
+  std::sort(faces.begin(), faces.end());
   std::vector<int> kept;
-  for (std::size_t f = 0; f < scene.faces.size(); ++f) {
+  for (const int f : faces) {
     ++stats.candidate_pairs;
     if (threshold > 0 && point_light_pair_bound(scene, x, int(f)) < threshold * reference) {
       ++stats.culled_pairs;

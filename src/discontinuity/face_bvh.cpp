@@ -73,7 +73,9 @@ FaceBvh::FaceBvh(const scene::Scene& scene) {
   const int n = int(scene.faces.size());
   face_bounds.resize(std::size_t(n));
   std::vector<Vec3> centres(static_cast<std::size_t>(n));
+  std::vector<double> areas(static_cast<std::size_t>(n));
   for (int f = 0; f < n; ++f) {
+    areas[std::size_t(f)] = scene.faces[std::size_t(f)].area;
     face_bounds[std::size_t(f)] = polygon_bounds(scene.faces[std::size_t(f)].vertices);
     centres[std::size_t(f)] =
         (face_bounds[std::size_t(f)].lo + face_bounds[std::size_t(f)].hi) * 0.5;
@@ -82,19 +84,24 @@ FaceBvh::FaceBvh(const scene::Scene& scene) {
   std::iota(order.begin(), order.end(), 0);
   if (n > 0) {
     nodes.reserve(std::size_t(2 * n));
-    build(0, n, centres);
+    build(0, n, centres, areas);
   }
 }
 
-int FaceBvh::build(int first, int count, const std::vector<Vec3>& centres) {
+int FaceBvh::build(int first, int count, const std::vector<Vec3>& centres,
+                   const std::vector<double>& areas) {
   const int id = int(nodes.size());
   nodes.push_back({});
   Bounds3 b, cb;
+  double largest = 0;
   for (int i = first; i < first + count; ++i) {
     b.extend(face_bounds[std::size_t(order[std::size_t(i)])]);
     cb.extend(centres[std::size_t(order[std::size_t(i)])]);
+    largest = std::max(largest, areas[std::size_t(order[std::size_t(i)])]);
   }
   nodes[std::size_t(id)].bounds = b;
+  nodes[std::size_t(id)].faces = count;
+  nodes[std::size_t(id)].largest_area = largest;
   if (count <= kLeafSize) {
     nodes[std::size_t(id)].first = first;
     nodes[std::size_t(id)].count = count;
@@ -110,8 +117,8 @@ int FaceBvh::build(int first, int count, const std::vector<Vec3>& centres) {
     const double ka = centres[std::size_t(a)][axis], kc = centres[std::size_t(c)][axis];
     return ka < kc || (ka == kc && a < c);
   });
-  const int left = build(first, half, centres);
-  const int right = build(first + half, count - half, centres);
+  const int left = build(first, half, centres, areas);
+  const int right = build(first + half, count - half, centres, areas);
   nodes[std::size_t(id)].left = left;
   nodes[std::size_t(id)].right = right;
   return id;

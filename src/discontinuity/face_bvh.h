@@ -6,6 +6,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -35,6 +36,70 @@ class FaceBvh {
   // half-space dot(x - point, normal) > 0.
   void query_half_space(const Vec3& point, const Vec3& normal, double tolerance,
                         std::vector<int>& out) const;
+
+  // The same faces, less those below every node that `reach(box, area)`
+  // refuses (the node's bounds and the largest area of its faces), which
+  // are not looked at one by one: `reach` may refuse a node only where it
+  // would refuse each of its faces given the face's own bounds and area.
+  // Returns how many of the faces left out lie in front: those whose
+  // bounds lie wholly beyond `tolerance`, and of the others those
+  // `in_front(f)` accepts.
+  template <class Reach, class InFront>
+  std::uint64_t query_half_space(const Vec3& point, const Vec3& normal, double tolerance,
+                                 Reach&& reach, InFront&& in_front, std::vector<int>& out) const {
+    std::uint64_t beyond = 0;
+    if (nodes.empty()) return beyond;
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const int id = stack[--top];
+      const Node& node = nodes[std::size_t(id)];
+      double lo, hi;
+      half_space_range(node.bounds, point, normal, lo, hi);
+      if (!(hi > tolerance)) continue;
+      if (!reach(node.bounds, node.largest_area)) {
+        beyond += count_in_front(id, point, normal, tolerance, in_front);
+        continue;
+      }
+      if (node.left < 0) {
+        for (int i = node.first; i < node.first + node.count; ++i) {
+          const int f = order[std::size_t(i)];
+          half_space_range(face_bounds[std::size_t(f)], point, normal, lo, hi);
+          if (hi > tolerance) out.push_back(f);
+        }
+        continue;
+      }
+      stack[top++] = node.left;
+      stack[top++] = node.right;
+    }
+    return beyond;
+  }
+
+  // Calls visit(f) for every face but those of the nodes that `reach(box,
+  // area)` refuses, as above; returns how many faces were left out.
+  template <class Reach, class Visit>
+  std::uint64_t for_each_within(Reach&& reach, Visit&& visit) const {
+    std::uint64_t left_out = 0;
+    if (nodes.empty()) return left_out;
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& node = nodes[std::size_t(stack[--top])];
+      if (!reach(node.bounds, node.largest_area)) {
+        left_out += std::uint64_t(node.faces);
+        continue;
+      }
+      if (node.left < 0) {
+        for (int i = node.first; i < node.first + node.count; ++i) visit(order[std::size_t(i)]);
+        continue;
+      }
+      stack[top++] = node.right;
+      stack[top++] = node.left;
+    }
+    return left_out;
+  }
 
   // Appends the faces whose bounds may meet the convex intersection of the
   // half-spaces dot(x - points[i], normals[i]) >= 0 (a box is left out only
@@ -140,8 +205,41 @@ class FaceBvh {
     Bounds3 bounds;
     int left = -1, right = -1;  // children, or -1 for a leaf
     int first = 0, count = 0;   // leaf: faces order[first, first + count)
+    int faces = 0;              // below it
+    double largest_area = 0;    // of the faces below it
   };
-  int build(int first, int count, const std::vector<Vec3>& centres);
+  int build(int first, int count, const std::vector<Vec3>& centres,
+            const std::vector<double>& areas);
+
+  // The range of dot(x - point, normal) over the box.
+  static void half_space_range(const Bounds3& b, const Vec3& point, const Vec3& normal,
+                               double& lo, double& hi) {
+    const Vec3 c = (b.lo + b.hi) * 0.5, e = (b.hi - b.lo) * 0.5;
+    const double d = dot(c - point, normal);
+    const double r = std::abs(normal.x) * e.x + std::abs(normal.y) * e.y + std::abs(normal.z) * e.z;
+    lo = d - r;
+    hi = d + r;
+  }
+  // The faces below node `id` in front of the half-space (query_half_space).
+  template <class InFront>
+  std::uint64_t count_in_front(int id, const Vec3& point, const Vec3& normal, double tolerance,
+                               InFront& in_front) const {
+    const Node& node = nodes[std::size_t(id)];
+    double lo, hi;
+    half_space_range(node.bounds, point, normal, lo, hi);
+    if (!(hi > tolerance)) return 0;
+    if (lo > tolerance) return std::uint64_t(node.faces);
+    if (node.left >= 0)
+      return count_in_front(node.left, point, normal, tolerance, in_front) +
+             count_in_front(node.right, point, normal, tolerance, in_front);
+    std::uint64_t n = 0;
+    for (int i = node.first; i < node.first + node.count; ++i) {
+      const int f = order[std::size_t(i)];
+      half_space_range(face_bounds[std::size_t(f)], point, normal, lo, hi);
+      if (lo > tolerance || (hi > tolerance && in_front(f))) ++n;
+    }
+    return n;
+  }
 
   std::vector<Node> nodes;
   std::vector<int> order;

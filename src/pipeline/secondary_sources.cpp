@@ -86,6 +86,7 @@ std::vector<discontinuity::CriticalSegment> secondary_segments(
     stats->candidate_pairs += pass.candidate_pairs;
     stats->culled_pairs += pass.culled_pairs;
     stats->power_culled_pairs += pass.power_culled_pairs;
+    stats->out_of_reach_pairs += pass.out_of_reach_pairs;
     stats->hidden_pairs += pass.hidden_pairs;
     stats->face_visits += pass.face_visits;
     stats->seconds += pass.seconds;

@@ -57,6 +57,35 @@ TEST(HiddenOccluders, LeftOutWithoutChangingTheSegmentsOfAGeneratedOffice) {
   }
 }
 
+// With significance, the faces the power bound drops are left out a BVH
+// node at a time (CriticalOptions::reach_culls, critical_culling.cpp): the
+// oracle is the same pass looking at every face. The segments must be the
+// same bit for bit, and so must the pairs counted in front and culled; a
+// point light, which looks at every face, too. Measured on the 600-face
+// office with a point light added, at T = 0.03 with 1 m elements: 3,281 of
+// 5,561 pairs out of reach; pinned at a twentieth. A node's bound that is
+// not one (its faces' largest area left out, a deliberate bug) drops faces
+// whose own bound keeps them, and the segments change.
+TEST(ReachCulls, LeaveOutWithoutChangingTheSegmentsOfAGeneratedOffice) {
+  scene::Scene s = test::generated_office(600);
+  s.point_lights.push_back({{4, 2.2, 3}, Rgb::all(5), "test light"});
+  CriticalOptions on, off;
+  on.significance = off.significance = 0.03;
+  on.element_size = off.element_size = 1.0;
+  off.reach_culls = false;
+  CriticalStats son, soff;
+  const auto with = critical_segments(s, on, &son);
+  expect_same(with, critical_segments(s, off, &soff));
+  EXPECT_EQ(son.candidate_pairs, soff.candidate_pairs);
+  EXPECT_EQ(son.culled_pairs, soff.culled_pairs);
+  EXPECT_EQ(soff.out_of_reach_pairs, 0u);
+  EXPECT_GE(son.power_culled_pairs + son.out_of_reach_pairs, soff.power_culled_pairs);
+  std::printf("%zu faces: %llu of %llu pairs out of reach, %zu segments\n", s.faces.size(),
+              (unsigned long long)son.out_of_reach_pairs, (unsigned long long)son.candidate_pairs,
+              with.size());
+  EXPECT_GT(son.out_of_reach_pairs, son.candidate_pairs / 20);
+}
+
 // A box lit from inside by a lamp, and a block outside it: the block throws
 // no shadow of the lamp, so it must be dropped; a block inside it must not.
 TEST(HiddenOccluders, ABlockBehindAWallIsDroppedAndOneInFrontIsKept) {
