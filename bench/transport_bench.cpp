@@ -15,7 +15,8 @@
 // 30k faces (`penumbra generate`, seed 1), on one thread (cpu_ms/pt: its CPU
 // time per point), by path (ExactDirectOptions): 0 plain (every face tested,
 // the boolean always run), 1 the BVH cull, 2 and the one-piece umbra test,
-// 3 and the union umbra test, 4 and the hider cache (the default). The same points for every path
+// 3 and the union umbra test, 4 and the hider cache and the receiver's hidden
+// emitters (the default). The same points for every path
 // of a size; each path's answers must be the same bits as those of the first
 // path run on that office (the benchmark fails otherwise), and the checksum
 // is their sum. docs/PERFORMANCE.md, "Exact direct light at scale".
@@ -213,6 +214,7 @@ void BM_ExactDirect(benchmark::State& state) {
   o.umbra_test = path >= 2;
   o.union_umbra_test = path >= 3;
   o.hider_cache = path >= 4;
+  o.receiver_cull = path >= 4;
   const transport::ExactDirect exact(s, o);
   int emitters = 0;
   for (int f = 0; f < int(s.faces.size()); ++f) emitters += s.material_of(f).emits() ? 1 : 0;

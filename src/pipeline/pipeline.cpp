@@ -201,10 +201,14 @@ mesh::Mesh lit_discontinuity_mesh(const scene::Scene& scene,
                                   double max_edge, mesh::DiscontinuityMeshStats* stats,
                                   bool layers) {
   if (!layers) return mesh::discontinuity_mesh(scene, segments, max_edge, stats);
-  const transport::ExactDirect exact(scene);
   // The back-projection with its subtraction in doubles: the layers need the
   // light's shape, and this is most of the meshing time of a scene full of
-  // penumbrae (docs/PERFORMANCE.md, "The lit mesher's light").
+  // penumbrae (docs/PERFORMANCE.md, "The lit mesher's light"). Walls with
+  // door notches hide other rooms' lights as a whole (wall_cull: the same
+  // meshes, docs/PERFORMANCE.md, "Other rooms' lights").
+  transport::ExactDirectOptions light_options;
+  light_options.wall_cull = true;
+  const transport::ExactDirect exact(scene, light_options);
   std::atomic<std::size_t> queries{0};
   std::atomic<std::int64_t> nanoseconds{0};
   const mesh::LightFunction light = [&](int face, const Vec3& x) {

@@ -60,6 +60,26 @@
 //     earlier umbra ends it, and the same test on the same doubles answers
 //     the same. Otherwise its projections are dropped and the search runs
 //     as before.
+//   - The cached face in closed form: before the cone is even set up, the
+//     cached face's pieces are tested by piece_hides_region
+//     (exact_direct_search.cpp) with x as the region: the piece's plane
+//     between x and E's pushed-out hull (the culling cone's base), and the
+//     rays from x to the base's corners crossing the piece inside its
+//     edges, with margins far beyond rounding. Then the cache's own test
+//     would clip the piece to the cone, project it onto the base, and find
+//     the emitter inside: the same 0. A batch of points (below) asks it
+//     once for all of them, with their hull as the region.
+//   - The receiver's hidden emitters (`receiver_cull`): after an umbra at a
+//     face, its pieces are given the same test with the receiver face (its
+//     bounds in its frame, pushed out by 1e-9 of the scene's extent) as the
+//     region; a piece that hides E from all of it answers 0 for every later
+//     point of that face within half that push, with no cone, cache or
+//     search. Each thread keeps this record for the face whose points it is
+//     asked (the mesher and the solve ask a face's points one after
+//     another), and tries a few hiders per emitter before giving up. In a
+//     building the lights of the other rooms are most of a point's
+//     emitters, and one wall hides each from all of a face, or from all of
+//     a batch.
 //   - `union_umbra_test`: otherwise, when E is convex, E (clipped to x's
 //     front by the same polygon as in step 1) minus the union of the hulls is
 //     computed as convex pieces with exact (lazy) vertices, cutting along the
@@ -116,6 +136,107 @@ namespace {
 struct HiderCache {
   std::uint64_t owner = 0;
   std::vector<int> hider;
+  // Per emitter, the concave face that last hid it with its pieces
+  // together (wall_cull; -1: none yet).
+  std::vector<int> wall;
+};
+
+// This thread's cache for the instance `id`: a few instances in use on one
+// thread at once (the tests' paths side by side) keep theirs; a fifth
+// takes the place of the one used least recently.
+HiderCache& hider_cache(std::uint64_t id, std::size_t faces) {
+  thread_local std::array<HiderCache, 4> caches;
+  thread_local std::array<std::uint64_t, 4> used{};
+  thread_local std::uint64_t clock = 0;
+  std::size_t slot = 0;
+  for (std::size_t k = 0; k < caches.size(); ++k) {
+    if (caches[k].owner == id) {
+      used[k] = ++clock;
+      return caches[k];
+    }
+    if (used[k] < used[slot]) slot = k;
+  }
+  caches[slot].owner = id;
+  caches[slot].hider.assign(faces, -1);
+  caches[slot].wall.assign(faces, -1);
+  used[slot] = ++clock;
+  return caches[slot];
+}
+
+// Per thread: for the instance `owner`, the receiver face (and normal)
+// whose points are being asked, and per emitter whether one convex piece
+// hides it from the whole face (ExactDirectOptions::receiver_cull). The
+// face's region is the box of its polygon in its frame, pushed out by
+// `slack` in the frame and along the normal: its eight corners are what
+// piece_hides_region tests, and a point is answered from it only if it
+// lies within half of that push (so the rounding of to_local and height
+// cannot take a point out of the box whose corners were tested).
+struct ReceiverCull {
+  static constexpr std::int8_t kHidden = -1;
+  // Pieces tried per (receiver, emitter) before giving up on it: the faces
+  // that hid the emitter from the face's first points.
+  static constexpr std::int8_t kMaxTries = 3;
+  std::uint64_t owner = 0;
+  int receiver = -1;
+  Vec3 n;
+  std::uint32_t generation = 0;
+  std::vector<std::uint32_t> stamp;  // per face: its state is valid when equal to generation
+  std::vector<std::int8_t> state;    // per face as an emitter: kHidden, or pieces tried
+  std::vector<std::int8_t> wall;     // the same for concave faces as a whole (wall_cull)
+  std::array<Vec3, 8> corners;
+  Frame frame;
+  Vec2 lo, hi;
+  double slack = 0, margin = 0;
+
+  // Made current for (receiver, n): the states start afresh when either changes.
+  void use(std::uint64_t id, const scene::Scene& scene, double extent, int r, const Vec3& normal) {
+    if (owner == id && receiver == r && n == normal) return;
+    if (owner != id) {
+      owner = id;
+      stamp.assign(scene.faces.size(), 0);
+      state.assign(scene.faces.size(), 0);
+      wall.assign(scene.faces.size(), 0);
+      generation = 0;
+    }
+    receiver = r;
+    n = normal;
+    if (++generation == 0) {
+      std::fill(stamp.begin(), stamp.end(), 0);
+      generation = 1;
+    }
+    const scene::Face& face = scene.faces[std::size_t(r)];
+    frame = face.frame;
+    lo = hi = face.local.empty() ? Vec2{0, 0} : face.local[0];
+    for (const Vec2& q : face.local) {
+      lo = {std::min(lo.x, q.x), std::min(lo.y, q.y)};
+      hi = {std::max(hi.x, q.x), std::max(hi.y, q.y)};
+    }
+    // Both relative to the scene's largest coordinate: far above the
+    // rounding of a point's coordinates (about 1e-16 of it) and of the
+    // tests (piece_hides_region), far below any feature of a scene.
+    slack = 1e-9 * extent;
+    margin = 1e-8 * extent;
+    int k = 0;
+    for (const double h : {-slack, slack})
+      for (const double a : {lo.x - slack, hi.x + slack})
+        for (const double b : {lo.y - slack, hi.y + slack})
+          corners[std::size_t(k++)] = frame.to_world({a, b}) + frame.n * h;
+  }
+  bool holds(const Vec3& x) const {
+    const Vec2 l = frame.to_local(x);
+    const double h = frame.height(x), s = 0.5 * slack;
+    return std::abs(h) <= s && l.x >= lo.x - s && l.x <= hi.x + s && l.y >= lo.y - s &&
+           l.y <= hi.y + s;
+  }
+  std::int8_t& of(int emitter) {
+    const std::size_t e = std::size_t(emitter);
+    if (stamp[e] != generation) stamp[e] = generation, state[e] = 0, wall[e] = 0;
+    return state[e];
+  }
+  std::int8_t& wall_of(int emitter) {
+    of(emitter);
+    return wall[std::size_t(emitter)];
+  }
 };
 
 }  // namespace
@@ -133,6 +254,73 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
   const scene::Face& e_face = scene.faces[emitter];
   const EmitterData& ed = impl->emitters[emitter];
   if (e_face.vertices.size() < 3) return 0;
+
+  // An emitter hidden from the whole receiver face by one piece: the 0
+  // that the umbra test at that piece would give (receiver_cull).
+  thread_local ReceiverCull cull;
+  const bool use_cull = options.receiver_cull && options.umbra_test && receiver >= 0 &&
+                        receiver < int(scene.faces.size());
+  if (use_cull) {
+    cull.use(impl->id, scene, impl->scene_extent, receiver, n);
+    if (cull.of(emitter) == ReceiverCull::kHidden && cull.holds(x)) {
+      if (counters) {
+        ++counters->umbrae;
+        ++counters->receiver_umbrae;
+      }
+      return 0;
+    }
+  }
+  // After an umbra at face f: does one of f's pieces hide the emitter from
+  // all of the receiver face? (The first few hiders are tried.)
+  auto learn = [&](int f) {
+    if (!use_cull || f < 0) return;
+    std::int8_t& st = cull.of(emitter);
+    if (st == ReceiverCull::kHidden || st >= ReceiverCull::kMaxTries) return;
+    const FaceData& fd = impl->faces[std::size_t(f)];
+    if (f == receiver || f == emitter) return;
+    for (std::size_t k = 0; k < fd.pieces.size(); ++k)
+      if (piece_hides_region(fd.pieces[k], fd.piece_planes[k], ed, cull.corners.data(),
+                             cull.corners.size(), n, cull.margin)) {
+        st = ReceiverCull::kHidden;
+        return;
+      }
+    ++st;
+  };
+  // The face that last hid the emitter, tested in closed form before the
+  // cone and the clipping: if a piece of it hides the emitter from x with
+  // margins (piece_hides_region, x the region), the cache's umbra test
+  // below would answer 0 with it.
+  if (cached_hider_hides(&x, 1, n, receiver, emitter)) {
+    if (counters) {
+      ++counters->umbrae;
+      ++counters->cached_umbrae;
+    }
+    learn(hider_cache(impl->id, scene.faces.size()).hider[std::size_t(emitter)]);
+    return 0;
+  }
+  // wall_cull: the concave face that last hid the emitter, as a whole, for
+  // the receiver face and for x.
+  const bool use_wall = in_doubles && options.wall_cull && options.umbra_test;
+  auto learn_wall = [&](int f) {
+    if (!use_cull || f < 0) return;
+    std::int8_t& st = cull.wall_of(emitter);
+    if (st == ReceiverCull::kHidden || st >= ReceiverCull::kMaxTries) return;
+    st = polygon_hides_region(scene.faces[std::size_t(f)], ed, cull.corners.data(),
+                              cull.corners.size(), n, cull.margin)
+             ? ReceiverCull::kHidden
+             : std::int8_t(st + 1);
+  };
+  if (use_wall) {
+    if (use_cull && cull.wall_of(emitter) == ReceiverCull::kHidden && cull.holds(x)) {
+      if (counters) ++counters->wall_umbrae;
+      return 0;
+    }
+    if (cached_wall_hides(&x, 1, n, receiver, emitter)) {
+      if (counters) ++counters->wall_umbrae;
+      learn_wall(hider_cache(impl->id, scene.faces.size()).wall[std::size_t(emitter)]);
+      return 0;
+    }
+  }
   const Frame& ef = e_face.frame;
 
   // One-sided emitter: x must be strictly in front of it.
@@ -312,20 +500,17 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
   };
 
   bool umbra = false;
-  thread_local HiderCache cache;
   const bool use_cache = options.hider_cache && options.umbra_test;
+  HiderCache* cache = use_cache ? &hider_cache(impl->id, scene.faces.size()) : nullptr;
   if (use_cache) {
-    if (cache.owner != impl->id) {
-      cache.owner = impl->id;
-      cache.hider.assign(scene.faces.size(), -1);
-    }
-    const int h = cache.hider[std::size_t(emitter)];
+    const int h = cache->hider[std::size_t(emitter)];
     if (h >= 0) {
       if (project_face(h)) {
         if (counters) {
           ++counters->umbrae;
           ++counters->cached_umbrae;
         }
+        learn(h);
         return 0;
       }
       shadows.clear();
@@ -366,7 +551,8 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     // The boolean would find nothing of the emitter left (every point of it
     // is in this hull, so in the union): exactly 0, as it would return.
     if (counters) ++counters->umbrae;
-    if (use_cache) cache.hider[std::size_t(emitter)] = umbra_face;
+    if (use_cache) cache->hider[std::size_t(emitter)] = umbra_face;
+    learn(umbra_face);
     return 0;
   }
 
@@ -426,6 +612,23 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
         break;
       }
       if (left.empty()) break;
+    }
+    if (!gave_up && left.empty() && use_wall && cache) {
+      // Nothing left: keep the concave face with the most pieces among the
+      // shadows as the emitter's wall (shadows are in face order).
+      int best = -1;
+      std::size_t best_count = 1;
+      for (std::size_t i = 0; i < shadows.size();) {
+        std::size_t j = i;
+        while (j < shadows.size() && shadows[j].face == shadows[i].face) ++j;
+        if (impl->faces[std::size_t(shadows[i].face)].pieces.size() > 1 && j - i > best_count)
+          best = shadows[i].face, best_count = j - i;
+        i = j;
+      }
+      if (best >= 0) {
+        cache->wall[std::size_t(emitter)] = best;
+        learn_wall(best);
+      }
     }
     if (!gave_up) {
       double f = 0;
@@ -515,6 +718,36 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
   return boolean_factor(x, n, ef, ed, e_face.local, any_behind, shadows, shadow_points, wholes);
 }
 
+// Whether a piece of the face that last hid `emitter` (this thread's hider
+// cache) hides it from every point of x[0, count), with margins beyond the
+// rounding of the per-point umbra test (piece_hides_region): then that
+// test, run by the cache at each point, answers 0 with it.
+bool ExactDirect::cached_hider_hides(const Vec3* x, std::size_t count, const Vec3& n,
+                                     int receiver, int emitter) const {
+  if (!options.hider_cache || !options.umbra_test) return false;
+  const int h = hider_cache(impl->id, scene.faces.size()).hider[std::size_t(emitter)];
+  if (h < 0 || h == receiver || h == emitter) return false;
+  double r = impl->scene_extent;
+  for (std::size_t k = 0; k < count; ++k) r = std::max(r, max_abs_coordinate(x[k]));
+  const FaceData& fd = impl->faces[std::size_t(h)];
+  const EmitterData& ed = impl->emitters[std::size_t(emitter)];
+  for (std::size_t k = 0; k < fd.pieces.size(); ++k)
+    if (piece_hides_region(fd.pieces[k], fd.piece_planes[k], ed, x, count, n, 1e-8 * r))
+      return true;
+  return false;
+}
+
+bool ExactDirect::cached_wall_hides(const Vec3* x, std::size_t count, const Vec3& n,
+                                    int receiver, int emitter) const {
+  if (!options.wall_cull || !options.hider_cache || !options.umbra_test) return false;
+  const int w = hider_cache(impl->id, scene.faces.size()).wall[std::size_t(emitter)];
+  if (w < 0 || w == receiver || w == emitter) return false;
+  double r = impl->scene_extent;
+  for (std::size_t k = 0; k < count; ++k) r = std::max(r, max_abs_coordinate(x[k]));
+  return polygon_hides_region(scene.faces[std::size_t(w)], impl->emitters[std::size_t(emitter)], x,
+                              count, n, 1e-8 * r);
+}
+
 Rgb ExactDirect::irradiance(const Vec3& x, const Vec3& n, int receiver,
                             ExactDirectCounters* counters) const {
   return irradiance_impl(x, n, receiver, counters, false);
@@ -534,6 +767,11 @@ void ExactDirect::irradiance_in_doubles(const Vec3* x, std::size_t count, const 
   // Emitter by emitter, each point's sum in the order of irradiance_impl.
   for (int e : emitters) {
     if (e == receiver) continue;
+    // Hidden from all of them by the face that last hid it: each point's
+    // own test would answer 0 (and add nothing).
+    if (count > 1 &&
+        (cached_hider_hides(x, count, n, receiver, e) || cached_wall_hides(x, count, n, receiver, e)))
+      continue;
     walk.emitter = e;
     walk.walked = false;
     for (std::size_t k = 0; k < count; ++k) {

@@ -44,6 +44,26 @@ struct ExactDirectOptions {
   // search. Points asked one after another lie close together, and a wall
   // between rooms hides the other room's lights from all of them.
   bool hider_cache = true;
+  // With umbra_test: an emitter that one convex piece of a face hides from
+  // the whole receiver face (from every point within a margin of the face's
+  // bounds, exact_direct_search.cpp piece_hides_region) is answered 0 at
+  // every later point of that face, without the cone, the cache or the
+  // search: each of them would end in the umbra test's 0 at that piece, if
+  // not before. Per thread, for the receiver face whose points are being
+  // asked (the mesher and the solve ask a face's points one after another).
+  bool receiver_cull = true;
+  // For irradiance_in_doubles only, and off by default: the same for a
+  // concave face as a whole (a wall with a door notch, cut into triangles
+  // that hide a light only together), kept per thread from the last
+  // subtraction in doubles that left nothing of the emitter, and tested
+  // for a point, a batch and the receiver face (polygon_hides_region).
+  // Where the whole face hides the emitter with margins, the exact light is
+  // 0 and the subtraction in doubles answers 0 or a sliver of rounding
+  // along the triangles' shared diagonals (about 1e-17 of the light): not
+  // the same bits, so for the mesher's layers alone
+  // (pipeline::lit_discontinuity_mesh), whose meshes are checked
+  // unchanged (docs/PERFORMANCE.md, "Other rooms' lights").
+  bool wall_cull = false;
 };
 
 // What the queries did, summed over the calls given the same counters (for
@@ -56,6 +76,8 @@ struct ExactDirectCounters {
   std::uint64_t shadows = 0;         // projected pieces overlapping the emitter's bounds
   std::uint64_t umbrae = 0;          // pairs ended by the umbra test (exactly 0)
   std::uint64_t cached_umbrae = 0;   // of them, by the face that last hid the emitter, unsearched
+  std::uint64_t receiver_umbrae = 0;  // of them, by a piece that hides the emitter from the whole receiver
+  std::uint64_t wall_umbrae = 0;      // pairs answered 0 by a concave face as a whole (wall_cull)
   std::uint64_t union_umbrae = 0;    // pairs ended by the union umbra test (exactly 0)
   std::uint64_t booleans = 0;        // pairs that ran the CGAL boolean
 };
@@ -109,6 +131,13 @@ class ExactDirect {
                 ExactDirectCounters* counters, bool in_doubles,
                 SharedWalk* shared = nullptr) const;
   void walk_for_all(SharedWalk& walk) const;
+  // Whether the face that last hid `emitter` hides it from all of x[0, count)
+  // (exact_direct.cpp, "The cached face in closed form").
+  bool cached_hider_hides(const Vec3* x, std::size_t count, const Vec3& n, int receiver,
+                          int emitter) const;
+  // The same for the concave face kept by wall_cull.
+  bool cached_wall_hides(const Vec3* x, std::size_t count, const Vec3& n, int receiver,
+                         int emitter) const;
   Rgb irradiance_impl(const Vec3& x, const Vec3& n, int receiver, ExactDirectCounters* counters,
                       bool in_doubles) const;
   void add_point_lights(const Vec3& x, const Vec3& n, int receiver, Rgb& h) const;

@@ -152,6 +152,28 @@ void cone_sides(const EmitterData& ed, const Vec3& x, std::vector<Vec3>& side);
 void node_tests(const Frame& ef, const EmitterData& ed, const Vec3& x, const Vec3& n, double extent,
                 const std::vector<Vec3>& side, std::vector<HalfSpace>& out);
 
+// Whether the convex piece `piece` of a face (its plane spanned by
+// `plane`, spanning_triangle) hides the whole culling cone base of `ed`
+// from every point of conv(region[0, count)) whose tangent plane has the
+// normal n, with margins of `margin` (a length) beyond the rounding of
+// the per-point test: then, from any such point x, the piece passes every
+// whole-face test, its clipped projection covers the base, and so the
+// emitter, and the umbra test answers 0 (exact_direct.cpp, "The receiver's
+// hidden emitters"). Conservative: false when in doubt.
+bool piece_hides_region(const std::vector<Vec3>& piece, const std::array<Vec3, 3>& plane,
+                        const EmitterData& ed, const Vec3* region, std::size_t count,
+                        const Vec3& n, double margin);
+
+// The same for a whole face (its polygon, concave or not, in its frame):
+// whether the face hides the base from every point of conv(region), with
+// the margins of piece_hides_region. A concave face is cut into convex
+// pieces for the per-point tests, whose projections meet along shared
+// diagonals that rounding may pull apart: from x, the subtraction in
+// doubles then answers 0, or a sliver of about 1e-17 of the light
+// (ExactDirectOptions::wall_cull).
+bool polygon_hides_region(const scene::Face& face, const EmitterData& ed, const Vec3* region,
+                          std::size_t count, const Vec3& n, double margin);
+
 // A projected piece that survived culling: its exact convex hull, whose
 // vertices are shadow_points[first, first + count), counter-clockwise.
 struct Shadow {

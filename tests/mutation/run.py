@@ -63,6 +63,13 @@ MUTATIONS = [
         "test_transport", "ExactDirect.CulledAndPlainPaths*",
         "exact direct light: the face that last hid an emitter is taken to hide it from every point"),
     Mutation(
+        "hides-region-edges-ignored",
+        "src/transport/exact_direct_search.cpp",
+        "        if (!(inward[k] == Vec3{}) && !(dot(q - piece[k], inward[k]) > inside)) return false;",
+        "        if (q.x > 1e300) return false;",
+        "test_transport", "ExactDirect.EmitterHiddenFromAWholeReceiverFaceOnly:ExactDirect.CulledAndPlainPaths*",
+        "exact direct light: a piece is taken to hide an emitter from a region wherever its plane lies between them"),
+    Mutation(
         "visible-fraction-unweighted",
         "src/transport/transport.cpp",
         "    const double w = detail::kernel_weight(x, n, y, tn);\n    if (w == 0) return;",

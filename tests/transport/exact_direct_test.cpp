@@ -722,18 +722,21 @@ TEST(ExactDirect, ThroughputOnCornellLikeScene) {
 
 // The plain path (every face tested in turn, the boolean always run) first,
 // then each shortcut added in turn, the default last, and the union test
-// without the others. The hider cache only ever serves the umbra test.
+// without the others. The hider cache and the receiver's hidden emitters
+// only ever serve the umbra test. Path kCachePath is the default without
+// the receiver's hidden emitters (which answer first, before the cache).
+constexpr std::size_t kCachePath = 4;
 std::vector<ExactDirectOptions> all_paths() {
   std::vector<ExactDirectOptions> out;
-  for (int k = 0; k < 6; ++k) {
+  for (int k = 0; k < 7; ++k) {
     ExactDirectOptions o;
-    o.bvh_cull = k >= 1 && k <= 4;
-    o.umbra_test = k >= 2 && k <= 4;
+    o.bvh_cull = k >= 1 && k != 5;
+    o.umbra_test = k >= 2 && k != 5;
     o.union_umbra_test = k >= 3;
-    o.hider_cache = k == 4;
+    o.hider_cache = k == 4 || k == 6;
+    o.receiver_cull = k == 6;
     out.push_back(o);
   }
-  std::swap(out[4], out[5]);  // the default last
   return out;
 }
 
@@ -747,7 +750,8 @@ using Receiver = test::SurfacePoint;
 // Each point's irradiance follows its factors (the counters count both):
 // the hider cache then holds, for each emitter, the face that hid it from
 // this very point.
-ExactDirectCounters expect_paths_agree(const scene::Scene& s, const std::vector<Receiver>& pts) {
+ExactDirectCounters expect_paths_agree(const scene::Scene& s, const std::vector<Receiver>& pts,
+                                       ExactDirectCounters* cache_path = nullptr) {
   const std::vector<ExactDirectOptions> paths = all_paths();
   std::vector<std::unique_ptr<ExactDirect>> exact;
   for (const ExactDirectOptions& o : paths) exact.push_back(std::make_unique<ExactDirect>(s, o));
@@ -760,8 +764,10 @@ ExactDirectCounters expect_paths_agree(const scene::Scene& s, const std::vector<
     for (int e : lights) {
       const double plain = exact[0]->visible_form_factor(r.x, r.n, r.face, e);
       for (std::size_t k = 1; k < paths.size(); ++k) {
-        const double f = exact[k]->visible_form_factor(r.x, r.n, r.face, e,
-                                                       k + 1 == paths.size() ? &counters : nullptr);
+        ExactDirectCounters* c = k + 1 == paths.size() ? &counters
+                                 : k == kCachePath         ? cache_path
+                                                           : nullptr;
+        const double f = exact[k]->visible_form_factor(r.x, r.n, r.face, e, c);
         // Bit for bit (EXPECT_EQ would take -0.0 for 0.0).
         if (std::bit_cast<std::uint64_t>(f) != std::bit_cast<std::uint64_t>(plain) &&
             ++mismatches <= 10)
@@ -771,7 +777,10 @@ ExactDirectCounters expect_paths_agree(const scene::Scene& s, const std::vector<
     }
     const Rgb plain = exact[0]->irradiance(r.x, r.n, r.face);
     for (std::size_t k = 1; k < paths.size(); ++k) {
-      const Rgb h = exact[k]->irradiance(r.x, r.n, r.face, k + 1 == paths.size() ? &counters : nullptr);
+      ExactDirectCounters* c = k + 1 == paths.size() ? &counters
+                               : k == kCachePath         ? cache_path
+                                                         : nullptr;
+      const Rgb h = exact[k]->irradiance(r.x, r.n, r.face, c);
       for (int c = 0; c < 3; ++c)
         if (std::bit_cast<std::uint64_t>(h[c]) != std::bit_cast<std::uint64_t>(plain[c]) &&
             ++mismatches <= 10)
@@ -847,11 +856,12 @@ TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnRandomClutter) {
   Builder b;
   std::vector<Receiver> pts;
   random_clutter(b, pts);
-  const ExactDirectCounters c = expect_paths_agree(b.s, pts);
+  ExactDirectCounters cached;
+  const ExactDirectCounters c = expect_paths_agree(b.s, pts, &cached);
   // The scene exercises every branch: umbrae cut short, booleans run, and
   // the hierarchy leaves far fewer faces than the 404 per pair.
   EXPECT_GT(c.umbrae, 20u);
-  EXPECT_GT(c.cached_umbrae, 5u);
+  EXPECT_GT(cached.cached_umbrae, 5u);
   EXPECT_GT(c.union_umbrae, 0u);
   EXPECT_GT(c.booleans, 50u);
   EXPECT_LT(double(c.faces_tested), 0.25 * 404 * double(c.pairs));
@@ -1016,6 +1026,50 @@ TEST(ExactDirect, UnionUmbraTestOnlyWhereTheBooleanFindsNothing) {
   }
 }
 
+// The receiver's hidden emitters (ExactDirectOptions::receiver_cull): a
+// light 0.2 m square at z = 2 over x in [0.9, 1.1], a panel at z = 1 over
+// x <= 1. Seen from a floor point at x0, the light's shadow on the panel's
+// plane spans [(x0 + 0.9) / 2, (x0 + 1.1) / 2] (the panel is halfway up):
+// the panel hides it for x0 < 0.9 and none of it for x0 > 1.1. A floor
+// strip over x in [0, 0.5] is hidden as a whole: after its first point's
+// umbra, every other point's 0 comes from the strip's record. A strip over
+// x in [0, 2] is only partly hidden: its first points are in the umbra, and
+// the panel must not be recorded as hiding the light from all of it, or its
+// lit points (x0 >= 1.2) would get 0 instead of Lambert's closed form for
+// the unoccluded square (geometry/lambert.h; 1e-12 relative: the two sum
+// the same four edge terms in another order, a few ulps). Fails when
+// piece_hides_region leaves out the piece's edges or the region's corners.
+TEST(ExactDirect, EmitterHiddenFromAWholeReceiverFaceOnly) {
+  Builder b;
+  const int light = b.rect_z(0.9, -0.1, 1.1, 0.1, 2, true, kLight);
+  b.rect_z(-5, -5, 1.0, 5, 1, false, kGrey);  // the panel
+  const int hidden = b.rect_z(0, -0.1, 0.5, 0.1, 0, false, kGrey);
+  const int partly = b.rect_z(0, 0.3, 2, 0.5, 0, false, kGrey);
+  const ExactDirect exact(b.s);
+  ExactDirectCounters c;
+  for (int k = 0; k <= 20; ++k) {
+    const Vec3 x{0.025 * k, 0, 0};
+    EXPECT_EQ(exact.visible_form_factor(x, kUp, hidden, light, &c), 0.0) << x;
+  }
+  // All but the first from the record (the first from the search).
+  EXPECT_EQ(c.umbrae, 21u);
+  EXPECT_EQ(c.receiver_umbrae, 20u);
+  c = {};
+  for (int k = 0; k <= 40; ++k) {
+    const Vec3 x{0.05 * k, 0.4, 0};
+    const double f = exact.visible_form_factor(x, kUp, partly, light, &c);
+    if (x.x < 0.85) {
+      EXPECT_EQ(f, 0.0) << x;
+    } else if (x.x > 1.15) {
+      const double plain = point_polygon_form_factor(x, kUp, b.s.faces[std::size_t(light)].vertices);
+      EXPECT_NEAR(f, plain, 1e-12 * plain) << x;
+      EXPECT_GT(f, 0.0) << x;
+    }
+  }
+  EXPECT_EQ(c.receiver_umbrae, 0u);
+  EXPECT_GT(c.umbrae, 10u);
+}
+
 TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnGeneratedOffice) {
   // A generated office of 1,000 faces (16 luminaires and a distant sun; walls
   // with door notches, which are split into triangles; furniture turned by
@@ -1023,9 +1077,13 @@ TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnGeneratedOffice) {
   const scene::Scene s = test::generated_office(1000);
   Rng rng(41);
   const std::vector<Receiver> pts = test::random_surface_points(s, 100, rng);
-  const ExactDirectCounters c = expect_paths_agree(s, pts);
+  ExactDirectCounters cached;
+  const ExactDirectCounters c = expect_paths_agree(s, pts, &cached);
   EXPECT_GT(c.umbrae, 100u);
-  EXPECT_GT(c.cached_umbrae, 10u);
+  EXPECT_GT(cached.cached_umbrae, 10u);
+  // Each point's irradiance follows its factors on the same face: the
+  // second asks find the emitters that one wall hides from all of it.
+  EXPECT_GT(c.receiver_umbrae, 10u);
   EXPECT_GT(c.union_umbrae, 10u);
   EXPECT_GT(c.booleans, 10u);
 }
