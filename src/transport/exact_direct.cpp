@@ -753,8 +753,9 @@ Rgb ExactDirect::irradiance(const Vec3& x, const Vec3& n, int receiver,
   return irradiance_impl(x, n, receiver, counters, false);
 }
 
-Rgb ExactDirect::irradiance_in_doubles(const Vec3& x, const Vec3& n, int receiver) const {
-  return irradiance_impl(x, n, receiver, nullptr, true);
+Rgb ExactDirect::irradiance_in_doubles(const Vec3& x, const Vec3& n, int receiver,
+                                       ExactDirectCounters* counters) const {
+  return irradiance_impl(x, n, receiver, counters, true);
 }
 
 void ExactDirect::irradiance_in_doubles(const Vec3* x, std::size_t count, const Vec3& n,

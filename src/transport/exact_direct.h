@@ -114,7 +114,8 @@ class ExactDirect {
   // layers (pipeline::lit_discontinuity_mesh); the references (penumbra
   // reference, error) keep irradiance(). Umbrae are exactly 0 as in
   // irradiance(); point lights are tested exactly.
-  Rgb irradiance_in_doubles(const Vec3& x, const Vec3& n, int receiver) const;
+  Rgb irradiance_in_doubles(const Vec3& x, const Vec3& n, int receiver,
+                            ExactDirectCounters* counters = nullptr) const;
 
   // irradiance_in_doubles at `count` points of one receiver (normal n),
   // into out[0, count): the same bits as asking them one by one. For

@@ -70,6 +70,14 @@ MUTATIONS = [
         "test_transport", "ExactDirect.EmitterHiddenFromAWholeReceiverFaceOnly:ExactDirect.CulledAndPlainPaths*",
         "exact direct light: a piece is taken to hide an emitter from a region wherever its plane lies between them"),
     Mutation(
+        "wall-edges-ignored",
+        "src/transport/exact_direct_search.cpp",
+        "    if (!apart(face.local[i], face.local[(i + 1) % face.local.size()], k, inside)) return false;",
+        "    if (!apart(face.local[i], face.local[(i + 1) % face.local.size()], k, inside) && false)\n"
+        "      return false;",
+        "test_transport", "ExactDirect.WallCull*",
+        "lit mesher's light: a wall is taken to hide a light wherever its plane lies between, doors and all"),
+    Mutation(
         "visible-fraction-unweighted",
         "src/transport/transport.cpp",
         "    const double w = detail::kernel_weight(x, n, y, tn);\n    if (w == 0) return;",

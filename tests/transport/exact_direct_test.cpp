@@ -1070,6 +1070,64 @@ TEST(ExactDirect, EmitterHiddenFromAWholeReceiverFaceOnly) {
   EXPECT_GT(c.umbrae, 10u);
 }
 
+// wall_cull (the lit mesher's light: a concave face as a whole answers 0
+// where it hides an emitter from a point, a batch or the receiver face)
+// against the default subtraction in doubles, point by point, on the random
+// clutter (notched panels) and a generated office (walls with door
+// notches; points along the receivers' planes, in batches as the mesher
+// asks them, then one by one): the same bits, or less light by at most
+// 1e-15 of the point's unoccluded light (the slivers of rounding that the
+// subtraction in doubles may leave along the triangles' diagonals, about
+// 1e-17; a light seen through a door counts far more). Fails when
+// polygon_hides_region leaves out the edges of the face (the door's).
+TEST(ExactDirect, WallCullAnswersZeroOnlyWhereTheLightIsZero) {
+  Builder b;
+  std::vector<Receiver> clutter;
+  random_clutter(b, clutter);
+  const scene::Scene office = test::generated_office(1000);
+  ExactDirectOptions o;
+  o.wall_cull = true;
+  ExactDirectCounters c;
+  for (const scene::Scene* s : {static_cast<const scene::Scene*>(&b.s), &office}) {
+    const ExactDirect plain(*s), walls(*s, o);
+    Rng rng(s == &office ? 17 : 18);
+    const std::vector<Receiver> starts =
+        s == &office ? test::random_surface_points(office, 300, rng) : clutter;
+    int differ = 0, worse = 0;
+    for (std::size_t i = 0; i < starts.size(); ++i) {
+      const Receiver& r = starts[i];
+      const Vec3 a = std::abs(r.n.z) < 0.9 ? Vec3{0, 0, 1} : Vec3{1, 0, 0};
+      const Vec3 along = normalize(cross(r.n, a));
+      std::vector<Vec3> x;
+      for (std::size_t k = 0; k < 5; ++k) x.push_back(r.x + along * (0.05 * double(k)));
+      std::vector<Rgb> batch(x.size());
+      walls.irradiance_in_doubles(x.data(), x.size(), r.n, r.face, batch.data());
+      for (std::size_t k = 0; k < x.size(); ++k) {
+        const Rgb one = walls.irradiance_in_doubles(x[k], r.n, r.face, &c);
+        const Rgb d = plain.irradiance_in_doubles(x[k], r.n, r.face);
+        Rgb unoccluded;
+        for (std::size_t f = 0; f < s->faces.size(); ++f)
+          if (s->material_of(int(f)).emits() && int(f) != r.face)
+            unoccluded += s->material_of(int(f)).exitance *
+                          point_polygon_form_factor(x[k], r.n, s->faces[f].vertices);
+        for (const Rgb& h : {batch[k], one})
+          for (int ch = 0; ch < 3; ++ch) {
+            if (std::bit_cast<std::uint64_t>(h[ch]) == std::bit_cast<std::uint64_t>(d[ch])) continue;
+            ++differ;
+            if (!(h[ch] <= d[ch] && d[ch] - h[ch] <= 1e-15 * unoccluded[ch]) && ++worse <= 10)
+              ADD_FAILURE() << "at " << x[k] << " channel " << ch << ": " << h[ch]
+                            << " against " << d[ch] << " (unoccluded " << unoccluded[ch] << ")";
+          }
+      }
+    }
+    std::printf("wall_cull: %d of the answers differ in some bit, %d by more than a sliver\n",
+                differ, worse);
+    EXPECT_EQ(worse, 0);
+  }
+  // The walls answered for many (point, emitter) pairs.
+  EXPECT_GT(c.wall_umbrae, 50u);
+}
+
 TEST(ExactDirect, CulledAndPlainPathsAgreeBitForBitOnGeneratedOffice) {
   // A generated office of 1,000 faces (16 luminaires and a distant sun; walls
   // with door notches, which are split into triangles; furniture turned by
