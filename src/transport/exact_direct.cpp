@@ -139,6 +139,9 @@ struct HiderCache {
   // Per emitter, the concave face that last hid it with its pieces
   // together (wall_cull; -1: none yet).
   std::vector<int> wall;
+  // Per emitter, whether its last pair's subtraction in doubles left
+  // nothing of it (wall_cull: the next search subtracts as it goes).
+  std::vector<char> covered;
 };
 
 // This thread's cache for the instance `id`: a few instances in use on one
@@ -159,6 +162,7 @@ HiderCache& hider_cache(std::uint64_t id, std::size_t faces) {
   caches[slot].owner = id;
   caches[slot].hider.assign(faces, -1);
   caches[slot].wall.assign(faces, -1);
+  caches[slot].covered.assign(faces, 0);
   used[slot] = ++clock;
   return caches[slot];
 }
@@ -399,6 +403,67 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
   // `shadows` in piece order. True if one of them covers the whole emitter
   // (and options.umbra_test): the answer is then exactly 0, and `f` is
   // kept as this emitter's hider.
+  // The emitter's part in front of x as convex pieces, for the
+  // subtraction in doubles: itself, or a concave one's triangles, each
+  // clipped to x's front.
+  auto emitter_pieces = [&](std::vector<std::vector<Vec2>>& out) {
+    out.clear();
+    // A convex emitter wholly in front of x is its own one piece: its
+    // local polygon, made by the same to_local once (scene.cpp), so the
+    // same doubles as converting its corners here.
+    if (!ed.convex_polygon.empty() && !any_behind) {
+      if (!ed.local_ccw.empty()) out.push_back(ed.local_ccw);
+      return;
+    }
+    std::vector<std::vector<Vec3>> parts;
+    if (!ed.convex_polygon.empty()) {
+      parts.push_back(e_face.vertices);
+    } else {
+      for (const auto& t : e_face.triangles)
+        parts.push_back({e_face.vertices[std::size_t(t[0])], e_face.vertices[std::size_t(t[1])],
+                         e_face.vertices[std::size_t(t[2])]});
+    }
+    for (std::vector<Vec3>& part : parts) {
+      if (any_behind) part = clip_polygon(part, x, n);
+      std::vector<Vec2> p;
+      for (const Vec3& q : part) p.push_back(ef.to_local(q));
+      if (signed_area(p) < 0) std::reverse(p.begin(), p.end());
+      if (p.size() >= 3 && signed_area(p) > 0) out.push_back(std::move(p));
+    }
+  };
+  const double scale = std::max(ed.hi_x - ed.lo_x, ed.hi_y - ed.lo_y);
+  const double eps = 1e-13 * scale;
+  // Subtracts the hulls shadows[from, end) from the pieces `left` in
+  // doubles (subtract_hull_doubles); false if they grow past
+  // kMaxDoublePieces.
+  auto subtract = [&](std::vector<std::vector<Vec2>>& left, std::size_t from) {
+    std::vector<std::vector<Vec2>>& next = scratch.next;
+    for (std::size_t i = from; i < shadows.size(); ++i) {
+      const Shadow& sh = shadows[i];
+      const Vec2* hull = &shadow_points[sh.first];
+      const Box2 hull_box = box_of(hull, sh.count);
+      next.clear();
+      for (std::vector<Vec2>& p : left) {
+        if (disjoint(box_of(p.data(), p.size()), hull_box)) {
+          next.push_back(std::move(p));
+          continue;
+        }
+        subtract_hull_doubles(p, hull, sh.count, eps, next);
+      }
+      left.swap(next);
+      if (left.size() > kMaxDoublePieces) return false;
+      if (left.empty()) break;
+    }
+    return true;
+  };
+  // wall_cull, while an emitter's last pair found it covered by the union
+  // of several faces' shadows (two walls, a wall split at a door): the
+  // search subtracts each face's hulls as it meets them, nearest first, and
+  // stops when nothing of the emitter is left (the exact light is 0 then:
+  // the subtraction in face order would answer 0 or a sliver of rounding).
+  bool running = false, running_empty = false;
+  std::vector<std::vector<Vec2>>& running_left = scratch.running;
+
   int umbra_face = -1;
   auto project_face = [&](int f) {
     if (counters) ++counters->faces_tested;
@@ -496,6 +561,14 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     // The whole polygon, kept if some piece reaches the emitter's bounds.
     if (whole && shadows.size() > pieces_before)
       wholes.push_back({f, std::uint32_t(whole_first), whole_count});
+    if (running && shadows.size() > pieces_before) {
+      if (!subtract(running_left, pieces_before)) {
+        running = false;  // too many pieces: the subtraction in face order decides
+      } else if (running_left.empty()) {
+        running_empty = true;
+        return true;
+      }
+    }
     return false;
   };
 
@@ -517,6 +590,10 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
       shadow_points.clear();
       wholes.clear();
     }
+  }
+  if (use_wall && cache && cache->covered[std::size_t(emitter)]) {
+    emitter_pieces(running_left);
+    running = !running_left.empty();
   }
   if (options.bvh_cull) {
     if (shared && shared->count > 1) {
@@ -547,6 +624,10 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     const int face_count = int(scene.faces.size());
     for (int f = 0; f < face_count && !umbra; ++f) umbra = project_face(f);
   }
+  if (umbra && running_empty) {
+    if (counters) ++counters->wall_umbrae;
+    return 0;
+  }
   if (umbra) {
     // The boolean would find nothing of the emitter left (every point of it
     // is in this hull, so in the union): exactly 0, as it would return.
@@ -568,51 +649,9 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     // The emitter's convex pieces: itself, or a concave one's triangles,
     // each clipped to x's front.
     std::vector<std::vector<Vec2>>& left = scratch.left;
-    std::vector<std::vector<Vec2>>& next = scratch.next;
-    left.clear();
-    // A convex emitter wholly in front of x is its own one piece: its
-    // local polygon, made by the same to_local once (scene.cpp), so the
-    // same doubles as converting its corners here.
-    if (!ed.convex_polygon.empty() && !any_behind) {
-      if (!ed.local_ccw.empty()) left.push_back(ed.local_ccw);
-    } else {
-      std::vector<std::vector<Vec3>> parts;
-      if (!ed.convex_polygon.empty()) {
-        parts.push_back(e_face.vertices);
-      } else {
-        for (const auto& t : e_face.triangles)
-          parts.push_back({e_face.vertices[std::size_t(t[0])], e_face.vertices[std::size_t(t[1])],
-                           e_face.vertices[std::size_t(t[2])]});
-      }
-      for (std::vector<Vec3>& part : parts) {
-        if (any_behind) part = clip_polygon(part, x, n);
-        std::vector<Vec2> p;
-        for (const Vec3& q : part) p.push_back(ef.to_local(q));
-        if (signed_area(p) < 0) std::reverse(p.begin(), p.end());
-        if (p.size() >= 3 && signed_area(p) > 0) left.push_back(std::move(p));
-      }
-    }
-    const double scale = std::max(ed.hi_x - ed.lo_x, ed.hi_y - ed.lo_y);
-    const double eps = 1e-13 * scale;
-    bool gave_up = false;
-    for (const Shadow& sh : shadows) {
-      const Vec2* hull = &shadow_points[sh.first];
-      const Box2 hull_box = box_of(hull, sh.count);
-      next.clear();
-      for (std::vector<Vec2>& p : left) {
-        if (disjoint(box_of(p.data(), p.size()), hull_box)) {
-          next.push_back(std::move(p));
-          continue;
-        }
-        subtract_hull_doubles(p, hull, sh.count, eps, next);
-      }
-      left.swap(next);
-      if (left.size() > kMaxDoublePieces) {
-        gave_up = true;
-        break;
-      }
-      if (left.empty()) break;
-    }
+    emitter_pieces(left);
+    const bool gave_up = !subtract(left, 0);
+    if (!gave_up && use_wall && cache) cache->covered[std::size_t(emitter)] = left.empty();
     if (!gave_up && left.empty() && use_wall && cache) {
       // Nothing left: keep the concave face with the most pieces among the
       // shadows as the emitter's wall (shadows are in face order).

@@ -199,6 +199,7 @@ struct Scratch {
   std::vector<FilteredPoint2> hull_in, hull_out;
   std::vector<HalfSpace> cone;
   std::vector<std::vector<Vec2>> left, next;  // the subtraction in doubles' pieces
+  std::vector<std::vector<Vec2>> running;     // the search's own, with wall_cull
   std::vector<Vec3> contour;
 };
 
