@@ -71,7 +71,7 @@
 //     once for all of them, with their hull as the region.
 //   - The receiver's hidden emitters (`receiver_cull`): after an umbra at a
 //     face, its pieces are given the same test with the receiver face (its
-//     bounds in its frame, pushed out by 1e-9 of the scene's extent) as the
+//     bounds in its frame, pushed out by kRegionSlack of the scene's extent) as the
 //     region; a piece that hides E from all of it answers 0 for every later
 //     point of that face within half that push, with no cone, cache or
 //     search. Each thread keeps this record for the face whose points it is
@@ -80,6 +80,14 @@
 //     building the lights of the other rooms are most of a point's
 //     emitters, and one wall hides each from all of a face, or from all of
 //     a batch.
+//   - `wall_cull` (the lit mesher's light only; not the same bits): a
+//     concave face kept from the last subtraction in doubles that left
+//     nothing of E is tested as one polygon (polygon_hides_region) for x,
+//     a batch and the receiver face; and while E's last pair was covered
+//     so, the search subtracts each face's hulls in doubles as it meets
+//     them and stops when nothing is left. Both answer 0 where the exact
+//     light is 0, and the subtraction in face order 0 or a sliver of
+//     rounding along shared diagonals.
 //   - `union_umbra_test`: otherwise, when E is convex, E (clipped to x's
 //     front by the same polygon as in step 1) minus the union of the hulls is
 //     computed as convex pieces with exact (lazy) vertices, cutting along the
@@ -215,11 +223,9 @@ struct ReceiverCull {
       lo = {std::min(lo.x, q.x), std::min(lo.y, q.y)};
       hi = {std::max(hi.x, q.x), std::max(hi.y, q.y)};
     }
-    // Both relative to the scene's largest coordinate: far above the
-    // rounding of a point's coordinates (about 1e-16 of it) and of the
-    // tests (piece_hides_region), far below any feature of a scene.
-    slack = 1e-9 * extent;
-    margin = 1e-8 * extent;
+    // Both relative to the scene's largest coordinate (exact_direct_internal.h).
+    slack = kRegionSlack * extent;
+    margin = kRegionMargin * extent;
     int k = 0;
     for (const double h : {-slack, slack})
       for (const double a : {lo.x - slack, hi.x + slack})
@@ -771,7 +777,7 @@ bool ExactDirect::cached_hider_hides(const Vec3* x, std::size_t count, const Vec
   const FaceData& fd = impl->faces[std::size_t(h)];
   const EmitterData& ed = impl->emitters[std::size_t(emitter)];
   for (std::size_t k = 0; k < fd.pieces.size(); ++k)
-    if (piece_hides_region(fd.pieces[k], fd.piece_planes[k], ed, x, count, n, 1e-8 * r))
+    if (piece_hides_region(fd.pieces[k], fd.piece_planes[k], ed, x, count, n, kRegionMargin * r))
       return true;
   return false;
 }
@@ -784,7 +790,7 @@ bool ExactDirect::cached_wall_hides(const Vec3* x, std::size_t count, const Vec3
   double r = impl->scene_extent;
   for (std::size_t k = 0; k < count; ++k) r = std::max(r, max_abs_coordinate(x[k]));
   return polygon_hides_region(scene.faces[std::size_t(w)], impl->emitters[std::size_t(emitter)], x,
-                              count, n, 1e-8 * r);
+                              count, n, kRegionMargin * r);
 }
 
 Rgb ExactDirect::irradiance(const Vec3& x, const Vec3& n, int receiver,

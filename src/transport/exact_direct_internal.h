@@ -73,6 +73,21 @@ constexpr int kMaxClipSides = 16;
 // culling.
 constexpr double kCullMargin = 1e-10;
 
+// The shaft tests of piece_hides_region and polygon_hides_region: every
+// distance they compare (a region's corners and the base's from the
+// occluder's plane, the base from a point's tangent plane, the crossings
+// from the occluder's edges) must exceed kRegionMargin times the scene's
+// largest coordinate R, far above the rounding of the per-point tests
+// (about 1e-16 R) and far below any feature of a scene. The receiver face's
+// region is its bounds pushed out by kRegionSlack R (half of which a point
+// may stray out by and still be answered from it). And the base's push,
+// kConeMargin of the emitter's size, must exceed kBaseReach times the
+// distance from the region to the base: the per-point projection's
+// rounding is about 1e-15 of that distance.
+constexpr double kRegionMargin = 1e-8;
+constexpr double kRegionSlack = 1e-9;
+constexpr double kBaseReach = 1e-9;
+
 struct FaceData {
   Bounds3 bounds;
   // Convex pieces covering the face: the face itself when it is convex, its

@@ -1,7 +1,10 @@
 // The search for the occluders between a point and an emitter
 // (exact_direct_internal.h): the culling cone's sides seen from the point,
 // the BVH's node tests (the whole-face tests of ExactDirect::factor for a
-// box), and the one walk for a batch of points (walk_for_all).
+// box), the one walk for a batch of points (walk_for_all), and the
+// closed-form tests of whether one convex piece or one face hides an
+// emitter from a whole region (piece_hides_region, polygon_hides_region),
+// which answer before any search.
 #include <cmath>
 #include <vector>
 
@@ -135,9 +138,9 @@ double region_crossings(const Vec3& o, const Vec3& m, const std::vector<Vec3>& v
       base_reach2 = std::max(base_reach2, length_squared(c - region[i]));
     }
   // The base's push beyond the emitter against the per-point test's
-  // rounding, about 1e-15 of the distance to it: keep a factor of 10^6.
+  // rounding, about 1e-15 of the distance to it (kBaseReach).
   const double size = std::max(ed.hi_x - ed.lo_x, ed.hi_y - ed.lo_y);
-  if (!(kConeMargin * size > 1e-9 * std::sqrt(base_reach2))) return NAN;
+  if (!(kConeMargin * size > kBaseReach * std::sqrt(base_reach2))) return NAN;
   double inside = margin;
   if (warp > 0) {
     double farthest2 = 0;
