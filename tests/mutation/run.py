@@ -65,8 +65,8 @@ MUTATIONS = [
     Mutation(
         "hides-region-edges-ignored",
         "src/transport/exact_direct_search.cpp",
-        "        if (!(inward[k] == Vec3{}) && !(dot(q - piece[k], inward[k]) > inside)) return false;",
-        "        if (q.x > 1e300) return false;",
+        "      if (!(inward[k] == Vec3{}) && !(dot(q - piece[k], inward[k]) > inside)) return false;",
+        "      if (q.x > 1e300) return false;",
         "test_transport", "ExactDirect.EmitterHiddenFromAWholeReceiverFaceOnly:ExactDirect.CulledAndPlainPaths*",
         "exact direct light: a piece is taken to hide an emitter from a region wherever its plane lies between them"),
     Mutation(
