@@ -85,9 +85,10 @@
 //     nothing of E is tested as one polygon (polygon_hides_region) for x,
 //     a batch and the receiver face; and while E's last pair was covered
 //     so, the search subtracts each face's hulls in doubles as it meets
-//     them and stops when nothing is left. Both answer 0 where the exact
-//     light is 0, and the subtraction in face order 0 or a sliver of
-//     rounding along shared diagonals.
+//     them and stops when nothing is left. The first answers 0 where the
+//     exact light is 0, the second where the subtraction in doubles in the
+//     search's order leaves nothing; in face order it would answer 0 or a
+//     sliver of rounding along shared diagonals.
 //   - `union_umbra_test`: otherwise, when E is convex, E (clipped to x's
 //     front by the same polygon as in step 1) minus the union of the hulls is
 //     computed as convex pieces with exact (lazy) vertices, cutting along the

@@ -59,7 +59,10 @@ struct ExactDirectOptions {
   // for a point, a batch and the receiver face (polygon_hides_region).
   // Where the whole face hides the emitter with margins, the exact light is
   // 0 and the subtraction in doubles answers 0 or a sliver of rounding
-  // along the triangles' shared diagonals (about 1e-17 of the light): not
+  // along the triangles' shared diagonals (about 1e-17 of the light). And
+  // while an emitter's last pair was covered by several faces together,
+  // the search subtracts each face's hulls as it meets them and answers 0
+  // once nothing is left (the same subtraction in another order). Not
   // the same bits, so for the mesher's layers alone
   // (pipeline::lit_discontinuity_mesh), whose meshes are checked
   // unchanged (docs/PERFORMANCE.md, "Other rooms' lights").
