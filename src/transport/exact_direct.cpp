@@ -60,6 +60,35 @@
 //     earlier umbra ends it, and the same test on the same doubles answers
 //     the same. Otherwise its projections are dropped and the search runs
 //     as before.
+//   - The cached face in closed form: before the cone is even set up, the
+//     cached face's pieces are tested by piece_hides_region
+//     (exact_direct_search.cpp) with x as the region: the piece's plane
+//     between x and E's pushed-out hull (the culling cone's base), and the
+//     rays from x to the base's corners crossing the piece inside its
+//     edges, with margins far beyond rounding. Then the cache's own test
+//     would clip the piece to the cone, project it onto the base, and find
+//     the emitter inside: the same 0. A batch of points (below) asks it
+//     once for all of them, with their hull as the region.
+//   - The receiver's hidden emitters (`receiver_cull`): after an umbra at a
+//     face, its pieces are given the same test with the receiver face (its
+//     bounds in its frame, pushed out by kRegionSlack of the scene's extent) as the
+//     region; a piece that hides E from all of it answers 0 for every later
+//     point of that face within half that push, with no cone, cache or
+//     search. Each thread keeps this record for the face whose points it is
+//     asked (the mesher and the solve ask a face's points one after
+//     another), and tries a few hiders per emitter before giving up. In a
+//     building the lights of the other rooms are most of a point's
+//     emitters, and one wall hides each from all of a face, or from all of
+//     a batch.
+//   - `wall_cull` (the lit mesher's light only; not the same bits): a
+//     concave face kept from the last subtraction in doubles that left
+//     nothing of E is tested as one polygon (polygon_hides_region) for x,
+//     a batch and the receiver face; and while E's last pair was covered
+//     so, the search subtracts each face's hulls in doubles as it meets
+//     them and stops when nothing is left. The first answers 0 where the
+//     exact light is 0, the second where the subtraction in doubles in the
+//     search's order leaves nothing; in face order it would answer 0 or a
+//     sliver of rounding along shared diagonals.
 //   - `union_umbra_test`: otherwise, when E is convex, E (clipped to x's
 //     front by the same polygon as in step 1) minus the union of the hulls is
 //     computed as convex pieces with exact (lazy) vertices, cutting along the
@@ -116,6 +145,109 @@ namespace {
 struct HiderCache {
   std::uint64_t owner = 0;
   std::vector<int> hider;
+  // Per emitter, the concave face that last hid it with its pieces
+  // together (wall_cull; -1: none yet).
+  std::vector<int> wall;
+  // Per emitter, whether its last pair's subtraction in doubles left
+  // nothing of it (wall_cull: the next search subtracts as it goes).
+  std::vector<char> covered;
+};
+
+// This thread's cache for the instance `id`: a few instances in use on one
+// thread at once (the tests' paths side by side) keep theirs; a fifth
+// takes the place of the one used least recently.
+HiderCache& hider_cache(std::uint64_t id, std::size_t faces) {
+  thread_local std::array<HiderCache, 4> caches;
+  thread_local std::array<std::uint64_t, 4> used{};
+  thread_local std::uint64_t clock = 0;
+  std::size_t slot = 0;
+  for (std::size_t k = 0; k < caches.size(); ++k) {
+    if (caches[k].owner == id) {
+      used[k] = ++clock;
+      return caches[k];
+    }
+    if (used[k] < used[slot]) slot = k;
+  }
+  caches[slot].owner = id;
+  caches[slot].hider.assign(faces, -1);
+  caches[slot].wall.assign(faces, -1);
+  caches[slot].covered.assign(faces, 0);
+  used[slot] = ++clock;
+  return caches[slot];
+}
+
+// Per thread: for the instance `owner`, the receiver face (and normal)
+// whose points are being asked, and per emitter whether one convex piece
+// hides it from the whole face (ExactDirectOptions::receiver_cull). The
+// face's region is the box of its polygon in its frame, pushed out by
+// `slack` in the frame and along the normal: its eight corners are what
+// piece_hides_region tests, and a point is answered from it only if it
+// lies within half of that push (so the rounding of to_local and height
+// cannot take a point out of the box whose corners were tested).
+struct ReceiverCull {
+  static constexpr std::int8_t kHidden = -1;
+  // Pieces tried per (receiver, emitter) before giving up on it: the faces
+  // that hid the emitter from the face's first points.
+  static constexpr std::int8_t kMaxTries = 3;
+  std::uint64_t owner = 0;
+  int receiver = -1;
+  Vec3 n;
+  std::uint32_t generation = 0;
+  std::vector<std::uint32_t> stamp;  // per face: its state is valid when equal to generation
+  std::vector<std::int8_t> state;    // per face as an emitter: kHidden, or pieces tried
+  std::vector<std::int8_t> wall;     // the same for concave faces as a whole (wall_cull)
+  std::array<Vec3, 8> corners;
+  Frame frame;
+  Vec2 lo, hi;
+  double slack = 0, margin = 0;
+
+  // Made current for (receiver, n): the states start afresh when either changes.
+  void use(std::uint64_t id, const scene::Scene& scene, double extent, int r, const Vec3& normal) {
+    if (owner == id && receiver == r && n == normal) return;
+    if (owner != id) {
+      owner = id;
+      stamp.assign(scene.faces.size(), 0);
+      state.assign(scene.faces.size(), 0);
+      wall.assign(scene.faces.size(), 0);
+      generation = 0;
+    }
+    receiver = r;
+    n = normal;
+    if (++generation == 0) {
+      std::fill(stamp.begin(), stamp.end(), 0);
+      generation = 1;
+    }
+    const scene::Face& face = scene.faces[std::size_t(r)];
+    frame = face.frame;
+    lo = hi = face.local.empty() ? Vec2{0, 0} : face.local[0];
+    for (const Vec2& q : face.local) {
+      lo = {std::min(lo.x, q.x), std::min(lo.y, q.y)};
+      hi = {std::max(hi.x, q.x), std::max(hi.y, q.y)};
+    }
+    // Both relative to the scene's largest coordinate (exact_direct_internal.h).
+    slack = kRegionSlack * extent;
+    margin = kRegionMargin * extent;
+    int k = 0;
+    for (const double h : {-slack, slack})
+      for (const double a : {lo.x - slack, hi.x + slack})
+        for (const double b : {lo.y - slack, hi.y + slack})
+          corners[std::size_t(k++)] = frame.to_world({a, b}) + frame.n * h;
+  }
+  bool holds(const Vec3& x) const {
+    const Vec2 l = frame.to_local(x);
+    const double h = frame.height(x), s = 0.5 * slack;
+    return std::abs(h) <= s && l.x >= lo.x - s && l.x <= hi.x + s && l.y >= lo.y - s &&
+           l.y <= hi.y + s;
+  }
+  std::int8_t& of(int emitter) {
+    const std::size_t e = std::size_t(emitter);
+    if (stamp[e] != generation) stamp[e] = generation, state[e] = 0, wall[e] = 0;
+    return state[e];
+  }
+  std::int8_t& wall_of(int emitter) {
+    of(emitter);
+    return wall[std::size_t(emitter)];
+  }
 };
 
 }  // namespace
@@ -133,6 +265,73 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
   const scene::Face& e_face = scene.faces[emitter];
   const EmitterData& ed = impl->emitters[emitter];
   if (e_face.vertices.size() < 3) return 0;
+
+  // An emitter hidden from the whole receiver face by one piece: the 0
+  // that the umbra test at that piece would give (receiver_cull).
+  thread_local ReceiverCull cull;
+  const bool use_cull = options.receiver_cull && options.umbra_test && receiver >= 0 &&
+                        receiver < int(scene.faces.size());
+  if (use_cull) {
+    cull.use(impl->id, scene, impl->scene_extent, receiver, n);
+    if (cull.of(emitter) == ReceiverCull::kHidden && cull.holds(x)) {
+      if (counters) {
+        ++counters->umbrae;
+        ++counters->receiver_umbrae;
+      }
+      return 0;
+    }
+  }
+  // After an umbra at face f: does one of f's pieces hide the emitter from
+  // all of the receiver face? (The first few hiders are tried.)
+  auto learn = [&](int f) {
+    if (!use_cull || f < 0) return;
+    std::int8_t& st = cull.of(emitter);
+    if (st == ReceiverCull::kHidden || st >= ReceiverCull::kMaxTries) return;
+    const FaceData& fd = impl->faces[std::size_t(f)];
+    if (f == receiver || f == emitter) return;
+    for (std::size_t k = 0; k < fd.pieces.size(); ++k)
+      if (piece_hides_region(fd.pieces[k], fd.piece_planes[k], ed, cull.corners.data(),
+                             cull.corners.size(), n, cull.margin)) {
+        st = ReceiverCull::kHidden;
+        return;
+      }
+    ++st;
+  };
+  // The face that last hid the emitter, tested in closed form before the
+  // cone and the clipping: if a piece of it hides the emitter from x with
+  // margins (piece_hides_region, x the region), the cache's umbra test
+  // below would answer 0 with it.
+  if (cached_hider_hides(&x, 1, n, receiver, emitter)) {
+    if (counters) {
+      ++counters->umbrae;
+      ++counters->cached_umbrae;
+    }
+    learn(hider_cache(impl->id, scene.faces.size()).hider[std::size_t(emitter)]);
+    return 0;
+  }
+  // wall_cull: the concave face that last hid the emitter, as a whole, for
+  // the receiver face and for x.
+  const bool use_wall = in_doubles && options.wall_cull && options.umbra_test;
+  auto learn_wall = [&](int f) {
+    if (!use_cull || f < 0) return;
+    std::int8_t& st = cull.wall_of(emitter);
+    if (st == ReceiverCull::kHidden || st >= ReceiverCull::kMaxTries) return;
+    st = polygon_hides_region(scene.faces[std::size_t(f)], ed, cull.corners.data(),
+                              cull.corners.size(), n, cull.margin)
+             ? ReceiverCull::kHidden
+             : std::int8_t(st + 1);
+  };
+  if (use_wall) {
+    if (use_cull && cull.wall_of(emitter) == ReceiverCull::kHidden && cull.holds(x)) {
+      if (counters) ++counters->wall_umbrae;
+      return 0;
+    }
+    if (cached_wall_hides(&x, 1, n, receiver, emitter)) {
+      if (counters) ++counters->wall_umbrae;
+      learn_wall(hider_cache(impl->id, scene.faces.size()).wall[std::size_t(emitter)]);
+      return 0;
+    }
+  }
   const Frame& ef = e_face.frame;
 
   // One-sided emitter: x must be strictly in front of it.
@@ -211,6 +410,67 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
   // `shadows` in piece order. True if one of them covers the whole emitter
   // (and options.umbra_test): the answer is then exactly 0, and `f` is
   // kept as this emitter's hider.
+  // The emitter's part in front of x as convex pieces, for the
+  // subtraction in doubles: itself, or a concave one's triangles, each
+  // clipped to x's front.
+  auto emitter_pieces = [&](std::vector<std::vector<Vec2>>& out) {
+    out.clear();
+    // A convex emitter wholly in front of x is its own one piece: its
+    // local polygon, made by the same to_local once (scene.cpp), so the
+    // same doubles as converting its corners here.
+    if (!ed.convex_polygon.empty() && !any_behind) {
+      if (!ed.local_ccw.empty()) out.push_back(ed.local_ccw);
+      return;
+    }
+    std::vector<std::vector<Vec3>> parts;
+    if (!ed.convex_polygon.empty()) {
+      parts.push_back(e_face.vertices);
+    } else {
+      for (const auto& t : e_face.triangles)
+        parts.push_back({e_face.vertices[std::size_t(t[0])], e_face.vertices[std::size_t(t[1])],
+                         e_face.vertices[std::size_t(t[2])]});
+    }
+    for (std::vector<Vec3>& part : parts) {
+      if (any_behind) part = clip_polygon(part, x, n);
+      std::vector<Vec2> p;
+      for (const Vec3& q : part) p.push_back(ef.to_local(q));
+      if (signed_area(p) < 0) std::reverse(p.begin(), p.end());
+      if (p.size() >= 3 && signed_area(p) > 0) out.push_back(std::move(p));
+    }
+  };
+  const double scale = std::max(ed.hi_x - ed.lo_x, ed.hi_y - ed.lo_y);
+  const double eps = 1e-13 * scale;
+  // Subtracts the hulls shadows[from, end) from the pieces `left` in
+  // doubles (subtract_hull_doubles); false if they grow past
+  // kMaxDoublePieces.
+  auto subtract = [&](std::vector<std::vector<Vec2>>& left, std::size_t from) {
+    std::vector<std::vector<Vec2>>& next = scratch.next;
+    for (std::size_t i = from; i < shadows.size(); ++i) {
+      const Shadow& sh = shadows[i];
+      const Vec2* hull = &shadow_points[sh.first];
+      const Box2 hull_box = box_of(hull, sh.count);
+      next.clear();
+      for (std::vector<Vec2>& p : left) {
+        if (disjoint(box_of(p.data(), p.size()), hull_box)) {
+          next.push_back(std::move(p));
+          continue;
+        }
+        subtract_hull_doubles(p, hull, sh.count, eps, next);
+      }
+      left.swap(next);
+      if (left.size() > kMaxDoublePieces) return false;
+      if (left.empty()) break;
+    }
+    return true;
+  };
+  // wall_cull, while an emitter's last pair found it covered by the union
+  // of several faces' shadows (two walls, a wall split at a door): the
+  // search subtracts each face's hulls as it meets them, nearest first, and
+  // stops when nothing of the emitter is left (the exact light is 0 then:
+  // the subtraction in face order would answer 0 or a sliver of rounding).
+  bool running = false, running_empty = false;
+  std::vector<std::vector<Vec2>>& running_left = scratch.running;
+
   int umbra_face = -1;
   auto project_face = [&](int f) {
     if (counters) ++counters->faces_tested;
@@ -308,30 +568,39 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     // The whole polygon, kept if some piece reaches the emitter's bounds.
     if (whole && shadows.size() > pieces_before)
       wholes.push_back({f, std::uint32_t(whole_first), whole_count});
+    if (running && shadows.size() > pieces_before) {
+      if (!subtract(running_left, pieces_before)) {
+        running = false;  // too many pieces: the subtraction in face order decides
+      } else if (running_left.empty()) {
+        running_empty = true;
+        return true;
+      }
+    }
     return false;
   };
 
   bool umbra = false;
-  thread_local HiderCache cache;
   const bool use_cache = options.hider_cache && options.umbra_test;
+  HiderCache* cache = use_cache ? &hider_cache(impl->id, scene.faces.size()) : nullptr;
   if (use_cache) {
-    if (cache.owner != impl->id) {
-      cache.owner = impl->id;
-      cache.hider.assign(scene.faces.size(), -1);
-    }
-    const int h = cache.hider[std::size_t(emitter)];
+    const int h = cache->hider[std::size_t(emitter)];
     if (h >= 0) {
       if (project_face(h)) {
         if (counters) {
           ++counters->umbrae;
           ++counters->cached_umbrae;
         }
+        learn(h);
         return 0;
       }
       shadows.clear();
       shadow_points.clear();
       wholes.clear();
     }
+  }
+  if (use_wall && cache && cache->covered[std::size_t(emitter)]) {
+    emitter_pieces(running_left);
+    running = !running_left.empty();
   }
   if (options.bvh_cull) {
     if (shared && shared->count > 1) {
@@ -362,11 +631,16 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     const int face_count = int(scene.faces.size());
     for (int f = 0; f < face_count && !umbra; ++f) umbra = project_face(f);
   }
+  if (umbra && running_empty) {
+    if (counters) ++counters->wall_umbrae;
+    return 0;
+  }
   if (umbra) {
     // The boolean would find nothing of the emitter left (every point of it
     // is in this hull, so in the union): exactly 0, as it would return.
     if (counters) ++counters->umbrae;
-    if (use_cache) cache.hider[std::size_t(emitter)] = umbra_face;
+    if (use_cache) cache->hider[std::size_t(emitter)] = umbra_face;
+    learn(umbra_face);
     return 0;
   }
 
@@ -382,50 +656,25 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
     // The emitter's convex pieces: itself, or a concave one's triangles,
     // each clipped to x's front.
     std::vector<std::vector<Vec2>>& left = scratch.left;
-    std::vector<std::vector<Vec2>>& next = scratch.next;
-    left.clear();
-    // A convex emitter wholly in front of x is its own one piece: its
-    // local polygon, made by the same to_local once (scene.cpp), so the
-    // same doubles as converting its corners here.
-    if (!ed.convex_polygon.empty() && !any_behind) {
-      if (!ed.local_ccw.empty()) left.push_back(ed.local_ccw);
-    } else {
-      std::vector<std::vector<Vec3>> parts;
-      if (!ed.convex_polygon.empty()) {
-        parts.push_back(e_face.vertices);
-      } else {
-        for (const auto& t : e_face.triangles)
-          parts.push_back({e_face.vertices[std::size_t(t[0])], e_face.vertices[std::size_t(t[1])],
-                           e_face.vertices[std::size_t(t[2])]});
+    emitter_pieces(left);
+    const bool gave_up = !subtract(left, 0);
+    if (!gave_up && use_wall && cache) cache->covered[std::size_t(emitter)] = left.empty();
+    if (!gave_up && left.empty() && use_wall && cache) {
+      // Nothing left: keep the concave face with the most pieces among the
+      // shadows as the emitter's wall (shadows are in face order).
+      int best = -1;
+      std::size_t best_count = 1;
+      for (std::size_t i = 0; i < shadows.size();) {
+        std::size_t j = i;
+        while (j < shadows.size() && shadows[j].face == shadows[i].face) ++j;
+        if (impl->faces[std::size_t(shadows[i].face)].pieces.size() > 1 && j - i > best_count)
+          best = shadows[i].face, best_count = j - i;
+        i = j;
       }
-      for (std::vector<Vec3>& part : parts) {
-        if (any_behind) part = clip_polygon(part, x, n);
-        std::vector<Vec2> p;
-        for (const Vec3& q : part) p.push_back(ef.to_local(q));
-        if (signed_area(p) < 0) std::reverse(p.begin(), p.end());
-        if (p.size() >= 3 && signed_area(p) > 0) left.push_back(std::move(p));
+      if (best >= 0) {
+        cache->wall[std::size_t(emitter)] = best;
+        learn_wall(best);
       }
-    }
-    const double scale = std::max(ed.hi_x - ed.lo_x, ed.hi_y - ed.lo_y);
-    const double eps = 1e-13 * scale;
-    bool gave_up = false;
-    for (const Shadow& sh : shadows) {
-      const Vec2* hull = &shadow_points[sh.first];
-      const Box2 hull_box = box_of(hull, sh.count);
-      next.clear();
-      for (std::vector<Vec2>& p : left) {
-        if (disjoint(box_of(p.data(), p.size()), hull_box)) {
-          next.push_back(std::move(p));
-          continue;
-        }
-        subtract_hull_doubles(p, hull, sh.count, eps, next);
-      }
-      left.swap(next);
-      if (left.size() > kMaxDoublePieces) {
-        gave_up = true;
-        break;
-      }
-      if (left.empty()) break;
     }
     if (!gave_up) {
       double f = 0;
@@ -515,13 +764,44 @@ double ExactDirect::factor(const Vec3& x, const Vec3& n, int receiver, int emitt
   return boolean_factor(x, n, ef, ed, e_face.local, any_behind, shadows, shadow_points, wholes);
 }
 
+// Whether a piece of the face that last hid `emitter` (this thread's hider
+// cache) hides it from every point of x[0, count), with margins beyond the
+// rounding of the per-point umbra test (piece_hides_region): then that
+// test, run by the cache at each point, answers 0 with it.
+bool ExactDirect::cached_hider_hides(const Vec3* x, std::size_t count, const Vec3& n,
+                                     int receiver, int emitter) const {
+  if (!options.hider_cache || !options.umbra_test) return false;
+  const int h = hider_cache(impl->id, scene.faces.size()).hider[std::size_t(emitter)];
+  if (h < 0 || h == receiver || h == emitter) return false;
+  double r = impl->scene_extent;
+  for (std::size_t k = 0; k < count; ++k) r = std::max(r, max_abs_coordinate(x[k]));
+  const FaceData& fd = impl->faces[std::size_t(h)];
+  const EmitterData& ed = impl->emitters[std::size_t(emitter)];
+  for (std::size_t k = 0; k < fd.pieces.size(); ++k)
+    if (piece_hides_region(fd.pieces[k], fd.piece_planes[k], ed, x, count, n, kRegionMargin * r))
+      return true;
+  return false;
+}
+
+bool ExactDirect::cached_wall_hides(const Vec3* x, std::size_t count, const Vec3& n,
+                                    int receiver, int emitter) const {
+  if (!options.wall_cull || !options.hider_cache || !options.umbra_test) return false;
+  const int w = hider_cache(impl->id, scene.faces.size()).wall[std::size_t(emitter)];
+  if (w < 0 || w == receiver || w == emitter) return false;
+  double r = impl->scene_extent;
+  for (std::size_t k = 0; k < count; ++k) r = std::max(r, max_abs_coordinate(x[k]));
+  return polygon_hides_region(scene.faces[std::size_t(w)], impl->emitters[std::size_t(emitter)], x,
+                              count, n, kRegionMargin * r);
+}
+
 Rgb ExactDirect::irradiance(const Vec3& x, const Vec3& n, int receiver,
                             ExactDirectCounters* counters) const {
   return irradiance_impl(x, n, receiver, counters, false);
 }
 
-Rgb ExactDirect::irradiance_in_doubles(const Vec3& x, const Vec3& n, int receiver) const {
-  return irradiance_impl(x, n, receiver, nullptr, true);
+Rgb ExactDirect::irradiance_in_doubles(const Vec3& x, const Vec3& n, int receiver,
+                                       ExactDirectCounters* counters) const {
+  return irradiance_impl(x, n, receiver, counters, true);
 }
 
 void ExactDirect::irradiance_in_doubles(const Vec3* x, std::size_t count, const Vec3& n,
@@ -534,6 +814,11 @@ void ExactDirect::irradiance_in_doubles(const Vec3* x, std::size_t count, const 
   // Emitter by emitter, each point's sum in the order of irradiance_impl.
   for (int e : emitters) {
     if (e == receiver) continue;
+    // Hidden from all of them by the face that last hid it: each point's
+    // own test would answer 0 (and add nothing).
+    if (count > 1 &&
+        (cached_hider_hides(x, count, n, receiver, e) || cached_wall_hides(x, count, n, receiver, e)))
+      continue;
     walk.emitter = e;
     walk.walked = false;
     for (std::size_t k = 0; k < count; ++k) {

@@ -73,6 +73,21 @@ constexpr int kMaxClipSides = 16;
 // culling.
 constexpr double kCullMargin = 1e-10;
 
+// The shaft tests of piece_hides_region and polygon_hides_region: every
+// distance they compare (a region's corners and the base's from the
+// occluder's plane, the base from a point's tangent plane, the crossings
+// from the occluder's edges) must exceed kRegionMargin times the scene's
+// largest coordinate R, far above the rounding of the per-point tests
+// (about 1e-16 R) and far below any feature of a scene. The receiver face's
+// region is its bounds pushed out by kRegionSlack R (half of which a point
+// may stray out by and still be answered from it). And the base's push,
+// kConeMargin of the emitter's size, must exceed kBaseReach times the
+// distance from the region to the base: the per-point projection's
+// rounding is about 1e-15 of that distance.
+constexpr double kRegionMargin = 1e-8;
+constexpr double kRegionSlack = 1e-9;
+constexpr double kBaseReach = 1e-9;
+
 struct FaceData {
   Bounds3 bounds;
   // Convex pieces covering the face: the face itself when it is convex, its
@@ -152,6 +167,28 @@ void cone_sides(const EmitterData& ed, const Vec3& x, std::vector<Vec3>& side);
 void node_tests(const Frame& ef, const EmitterData& ed, const Vec3& x, const Vec3& n, double extent,
                 const std::vector<Vec3>& side, std::vector<HalfSpace>& out);
 
+// Whether the convex piece `piece` of a face (its plane spanned by
+// `plane`, spanning_triangle) hides the whole culling cone base of `ed`
+// from every point of conv(region[0, count)) whose tangent plane has the
+// normal n, with margins of `margin` (a length) beyond the rounding of
+// the per-point test: then, from any such point x, the piece passes every
+// whole-face test, its clipped projection covers the base, and so the
+// emitter, and the umbra test answers 0 (exact_direct.cpp, "The receiver's
+// hidden emitters"). Conservative: false when in doubt.
+bool piece_hides_region(const std::vector<Vec3>& piece, const std::array<Vec3, 3>& plane,
+                        const EmitterData& ed, const Vec3* region, std::size_t count,
+                        const Vec3& n, double margin);
+
+// The same for a whole face (its polygon, concave or not, in its frame):
+// whether the face hides the base from every point of conv(region), with
+// the margins of piece_hides_region. A concave face is cut into convex
+// pieces for the per-point tests, whose projections meet along shared
+// diagonals that rounding may pull apart: from x, the subtraction in
+// doubles then answers 0, or a sliver of about 1e-17 of the light
+// (ExactDirectOptions::wall_cull).
+bool polygon_hides_region(const scene::Face& face, const EmitterData& ed, const Vec3* region,
+                          std::size_t count, const Vec3& n, double margin);
+
 // A projected piece that survived culling: its exact convex hull, whose
 // vertices are shadow_points[first, first + count), counter-clockwise.
 struct Shadow {
@@ -177,6 +214,7 @@ struct Scratch {
   std::vector<FilteredPoint2> hull_in, hull_out;
   std::vector<HalfSpace> cone;
   std::vector<std::vector<Vec2>> left, next;  // the subtraction in doubles' pieces
+  std::vector<std::vector<Vec2>> running;     // the search's own, with wall_cull
   std::vector<Vec3> contour;
 };
 
