@@ -224,16 +224,8 @@ Walker::Counts RowBuilder::build(int i, const Receiver& r, const Walker& walker,
         const double f_est = node_factor(r.x, r.n, node);
         double weight = 0, visible = 0;
         // m stratified samples by area over the node's elements.
-        // The samples first, then their rays as packets from the point
-        // (the same rays and answers as one at a time, summed in order).
-        thread_local std::vector<Vec3> ys;
-        thread_local std::vector<double> ws;
-        thread_local std::vector<int> faces;
-        thread_local std::vector<std::uint8_t> blocked;
         auto sample = [&](int m) {
-          ys.clear();
-          ws.clear();
-          faces.clear();
+          detail::ShadowSamples& samples = detail::ShadowSamples::for_this_thread();
           for (int q = 0; q < m; ++q) {
             int e = 0;
             const Vec3 y = sample_node(node, q, m, rng, e);
@@ -241,14 +233,9 @@ Walker::Counts RowBuilder::build(int i, const Receiver& r, const Walker& walker,
             ++rays_used;
             if (w == 0) continue;
             weight += w;
-            ys.push_back(y);
-            ws.push_back(w);
-            faces.push_back(mesh.elements[std::size_t(e)].face);
+            samples.add(y, w, mesh.elements[std::size_t(e)].face);
           }
-          blocked.resize(ys.size());
-          rays.occluded_from(r.x, r.face, ys.data(), faces.data(), ys.size(), blocked.data());
-          for (std::size_t k = 0; k < ys.size(); ++k)
-            if (!blocked[k]) visible += ws[k];
+          samples.add_visible(rays, r.x, r.face, visible);
         };
         const int strata =
             fixed_strata ? fixed_strata

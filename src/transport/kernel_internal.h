@@ -30,6 +30,43 @@
 
 namespace penumbra::transport::detail {
 
+// Weighted visibility samples seen from one point: gathered first, then
+// their shadow rays traced together as packets from the point
+// (RayScene::occluded_from), their visible weight summed in the order they
+// were added, as one ray at a time would. One per thread, reused.
+class ShadowSamples {
+ public:
+  static ShadowSamples& for_this_thread() {
+    thread_local ShadowSamples samples;
+    samples.clear();
+    return samples;
+  }
+  void clear() {
+    y.clear();
+    w.clear();
+    face.clear();
+  }
+  void add(const Vec3& point, double weight, int point_face) {
+    y.push_back(point);
+    w.push_back(weight);
+    face.push_back(point_face);
+  }
+  // Adds to `visible`, one by one, the weights of the samples x (on
+  // face_x) sees.
+  void add_visible(const raytrace::RayScene& rays, const Vec3& x, int face_x, double& visible) {
+    blocked.resize(y.size());
+    rays.occluded_from(x, face_x, y.data(), face.data(), y.size(), blocked.data());
+    for (std::size_t k = 0; k < y.size(); ++k)
+      if (!blocked[k]) visible += w[k];
+  }
+
+ private:
+  std::vector<Vec3> y;
+  std::vector<double> w;
+  std::vector<int> face;
+  std::vector<std::uint8_t> blocked;
+};
+
 // The point-to-point kernel up to the constant 1/pi: cos(theta_x) cos(theta_y)
 // / r^2 between x (unit normal n) and y (unit normal tn), each cosine clamped
 // at 0 behind its surface. Zero when y = x.

@@ -31,27 +31,16 @@ int adaptive_strata(double f) {
 double visible_fraction(const raytrace::RayScene& rays, const Vec3& x, const Vec3& n, int face_x,
                         const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& tn, int face_t,
                         int strata, Rng& rng) {
-  // The samples first, then their rays as packets from x (the same rays
-  // and answers as one at a time, summed in the same order).
-  thread_local std::vector<Vec3> ys;
-  thread_local std::vector<double> ws;
-  thread_local std::vector<int> faces;
-  thread_local std::vector<std::uint8_t> blocked;
-  ys.clear();
-  ws.clear();
-  double weight_sum = 0, visible_sum = 0;
+  detail::ShadowSamples& samples = detail::ShadowSamples::for_this_thread();
+  double weight_sum = 0;
   detail::for_each_stratified_sample(strata, a, b, c, rng, [&](double, double, const Vec3& y) {
     const double w = detail::kernel_weight(x, n, y, tn);
     if (w == 0) return;
     weight_sum += w;
-    ys.push_back(y);
-    ws.push_back(w);
+    samples.add(y, w, face_t);
   });
-  faces.assign(ys.size(), face_t);
-  blocked.resize(ys.size());
-  rays.occluded_from(x, face_x, ys.data(), faces.data(), ys.size(), blocked.data());
-  for (std::size_t k = 0; k < ys.size(); ++k)
-    if (!blocked[k]) visible_sum += ws[k];
+  double visible_sum = 0;
+  samples.add_visible(rays, x, face_x, visible_sum);
   Vec3 y;
   if (weight_sum == 0 && detail::point_in_front(x, n, a, b, c, tn, y) > 0)
     return rays.occluded(x, y, face_x, face_t) ? 0.0 : 1.0;
