@@ -11,16 +11,6 @@ namespace {
 
 constexpr int kLeafSize = 4;
 
-// Signed distance range of a box from a plane through `point` with normal
-// `normal` (not necessarily unit): [centre - radius, centre + radius].
-void box_range(const Bounds3& b, const Vec3& point, const Vec3& normal, double& lo, double& hi) {
-  const Vec3 c = (b.lo + b.hi) * 0.5, e = (b.hi - b.lo) * 0.5;
-  const double d = dot(c - point, normal);
-  const double r = std::abs(normal.x) * e.x + std::abs(normal.y) * e.y + std::abs(normal.z) * e.z;
-  lo = d - r;
-  hi = d + r;
-}
-
 struct PreparedRegion {
   Vec3 point, normal;
   std::vector<Vec3> edge_points, edge_normals;  // outward, in the region's plane
@@ -58,10 +48,10 @@ bool may_meet(const Bounds3& b, const PreparedRegion& r, double tolerance) {
       b.lo.z > r.bounds.hi.z + tolerance || b.hi.z < r.bounds.lo.z - tolerance)
     return false;
   double lo, hi;
-  box_range(b, r.point, r.normal, lo, hi);
+  plane_range(b, r.point, r.normal, lo, hi);
   if (lo > tolerance || hi < -tolerance) return false;
   for (std::size_t i = 0; i < r.edge_points.size(); ++i) {
-    box_range(b, r.edge_points[i], r.edge_normals[i], lo, hi);
+    plane_range(b, r.edge_points[i], r.edge_normals[i], lo, hi);
     if (lo > tolerance) return false;  // wholly outside this edge
   }
   return true;
@@ -141,20 +131,6 @@ void FaceBvh::query_region(const PlanarRegion& region, double tolerance, std::ve
   if (boxes_tested) *boxes_tested += tested;
 }
 
-void FaceBvh::query_half_space(const Vec3& point, const Vec3& normal, double tolerance,
-                               std::vector<int>& out) const {
-  find_face(
-      [&](const Bounds3& box) {
-        double lo, hi;
-        box_range(box, point, normal, lo, hi);
-        return hi > tolerance;
-      },
-      [&](int f) {
-        out.push_back(f);
-        return false;
-      });
-}
-
 // Does segment a + u (b - a), u in [0, 1], pass through box `bx` grown by
 // `tol`? (Slab test; a zero direction component is inside or outside its
 // slab for the whole segment.)
@@ -181,7 +157,7 @@ void FaceBvh::query_half_spaces(const std::vector<Vec3>& points, const std::vect
       [&](const Bounds3& box) {
         for (std::size_t i = 0; i < points.size(); ++i) {
           double lo, hi;
-          box_range(box, points[i], normals[i], lo, hi);
+          plane_range(box, points[i], normals[i], lo, hi);
           if (hi < -tolerance) return false;
         }
         return true;

@@ -6,7 +6,6 @@
 #pragma once
 
 #include <algorithm>
-#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -33,12 +32,8 @@ class FaceBvh {
                     std::uint64_t* boxes_tested = nullptr) const;
 
   // Appends the faces whose bounds reach beyond `tolerance` into the open
-  // half-space dot(x - point, normal) > 0.
-  void query_half_space(const Vec3& point, const Vec3& normal, double tolerance,
-                        std::vector<int>& out) const;
-
-  // The same faces, less those below every node that `reach(box, area)`
-  // refuses (the node's bounds and the largest area of its faces), which
+  // half-space dot(x - point, normal) > 0, less those below every node
+  // that `reach(box, area)` refuses (the node's bounds and the largest area of its faces), which
   // are not looked at one by one: `reach` may refuse a node only where it
   // would refuse each of its faces given the face's own bounds and area.
   // Returns how many of the faces left out lie in front: those whose
@@ -56,7 +51,7 @@ class FaceBvh {
       const int id = stack[--top];
       const Node& node = nodes[std::size_t(id)];
       double lo, hi;
-      half_space_range(node.bounds, point, normal, lo, hi);
+      plane_range(node.bounds, point, normal, lo, hi);
       if (!(hi > tolerance)) continue;
       if (!reach(node.bounds, node.largest_area)) {
         beyond += count_in_front(id, point, normal, tolerance, in_front);
@@ -65,7 +60,7 @@ class FaceBvh {
       if (node.left < 0) {
         for (int i = node.first; i < node.first + node.count; ++i) {
           const int f = order[std::size_t(i)];
-          half_space_range(face_bounds[std::size_t(f)], point, normal, lo, hi);
+          plane_range(face_bounds[std::size_t(f)], point, normal, lo, hi);
           if (hi > tolerance) out.push_back(f);
         }
         continue;
@@ -167,14 +162,6 @@ class FaceBvh {
   static bool segment_meets(const Bounds3& box, const Vec3& a, const Vec3& b, double tolerance);
 
  private:
-  static double distance_squared(const Bounds3& b, const Vec3& x) {
-    double s = 0;
-    for (int i = 0; i < 3; ++i) {
-      const double d = std::max({b.lo[i] - x[i], 0.0, x[i] - b.hi[i]});
-      s += d * d;
-    }
-    return s;
-  }
 
   // The walk every query is: the faces whose bounds, and whose nodes'
   // bounds, `may_hold(box)` accepts, handed to `visit` in the tree's order
@@ -211,22 +198,13 @@ class FaceBvh {
   int build(int first, int count, const std::vector<Vec3>& centres,
             const std::vector<double>& areas);
 
-  // The range of dot(x - point, normal) over the box.
-  static void half_space_range(const Bounds3& b, const Vec3& point, const Vec3& normal,
-                               double& lo, double& hi) {
-    const Vec3 c = (b.lo + b.hi) * 0.5, e = (b.hi - b.lo) * 0.5;
-    const double d = dot(c - point, normal);
-    const double r = std::abs(normal.x) * e.x + std::abs(normal.y) * e.y + std::abs(normal.z) * e.z;
-    lo = d - r;
-    hi = d + r;
-  }
   // The faces below node `id` in front of the half-space (query_half_space).
   template <class InFront>
   std::uint64_t count_in_front(int id, const Vec3& point, const Vec3& normal, double tolerance,
                                InFront& in_front) const {
     const Node& node = nodes[std::size_t(id)];
     double lo, hi;
-    half_space_range(node.bounds, point, normal, lo, hi);
+    plane_range(node.bounds, point, normal, lo, hi);
     if (!(hi > tolerance)) return 0;
     if (lo > tolerance) return std::uint64_t(node.faces);
     if (node.left >= 0)
@@ -235,7 +213,7 @@ class FaceBvh {
     std::uint64_t n = 0;
     for (int i = node.first; i < node.first + node.count; ++i) {
       const int f = order[std::size_t(i)];
-      half_space_range(face_bounds[std::size_t(f)], point, normal, lo, hi);
+      plane_range(face_bounds[std::size_t(f)], point, normal, lo, hi);
       if (lo > tolerance || (hi > tolerance && in_front(f))) ++n;
     }
     return n;

@@ -30,11 +30,6 @@ double box_gap_squared(const Bounds3& a, const Bounds3& b) {
   return length_squared(gap);
 }
 
-double point_box_distance_squared(const Vec3& x, const Bounds3& b) {
-  const Vec3 c = min(max(x, b.lo), b.hi);
-  return length_squared(c - x);
-}
-
 // A node is left out of a search for the largest value only when its bound
 // is below the best so far by this much more than rounding could move it.
 constexpr double kBoundMargin = 1e-9;
@@ -137,7 +132,7 @@ double point_light_reference(const scene::Scene& scene, const Vec3& x, const Fac
   bvh->search(
       x,
       [&](const Bounds3& box) {
-        const double d2 = point_box_distance_squared(x, box);
+        const double d2 = distance_squared(box, x);
         return !(d2 > 0) || (1 + kBoundMargin) / d2 >= best;
       },
       look, nullptr);
@@ -151,7 +146,7 @@ double point_light_pair_bound(const scene::Scene& scene, const Vec3& x, int occl
 }
 
 double point_light_power_bound(const Vec3& x, double area, const Bounds3& box) {
-  const double d2 = point_box_distance_squared(x, box);
+  const double d2 = distance_squared(box, x);
   return d2 > 0 ? std::min(2 * kPi, area / d2) : 2 * kPi;
 }
 

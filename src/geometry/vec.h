@@ -106,6 +106,28 @@ struct Bounds3 {
   }
 };
 
+// The squared distance from x to the nearest point of box b (0 inside).
+inline double distance_squared(const Bounds3& b, const Vec3& x) {
+  double s = 0;
+  for (int i = 0; i < 3; ++i) {
+    const double d = std::max({b.lo[i] - x[i], 0.0, x[i] - b.hi[i]});
+    s += d * d;
+  }
+  return s;
+}
+
+// The range [lo, hi] of dot(y - point, normal) over the points y of box b
+// (normal not necessarily unit): its centre's value minus and plus its
+// half-extent along the normal.
+inline void plane_range(const Bounds3& b, const Vec3& point, const Vec3& normal, double& lo,
+                        double& hi) {
+  const Vec3 c = (b.lo + b.hi) * 0.5, e = (b.hi - b.lo) * 0.5;
+  const double d = dot(c - point, normal);
+  const double r = std::abs(normal.x) * e.x + std::abs(normal.y) * e.y + std::abs(normal.z) * e.z;
+  lo = d - r;
+  hi = d + r;
+}
+
 constexpr double kPi = 3.14159265358979323846;
 
 }  // namespace penumbra

@@ -377,10 +377,7 @@ double PointGather::clearance(const Vec3& x, const Vec3& n, int face) const {
   // A box lies in front of x's plane when one of its corners does, by more
   // than the rounding of a point on a plane (so coplanar faces do not count).
   const double eps = impl->plane_tolerance;
-  auto box_distance = [&](const Bounds3& b) {
-    const Vec3 c = min(max(x, b.lo), b.hi);
-    return length(c - x);
-  };
+  auto box_distance = [&](const Bounds3& b) { return std::sqrt(distance_squared(b, x)); };
   auto in_front = [&](const Bounds3& b) {
     for (int k = 0; k < 8; ++k)
       if (dot(b.corner(k) - x, n) > eps) return true;
