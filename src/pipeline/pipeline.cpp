@@ -180,28 +180,30 @@ std::vector<Rgb> indirect_by_final_gather(const scene::Scene& scene, const RunOp
   const transport::PointGather gather(scene, global, nullptr, rays, at, r.reflected,
                                       o.transport.contribution_weighted ? &g.direct : nullptr);
   std::vector<Vec3> x(static_cast<std::size_t>(n));
-  std::vector<int> face(static_cast<std::size_t>(n)), region(static_cast<std::size_t>(n));
-  const std::vector<int> parts = smooth_regions(s.mesh);
+  std::vector<int> face(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     face[std::size_t(i)] = unknown_face(s, i);
     x[std::size_t(i)] =
         on_dofs ? s.dofs.point[std::size_t(i)] : s.mesh.elements[std::size_t(i)].centroid;
-    region[std::size_t(i)] = parts[std::size_t(on_dofs ? s.dofs.element[std::size_t(i)] : i)];
   }
-  const auto gather_at = [&](int i) {
-    GatheredPoint p;
-    const int f = face[std::size_t(i)];
-    const Vec3& n = scene.faces[std::size_t(f)].normal;
-    p.value = gather.gather(x[std::size_t(i)], n, f, std::uint64_t(i), &p.distance);
-    // What x sees changes within the distance to the nearest surface in
-    // front of it, seen or hidden (the harmonic mean counts only what x
-    // sees: a point under a lamp that hides everything else sees nothing).
-    p.distance = std::min(p.distance, gather.clearance(x[std::size_t(i)], n, f));
-    return p;
-  };
   {
     Progress progress("final gather", std::size_t(n));
     if (o.gather_accuracy > 0) {
+      std::vector<int> region(static_cast<std::size_t>(n));
+      const std::vector<int> parts = smooth_regions(s.mesh);
+      for (int i = 0; i < n; ++i)
+        region[std::size_t(i)] = parts[std::size_t(on_dofs ? s.dofs.element[std::size_t(i)] : i)];
+      const auto gather_at = [&](int i) {
+        GatheredPoint p;
+        const int f = face[std::size_t(i)];
+        const Vec3& n = scene.faces[std::size_t(f)].normal;
+        p.value = gather.gather(x[std::size_t(i)], n, f, std::uint64_t(i), &p.distance);
+        // What x sees changes within the distance to the nearest surface in
+        // front of it, seen or hidden (the harmonic mean counts only what x
+        // sees: a point under a lamp that hides everything else sees nothing).
+        p.distance = std::min(p.distance, gather.clearance(x[std::size_t(i)], n, f));
+        return p;
+      };
       GatherCacheStats cache;
       GatherCacheOptions co;
       co.accuracy = o.gather_accuracy;
@@ -212,7 +214,9 @@ std::vector<Rgb> indirect_by_final_gather(const scene::Scene& scene, const RunOp
       s.indirect.gather_levels = cache.levels;
     } else {
       tbb::parallel_for(0, n, [&](int i) {
-        gathered[std::size_t(i)] = gather_at(i).value;
+        const int f = face[std::size_t(i)];
+        gathered[std::size_t(i)] = gather.gather(x[std::size_t(i)], scene.faces[std::size_t(f)].normal,
+                                                 f, std::uint64_t(i));
         progress.advance();
       });
       s.indirect.gathers = std::size_t(n);
