@@ -267,8 +267,8 @@ MUTATIONS = [
     Mutation(
         "power-bound-halved",
         "src/discontinuity/significance.cpp",
-        "  return d2 > 0 ? std::min(bound, e.area * o.area / (kPi * d2)) : bound;",
-        "  return d2 > 0 ? std::min(bound, e.area * o.area / (kPi * d2)) / 2 : bound;",
+        "  return d2 > 0 ? std::min(bound, emitter_area * area / (kPi * d2)) : bound;",
+        "  return d2 > 0 ? std::min(bound, emitter_area * area / (kPi * d2)) / 2 : bound;",
         "test_transport", "Significance.*",
         "the significance's power bound two times too small: shadows holding more than T of an element dropped"),
     Mutation(
