@@ -52,6 +52,12 @@ struct CdtInput {
   // Optional with it: the light at several points at once, out[i] =
   // light(p[i]) to the bit (mesh.h, LightSamples).
   std::function<void(const Vec2* p, std::size_t count, double* out)> light_samples;
+  // mesh_polygon only, optional: a bound on the edge length at a point of
+  // the domain, at most max_edge: a triangle whose longest edge exceeds the
+  // bound at its centroid is refined (where refinement may split what it
+  // meets: next to constraints left unsplit, only max_edge holds). Must be
+  // thread-safe.
+  std::function<double(const Vec2&)> size;
   double min_angle_degrees = 20;  // in (0, 20.7]: Ruppert's termination bound
   // True: Ruppert's refinement (CGAL Delaunay_mesher_2), which splits
   // constrained edges that refinement points encroach; the size and angle

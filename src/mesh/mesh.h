@@ -76,6 +76,25 @@ struct UniformMeshStats {
 };
 Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* stats);
 
+// A bound on the element edge length at a point x of face `face` (world
+// coordinates, metres), at most the mesher's max_edge; thread-safe.
+using SizeField = std::function<double(int face, const Vec3& x)>;
+
+// The same with elements graded by `size` (empty: uniform): a triangle
+// whose longest edge is longer than the bound at its centroid is refined.
+// Where the bound is met only in the interior: faces with a corner under a
+// degree, and faces meshed at last without boundary splitting, keep
+// max_edge only.
+Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* stats,
+                  const SizeField& size);
+
+// A size field graded by proximity: at x on face f, `ratio` times the
+// distance from x to the nearest other face that reaches in front of f's
+// plane (beyond 1e-9 of the scene's diameter), clamped to [smallest,
+// largest]. Faces behind the plane or in it (a box's other faces, the
+// floor's neighbours) do not count. Keeps its own face BVH.
+SizeField proximity_size(const scene::Scene& scene, double largest, double ratio, double smallest);
+
 // Default element size for a scene: its diagonal / 16.
 double default_max_edge(const scene::Scene& scene);
 

@@ -32,6 +32,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <iterator>
 #include <limits>
 #include <queue>
@@ -78,7 +79,58 @@ using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
 // Exact_intersections_tag: crossing segments (discontinuity mesher) are split
 // at exactly computed intersections; the uniform mesher has none.
 using Cdt = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_intersections_tag>;
-using Criteria = CGAL::Delaunay_mesh_size_criteria_2<Cdt>;
+// CGAL's size and shape criteria, with the size bound optionally local
+// (CdtInput::size): a triangle whose longest edge is longer than the bound
+// at its centroid is refined for size. Without a local bound the badness
+// is CGAL's to the bit.
+class Criteria : public CGAL::Delaunay_mesh_size_criteria_2<Cdt> {
+  using Size = CGAL::Delaunay_mesh_size_criteria_2<Cdt>;
+
+ public:
+  Criteria(double aspect_bound, double size_bound, const std::function<double(const Vec2&)>* local)
+      : Base(aspect_bound), Size(aspect_bound, size_bound), local(local) {}
+
+  class Is_bad : public Size::Is_bad {
+   public:
+    Is_bad(double aspect_bound, double size_bound, const Geom_traits& traits,
+           const std::function<double(const Vec2&)>* local)
+        : Size::Is_bad(aspect_bound, size_bound, traits), max_size(size_bound), local(local) {}
+    using Size::Is_bad::operator();
+    CGAL::Mesh_2::Face_badness operator()(const Cdt::Face_handle& fh, Quality& q) const {
+      if (local == nullptr) return Size::Is_bad::operator()(fh, q);
+      const K::Point_2 &a = fh->vertex(0)->point(), &b = fh->vertex(1)->point(),
+                       &c = fh->vertex(2)->point();
+      const double bound =
+          std::min(max_size, (*local)(Vec2((a.x() + b.x() + c.x()) / 3, (a.y() + b.y() + c.y()) / 3)));
+      const double ab = CGAL::squared_distance(a, b), bc = CGAL::squared_distance(b, c),
+                   ca = CGAL::squared_distance(c, a);
+      double longest = ab, second = bc;
+      if (second > longest) std::swap(longest, second);
+      if (ca > longest) {
+        second = longest;
+        longest = ca;
+      } else if (ca > second) {
+        second = ca;
+      }
+      q.second = longest / (bound * bound);
+      if (q.size() > 1) {
+        q.first = 1;
+        return CGAL::Mesh_2::IMPERATIVELY_BAD;
+      }
+      const double area = 2 * CGAL::area(a, b, c);
+      q.first = area * area / (longest * second);
+      return q.sine() < this->B ? CGAL::Mesh_2::BAD : CGAL::Mesh_2::NOT_BAD;
+    }
+
+   private:
+    double max_size;
+    const std::function<double(const Vec2&)>* local;
+  };
+  Is_bad is_bad_object() const { return Is_bad(this->bound(), size_bound(), this->traits, local); }
+
+ private:
+  const std::function<double(const Vec2&)>* local;
+};
 using Mesher = CGAL::Delaunay_mesher_2<Cdt, Criteria>;
 
 // The edge level of a refinement that never splits a constrained edge: a bad
@@ -251,7 +303,8 @@ CdtMesh mesh_polygon(const CdtInput& in) {
   // its size bound is on the longest edge of a triangle (squared lengths
   // compared in doubles), so it bounds every edge of every inside triangle.
   const double sine = std::sin(in.min_angle_degrees * kPi / 180);
-  Criteria criteria(sine * sine, in.max_edge);  // Refine_faces keeps a non-const reference
+  Criteria criteria(sine * sine, in.max_edge,
+                    in.size ? &in.size : nullptr);  // Refine_faces keeps a non-const reference
   bool stopped = false;
   if (in.split_constraints && in.max_steiner_points == 0 && in.min_edge_length == 0) {
     Mesher mesher(cdt, criteria);

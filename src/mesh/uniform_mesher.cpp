@@ -131,8 +131,9 @@ struct FaceState {
 
 class UniformMesher {
  public:
-  UniformMesher(const scene::Scene& scene, double max_edge)
-      : scene(scene), max_edge(max_edge), tol(1e-9 * scene.diameter()), state(scene.faces.size()) {}
+  UniformMesher(const scene::Scene& scene, double max_edge, const SizeField* size = nullptr)
+      : scene(scene), max_edge(max_edge), size(size), tol(1e-9 * scene.diameter()),
+        state(scene.faces.size()) {}
 
   UniformMeshStats stats;
 
@@ -187,6 +188,7 @@ class UniformMesher {
  private:
   const scene::Scene& scene;
   const double max_edge;
+  const SizeField* size;  // optional local bound (mesh.h, SizeField)
   const double tol;  // "on an edge" and "the same point", in metres
   std::vector<FaceState> state;
 
@@ -301,6 +303,8 @@ class UniformMesher {
       for (const EdgePoint& e : state[f].edge_points[k])
         in.edge_points[k].push_back(face.frame.to_local(e.world));
     in.max_edge = max_edge;
+    if (size != nullptr && *size)
+      in.size = [this, f, &face](const Vec2& p) { return (*size)(f, face.frame.to_world(p)); };
     in.min_angle_degrees = 20;
     in.split_constraints = split_boundary;
     // A face with a corner sharper than kSliverCornerDegrees (a sliver):
@@ -386,6 +390,11 @@ std::vector<std::vector<std::vector<Vec3>>> shared_boundary_points(const scene::
 }
 
 Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* stats) {
+  return uniform_mesh(scene, max_edge, stats, SizeField{});
+}
+
+Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* stats,
+                  const SizeField& size) {
   if (!(max_edge > 0) || !std::isfinite(max_edge))
     throw OptionError("max_edge",
                       "the maximum element edge must be a positive number of metres, not " +
@@ -394,7 +403,7 @@ Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* 
     PENUMBRA_CHECK_GE(face.vertices.size(), 3u);
     PENUMBRA_CHECK_EQ(face.local.size(), face.vertices.size());  // finish_face was called
   }
-  UniformMesher mesher(scene, max_edge);
+  UniformMesher mesher(scene, max_edge, &size);
   Mesh mesh = mesher.run();
   if (stats) *stats = mesher.stats;
   return mesh;

@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include <tbb/parallel_for.h>
 
@@ -60,34 +62,54 @@ void refuse_dense_over_limit(int n, const transport::TransportOptions& o) {
   }
 }
 
-// Per element of `global` (a uniform mesh): the mean over it of the direct
-// light as the fine mesh holds it. Each fine element's integral of H (its
-// basis' mean of the unknowns' values times its area) goes to the global
-// element of its face that contains it; one that straddles global elements
-// (its corners in different ones) is split into 16 congruent parts, each
-// given by its centroid. A sharp sun patch smaller than a global element
-// thus lights it with the patch's power, where the element's centroid
-// would see all of the patch or none of it, and each face's direct power
-// is kept exactly. An element no fine part falls in keeps its centroid's
-// value (marked -1 here).
+// Calls f with the centroids of the k^2 congruent parts of triangle p, k
+// to an edge: (i + 1/3, j + 1/3) and, for the inverted ones, (i + 2/3,
+// j + 2/3), in units of 1/k of the two edges from p[0].
+template <class F>
+void for_each_part_centroid(const Vec2 (&p)[3], int k, F&& f) {
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; i + j < k; ++j)
+      for (int up = 0; up < (i + j + 1 < k ? 2 : 1); ++up) {
+        const double u = (i + (up ? 2.0 : 1.0) / 3) / k;
+        const double v = (j + (up ? 2.0 : 1.0) / 3) / k;
+        f(p[0] + (p[1] - p[0]) * u + (p[2] - p[0]) * v);
+      }
+}
+
+// Per element of `global`: the mean over it of the direct light as the
+// fine mesh holds it. Each fine element's integral of H (its basis' mean
+// of the unknowns' values times its area) goes to the global element of
+// its face that contains it; one that straddles global elements (its
+// corners in different ones) is split into k^2 congruent parts, each given
+// by its centroid, k at least 4 and enough for parts half as long as the
+// global elements at its corners (at most 32). A sharp sun patch smaller
+// than a global element thus lights it with the patch's power, where the
+// element's centroid would see all of the patch or none of it. A global
+// element the parts cover less than half of (one smaller than the fine
+// elements about it, next to a surface) takes instead the fine elements'
+// means at its own 16 parts' centroids. One no fine element is found for
+// keeps its centroid's value (marked -1 here).
 std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& direct,
                               const mesh::Mesh& global) {
+  constexpr int kSplit = 4;       // parts to an edge of a straddling element, at least
+  constexpr int kMostSplit = 32;  // and at most
   std::vector<Rgb> sum(global.elements.size());
   std::vector<double> area(global.elements.size(), 0.0);
   const bool on_dofs = basis::solves_on_dofs(fine.options.basis);
   const bool p2 = on_dofs && fine.dofs.nodes_per_element() == 6;
-  constexpr int kSplit = 4;  // 4 x 4 = 16 parts of a straddling element
+  // A fine element's mean of H: its value, or its basis' mean of its DOFs'
+  // (the vertices' for linear elements, the edge midpoints' for quadratic).
+  auto fine_mean = [&](std::size_t e) {
+    if (!on_dofs) return direct[e];
+    Rgb mean;
+    for (int k = 0; k < 3; ++k) mean += direct[std::size_t(fine.dofs.dof_of(e, p2 ? 3 + k : k))];
+    return mean * (1.0 / 3);
+  };
   const basis::Locator locator(global, global.face_elements.size());
   auto containing = [&](int face, const Vec2& c) { return locator.locate(face, c).element; };
   for (std::size_t e = 0; e < fine.mesh.elements.size(); ++e) {
     const mesh::Element& el = fine.mesh.elements[e];
-    Rgb mean;
-    if (!on_dofs) {
-      mean = direct[e];
-    } else {
-      for (int k = 0; k < 3; ++k) mean += direct[std::size_t(fine.dofs.dof_of(e, p2 ? 3 + k : k))];
-      mean = mean * (1.0 / 3);
-    }
+    const Rgb mean = fine_mean(e);
     const Vec2 p[3] = {fine.mesh.vertices[std::size_t(el.v[0])].local,
                        fine.mesh.vertices[std::size_t(el.v[1])].local,
                        fine.mesh.vertices[std::size_t(el.v[2])].local};
@@ -97,31 +119,66 @@ std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& dire
       area[std::size_t(g0)] += el.area;
       continue;
     }
-    // The centroids of the k^2 congruent parts: (i + 1/3, j + 1/3) and, for
-    // the inverted ones, (i + 2/3, j + 2/3), in units of 1/k along the two
-    // edges from p[0].
-    const double part = el.area / (kSplit * kSplit);
-    for (int i = 0; i < kSplit; ++i)
-      for (int j = 0; i + j < kSplit; ++j)
-        for (int up = 0; up < (i + j + 1 < kSplit ? 2 : 1); ++up) {
-          const double u = (i + (up ? 2.0 : 1.0) / 3) / kSplit;
-          const double v = (j + (up ? 2.0 : 1.0) / 3) / kSplit;
-          const Vec2 c = p[0] + (p[1] - p[0]) * u + (p[2] - p[0]) * v;
-          const int g = containing(el.face, c);
-          if (g < 0) continue;
-          sum[std::size_t(g)] += mean * part;
-          area[std::size_t(g)] += part;
-        }
+    // Parts at most half as long as the global elements at its corners.
+    double global_size = std::numeric_limits<double>::infinity(), longest = 0;
+    for (int k = 0; k < 3; ++k) {
+      const int g = containing(el.face, p[k]);
+      if (g >= 0) global_size = std::min(global_size, std::sqrt(2 * global.elements[std::size_t(g)].area));
+      longest = std::max(longest, length(p[(k + 1) % 3] - p[k]));
+    }
+    const int split = std::clamp(int(std::ceil(2 * longest / global_size)), kSplit, kMostSplit);
+    const double part = el.area / (split * split);
+    for_each_part_centroid(p, split, [&](const Vec2& c) {
+      const int g = containing(el.face, c);
+      if (g < 0) return;
+      sum[std::size_t(g)] += mean * part;
+      area[std::size_t(g)] += part;
+    });
   }
+  const basis::Locator fine_locator(fine.mesh, fine.mesh.face_elements.size());
   std::vector<Rgb> out(global.elements.size());
-  for (std::size_t g = 0; g < out.size(); ++g)
-    out[g] = area[g] > 0 ? sum[g] * (1.0 / area[g]) : Rgb::all(-1);
+  for (std::size_t g = 0; g < out.size(); ++g) {
+    const mesh::Element& el = global.elements[g];
+    if (area[g] >= 0.5 * el.area) {
+      out[g] = sum[g] * (1.0 / area[g]);
+      continue;
+    }
+    const Vec2 p[3] = {global.vertices[std::size_t(el.v[0])].local,
+                       global.vertices[std::size_t(el.v[1])].local,
+                       global.vertices[std::size_t(el.v[2])].local};
+    Rgb own;
+    int found = 0;
+    for_each_part_centroid(p, kSplit, [&](const Vec2& c) {
+      const int e = fine_locator.locate(el.face, c).element;
+      if (e < 0) return;
+      own += fine_mean(std::size_t(e));
+      ++found;
+    });
+    out[g] = found > 0 ? own * (1.0 / found) : Rgb::all(-1);
+  }
   return out;
 }
 
+// The global mesh of two passes: elements at most kGlobalProximityRatio
+// times their distance to the nearest surface in front of them, between
+// kGlobalSmallestFraction of the indirect mesh's size and that size. The
+// final gather takes each global element's radiosity as constant over it,
+// so next to a surface a large element carries light that belongs to
+// another part of it (a floor's sun patch to the foot of a wall, a ceiling
+// to the top of a lamp 6 cm below it). On the 300-face office, stored B at
+// 247 points on every kind of surface against the path-traced reference
+// (docs/PERFORMANCE.md, "The global mesh near surfaces"): uniform 1 m
+// elements 1.77% median, 9.7% at the 90th percentile, 34.5 CPU s; uniform
+// 0.5 m 2.05%, 6.5%, 51 s; graded (2, 1/4) 1.38%, 5.9%, 57 s; uniform
+// 0.25 m 1.41%, 6.1%, 83 s. Tried in a first build, not kept: ratio 1 and
+// ratio 0.5 down to 5 cm (56,112 and 83,392 global elements for 162 and
+// 234 CPU s; the 90th percentile no better than ratio 2 down to 25 cm).
+constexpr double kGlobalProximityRatio = 2;
+constexpr double kGlobalSmallestFraction = 0.25;
+
 // The two-pass interreflection (RunOptions::indirect_mesh). The global
-// pass: the scene on a uniform mesh of constant elements of that size,
-// every bounce, by the transport the options ask for, each element's
+// pass: the scene on a mesh of constant elements of at most that size,
+// graded near surfaces (kGlobalProximityRatio), every bounce, by the transport the options ask for, each element's
 // direct light the mean over it of the fine mesh's (direct_means). The
 // local pass: its reflected radiosity gathered once at each of this run's
 // collocation points, through a hierarchy over the global mesh as `probe`
@@ -146,7 +203,10 @@ std::vector<Rgb> indirect_by_final_gather(const scene::Scene& scene, const RunOp
                                           const std::vector<Rgb>& direct, Solution& s) {
   using clock = std::chrono::steady_clock;
   auto t0 = clock::now();
-  const mesh::Mesh global = mesh::uniform_mesh(scene, o.indirect_mesh);
+  const mesh::Mesh global = mesh::uniform_mesh(
+      scene, o.indirect_mesh, nullptr,
+      mesh::proximity_size(scene, o.indirect_mesh, kGlobalProximityRatio,
+                           kGlobalSmallestFraction * o.indirect_mesh));
   const int m = int(global.elements.size());
   transport::Transport g;
   if (o.transport.kind == transport::TransportKind::kHierarchical) {

@@ -448,6 +448,78 @@ TEST(UniformMesh, DeterministicAndIndependentOfThreadCount) {
   }
 }
 
+// A size field that is the mesher's max_edge everywhere takes the graded
+// criteria's own path (polygon_cdt.cpp, Criteria::Is_bad) and must give
+// CGAL's uniform mesh to the bit: the same vertices and triangles.
+TEST(GradedMesh, AFieldOfMaxEdgeEverywhereGivesTheUniformMesh) {
+  std::vector<std::vector<Vec3>> faces = cube_faces();
+  for (auto& f : faces) f = moved(f, fixed_motion(3));
+  faces.push_back(moved(kLHexagon, fixed_motion(4)));
+  const Scene s = test::scene_of_polygons(faces, {0, 0, 0, 0, 0, 0, 1});
+  const Mesh a = uniform_mesh(s, 0.07);
+  const Mesh b = uniform_mesh(s, 0.07, nullptr, [](int, const Vec3&) { return 0.07; });
+  ASSERT_EQ(a.vertices.size(), b.vertices.size());
+  ASSERT_EQ(a.elements.size(), b.elements.size());
+  for (std::size_t i = 0; i < a.vertices.size(); ++i) EXPECT_EQ(a.vertices[i].position, b.vertices[i].position);
+  for (std::size_t i = 0; i < a.elements.size(); ++i) EXPECT_EQ(a.elements[i].v, b.elements[i].v);
+}
+
+// Elements graded towards a point: every element's longest edge is at most
+// the field at its centroid (the criterion CGAL refines by; 1e-12 for the
+// world positions' rounding, as check_bounds), and the faces are covered.
+TEST(GradedMesh, EveryElementMeetsTheFieldAtItsCentroid) {
+  const Motion motion = fixed_motion(11);
+  const Scene s = test::scene_of_polygons({moved(kSquare, motion), moved(kLHexagon, fixed_motion(12))}, {-1, -1});
+  const Vec3 c = motion({0.3, 0.6, 0});
+  const SizeField field = [&](int face, const Vec3& x) {
+    return face == 0 ? 0.01 + 0.3 * length(x - c) : 0.25;
+  };
+  const Mesh m = uniform_mesh(s, 0.25, nullptr, field);
+  check_bounds(s, m, 0.25);
+  int near = 0;
+  for (const Element& e : m.elements) {
+    double longest = 0;
+    for (int k = 0; k < 3; ++k) longest = std::max(longest, world_edge(m, e, k));
+    EXPECT_LE(longest, field(e.face, e.centroid) * (1 + 1e-12)) << "element at " << e.centroid;
+    near += e.face == 0 && length(e.centroid - c) < 0.05;
+  }
+  // A uniform 0.25 mesh has at most a few elements within 5 cm of c; the
+  // field asks for edges of 1 to 2.5 cm there.
+  EXPECT_GT(near, 20);
+}
+
+// proximity_size against closed forms: a floor (z = 0, up) of 2 x 2 m and a
+// box hovering over it, [0.5, 1] x [0.5, 1] x [0.1, 0.3], faces outward.
+TEST(ProximitySize, RatioTimesTheDistanceToTheNearestFaceInFront) {
+  Scene s;
+  const int grey = test::add_material(s, "grey", Rgb::all(0.5));
+  const int floor = test::add_rect_z(s, 0, 2, 0, 2, 0, true, grey, 0);
+  const int first_box_face = int(s.faces.size());
+  test::add_box(s, {0.5, 0.5, 0.1}, {1, 1, 0.3}, false, grey, 1);
+  const SizeField size = proximity_size(s, 2.0, 2.0, 0.05);
+  // Under the box: its bottom 0.1 m above.
+  EXPECT_NEAR(size(floor, {0.75, 0.75, 0}), 0.2, 1e-12);
+  // Beside it: the bottom's edge at x = 1, z = 0.1, 0.5 m across.
+  EXPECT_NEAR(size(floor, {1.5, 0.75, 0}), 2 * std::sqrt(0.25 + 0.01), 1e-12);
+  // Farther than largest / ratio from everything in front: largest.
+  EXPECT_EQ(size(floor, {1.9, 1.9, 0}), 2.0);
+  // The box's bottom (facing down) sees the floor 0.1 m away; its top sees
+  // nothing in front: its own sides and the floor lie behind its plane.
+  int bottom = -1, top = -1;
+  for (int f = first_box_face; f < int(s.faces.size()); ++f) {
+    if (s.faces[std::size_t(f)].normal.z < -0.5) bottom = f;
+    if (s.faces[std::size_t(f)].normal.z > 0.5) top = f;
+  }
+  ASSERT_GE(bottom, 0);
+  ASSERT_GE(top, 0);
+  EXPECT_NEAR(size(bottom, {0.75, 0.75, 0.1}), 0.2, 1e-12);
+  EXPECT_EQ(size(top, {0.75, 0.75, 0.3}), 2.0);
+  // Nearer than smallest / ratio: smallest.
+  Scene low = s;
+  test::add_rect_z(low, 0.2, 0.3, 0.2, 0.3, 0.01, false, grey, 2);
+  EXPECT_EQ(proximity_size(low, 2.0, 2.0, 0.05)(floor, {0.25, 0.25, 0}), 0.05);
+}
+
 TEST(UniformMesh, BoundaryEdgesMarked) {
   const Scene s = test::scene_of_polygons({kLHexagon}, {0});
   const Mesh m = uniform_mesh(s, 0.2);

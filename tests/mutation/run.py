@@ -258,6 +258,35 @@ MUTATIONS = [
         "test_output", "TwoPass.TheGatherCache*",
         "the gather cache trusts the harmonic mean distance alone, which counts only what a point sees"),
     Mutation(
+        "proximity-behind-counts",
+        "src/mesh/proximity_size.cpp",
+        "          if (!in_front) return;",
+        "",
+        "test_mesh", "ProximitySize.*",
+        "the global mesh's grading counts faces behind a face's plane (a box's own sides)"),
+    Mutation(
+        "global-mesh-uniform",
+        "src/pipeline/pipeline.cpp",
+        "      mesh::proximity_size(scene, o.indirect_mesh, kGlobalProximityRatio,\n"
+        "                           kGlobalSmallestFraction * o.indirect_mesh));",
+        "      mesh::SizeField{});",
+        "test_output", "TwoPass.StoredRadiosity*",
+        "the two-pass global mesh left uniform"),
+    Mutation(
+        "direct-means-no-own-parts",
+        "src/pipeline/pipeline.cpp",
+        "    out[g] = found > 0 ? own * (1.0 / found) : Rgb::all(-1);",
+        "    out[g] = Rgb::all(-1);",
+        "test_output", "TwoPass.ASharpPatch*",
+        "a global element the fine parts cover less than half of keeps its centroid's direct light"),
+    Mutation(
+        "graded-criteria-max-size",
+        "src/mesh/polygon_cdt.cpp",
+        "          std::min(max_size, (*local)(Vec2((a.x() + b.x() + c.x()) / 3, (a.y() + b.y() + c.y()) / 3)));",
+        "          max_size;",
+        "test_mesh", "GradedMesh.*",
+        "the mesher ignores the local size field"),
+    Mutation(
         "packet-far-face-shared",
         "src/raytrace/ray_scene.cpp",
         "          ctx->face_b_of ? ctx->face_b_of[RTCRayN_id(args->ray, args->N, k)] : ctx->face_b;",

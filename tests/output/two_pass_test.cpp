@@ -58,15 +58,17 @@ const std::string kSource = PENUMBRA_SOURCE_DIR;
 // reference bench/scale/cornell_reference.csv (exact direct light plus
 // 262,144 paths a point; its RMS relative standard error 0.146%, so errors
 // above about 0.3% are resolved): relative RMS over points and channels,
-// sqrt(sum (B - B_ref)^2 / sum B_ref^2). Measured: 0.78% with the global
-// mesh at 0.1 m (966 elements), 0.40% at 0.05 m (3,988); the one-pass
-// solution of the same mesh is 0.26% (with the global elements' direct
-// light taken at their centroids instead of their means, 0.62% and 0.27%
-// here, but 6.6% median at desks in a sunlit office: docs/PERFORMANCE.md,
-// "Two passes"). Pinned at 1.0% and 0.5%, a margin of about 1.3 (ray noise
-// of both passes moves them by a few hundredths of a percent), and the
-// finer must be better. Deliberate bug tried: the global solution's B
-// gathered in place of its R (the lamp's light counted twice): 57%.
+// sqrt(sum (B - B_ref)^2 / sum B_ref^2). Measured: 0.42% with the global
+// mesh at 0.1 m (4,095 elements, graded near surfaces), 0.35% at 0.05 m
+// (10,554); with a uniform global mesh 0.78% (966 elements) and 0.40%
+// (3,988); the one-pass solution of the same mesh is 0.26% (with the global
+// elements' direct light taken at their centroids instead of their means,
+// 0.62% and 0.27% here, but 6.6% median at desks in a sunlit office:
+// docs/PERFORMANCE.md, "Two passes"). Pinned at 0.6% and 0.5%, margins of
+// 1.4 (ray noise of both passes moves them by a few hundredths of a
+// percent), and the finer must be better. Deliberate bugs tried: the global
+// solution's B gathered in place of its R (the lamp's light counted
+// twice): 57%; the global mesh left uniform: 0.78% at 0.1 m.
 TEST(TwoPass, StoredRadiosityAgreesWithThePathTracedReference) {
   const scene::Scene s = scene::load_scene(kSource + "/scenes/cornell_box.json");
   const test::Table ref = test::read_csv(kSource + "/bench/scale/cornell_reference.csv");
@@ -75,7 +77,7 @@ TEST(TwoPass, StoredRadiosityAgreesWithThePathTracedReference) {
   ASSERT_EQ(points.size(), ref.rows.size());
   const int b[3] = {ref.column("B_r"), ref.column("B_g"), ref.column("B_b")};
   double previous = 1;
-  for (const auto& [global, bound] : {std::pair{0.1, 0.010}, std::pair{0.05, 0.005}}) {
+  for (const auto& [global, bound] : {std::pair{0.1, 0.006}, std::pair{0.05, 0.005}}) {
     RunOptions o;
     o.indirect_mesh = global;
     const Solution sol = run(s, o);
@@ -102,10 +104,11 @@ TEST(TwoPass, StoredRadiosityAgreesWithThePathTracedReference) {
 // elements must carry the patch's power (the mean of the fine mesh's
 // direct light over each), not their centroid's sample of it. At nine
 // ceiling points against the path-traced reference (1,048,576 paths a
-// point, standard error 1.0% to 1.6%), measured: at worst 7.5% (the global
-// mesh's smearing of a source this concentrated; the one-pass solution of
-// the same fine mesh is 15% off at worst here); with centroid samples,
-// 82% too dark. Pinned at 10%.
+// point, standard error 1.0% to 1.6%), measured: at worst 9.3% with the
+// global mesh graded near the lamp (7.5% with a uniform one: the patch's
+// light smeared over the ceiling's 0.25 m fine elements, whose one-pass
+// solution is 15% off at worst here); with centroid samples, 82% too dark.
+// Pinned at 12%.
 TEST(TwoPass, ASharpPatchSmallerThanAGlobalElementLightsTheRoomWithItsPower) {
   scene::Scene s;
   const int grey = test::add_material(s, "grey", Rgb::all(0.5));
@@ -130,7 +133,7 @@ TEST(TwoPass, ASharpPatchSmallerThanAGlobalElementLightsTheRoomWithItsPower) {
     std::printf("ceiling (%.1f, %.1f): B %.5f, reference %.5f +- %.5f\n", points[k].position.x,
                 points[k].position.y, b, r, se);
     worst = std::max(worst, std::abs(b - r) / r);
-    EXPECT_LT(std::abs(b - r), 0.10 * r) << "at " << points[k].position << " (standard error " << se << ")";
+    EXPECT_LT(std::abs(b - r), 0.12 * r) << "at " << points[k].position << " (standard error " << se << ")";
   }
   std::printf("worst relative difference %.2f%%\n", 100 * worst);
 }
