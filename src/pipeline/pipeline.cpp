@@ -82,13 +82,13 @@ void for_each_part_centroid(const Vec2 (&p)[3], int k, F&& f) {
 // its face that contains it; one that straddles global elements (its
 // corners in different ones) is split into k^2 congruent parts, each given
 // by its centroid, k at least 4 and enough for parts half as long as the
-// global elements at its corners (at most 32). A sharp sun patch smaller
-// than a global element thus lights it with the patch's power, where the
-// element's centroid would see all of the patch or none of it. A global
-// element the parts cover less than half of (one smaller than the fine
-// elements about it, next to a surface) takes instead the fine elements'
-// means at its own 16 parts' centroids. One no fine element is found for
-// keeps its centroid's value (marked -1 here).
+// global elements at its corners (at most 32: with 16 parts always, 396 of
+// the 2,494 graded global elements of TwoPass.ASharpPatch* held no part's
+// centroid, kept their centroid's light, and the ceiling was 14% too
+// bright). A sharp sun patch smaller than a global element thus lights it
+// with the patch's power, where the element's centroid would see all of
+// the patch or none of it. An element no part falls in keeps its
+// centroid's value (marked -1 here).
 std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& direct,
                               const mesh::Mesh& global) {
   constexpr int kSplit = 4;       // parts to an edge of a straddling element, at least
@@ -135,27 +135,9 @@ std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& dire
       area[std::size_t(g)] += part;
     });
   }
-  const basis::Locator fine_locator(fine.mesh, fine.mesh.face_elements.size());
   std::vector<Rgb> out(global.elements.size());
-  for (std::size_t g = 0; g < out.size(); ++g) {
-    const mesh::Element& el = global.elements[g];
-    if (area[g] >= 0.5 * el.area) {
-      out[g] = sum[g] * (1.0 / area[g]);
-      continue;
-    }
-    const Vec2 p[3] = {global.vertices[std::size_t(el.v[0])].local,
-                       global.vertices[std::size_t(el.v[1])].local,
-                       global.vertices[std::size_t(el.v[2])].local};
-    Rgb own;
-    int found = 0;
-    for_each_part_centroid(p, kSplit, [&](const Vec2& c) {
-      const int e = fine_locator.locate(el.face, c).element;
-      if (e < 0) return;
-      own += fine_mean(std::size_t(e));
-      ++found;
-    });
-    out[g] = found > 0 ? own * (1.0 / found) : Rgb::all(-1);
-  }
+  for (std::size_t g = 0; g < out.size(); ++g)
+    out[g] = area[g] > 0 ? sum[g] * (1.0 / area[g]) : Rgb::all(-1);
   return out;
 }
 

@@ -273,12 +273,12 @@ MUTATIONS = [
         "test_output", "TwoPass.StoredRadiosity*",
         "the two-pass global mesh left uniform"),
     Mutation(
-        "direct-means-no-own-parts",
+        "direct-means-fixed-split",
         "src/pipeline/pipeline.cpp",
-        "    out[g] = found > 0 ? own * (1.0 / found) : Rgb::all(-1);",
-        "    out[g] = Rgb::all(-1);",
+        "    const int split = std::clamp(int(std::ceil(2 * longest / global_size)), kSplit, kMostSplit);",
+        "    const int split = kSplit;",
         "test_output", "TwoPass.ASharpPatch*",
-        "a global element the fine parts cover less than half of keeps its centroid's direct light"),
+        "fine elements straddling small global elements cut into 16 parts however small those are"),
     Mutation(
         "graded-criteria-max-size",
         "src/mesh/polygon_cdt.cpp",
