@@ -276,7 +276,7 @@ MUTATIONS = [
         "direct-means-fixed-split",
         "src/pipeline/pipeline.cpp",
         "    const int split = std::clamp(int(std::ceil(2 * longest / global_size)), kSplit, kMostSplit);",
-        "    const int split = kSplit;",
+        "    const int split = std::min(kSplit, std::clamp(int(std::ceil(2 * longest / global_size)), kSplit, kMostSplit));",
         "test_output", "TwoPass.ASharpPatch*",
         "fine elements straddling small global elements cut into 16 parts however small those are"),
     Mutation(
