@@ -8,35 +8,25 @@ lighting designer's work-plane probes. Writes x,y,z,nx,ny,nz to stdout.
 
     /usr/bin/python3 bench/scale/desk_points.py OFFICE.json [K] > points.csv
 """
-import json
-import os
 import random
 import sys
+
+from offices import office_polygons
 
 
 def main():
     scene = sys.argv[1]
     k = int(sys.argv[2]) if len(sys.argv) > 2 else 4
-    with open(scene) as f:
-        obj = os.path.join(os.path.dirname(scene), json.load(f)["obj"])
-    verts, material, tops = [], None, []
-    with open(obj) as f:
-        for line in f:
-            w = line.split()
-            if not w:
-                continue
-            if w[0] == "v":
-                verts.append(tuple(float(x) for x in w[1:4]))
-            elif w[0] == "usemtl":
-                material = w[1]
-            elif w[0] == "f" and material == "desk_top":
-                poly = [verts[int(t.split("/")[0]) - 1] for t in w[1:]]
-                a, b, c = poly[0], poly[1], poly[2]
-                u = [b[i] - a[i] for i in range(3)]
-                v = [c[i] - a[i] for i in range(3)]
-                ny = u[2] * v[0] - u[0] * v[2]
-                if ny > 0 and abs(a[1] - b[1]) < 1e-9 and abs(a[1] - c[1]) < 1e-9:
-                    tops.append(poly)
+    tops = []
+    for material, poly in office_polygons(scene):
+        if material != "desk_top":
+            continue
+        a, b, c = poly[0], poly[1], poly[2]
+        u = [b[i] - a[i] for i in range(3)]
+        v = [c[i] - a[i] for i in range(3)]
+        ny = u[2] * v[0] - u[0] * v[2]
+        if ny > 0 and abs(a[1] - b[1]) < 1e-9 and abs(a[1] - c[1]) < 1e-9:
+            tops.append(poly)
     rng = random.Random(1)
     print("x,y,z,nx,ny,nz")
     for poly in tops:

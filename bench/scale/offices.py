@@ -1,8 +1,9 @@
 """What the office studies of bench/scale share: the binary, a child's CPU
-time, and a generated office (`penumbra generate`, seed 1).
+time, a generated office (`penumbra generate`, seed 1) and its polygons.
 
 (PENUMBRA=BINARY runs another binary than build/release/src/app/penumbra.)
 """
+import json
 import os
 import resource
 import subprocess
@@ -25,3 +26,23 @@ def generate_office(folder, faces):
     subprocess.run([BIN, "generate", scene, "--faces", str(faces)], check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return scene
+
+
+def office_polygons(scene):
+    """The faces of the OBJ beside SCENE.json, in order, as (material,
+    [vertex (x, y, z), ...])."""
+    with open(scene) as f:
+        obj = os.path.join(os.path.dirname(scene), json.load(f)["obj"])
+    verts, material, out = [], None, []
+    with open(obj) as f:
+        for line in f:
+            w = line.split()
+            if not w:
+                continue
+            if w[0] == "v":
+                verts.append(tuple(float(x) for x in w[1:4]))
+            elif w[0] == "usemtl":
+                material = w[1]
+            elif w[0] == "f":
+                out.append((material, [verts[int(t.split("/")[0]) - 1] for t in w[1:]]))
+    return out

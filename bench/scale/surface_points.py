@@ -37,7 +37,7 @@ import subprocess
 import sys
 import tempfile
 
-from offices import BIN, cpu_of, generate_office
+from offices import BIN, cpu_of, generate_office, office_polygons
 
 
 def sub(a, b):
@@ -73,19 +73,8 @@ def inside(polygon, p, normal):
 
 
 def surface_points(scene, count, out):
-    obj = os.path.join(os.path.dirname(scene), json.load(open(scene))["obj"])
-    verts, faces, material = [], [], None
     emitters = {"sun", "luminaire"}
-    for line in open(obj):
-        w = line.split()
-        if not w:
-            continue
-        if w[0] == "v":
-            verts.append(tuple(float(x) for x in w[1:4]))
-        elif w[0] == "usemtl":
-            material = w[1]
-        elif w[0] == "f" and material not in emitters:
-            faces.append([verts[int(t.split("/")[0]) - 1] for t in w[1:]])
+    faces = [poly for material, poly in office_polygons(scene) if material not in emitters]
     # Newell's normal of each polygon (any winding, concave too) and its
     # fan's triangles for sampling; points the polygon does not contain
     # (a concave face's fan covers its notches) are drawn again.

@@ -92,7 +92,8 @@ Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* 
 // distance from x to the nearest other face that reaches in front of f's
 // plane (beyond 1e-9 of the scene's diameter), clamped to [smallest,
 // largest]. Faces behind the plane or in it (a box's other faces, the
-// floor's neighbours) do not count. Keeps its own face BVH.
+// floor's neighbours) do not count. Keeps its own face BVH and a
+// reference to the scene, which must outlive it.
 SizeField proximity_size(const scene::Scene& scene, double largest, double ratio, double smallest);
 
 // Default element size for a scene: its diagonal / 16.
