@@ -43,9 +43,10 @@ def main():
     for ax in axes:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()
-    # The goal's slope for reference, through the cache's first point.
-    first = min((int(r["faces"]), float(r["cpu_s"])) for r in rows if r["run"] == "gather cache")
-    axes[0].loglog([300, 3000], [first[1], first[1] * 10 ** 1.2], "k--", alpha=0.5, label="n^1.2 (goal)")
+    # The goal's slope for reference, through the cheapest smallest run.
+    first = min((int(r["faces"]), float(r["cpu_s"])) for r in rows)
+    axes[0].loglog([first[0], 10 * first[0]], [first[1], first[1] * 10 ** 1.2], "k--", alpha=0.5,
+                   label="n^1.2 (goal)")
     axes[0].legend()
     fig.suptitle("Two passes on the generated offices (discontinuity mesh, quadratic, T = 0.03)")
     fig.tight_layout()
