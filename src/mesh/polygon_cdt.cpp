@@ -102,24 +102,8 @@ class Criteria : public CGAL::Delaunay_mesh_size_criteria_2<Cdt> {
                        &c = fh->vertex(2)->point();
       const double bound =
           std::min(max_size, (*local)(Vec2((a.x() + b.x() + c.x()) / 3, (a.y() + b.y() + c.y()) / 3)));
-      const double ab = CGAL::squared_distance(a, b), bc = CGAL::squared_distance(b, c),
-                   ca = CGAL::squared_distance(c, a);
-      double longest = ab, second = bc;
-      if (second > longest) std::swap(longest, second);
-      if (ca > longest) {
-        second = longest;
-        longest = ca;
-      } else if (ca > second) {
-        second = ca;
-      }
-      q.second = longest / (bound * bound);
-      if (q.size() > 1) {
-        q.first = 1;
-        return CGAL::Mesh_2::IMPERATIVELY_BAD;
-      }
-      const double area = 2 * CGAL::area(a, b, c);
-      q.first = area * area / (longest * second);
-      return q.sine() < this->B ? CGAL::Mesh_2::BAD : CGAL::Mesh_2::NOT_BAD;
+      // CGAL's own badness, at the bound of this triangle.
+      return Size::Is_bad(this->B, bound, this->traits)(fh, q);
     }
 
    private:

@@ -113,17 +113,18 @@ std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& dire
     const Vec2 p[3] = {fine.mesh.vertices[std::size_t(el.v[0])].local,
                        fine.mesh.vertices[std::size_t(el.v[1])].local,
                        fine.mesh.vertices[std::size_t(el.v[2])].local};
-    const int g0 = containing(el.face, p[0]);
-    if (g0 >= 0 && g0 == containing(el.face, p[1]) && g0 == containing(el.face, p[2])) {
-      sum[std::size_t(g0)] += mean * el.area;
-      area[std::size_t(g0)] += el.area;
+    const int corner[3] = {containing(el.face, p[0]), containing(el.face, p[1]),
+                           containing(el.face, p[2])};
+    if (corner[0] >= 0 && corner[0] == corner[1] && corner[0] == corner[2]) {
+      sum[std::size_t(corner[0])] += mean * el.area;
+      area[std::size_t(corner[0])] += el.area;
       continue;
     }
     // Parts at most half as long as the global elements at its corners.
     double global_size = std::numeric_limits<double>::infinity(), longest = 0;
     for (int k = 0; k < 3; ++k) {
-      const int g = containing(el.face, p[k]);
-      if (g >= 0) global_size = std::min(global_size, std::sqrt(2 * global.elements[std::size_t(g)].area));
+      if (corner[k] >= 0)
+        global_size = std::min(global_size, std::sqrt(2 * global.elements[std::size_t(corner[k])].area));
       longest = std::max(longest, length(p[(k + 1) % 3] - p[k]));
     }
     const int split = std::clamp(int(std::ceil(2 * longest / global_size)), kSplit, kMostSplit);
@@ -160,8 +161,9 @@ constexpr double kGlobalSmallestFraction = 0.25;
 
 // The two-pass interreflection (RunOptions::indirect_mesh). The global
 // pass: the scene on a mesh of constant elements of at most that size,
-// graded near surfaces (kGlobalProximityRatio), every bounce, by the transport the options ask for, each element's
-// direct light the mean over it of the fine mesh's (direct_means). The
+// graded near surfaces (kGlobalProximityRatio), every bounce, by the
+// transport the options ask for, each element's direct light the mean over
+// it of the fine mesh's (direct_means). The
 // local pass: its reflected radiosity gathered once at each of this run's
 // collocation points, through a hierarchy over the global mesh as `probe`
 // gathers a solution (transport::PointGather, at the run's link tolerance:

@@ -33,8 +33,8 @@ struct RunOptions {
   // strongest reflectors too (secondary_sources.h).
   int secondary_sources = 0;
   // > 0: the interreflection in two passes (Lischinski, Tampieri and
-  // Greenberg 1993): solved on a uniform mesh of constant elements of this
-  // size, then gathered once at this run's own collocation points, with
+  // Greenberg 1993): solved on a mesh of constant elements of at most this
+  // size, graded near surfaces, then gathered once at this run's own collocation points, with
   // their exact direct light (pipeline.cpp, indirect_by_final_gather). 0:
   // solved on this run's mesh itself.
   double indirect_mesh = 0;
@@ -57,13 +57,13 @@ struct Timings {
 };
 
 // The global pass of a two-pass solve (RunOptions::indirect_mesh): the
-// uniform solution's size and cost, and the final gather's.
+// global solution's size and cost, and the final gather's.
 struct IndirectPass {
-  int unknowns = 0;          // elements of the uniform mesh
+  int unknowns = 0;          // elements of the global mesh
   int iterations = 0;        // its solver's sweeps
   std::uint64_t matrix_rays = 0;
   transport::HierarchyStats hierarchy;
-  double seconds_solve = 0;   // the whole uniform solve
+  double seconds_solve = 0;   // the whole global solve
   double seconds_gather = 0;  // the gather at this run's collocation points
   std::size_t gathers = 0;    // points gathered (the rest interpolated)
   int gather_levels = 0;      // lattices of the gather cache
