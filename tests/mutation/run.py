@@ -283,7 +283,7 @@ MUTATIONS = [
         "graded-criteria-max-size",
         "src/mesh/polygon_cdt.cpp",
         "          std::min(max_size, (*local)(Vec2((a.x() + b.x() + c.x()) / 3, (a.y() + b.y() + c.y()) / 3)));",
-        "          max_size;",
+        "          std::min(max_size, max_size + 0 * (a.x() + b.x() + c.x()));",
         "test_mesh", "GradedMesh.*",
         "the mesher ignores the local size field"),
     Mutation(
