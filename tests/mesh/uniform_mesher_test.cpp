@@ -421,6 +421,22 @@ TEST(UniformMesh, DifferentObjectsNeedNotConformButStillMesh) {
   check_bounds(s, m, 0.3);
 }
 
+// The same mesh to the bit: vertices (world and frame positions, faces)
+// and elements (corners, edge degrees), in the same order.
+void expect_same_mesh(const Mesh& a, const Mesh& b) {
+  ASSERT_EQ(a.vertices.size(), b.vertices.size());
+  ASSERT_EQ(a.elements.size(), b.elements.size());
+  for (std::size_t i = 0; i < a.vertices.size(); ++i) {
+    EXPECT_EQ(a.vertices[i].position, b.vertices[i].position);
+    EXPECT_EQ(a.vertices[i].local, b.vertices[i].local);
+    EXPECT_EQ(a.vertices[i].face, b.vertices[i].face);
+  }
+  for (std::size_t i = 0; i < a.elements.size(); ++i) {
+    EXPECT_EQ(a.elements[i].v, b.elements[i].v);
+    EXPECT_EQ(a.elements[i].edge_degree, b.elements[i].edge_degree);
+  }
+}
+
 TEST(UniformMesh, DeterministicAndIndependentOfThreadCount) {
   std::vector<std::vector<Vec3>> faces = cube_faces();
   for (auto& f : faces) f = moved(f, fixed_motion(3));
@@ -433,19 +449,8 @@ TEST(UniformMesh, DeterministicAndIndependentOfThreadCount) {
     b = uniform_mesh(s, 0.07);
   }
   const Mesh c = uniform_mesh(s, 0.07);
-  for (const Mesh* o : std::vector<const Mesh*>{&b, &c}) {
-    ASSERT_EQ(a.vertices.size(), o->vertices.size());
-    ASSERT_EQ(a.elements.size(), o->elements.size());
-    for (std::size_t i = 0; i < a.vertices.size(); ++i) {
-      EXPECT_EQ(a.vertices[i].position, o->vertices[i].position);
-      EXPECT_EQ(a.vertices[i].local, o->vertices[i].local);
-      EXPECT_EQ(a.vertices[i].face, o->vertices[i].face);
-    }
-    for (std::size_t i = 0; i < a.elements.size(); ++i) {
-      EXPECT_EQ(a.elements[i].v, o->elements[i].v);
-      EXPECT_EQ(a.elements[i].edge_degree, o->elements[i].edge_degree);
-    }
-  }
+  expect_same_mesh(a, b);
+  expect_same_mesh(a, c);
 }
 
 // A size field that is the mesher's max_edge everywhere takes the graded
@@ -458,10 +463,7 @@ TEST(GradedMesh, AFieldOfMaxEdgeEverywhereGivesTheUniformMesh) {
   const Scene s = test::scene_of_polygons(faces, {0, 0, 0, 0, 0, 0, 1});
   const Mesh a = uniform_mesh(s, 0.07);
   const Mesh b = uniform_mesh(s, 0.07, nullptr, [](int, const Vec3&) { return 0.07; });
-  ASSERT_EQ(a.vertices.size(), b.vertices.size());
-  ASSERT_EQ(a.elements.size(), b.elements.size());
-  for (std::size_t i = 0; i < a.vertices.size(); ++i) EXPECT_EQ(a.vertices[i].position, b.vertices[i].position);
-  for (std::size_t i = 0; i < a.elements.size(); ++i) EXPECT_EQ(a.elements[i].v, b.elements[i].v);
+  expect_same_mesh(a, b);
 }
 
 // Elements graded towards a point: every element's longest edge is at most
