@@ -103,6 +103,10 @@ struct CriticalStats {
   // Of the culled: pairs the power bound dropped a whole BVH node of at
   // once (out of the light's reach, not looked at one by one).
   std::uint64_t out_of_reach_pairs = 0;
+  // Not in culled_pairs: pairs the power bound would drop, kept as a face
+  // sharing a vertex with a kept face of its object (the outline of the
+  // kept face's shadow, docs/significance.md).
+  std::uint64_t outline_pairs = 0;
   std::uint64_t hidden_pairs = 0;     // dropped: one face hides the occluder from the whole light
   // Faces whose bounds passed a wedge's spatial query and were intersected
   // with its plane, summed over wedges (face_visits / wedges is the cost of

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <iterator>
 #include <vector>
 
 #include "discontinuity/critical_internal.h"
@@ -65,6 +66,48 @@ std::size_t drop_hidden_faces(const Context& ctx, int emitter, const std::vector
   return before - kept.size();
 }
 
+// Adds to `kept` (ascending, the faces that passed both significance
+// tests) the faces that share a welded vertex with one of them and that
+// only the power bound dropped (looked at one by one, or out of reach):
+// those `in_front` accepts and `peak_keeps` keeps. The power bound is per
+// face, but the edges of a face bound the shadow of the whole solid it is
+// part of: the short vertical edges of a laptop lying in the sun are the
+// edges of its thin sides, and they close the outline of the shadow its
+// top casts, across which the light jumps by the sun's whole share. So the
+// faces around a kept face are kept with it, one ring deep: a kept face's
+// shadow outline is drawn whole (docs/significance.md, "The outline of a
+// kept shadow"). `power_dropped` (ascending) are the faces the power bound
+// dropped one by one, for the counts: each face added is taken off
+// `culled_pairs` and off `power_culled_pairs` or `out_of_reach_pairs`, and
+// counted in `outline_pairs`.
+template <class InFront, class PeakKeeps>
+void keep_outlines(const Context& ctx, int light_face, const std::vector<int>& power_dropped,
+                   InFront&& in_front, PeakKeeps&& peak_keeps, std::vector<int>& kept,
+                   CriticalStats& stats) {
+  std::vector<int> ring;
+  for (const int f : kept)
+    for (const int v : ctx.topology.face_vertices[std::size_t(f)])
+      for (const int g : ctx.topology.vertices[std::size_t(v)].faces) ring.push_back(g);
+  std::sort(ring.begin(), ring.end());
+  ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+  std::vector<int> added;
+  for (const int g : ring) {
+    if (g == light_face || std::binary_search(kept.begin(), kept.end(), g)) continue;
+    if (!in_front(g) || !peak_keeps(g)) continue;
+    added.push_back(g);
+    --stats.culled_pairs;
+    ++stats.outline_pairs;
+    if (std::binary_search(power_dropped.begin(), power_dropped.end(), g))
+      --stats.power_culled_pairs;
+    else
+      --stats.out_of_reach_pairs;
+  }
+  std::vector<int> merged;
+  merged.reserve(kept.size() + added.size());
+  std::merge(kept.begin(), kept.end(), added.begin(), added.end(), std::back_inserter(merged));
+  kept = std::move(merged);
+}
+
 }  // namespace
 
 std::vector<int> emitter_occluders(const Context& ctx, int e, const CriticalOptions& options,
@@ -96,22 +139,27 @@ std::vector<int> emitter_occluders(const Context& ctx, int e, const CriticalOpti
   stats.culled_pairs += beyond;
   stats.out_of_reach_pairs += beyond;
   std::sort(candidates.begin(), candidates.end());
-  std::vector<int> kept;
+  auto peak_keeps = [&](int f) {
+    return !(threshold > 0) || !(emitter_pair_bound(scene, e, f) < threshold * reference);
+  };
+  std::vector<int> kept, power_dropped;
   for (int f : candidates) {
     if (f == e) continue;
     if (!in_front(f)) continue;
     ++stats.candidate_pairs;
-    if (threshold > 0 && emitter_pair_bound(scene, e, f) < threshold * reference) {
+    if (!peak_keeps(f)) {
       ++stats.culled_pairs;
       continue;
     }
     if (threshold > 0 && emitter_power_bound(scene, e, f) < threshold * reference * patch) {
       ++stats.culled_pairs;
       ++stats.power_culled_pairs;
+      power_dropped.push_back(f);
       continue;
     }
     kept.push_back(f);
   }
+  if (limit > 0) keep_outlines(ctx, e, power_dropped, in_front, peak_keeps, kept, stats);
   if (options.hidden_culls) stats.hidden_pairs += drop_hidden_faces(ctx, e, emitter.vertices, kept);
   return kept;
 }
@@ -137,20 +185,25 @@ std::vector<int> point_light_occluders(const Context& ctx, int light,
   stats.culled_pairs += beyond;
   stats.out_of_reach_pairs += beyond;
   std::sort(faces.begin(), faces.end());
-  std::vector<int> kept;
+  auto peak_keeps = [&](int f) {
+    return !(threshold > 0) || !(point_light_pair_bound(scene, x, f) < threshold * reference);
+  };
+  std::vector<int> kept, power_dropped;
   for (const int f : faces) {
     ++stats.candidate_pairs;
-    if (threshold > 0 && point_light_pair_bound(scene, x, int(f)) < threshold * reference) {
+    if (!peak_keeps(f)) {
       ++stats.culled_pairs;
       continue;
     }
     if (threshold > 0 && point_light_power_bound(scene, x, int(f)) < threshold * reference * patch) {
       ++stats.culled_pairs;
       ++stats.power_culled_pairs;
+      power_dropped.push_back(f);
       continue;
     }
     kept.push_back(int(f));
   }
+  if (limit > 0) keep_outlines(ctx, -1, power_dropped, [](int) { return true; }, peak_keeps, kept, stats);
   if (options.hidden_culls) stats.hidden_pairs += drop_hidden_faces(ctx, -1, {x}, kept);
   return kept;
 }

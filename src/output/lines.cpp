@@ -28,6 +28,9 @@ std::string lines_json(const scene::Scene& scene,
                           {"degree", c.degree},
                           {"emitter", emitter},
                           {"kind", discontinuity::curve_kind_name(c.kind)}};
+    if (c.kind == discontinuity::CurveKind::kEV || c.kind == discontinuity::CurveKind::kVE ||
+        c.kind == discontinuity::CurveKind::kPlane)
+      seg["occluder"] = c.occluder;  // the face whose edge, vertex or plane casts it
     if (c.kind == discontinuity::CurveKind::kEEE) {
       seg["emitter_edge"] = c.emitter_edge;
       seg["occluder_edges"] = {{c.occluder, c.edge}, {c.occluder2, c.edge2}};

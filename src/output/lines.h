@@ -19,7 +19,9 @@ namespace penumbra::output {
 //   "occluder_edges": [[F, K], [F, K]], "degree": 2, "bound": B,
 //   "points": [[x,y,z], ...]}]}; face and emitter are indices in
 // Scene::faces (a point light is emitter -1 - its index; a contact segment,
-// which no light made, has emitter null). An EEE segment also carries
+// which no light made, has emitter null). A VE, EV or plane segment also
+// carries occluder, the face whose vertex, edge or plane casts it. An EEE
+// segment also carries
 // emitter_edge, occluder_edges (face, edge: a, then b) and curve; each
 // polyline of eee_curves is the chain of its curve's segments, within
 // `bound` metres of the exact conic at its chords' parameter midpoints

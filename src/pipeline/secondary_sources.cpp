@@ -87,6 +87,7 @@ std::vector<discontinuity::CriticalSegment> secondary_segments(
     stats->culled_pairs += pass.culled_pairs;
     stats->power_culled_pairs += pass.power_culled_pairs;
     stats->out_of_reach_pairs += pass.out_of_reach_pairs;
+    stats->outline_pairs += pass.outline_pairs;
     stats->hidden_pairs += pass.hidden_pairs;
     stats->face_visits += pass.face_visits;
     stats->seconds += pass.seconds;

@@ -301,6 +301,13 @@ MUTATIONS = [
         "test_transport", "Significance.*",
         "the significance's power bound two times too small: shadows holding more than T of an element dropped"),
     Mutation(
+        "outline-ring-empty",
+        "src/discontinuity/critical_culling.cpp",
+        "      for (const int g : ctx.topology.vertices[std::size_t(v)].faces) ring.push_back(g);",
+        "      for (const int g : ctx.topology.vertices[std::size_t(v)].faces) ring.push_back(f + 0 * g);",
+        "test_transport", "Significance.*",
+        "the power bound drops the faces around a kept face: the outline of its solid's shadow goes"),
+    Mutation(
         "group-reach-unbounded",
         "src/transport/receiver_groups.cpp",
         "      g.radius <= kGroupReach * ratio(b) * distance)",

@@ -9,7 +9,9 @@
 #include <sstream>
 
 #include "geometry/lambert.h"
+#include "discontinuity/critical.h"
 #include "output/image.h"
+#include "output/lines.h"
 #include "output/ply.h"
 #include "output/probe.h"
 #include "output/solution_io.h"
@@ -60,6 +62,43 @@ TEST(Ply, HeaderCountsMatchBody) {
     for (const auto& e : fs::directory_iterator(dir))  // no temporary left behind
       EXPECT_EQ(e.path().extension(), ".ply") << e.path();
   }
+}
+
+// lines.json names the face that casts each VE, EV and plane segment. For
+// EV segments that is checked by the geometry: the segment lies in the
+// wedge's plane, through the emitter vertex and the named face's edge
+// (1e-9 of the plane's unit normal times lengths of order 1: rounding).
+TEST(LinesJson, EachWedgeSegmentNamesTheFaceThatCastsIt) {
+  scene::Scene s;
+  const int grey = test::add_material(s, "grey", Rgb::all(0.5));
+  const int lamp = test::add_material(s, "lamp", Rgb::all(0), Rgb::all(10));
+  test::add_rect_z(s, -1, 1, -1, 1, 0, true, grey, 0);
+  const int light = test::add_rect_z(s, -0.1, 0.1, -0.1, 0.1, 1, false, lamp, 1);
+  test::add_box(s, {-0.2, -0.1, 0.3}, {0.1, 0.2, 0.5}, false, grey, 2);
+  const auto segments = discontinuity::critical_segments(s, discontinuity::CriticalOptions{});
+  const nlohmann::json j = nlohmann::json::parse(output::lines_json(s, segments));
+  ASSERT_EQ(j["segments"].size(), segments.size());
+  int ev = 0;
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const auto& c = segments[i];
+    const auto& js = j["segments"][i];
+    const bool wedge = c.kind == discontinuity::CurveKind::kEV || c.kind == discontinuity::CurveKind::kVE ||
+                       c.kind == discontinuity::CurveKind::kPlane;
+    ASSERT_EQ(js.contains("occluder"), wedge) << i;
+    if (!wedge) continue;
+    EXPECT_EQ(js["occluder"].get<int>(), c.occluder);
+    if (c.kind != discontinuity::CurveKind::kEV) continue;
+    ++ev;
+    const scene::Face& o = s.faces[std::size_t(c.occluder)];
+    const Vec3 v = s.faces[std::size_t(light)].vertices[std::size_t(c.vertex)];
+    const Vec3 e0 = o.vertices[std::size_t(c.edge)], e1 = o.vertices[(std::size_t(c.edge) + 1) % o.vertices.size()];
+    const Vec3 n = normalize(cross(e0 - v, e1 - v));
+    for (const char* end : {"a", "b"}) {
+      const Vec3 p{js[end][0].get<double>(), js[end][1].get<double>(), js[end][2].get<double>()};
+      EXPECT_NEAR(dot(p - v, n), 0, 1e-9) << "segment " << i << " end " << end;
+    }
+  }
+  EXPECT_GT(ev, 4);
 }
 
 TEST(Probe, FindsFacesAndRejectsPointsOnNone) {

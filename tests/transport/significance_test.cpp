@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "discontinuity/critical.h"
+#include "discontinuity/significance.h"
 #include "geometry/lambert.h"
 #include "support/scenes.h"
 #include "transport/exact_direct.h"
@@ -222,6 +223,94 @@ TEST(Significance, ADroppedShadowHoldsLessLightThanTheThresholdOfAnElement) {
   EXPECT_GE(dropped, 3);
   EXPECT_GE(kept, 2);
   EXPECT_GT(closest, 0.5);
+}
+
+// The outline of a kept shadow (docs/significance.md): a thin box lying on
+// the floor under a light, like a laptop in the sun. Its top is kept by the
+// power bound, its four sides alone would be dropped (asserted from the
+// bounds themselves), yet the box's vertical edges, each shared by two
+// sides, bound the top's shadow: across the line from such an edge's foot
+// the floor goes from the light's full share to nothing. So each vertical
+// silhouette edge must cast its shadow line whole, from its foot to the
+// projection of its top corner from the light (from an emitter vertex, for
+// a polygon emitter), placed by construction (1e-9 m: the ends are
+// computed in double precision from coordinates of order 1). With the
+// sides dropped the lines are missing and the floor's elements straddle
+// the shadow's corners. For a point light and for a 0.1 m square emitter
+// at the same place.
+TEST(Significance, AKeptFaceKeepsTheOutlineOfItsSolidsShadow) {
+  const double threshold = 0.03, h = 1.0;
+  const Vec3 light{0.5, 0.3, 1.0};
+  for (const bool point : {true, false}) {
+    SCOPED_TRACE(point ? "point light" : "polygon emitter");
+    scene::Scene s;
+    const int grey = test::add_material(s, "grey", Rgb::all(0.5));
+    const int floor = test::add_rect_z(s, -2, 2, -2, 2, 0, true, grey, 0);
+    const Vec3 lo{-0.15, -0.1, 0}, hi{0.15, 0.1, 0.015};
+    const int first_box_face = int(s.faces.size());
+    test::add_box(s, lo, hi, false, grey, 1);
+    int emitter = -1;
+    if (point) {
+      s.point_lights.push_back({light, Rgb::all(10), "test"});
+    } else {
+      const int lamp = test::add_material(s, "lamp", Rgb::all(0), Rgb::all(kExitance));
+      emitter = test::add_rect_z(s, light.x - 0.05, light.x + 0.05, light.y - 0.05, light.y + 0.05,
+                                 light.z, false, lamp, 2);
+    }
+    int top = -1;
+    std::vector<int> sides;
+    for (int f = first_box_face; f < first_box_face + 6; ++f) {
+      const Vec3 n = s.faces[std::size_t(f)].normal;
+      if (n.z > 0.5) top = f;
+      if (std::abs(n.z) < 0.5) sides.push_back(f);
+    }
+    ASSERT_GE(top, 0);
+    ASSERT_EQ(sides.size(), 4u);
+    // The premise: the power bound keeps the top and would drop every
+    // side, which the peak bound keeps.
+    const double reference = point ? discontinuity::point_light_reference(s, light)
+                                   : discontinuity::emitter_reference_factor(s, emitter);
+    auto power = [&](int f) {
+      return point ? discontinuity::point_light_power_bound(s, light, f)
+                   : discontinuity::emitter_power_bound(s, emitter, f);
+    };
+    auto peak = [&](int f) {
+      return point ? discontinuity::point_light_pair_bound(s, light, f)
+                   : discontinuity::emitter_pair_bound(s, emitter, f);
+    };
+    EXPECT_GE(power(top), threshold * reference * h * h);
+    for (const int f : sides) {
+      EXPECT_LT(power(f), threshold * reference * h * h) << "side " << f;
+      EXPECT_GE(peak(f), threshold * reference) << "side " << f;
+    }
+    discontinuity::CriticalOptions options;
+    options.significance = threshold;
+    options.element_size = h;
+    discontinuity::CriticalStats stats;
+    const auto segments = discontinuity::critical_segments(s, options, &stats);
+    EXPECT_EQ(stats.outline_pairs, 4u);  // the four sides
+    // The apexes: the light, or the emitter's vertices.
+    std::vector<Vec3> apexes{light};
+    if (!point) apexes = s.faces[std::size_t(emitter)].vertices;
+    // The vertical edges the light sees on one side only (from (0.5, 0.3)
+    // and all around it): at the corners (0.15, -0.1) and (-0.15, 0.1).
+    const auto& fr = s.faces[std::size_t(floor)].frame;
+    for (const Vec3 foot : {Vec3{0.15, -0.1, 0}, Vec3{-0.15, 0.1, 0}}) {
+      const Vec3 tip = foot + Vec3{0, 0, hi.z};
+      int hits = 0;
+      for (const Vec3& v : apexes) {
+        const Vec3 shadow = v + (tip - v) * (v.z / (v.z - tip.z));
+        for (const auto& c : segments) {
+          if (c.face != floor || c.kind != discontinuity::CurveKind::kEV) continue;
+          const Vec3 a = fr.to_world(c.a), b = fr.to_world(c.b);
+          hits += (length(a - foot) < 1e-9 && length(b - shadow) < 1e-9) ||
+                  (length(b - foot) < 1e-9 && length(a - shadow) < 1e-9);
+        }
+      }
+      // Every apex sees this edge as a silhouette: one line from each.
+      EXPECT_EQ(hits, int(apexes.size())) << "shadow lines from the foot " << foot.x << ", " << foot.y;
+    }
+  }
 }
 
 // Without an element size the power bound is off: the pairs above are kept.
