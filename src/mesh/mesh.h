@@ -88,6 +88,16 @@ using SizeField = std::function<double(int face, const Vec3& x)>;
 Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* stats,
                   const SizeField& size);
 
+// The same with constraint segments (each on its `face`, `a` and `b` in the
+// face's frame; any kind): every segment lies on element edges, marked
+// degree 0. An end within 1e-6 of its face's diameter of the boundary is
+// put on it, and a point put on an edge is a vertex of every face of the
+// object that shares the edge (the meshes still conform). Two passes give
+// the contact segments, so that no global element straddles where a solid
+// stands on a face.
+Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* stats,
+                  const SizeField& size, const std::vector<discontinuity::CriticalSegment>& constraints);
+
 // A size field graded by proximity: at x on face f, `ratio` times the
 // distance from x to the nearest other face that reaches in front of f's
 // plane (beyond 1e-9 of the scene's diameter), clamped to [smallest,

@@ -80,6 +80,29 @@ namespace {
 // pieces got small enough for CGAL's own assertion (n == zone.fh,
 // Refine_edges.h: a rounded midpoint outside both faces of its edge) to fail.
 constexpr int kSplittingRounds = 3;
+
+// A constraint's end within this fraction of its face's diameter of a
+// corner or an edge is put on it (uniform_mesh's constraints): contact
+// segments end on a face's boundary to within the contact tolerance, 1e-6
+// of the scene (discontinuity/contact.h); an end left that close inside
+// would make Delaunay refinement crowd points into the gap.
+constexpr double kConstraintSnap = 1e-6;
+
+// For a face with constraints: refinement that works makes no edge far
+// below the uniform mesher's tolerance (1e-9 of the scene); the guard
+// refuses one under this many of it (cdt.h, min_edge_length).
+constexpr double kRunawayEdge = 1e-3;
+
+// The Steiner points refinement of a face with constraints may add (cdt.h,
+// max_steiner_points): what a size field down to a fifth of max_edge would
+// ask over the face's area, twenty times over, and a hundred per input
+// point, far fewer than the millions a runaway would add.
+std::size_t constraint_steiner_budget(const CdtInput& in) {
+  std::size_t points = in.outer.size() + in.interior_points.size();
+  for (const std::vector<Vec2>& pts : in.edge_points) points += pts.size();
+  const double area = std::abs(signed_area(in.outer));
+  return 1000 + 100 * points + std::size_t(20 * 25 * area / (in.max_edge * in.max_edge));
+}
 constexpr int kMaxRounds = 8;
 
 // Boundary pieces are at most kPieceLength * max_edge long (cdt.h), so that
@@ -121,8 +144,21 @@ struct EdgePoint {
   double t;  // along the edge, for ordering
 };
 
+// An end of a constraint segment of a face (uniform_mesh's `constraints`):
+// a corner, a point on an edge (also one of the edge's points, so that the
+// faces sharing the edge have it too), or a point inside.
+struct ConstraintEnd {
+  int corner = -1;  // corner k
+  int edge = -1;    // on edge k (not a corner)
+  Vec3 world;       // with edge: the point given to the edge
+  Vec2 local;       // inside: the point in the face's frame
+};
+
 struct FaceState {
   std::vector<std::vector<EdgePoint>> edge_points;  // per edge, ordered by t
+  // Constraint segments (pairs of ends) and their ends.
+  std::vector<ConstraintEnd> constraint_ends;
+  std::vector<std::array<int, 2>> constraint_segments;
   std::vector<int> neighbors;  // faces of the same object whose boxes touch this one's
   CdtMesh cdt;
   bool dirty = true;           // gained points since it was last meshed
@@ -131,15 +167,17 @@ struct FaceState {
 
 class UniformMesher {
  public:
-  UniformMesher(const scene::Scene& scene, double max_edge, const SizeField* size = nullptr)
+  UniformMesher(const scene::Scene& scene, double max_edge, const SizeField* size = nullptr,
+                const std::vector<discontinuity::CriticalSegment>* constraints = nullptr)
       : scene(scene), max_edge(max_edge), size(size), tol(1e-9 * scene.diameter()),
-        state(scene.faces.size()) {}
+        state(scene.faces.size()), constraints(constraints) {}
 
   UniformMeshStats stats;
 
   // Steps 1 and 2 of the file comment, for every face.
   void split_boundaries() {
     find_neighbors();
+    if (constraints) place_constraints();
     for (std::size_t f = 0; f < state.size(); ++f) split_edges(int(f));
   }
 
@@ -191,6 +229,7 @@ class UniformMesher {
   const SizeField* size;  // optional local bound (mesh.h, SizeField)
   const double tol;  // "on an edge" and "the same point", in metres
   std::vector<FaceState> state;
+  const std::vector<discontinuity::CriticalSegment>* constraints;  // optional
 
   const Vec3& corner(int f, int k) const {
     const auto& v = scene.faces[f].vertices;
@@ -294,6 +333,80 @@ class UniformMesher {
     }
   }
 
+  // The constraint segments, per face: each end snapped to a corner or an
+  // edge within kConstraintSnap of the face's diameter (an edge's point is
+  // given to the faces of the object that share the edge, as a T-junction
+  // is), each segment cut into pieces at most kPieceLength * max_edge long
+  // (the pieces stay whole when a face is meshed without splitting its
+  // constraints, step 4), pieces shorter than the snap distance dropped.
+  void place_constraints() {
+    for (const discontinuity::CriticalSegment& c : *constraints) {
+      if (c.face < 0 || c.face >= int(state.size())) continue;
+      const int f = c.face;
+      const scene::Face& face = scene.faces[std::size_t(f)];
+      const double snap = kConstraintSnap * face_diameter(face);
+      if (!(length(c.b - c.a) > snap)) continue;
+      const int n = int(face.vertices.size());
+      auto end_at = [&](const Vec2& q) {
+        ConstraintEnd e;
+        for (int k = 0; k < n; ++k)
+          if (length(face.local[std::size_t(k)] - q) <= snap) {
+            e.corner = k;
+            return e;
+          }
+        for (int k = 0; k < n; ++k) {
+          const Vec2 a = face.local[std::size_t(k)], b = face.local[std::size_t((k + 1) % n)];
+          const Vec2 ab = b - a;
+          const double t = std::clamp(dot(q - a, ab) / dot(ab, ab), 0.0, 1.0);
+          if (length(a + ab * t - q) <= snap) {
+            e.edge = k;
+            e.world = boundary_point_world(face, k, a + ab * t);
+            return e;
+          }
+        }
+        e.local = q;
+        return e;
+      };
+      FaceState& st = state[std::size_t(f)];
+      const int pieces = std::max(1, int(std::ceil(length(c.b - c.a) / (kPieceLength * max_edge))));
+      int previous = -1;
+      for (int i = 0; i <= pieces; ++i) {
+        const Vec2 q = c.a + (c.b - c.a) * (double(i) / pieces);
+        ConstraintEnd e = (i == 0 || i == pieces) ? end_at(q) : ConstraintEnd{};
+        if (i > 0 && i < pieces) e.local = q;
+        // One end for points within the snap distance: the corners of a
+        // solid's footprint come from its sides' segments apart, and differ
+        // by rounding (two points 1e-17 apart made CGAL's refinement crash).
+        int id = -1;
+        if (e.corner < 0 && e.edge < 0)
+          for (std::size_t j = 0; j < st.constraint_ends.size() && id < 0; ++j) {
+            const ConstraintEnd& o = st.constraint_ends[j];
+            if (o.corner < 0 && o.edge < 0 && length(o.local - e.local) <= snap) id = int(j);
+          }
+        if (id < 0) {
+          st.constraint_ends.push_back(e);
+          id = int(st.constraint_ends.size()) - 1;
+        }
+        if (e.edge >= 0) {
+          add_point(f, e.edge, e.world);
+          for (int g : st.neighbors)
+            for (std::size_t j = 0; j < scene.faces[std::size_t(g)].vertices.size(); ++j)
+              if (on_edge(e.world, g, int(j))) add_point(g, int(j), e.world);
+        }
+        if (previous >= 0 && previous != id) st.constraint_segments.push_back({previous, id});
+        previous = id;
+      }
+    }
+  }
+
+  // The largest distance between two corners of a face.
+  static double face_diameter(const scene::Face& face) {
+    double d = 0;
+    for (const Vec2& a : face.local)
+      for (const Vec2& b : face.local) d = std::max(d, length(a - b));
+    return d;
+  }
+
   CdtMesh mesh_face(int f, bool split_boundary) const {
     const scene::Face& face = scene.faces[f];
     CdtInput in;
@@ -302,6 +415,32 @@ class UniformMesher {
     for (std::size_t k = 0; k < face.vertices.size(); ++k)
       for (const EdgePoint& e : state[f].edge_points[k])
         in.edge_points[k].push_back(face.frame.to_local(e.world));
+    // The constraints: an end on an edge is that edge's point at its
+    // position (the nearest, within tol: add_point kept one within tol).
+    const FaceState& st = state[f];
+    if (!st.constraint_segments.empty()) {
+      std::vector<int> number(st.constraint_ends.size(), -1);
+      const int interior_base = first_edge_point_number(in, int(face.vertices.size()));
+      for (std::size_t i = 0; i < st.constraint_ends.size(); ++i) {
+        const ConstraintEnd& e = st.constraint_ends[i];
+        if (e.corner >= 0) {
+          number[i] = e.corner;
+        } else if (e.edge >= 0) {
+          const auto& pts = st.edge_points[std::size_t(e.edge)];
+          std::size_t best = 0;
+          for (std::size_t j = 1; j < pts.size(); ++j)
+            if (length(pts[j].world - e.world) < length(pts[best].world - e.world)) best = j;
+          PENUMBRA_CHECK(!pts.empty() && length(pts[best].world - e.world) <= tol);
+          number[i] = first_edge_point_number(in, e.edge) + int(best);
+        } else {
+          number[i] = interior_base + int(in.interior_points.size());
+          in.interior_points.push_back(e.local);
+        }
+      }
+      for (const auto& sg : st.constraint_segments)
+        if (number[std::size_t(sg[0])] != number[std::size_t(sg[1])])
+          in.segments.push_back({number[std::size_t(sg[0])], number[std::size_t(sg[1])]});
+    }
     in.max_edge = max_edge;
     if (size != nullptr && *size)
       in.size = [this, f, &face](const Vec2& p) { return (*size)(f, face.frame.to_world(p)); };
@@ -314,6 +453,22 @@ class UniformMesher {
     // leaves the tip, a thin part, unrefined for angle and refines it for
     // size only, as the discontinuity mesher does for thin strips.
     if (smallest_corner_degrees(face.local) < kSliverCornerDegrees) return refine_outside_thin_parts(in);
+    if (in.segments.empty()) return mesh_polygon(in);
+    // Constraints inside (contact segments: close together where solids
+    // stand side by side) can make Ruppert's refinement run towards
+    // rounding, where CGAL corrupts its triangulation (polygon_cdt.cpp,
+    // RefinementGuard): refined under a Steiner budget and the guard, and
+    // meshed again without splitting constraints if it stops (their pieces
+    // are short enough for the size bound, place_constraints).
+    if (split_boundary) {
+      in.max_steiner_points = constraint_steiner_budget(in);
+      in.min_edge_length = kRunawayEdge * tol;
+      CdtMesh cdt = mesh_polygon(in);
+      if (!cdt.refinement_stopped && cdt.size_bound_met) return cdt;
+      in.split_constraints = false;
+      in.max_steiner_points = 0;
+      in.min_edge_length = 0;
+    }
     return mesh_polygon(in);
   }
 
@@ -349,8 +504,10 @@ class UniformMesher {
         Vec3 p;
         if (v.input >= 0 && v.input < n)
           p = face.vertices[v.input];
-        else if (v.input >= n)
+        else if (v.input >= n && v.input < n + int(edge_world.size()))
           p = edge_world[v.input - n];
+        else if (v.input >= n)
+          p = face.frame.to_world(v.p);  // a constraint's point inside the face
         else if (v.outer_edge >= 0)
           p = boundary_steiner_world(int(f), v.outer_edge, v.p);
         else
@@ -362,7 +519,7 @@ class UniformMesher {
         e.face = int(f);
         for (int k = 0; k < 3; ++k) {
           e.v[k] = base + t.v[k];
-          e.edge_degree[k] = t.outer_edge[k] >= 0 ? kBoundary : kNoCurve;
+          e.edge_degree[k] = t.outer_edge[k] >= 0 ? kBoundary : t.segment[k] >= 0 ? 0 : kNoCurve;
         }
         mesh.elements.push_back(e);
       }
@@ -395,6 +552,12 @@ Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* 
 
 Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* stats,
                   const SizeField& size) {
+  return uniform_mesh(scene, max_edge, stats, size, {});
+}
+
+Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* stats,
+                  const SizeField& size,
+                  const std::vector<discontinuity::CriticalSegment>& constraints) {
   if (!(max_edge > 0) || !std::isfinite(max_edge))
     throw OptionError("max_edge",
                       "the maximum element edge must be a positive number of metres, not " +
@@ -403,7 +566,7 @@ Mesh uniform_mesh(const scene::Scene& scene, double max_edge, UniformMeshStats* 
     PENUMBRA_CHECK_GE(face.vertices.size(), 3u);
     PENUMBRA_CHECK_EQ(face.local.size(), face.vertices.size());  // finish_face was called
   }
-  UniformMesher mesher(scene, max_edge, &size);
+  UniformMesher mesher(scene, max_edge, &size, constraints.empty() ? nullptr : &constraints);
   Mesh mesh = mesher.run();
   if (stats) *stats = mesher.stats;
   return mesh;

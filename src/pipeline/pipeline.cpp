@@ -14,6 +14,8 @@
 
 #include "basis/basis.h"
 #include "basis/mean_correction.h"
+#include "discontinuity/contact.h"
+#include "discontinuity/face_bvh.h"
 #include "pipeline/secondary_sources.h"
 #include "raytrace/ray_scene.h"
 #include "transport/exact_direct.h"
@@ -187,10 +189,21 @@ std::vector<Rgb> indirect_by_final_gather(const scene::Scene& scene, const RunOp
                                           const std::vector<Rgb>& direct, Solution& s) {
   using clock = std::chrono::steady_clock;
   auto t0 = clock::now();
+  // The contact segments constrain the global mesh: an element straddling
+  // where a solid stands on a face would average the part it buries, which
+  // no light reaches, with the part in view, and carry too little light to
+  // what stands next to it (docs/PERFORMANCE.md, "The furnace at a contact":
+  // 8.8% low at the foot of a kerb without them).
+  std::vector<discontinuity::CriticalSegment> contacts;
+  if (o.critical.contact) {
+    const discontinuity::FaceBvh bvh(scene);
+    contacts = discontinuity::contact_segments(scene, bvh, discontinuity::contact_tolerance(scene));
+  }
   const mesh::Mesh global = mesh::uniform_mesh(
       scene, o.indirect_mesh, nullptr,
       mesh::proximity_size(scene, o.indirect_mesh, kGlobalProximityRatio,
-                           kGlobalSmallestFraction * o.indirect_mesh));
+                           kGlobalSmallestFraction * o.indirect_mesh),
+      contacts);
   const int m = int(global.elements.size());
   transport::Transport g;
   if (o.transport.kind == transport::TransportKind::kHierarchical) {

@@ -456,6 +456,58 @@ TEST(UniformMesh, DeterministicAndIndependentOfThreadCount) {
 // A size field that is the mesher's max_edge everywhere takes the graded
 // criteria's own path (polygon_cdt.cpp, Criteria::Is_bad) and must give
 // CGAL's uniform mesh to the bit: the same vertices and triangles.
+// Constraint segments (two passes give the contact segments): each lies on
+// element edges marked degree 0, whole (the unique such edges along it add
+// up to its length, 1e-9: rounding of coordinates of order 1), including
+// ends that differ by rounding (a footprint's corners computed from two
+// sides, 1e-17 apart: such a pair made CGAL's refinement crash) and an end
+// on the edge the floor shares with the wall, which must then be a vertex
+// of the wall's mesh too (the meshes still conform).
+TEST(UniformMesh, ConstraintSegmentsLieOnElementEdgesAndTheMeshesStillConform) {
+  const Scene s = test::floor_and_wall();
+  const scene::Face& floor = s.faces[0];
+  auto seg = [&](Vec3 a, Vec3 b) {
+    discontinuity::CriticalSegment c;
+    c.face = 0;
+    c.kind = discontinuity::CurveKind::kContact;
+    c.degree = 0;
+    c.a = floor.frame.to_local(a);
+    c.b = floor.frame.to_local(b);
+    return c;
+  };
+  const double r = 1e-17;  // rounding-sized offsets of repeated corners
+  const std::vector<discontinuity::CriticalSegment> constraints{
+      seg({0.3, 0.4, 0}, {0.6, 0.4, 0}), seg({0.6 + r, 0.4, 0}, {0.6, 0.45, 0}),
+      seg({0.6, 0.45 + r, 0}, {0.3, 0.45, 0}), seg({0.3, 0.45, 0}, {0.3 + r, 0.4 + r, 0}),
+      seg({0, 0.7, 0}, {0.2, 0.7, 0})};
+  const double max_edge = 0.25;
+  const Mesh m = uniform_mesh(s, max_edge, nullptr, SizeField{}, constraints);
+  check_bounds(s, m, max_edge);
+  EXPECT_GE(check_conformity(s, m), 2 * int(std::ceil(1 / max_edge)));
+  std::set<std::pair<int, int>> marked;
+  for (const mesh::Element& e : m.elements)
+    for (int k = 0; k < 3; ++k)
+      if (e.edge_degree[std::size_t(k)] == 0)
+        marked.insert(std::minmax(e.v[std::size_t(k)], e.v[std::size_t((k + 1) % 3)]));
+  for (const auto& c : constraints) {
+    const Vec3 a = floor.frame.to_world(c.a), b = floor.frame.to_world(c.b);
+    double covered = 0;
+    for (const auto& [i, j] : marked) {
+      const Vec3 p = m.vertices[std::size_t(i)].position, q = m.vertices[std::size_t(j)].position;
+      auto on = [&](const Vec3& x) {
+        const double t = dot(x - a, b - a) / length_squared(b - a);
+        return t > -1e-9 && t < 1 + 1e-9 && length(a + (b - a) * t - x) < 1e-9;
+      };
+      if (m.vertices[std::size_t(i)].face == 0 && on(p) && on(q)) covered += length(q - p);
+    }
+    EXPECT_NEAR(covered, length(b - a), 1e-9) << "segment from " << a << " to " << b;
+  }
+  bool on_wall = false;
+  for (const mesh::Vertex& v : m.vertices)
+    on_wall = on_wall || (v.face == 1 && length(v.position - Vec3{0, 0.7, 0}) < 1e-12);
+  EXPECT_TRUE(on_wall) << "the end on the shared edge is no vertex of the wall's mesh";
+}
+
 TEST(GradedMesh, AFieldOfMaxEdgeEverywhereGivesTheUniformMesh) {
   std::vector<std::vector<Vec3>> faces = cube_faces();
   for (auto& f : faces) f = moved(f, fixed_motion(3));

@@ -301,6 +301,20 @@ MUTATIONS = [
         "test_transport", "Significance.*",
         "the significance's power bound two times too small: shadows holding more than T of an element dropped"),
     Mutation(
+        "global-mesh-ignores-contacts",
+        "src/pipeline/pipeline.cpp",
+        "  if (o.critical.contact) {",
+        "  if (o.critical.contact && contacts.empty() && false) {",
+        "test_output", "TwoPass.TheFurnaceHolds*",
+        "the global mesh of two passes straddles contacts: a buried part darkens what stands beside it"),
+    Mutation(
+        "uniform-constraints-dropped",
+        "src/mesh/uniform_mesher.cpp",
+        "    if (constraints) place_constraints();",
+        "    if (constraints && false) place_constraints();",
+        "test_mesh", "UniformMesh.Constraint*",
+        "the uniform mesher ignores its constraint segments"),
+    Mutation(
         "outline-ring-empty",
         "src/discontinuity/critical_culling.cpp",
         "      for (const int g : ctx.topology.vertices[std::size_t(v)].faces) ring.push_back(g);",

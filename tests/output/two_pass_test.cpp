@@ -52,6 +52,41 @@ TEST(TwoPass, FurnaceWithFloatingBlock) {
 
 const std::string kSource = PENUMBRA_SOURCE_DIR;
 
+// The furnace at a contact: a kerb 1 cm thick and 1.5 cm tall standing on
+// the floor of the closed room, every face rho = 0.5 and E = 1, so B = 2 at
+// every point. The global mesh follows the contact segments, so no global
+// element straddles the kerb's footprint, whose buried part no light
+// reaches. At 21 points on the kerb's side, 1 to 14 mm up, and 10 on the
+// floor in front: measured within 0.0002 of 2 on the side and 0.0015 on the
+// floor (ray noise). Pinned at 0.006 (0.3%). Without the contact segments
+// in the global mesh, 0.176 low at the side's foot (8.8%), with either
+// global mesh size (bench/scale/contact_furnace.py).
+TEST(TwoPass, TheFurnaceHoldsAtTheFootOfASolidStandingOnAFace) {
+  scene::Scene s;
+  const int glow = test::add_material(s, "glow", Rgb::all(0.5), Rgb::all(1));
+  test::add_box(s, {0, 0, 0}, {1, 1, 1}, true, glow, 0);
+  test::add_box(s, {0.3, 0.5, 0}, {0.7, 0.51, 0.015}, false, glow, 1);
+  RunOptions o;
+  o.max_edge = 0.2;
+  o.indirect_mesh = 0.2;
+  const Solution sol = run(s, o);
+  std::vector<output::ProbePoint> points;
+  for (double x : {0.35, 0.5, 0.65}) {
+    for (double z : {0.001, 0.0025, 0.005, 0.0075, 0.01, 0.0125, 0.014})
+      points.push_back({{x, 0.5, z}, {0, -1, 0}});  // the kerb's side facing -y
+    for (double d : {0.001, 0.003, 0.006})
+      points.push_back({{x, 0.5 - d, 0}, {0, 0, 1}});  // the floor in front of it
+  }
+  const auto probed = output::probe(s, sol, points);
+  double worst = 0;
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    ASSERT_GE(probed[k].face, 0) << "point " << k << " on no face";
+    worst = std::max(worst, std::abs(probed[k].radiosity[0] - 2));
+    EXPECT_NEAR(probed[k].radiosity[0], 2, 0.006) << "at " << points[k].position;
+  }
+  std::printf("furnace at a kerb, two passes: worst |B - 2| %.5f\n", worst);
+}
+
 // The stored B (as probe interpolates it from the basis) of the default
 // method (discontinuity mesh, quadratic elements) in two passes, at the 679
 // points of bench/scale/cornell_points.csv against the path-traced
