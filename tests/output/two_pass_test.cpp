@@ -56,11 +56,11 @@ const std::string kSource = PENUMBRA_SOURCE_DIR;
 // the floor of the closed room, every face rho = 0.5 and E = 1, so B = 2 at
 // every point. The global mesh follows the contact segments, so no global
 // element straddles the kerb's footprint, whose buried part no light
-// reaches. At 21 points on the kerb's side, 1 to 14 mm up, and 10 on the
-// floor in front: measured within 0.0002 of 2 on the side and 0.0015 on the
-// floor (ray noise). Pinned at 0.006 (0.3%). Without the contact segments
-// in the global mesh, 0.176 low at the side's foot (8.8%), with either
-// global mesh size (bench/scale/contact_furnace.py).
+// reaches. At 21 points on the kerb's side, 1 to 14 mm up, and 9 on the
+// floor in front, 1 to 6 mm from it: measured at worst 0.00092 from 2 (ray
+// noise). Pinned at 0.006 (0.3%). Without the contact segments in the
+// global mesh, 0.174 low at the side's foot (8.7%; 8.8% in
+// bench/scale/contact_furnace.py, with either global mesh size).
 TEST(TwoPass, TheFurnaceHoldsAtTheFootOfASolidStandingOnAFace) {
   scene::Scene s;
   const int glow = test::add_material(s, "glow", Rgb::all(0.5), Rgb::all(1));
