@@ -31,7 +31,7 @@ def slope(xs, ys):
 def main():
     rows = list(csv.DictReader(open(DATA)))
     runs = sorted({r["run"] for r in rows})
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
     for run in runs:
         pts = sorted((int(r["faces"]), float(r["cpu_s"]), float(r["peak_mb"])) for r in rows if r["run"] == run)
         n = [p[0] for p in pts]
@@ -42,12 +42,12 @@ def main():
             ax.set_ylabel(name)
     for ax in axes:
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend()
+        ax.legend(loc="upper left", fontsize=7)
     # The goal's slope for reference, through the cheapest smallest run.
     first = min((int(r["faces"]), float(r["cpu_s"])) for r in rows)
     axes[0].loglog([first[0], 10 * first[0]], [first[1], first[1] * 10 ** 1.2], "k--", alpha=0.5,
                    label="n^1.2 (goal)")
-    axes[0].legend()
+    axes[0].legend(loc="upper left", fontsize=7)
     fig.suptitle("Two passes on the generated offices (discontinuity mesh, quadratic, T = 0.03)")
     fig.tight_layout()
     out = os.path.join(ROOT, "docs", "results", "scale", "two_pass_growth.png")
