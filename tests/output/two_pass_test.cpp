@@ -19,6 +19,7 @@
 #include "output/probe.h"
 #include "support/csv.h"
 #include "support/scenes.h"
+#include "util/rng.h"
 
 namespace penumbra::pipeline {
 namespace {
@@ -85,6 +86,62 @@ TEST(TwoPass, TheFurnaceHoldsAtTheFootOfASolidStandingOnAFace) {
     EXPECT_NEAR(probed[k].radiosity[0], 2, 0.006) << "at " << points[k].position;
   }
   std::printf("furnace at a kerb, two passes: worst |B - 2| %.5f\n", worst);
+}
+
+// The same at the feet of four boxes turned by random angles (so their
+// footprints' corners come from two sides each, apart by rounding), apart
+// from each other, 1 to 5 cm tall: at the middle of each side 1 mm up, and
+// on the floor 2 mm in front of it. Measured at worst 0.0013 from 2
+// (0.07%); without the contact segments in the global mesh 0.217 (10.9%).
+// Pinned at 0.3%, as above.
+TEST(TwoPass, TheFurnaceHoldsAtTheFeetOfTurnedBoxes) {
+  scene::Scene s;
+  const int glow = test::add_material(s, "glow", Rgb::all(0.5), Rgb::all(1));
+  test::add_box(s, {0, 0, 0}, {1, 1, 1}, true, glow, 0);
+  Rng rng(3);
+  struct Placed { double x, y, r; };
+  std::vector<Placed> placed;
+  std::vector<output::ProbePoint> points;
+  while (placed.size() < 4) {
+    const double cx = 0.2 + 0.6 * rng.uniform(), cy = 0.2 + 0.6 * rng.uniform();
+    const double hx = 0.03 + 0.05 * rng.uniform(), hy = 0.005 + 0.035 * rng.uniform();
+    const double hz = 0.01 + 0.04 * rng.uniform(), a = kPi * rng.uniform();
+    const double r = std::hypot(hx, hy);
+    bool apart = true;
+    for (const Placed& p : placed) apart = apart && std::hypot(cx - p.x, cy - p.y) > r + p.r + 0.01;
+    if (!apart) continue;
+    placed.push_back({cx, cy, r});
+    const double c = std::cos(a), sn = std::sin(a);
+    auto at = [&](double x, double y, double z) { return Vec3{cx + c * x - sn * y, cy + sn * x + c * y, z}; };
+    const double sx[4] = {-1, 1, 1, -1}, sy[4] = {-1, -1, 1, 1};
+    std::vector<Vec3> foot, top;
+    for (int k = 0; k < 4; ++k) {
+      foot.push_back(at(sx[k] * hx, sy[k] * hy, 0));
+      top.push_back(at(sx[k] * hx, sy[k] * hy, hz));
+    }
+    const int object = int(placed.size());
+    test::add_face(s, top, glow, object);
+    for (int k = 0; k < 4; ++k) {
+      const Vec3 a0 = foot[std::size_t(k)], a1 = foot[std::size_t((k + 1) % 4)];
+      test::add_face(s, {a0, a1, top[std::size_t((k + 1) % 4)], top[std::size_t(k)]}, glow, object);
+      const Vec3 mid = (a0 + a1) * 0.5;
+      const Vec3 out = normalize(Vec3{(a1 - a0).y, -(a1 - a0).x, 0});  // the side faces outward
+      points.push_back({mid + Vec3{0, 0, 0.001}, out});
+      points.push_back({mid + out * 0.002, {0, 0, 1}});
+    }
+  }
+  RunOptions o;
+  o.max_edge = 0.25;
+  o.indirect_mesh = 0.25;
+  const Solution sol = run(s, o);
+  const auto probed = output::probe(s, sol, points);
+  double worst = 0;
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    ASSERT_GE(probed[k].face, 0) << "point " << k << " on no face";
+    worst = std::max(worst, std::abs(probed[k].radiosity[0] - 2));
+    EXPECT_NEAR(probed[k].radiosity[0], 2, 0.006) << "at " << points[k].position;
+  }
+  std::printf("furnace at the feet of four turned boxes, two passes: worst |B - 2| %.5f\n", worst);
 }
 
 // The stored B (as probe interpolates it from the basis) of the default
