@@ -122,6 +122,18 @@ CdtMesh mesh_polygon(const CdtInput& input);
 // Number of the first point of `edge_points[edge]` in the input numbering.
 int first_edge_point_number(const CdtInput& input, int edge);
 
+// Guarded refinement (max_steiner_points, min_edge_length), as the
+// discontinuity mesher and the uniform mesher's faces with constraints use
+// it. Refinement that works makes no edge far below the mesher's feature
+// size (its tolerance, tol); the guard refuses refinements that would make
+// one under kRunawayEdge * tol.
+constexpr double kRunawayEdge = 1e-3;
+
+// The Steiner points Delaunay refinement of `in` may add: 1000, 100 per
+// input point, and `per_square` per max_edge^2 of the polygon's area, far
+// fewer than the millions a runaway would add.
+std::size_t steiner_budget(const CdtInput& in, double per_square);
+
 // The length of the longest edge of `mesh`'s triangles (frame coordinates):
 // what CdtMesh::size_bound_met compares with max_edge.
 double longest_edge(const CdtMesh& mesh);

@@ -32,22 +32,11 @@ namespace penumbra::mesh::detail {
 
 namespace {
 
-// Refinement that works makes no edge far below the arrangement's feature
-// size (tol); the guard refuses refinements that would make one under this
-// many tol (cdt.h, min_edge_length).
-constexpr double kRunawayEdge = 1e-3;
-
-// The Steiner points Delaunay refinement may add to a face (cdt.h,
-// max_steiner_points): far more than refinement adds, which is about one per
-// max_edge^2 of area for the size bound and under one per input point in the
-// benchmark's floors (thin parts are not refined for angle), far fewer than
-// the millions a runaway would.
-std::size_t steiner_budget(const CdtInput& in) {
-  std::size_t points = in.outer.size() + in.interior_points.size();
-  for (const std::vector<Vec2>& pts : in.edge_points) points += pts.size();
-  const double area = std::abs(signed_area(in.outer));
-  return 1000 + 100 * points + std::size_t(20 * area / (in.max_edge * in.max_edge));
-}
+// The Steiner budget's points per max_edge^2 (mesh/cdt.h, steiner_budget):
+// far more than refinement adds, which is about one per max_edge^2 of area
+// for the size bound and under one per input point in the benchmark's
+// floors (thin parts are not refined for angle).
+constexpr double kSteinerPerSquare = 20;
 
 // The position of edge point `number` (cdt.h numbering).
 Vec2 edge_point(const CdtInput& in, int number) {
@@ -120,7 +109,7 @@ void FaceMesher::triangulate(const Snapshot& s, FaceResult& result) const {
   in.max_edge = max_edge;
   in.min_angle_degrees = 20;
   in.split_constraints = true;
-  in.max_steiner_points = steiner_budget(in);
+  in.max_steiner_points = steiner_budget(in, kSteinerPerSquare);
   in.min_edge_length = kRunawayEdge * tol;
   if (light)
     in.light = [this](const Vec2& p) { return light(face_index, face.frame.to_world(p)); };

@@ -215,6 +215,13 @@ int first_edge_point_number(const CdtInput& input, int edge) {
   return n;
 }
 
+std::size_t steiner_budget(const CdtInput& in, double per_square) {
+  std::size_t points = in.outer.size() + in.interior_points.size();
+  for (const std::vector<Vec2>& pts : in.edge_points) points += pts.size();
+  const double area = std::abs(signed_area(in.outer));
+  return 1000 + 100 * points + std::size_t(per_square * area / (in.max_edge * in.max_edge));
+}
+
 double longest_edge(const CdtMesh& mesh) {
   double longest = 0;
   for (const CdtTriangle& t : mesh.triangles)

@@ -88,21 +88,10 @@ constexpr int kSplittingRounds = 3;
 // would make Delaunay refinement crowd points into the gap.
 constexpr double kConstraintSnap = 1e-6;
 
-// For a face with constraints: refinement that works makes no edge far
-// below the uniform mesher's tolerance (1e-9 of the scene); the guard
-// refuses one under this many of it (cdt.h, min_edge_length).
-constexpr double kRunawayEdge = 1e-3;
-
-// The Steiner points refinement of a face with constraints may add (cdt.h,
-// max_steiner_points): what a size field down to a fifth of max_edge would
-// ask over the face's area, twenty times over, and a hundred per input
-// point, far fewer than the millions a runaway would add.
-std::size_t constraint_steiner_budget(const CdtInput& in) {
-  std::size_t points = in.outer.size() + in.interior_points.size();
-  for (const std::vector<Vec2>& pts : in.edge_points) points += pts.size();
-  const double area = std::abs(signed_area(in.outer));
-  return 1000 + 100 * points + std::size_t(20 * 25 * area / (in.max_edge * in.max_edge));
-}
+// The Steiner budget's points per max_edge^2 for a face with constraints
+// (mesh/cdt.h, steiner_budget): twenty times what a size field down to a
+// fifth of max_edge would ask over the face's area.
+constexpr double kConstraintSteinerPerSquare = 20 * 25;
 constexpr int kMaxRounds = 8;
 
 // Boundary pieces are at most kPieceLength * max_edge long (cdt.h), so that
@@ -344,7 +333,7 @@ class UniformMesher {
       if (c.face < 0 || c.face >= int(state.size())) continue;
       const int f = c.face;
       const scene::Face& face = scene.faces[std::size_t(f)];
-      const double snap = kConstraintSnap * face_diameter(face);
+      const double snap = kConstraintSnap * polygon_diameter(face.vertices);
       if (!(length(c.b - c.a) > snap)) continue;
       const int n = int(face.vertices.size());
       auto end_at = [&](const Vec2& q) {
@@ -397,14 +386,6 @@ class UniformMesher {
         previous = id;
       }
     }
-  }
-
-  // The largest distance between two corners of a face.
-  static double face_diameter(const scene::Face& face) {
-    double d = 0;
-    for (const Vec2& a : face.local)
-      for (const Vec2& b : face.local) d = std::max(d, length(a - b));
-    return d;
   }
 
   CdtMesh mesh_face(int f, bool split_boundary) const {
@@ -461,7 +442,7 @@ class UniformMesher {
     // meshed again without splitting constraints if it stops (their pieces
     // are short enough for the size bound, place_constraints).
     if (split_boundary) {
-      in.max_steiner_points = constraint_steiner_budget(in);
+      in.max_steiner_points = steiner_budget(in, kConstraintSteinerPerSquare);
       in.min_edge_length = kRunawayEdge * tol;
       CdtMesh cdt = mesh_polygon(in);
       if (!cdt.refinement_stopped && cdt.size_bound_met) return cdt;
