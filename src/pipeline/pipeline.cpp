@@ -194,8 +194,13 @@ std::vector<Rgb> indirect_by_final_gather(const scene::Scene& scene, const RunOp
   // no light reaches, with the part in view, and carry too little light to
   // what stands next to it (docs/PERFORMANCE.md, "The furnace at a contact":
   // 8.8% low at the foot of a kerb without them).
+  // A discontinuity mesh found them already (its critical curves hold
+  // them); a uniform fine mesh did not.
   std::vector<discontinuity::CriticalSegment> contacts;
-  if (o.critical.contact) {
+  if (o.critical.contact && o.mesh == "discontinuity") {
+    for (const discontinuity::CriticalSegment& c : s.critical)
+      if (c.kind == discontinuity::CurveKind::kContact) contacts.push_back(c);
+  } else if (o.critical.contact) {
     const discontinuity::FaceBvh bvh(scene);
     contacts = discontinuity::contact_segments(scene, bvh, discontinuity::contact_tolerance(scene));
   }

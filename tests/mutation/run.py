@@ -303,8 +303,8 @@ MUTATIONS = [
     Mutation(
         "global-mesh-ignores-contacts",
         "src/pipeline/pipeline.cpp",
-        "  if (o.critical.contact) {",
-        "  if (o.critical.contact && contacts.empty() && false) {",
+        "      contacts);",
+        "      std::vector<discontinuity::CriticalSegment>{});",
         "test_output", "TwoPass.TheFurnaceHolds*",
         "the global mesh of two passes straddles contacts: a buried part darkens what stands beside it"),
     Mutation(
