@@ -109,6 +109,10 @@ std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& dire
   };
   const basis::Locator locator(global, global.face_elements.size());
   auto containing = [&](int face, const Vec2& c) { return locator.locate(face, c).element; };
+  auto add = [&](int g, const Rgb& mean, double a) {
+    sum[std::size_t(g)] += mean * a;
+    area[std::size_t(g)] += a;
+  };
   for (std::size_t e = 0; e < fine.mesh.elements.size(); ++e) {
     const mesh::Element& el = fine.mesh.elements[e];
     const Rgb mean = fine_mean(e);
@@ -118,8 +122,7 @@ std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& dire
     const int corner[3] = {containing(el.face, p[0]), containing(el.face, p[1]),
                            containing(el.face, p[2])};
     if (corner[0] >= 0 && corner[0] == corner[1] && corner[0] == corner[2]) {
-      sum[std::size_t(corner[0])] += mean * el.area;
-      area[std::size_t(corner[0])] += el.area;
+      add(corner[0], mean, el.area);
       continue;
     }
     // Parts at most half as long as the global elements at its corners.
@@ -133,9 +136,7 @@ std::vector<Rgb> direct_means(const Solution& fine, const std::vector<Rgb>& dire
     const double part = el.area / (split * split);
     for_each_part_centroid(p, split, [&](const Vec2& c) {
       const int g = containing(el.face, c);
-      if (g < 0) return;
-      sum[std::size_t(g)] += mean * part;
-      area[std::size_t(g)] += part;
+      if (g >= 0) add(g, mean, part);
     });
   }
   std::vector<Rgb> out(global.elements.size());

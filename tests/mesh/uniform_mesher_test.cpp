@@ -437,11 +437,16 @@ void expect_same_mesh(const Mesh& a, const Mesh& b) {
   }
 }
 
-TEST(UniformMesh, DeterministicAndIndependentOfThreadCount) {
+// A moved cube (one object) and a moved L hexagon (another).
+Scene moved_cube_and_hexagon() {
   std::vector<std::vector<Vec3>> faces = cube_faces();
   for (auto& f : faces) f = moved(f, fixed_motion(3));
   faces.push_back(moved(kLHexagon, fixed_motion(4)));
-  const Scene s = test::scene_of_polygons(faces, {0, 0, 0, 0, 0, 0, 1});
+  return test::scene_of_polygons(faces, {0, 0, 0, 0, 0, 0, 1});
+}
+
+TEST(UniformMesh, DeterministicAndIndependentOfThreadCount) {
+  const Scene s = moved_cube_and_hexagon();
   const Mesh a = uniform_mesh(s, 0.07);
   Mesh b;
   {
@@ -509,10 +514,7 @@ TEST(UniformMesh, ConstraintSegmentsLieOnElementEdgesAndTheMeshesStillConform) {
 }
 
 TEST(GradedMesh, AFieldOfMaxEdgeEverywhereGivesTheUniformMesh) {
-  std::vector<std::vector<Vec3>> faces = cube_faces();
-  for (auto& f : faces) f = moved(f, fixed_motion(3));
-  faces.push_back(moved(kLHexagon, fixed_motion(4)));
-  const Scene s = test::scene_of_polygons(faces, {0, 0, 0, 0, 0, 0, 1});
+  const Scene s = moved_cube_and_hexagon();
   const Mesh a = uniform_mesh(s, 0.07);
   const Mesh b = uniform_mesh(s, 0.07, nullptr, [](int, const Vec3&) { return 0.07; });
   expect_same_mesh(a, b);

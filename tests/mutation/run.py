@@ -268,8 +268,8 @@ MUTATIONS = [
         "global-mesh-uniform",
         "src/pipeline/pipeline.cpp",
         "      mesh::proximity_size(scene, o.indirect_mesh, kGlobalProximityRatio,\n"
-        "                           kGlobalSmallestFraction * o.indirect_mesh));",
-        "      mesh::SizeField{});",
+        "                           kGlobalSmallestFraction * o.indirect_mesh),",
+        "      mesh::SizeField{},",
         "test_output", "TwoPass.StoredRadiosity*",
         "the two-pass global mesh left uniform"),
     Mutation(

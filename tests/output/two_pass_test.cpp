@@ -53,6 +53,20 @@ TEST(TwoPass, FurnaceWithFloatingBlock) {
 
 const std::string kSource = PENUMBRA_SOURCE_DIR;
 
+// The furnace's stored B at `points` (each on a face), within 0.006 of 2
+// (0.3%, the bound of the contact tests below); prints the worst.
+void expect_furnace_at(const scene::Scene& s, const Solution& sol,
+                       const std::vector<output::ProbePoint>& points, const char* where) {
+  const auto probed = output::probe(s, sol, points);
+  double worst = 0;
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    ASSERT_GE(probed[k].face, 0) << "point " << k << " on no face";
+    worst = std::max(worst, std::abs(probed[k].radiosity[0] - 2));
+    EXPECT_NEAR(probed[k].radiosity[0], 2, 0.006) << "at " << points[k].position;
+  }
+  std::printf("furnace %s, two passes: worst |B - 2| %.5f\n", where, worst);
+}
+
 // The furnace at a contact: a kerb 1 cm thick and 1.5 cm tall standing on
 // the floor of the closed room, every face rho = 0.5 and E = 1, so B = 2 at
 // every point. The global mesh follows the contact segments, so no global
@@ -78,14 +92,7 @@ TEST(TwoPass, TheFurnaceHoldsAtTheFootOfASolidStandingOnAFace) {
     for (double d : {0.001, 0.003, 0.006})
       points.push_back({{x, 0.5 - d, 0}, {0, 0, 1}});  // the floor in front of it
   }
-  const auto probed = output::probe(s, sol, points);
-  double worst = 0;
-  for (std::size_t k = 0; k < points.size(); ++k) {
-    ASSERT_GE(probed[k].face, 0) << "point " << k << " on no face";
-    worst = std::max(worst, std::abs(probed[k].radiosity[0] - 2));
-    EXPECT_NEAR(probed[k].radiosity[0], 2, 0.006) << "at " << points[k].position;
-  }
-  std::printf("furnace at a kerb, two passes: worst |B - 2| %.5f\n", worst);
+  expect_furnace_at(s, sol, points, "at a kerb");
 }
 
 // The same at the feet of four boxes turned by random angles (so their
@@ -134,14 +141,7 @@ TEST(TwoPass, TheFurnaceHoldsAtTheFeetOfTurnedBoxes) {
   o.max_edge = 0.25;
   o.indirect_mesh = 0.25;
   const Solution sol = run(s, o);
-  const auto probed = output::probe(s, sol, points);
-  double worst = 0;
-  for (std::size_t k = 0; k < points.size(); ++k) {
-    ASSERT_GE(probed[k].face, 0) << "point " << k << " on no face";
-    worst = std::max(worst, std::abs(probed[k].radiosity[0] - 2));
-    EXPECT_NEAR(probed[k].radiosity[0], 2, 0.006) << "at " << points[k].position;
-  }
-  std::printf("furnace at the feet of four turned boxes, two passes: worst |B - 2| %.5f\n", worst);
+  expect_furnace_at(s, sol, points, "at the feet of four turned boxes");
 }
 
 // The stored B (as probe interpolates it from the basis) of the default
