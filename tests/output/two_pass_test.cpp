@@ -150,17 +150,19 @@ TEST(TwoPass, TheFurnaceHoldsAtTheFeetOfTurnedBoxes) {
 // reference bench/scale/cornell_reference.csv (exact direct light plus
 // 262,144 paths a point; its RMS relative standard error 0.146%, so errors
 // above about 0.3% are resolved): relative RMS over points and channels,
-// sqrt(sum (B - B_ref)^2 / sum B_ref^2). Measured: 0.42% with the global
-// mesh at 0.1 m (4,095 elements, graded near surfaces), 0.35% at 0.05 m
-// (10,554); with a uniform global mesh 0.78% (966 elements) and 0.40%
-// (3,988); the one-pass solution of the same mesh is 0.26% (with the global
-// elements' direct light taken at their centroids instead of their means,
-// 0.62% and 0.27% here, but 6.6% median at desks in a sunlit office:
-// docs/PERFORMANCE.md, "Two passes"). Pinned at 0.6% and 0.5%, margins of
-// 1.4 (ray noise of both passes moves them by a few hundredths of a
-// percent), and the finer must be better. Deliberate bugs tried: the global
-// solution's B gathered in place of its R (the lamp's light counted
-// twice): 57%; the global mesh left uniform: 0.78% at 0.1 m.
+// sqrt(sum (B - B_ref)^2 / sum B_ref^2). Measured: 0.398% with the global
+// mesh at 0.1 m (4,177 elements, graded near surfaces and split along the
+// contacts), 0.340% at 0.05 m (10,642); with a uniform global mesh split
+// along the contacts 0.579% (956 elements) and 0.300% (3,992), without the
+// contacts 0.78% and 0.40%; the one-pass solution of the same mesh is
+// 0.26% (with the global elements' direct light taken at their centroids
+// instead of their means, 0.62% and 0.27% here, but 6.6% median at desks
+// in a sunlit office: docs/PERFORMANCE.md, "Two passes"). Pinned at 0.5%
+// and 0.45%, margins of 1.26 and 1.32 (ray noise of both passes moves them
+// by a few hundredths of a percent), and the finer must be better.
+// Deliberate bugs tried: the global solution's B gathered in place of its
+// R (the lamp's light counted twice): 57%; the global mesh left uniform:
+// 0.579% at 0.1 m.
 TEST(TwoPass, StoredRadiosityAgreesWithThePathTracedReference) {
   const scene::Scene s = scene::load_scene(kSource + "/scenes/cornell_box.json");
   const test::Table ref = test::read_csv(kSource + "/bench/scale/cornell_reference.csv");
@@ -169,7 +171,7 @@ TEST(TwoPass, StoredRadiosityAgreesWithThePathTracedReference) {
   ASSERT_EQ(points.size(), ref.rows.size());
   const int b[3] = {ref.column("B_r"), ref.column("B_g"), ref.column("B_b")};
   double previous = 1;
-  for (const auto& [global, bound] : {std::pair{0.1, 0.006}, std::pair{0.05, 0.005}}) {
+  for (const auto& [global, bound] : {std::pair{0.1, 0.005}, std::pair{0.05, 0.0045}}) {
     RunOptions o;
     o.indirect_mesh = global;
     const Solution sol = run(s, o);
